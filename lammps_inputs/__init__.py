@@ -1,0 +1,1 @@
+"""granseg: lammps_inputs package."""

@@ -1,0 +1,1 @@
+"""granseg: theory package."""
