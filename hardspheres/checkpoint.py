@@ -1,0 +1,194 @@
+"""Atomic file writes and engine-agnostic checkpoints.
+
+A simulation that can be killed at any moment must never leave a half-written output or
+checkpoint behind. Every writer here writes to a temporary file in the destination's
+directory, flushes and ``fsync``-s it, then ``os.replace``-s it over the destination (atomic
+on POSIX), so a reader sees either the old file or the new one, never a mixture.
+
+A checkpoint is a flat ``dict[str, value]`` where each value is a NumPy array (stored
+bit-exactly as an ``.npy`` member of an uncompressed ``.npz`` archive) or anything JSON can
+hold (numbers, strings, lists, nested dicts such as ``rng.bit_generator.state``, whose
+128-bit integers JSON keeps exactly); NumPy scalars are stored as their Python values.
+The Monte Carlo engine (:mod:`hardspheres.mc`) and the event-driven engine share it.
+
+Examples
+--------
+>>> import tempfile, os, numpy as np
+>>> d = tempfile.mkdtemp()
+>>> p = os.path.join(d, "run.ckpt")
+>>> save_checkpoint(p, {"pos": np.arange(6.0).reshape(2, 3), "sweep": 10, "rng": {"s": 2**100}})
+>>> state = load_checkpoint(p)
+>>> state["sweep"], float(state["pos"][1, 2]), state["rng"]["s"] == 2**100
+(10, 5.0, True)
+>>> load_checkpoint(os.path.join(d, "missing.ckpt")) is None
+True
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+import warnings
+import zipfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "CHECKPOINT_FORMAT",
+    "atomic_write_bytes",
+    "atomic_write_text",
+    "atomic_write_json",
+    "save_checkpoint",
+    "load_checkpoint",
+]
+
+#: Version tag stored in every checkpoint; a file with another tag is not loaded.
+CHECKPOINT_FORMAT = "granseg-checkpoint-1"
+
+_JSON_KEY = "__json__"
+
+
+def _fsync_dir(directory: Path) -> None:
+    """Flush a directory entry to disk (best effort: not every filesystem allows it)."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination; its directory must exist. An existing file is replaced.
+    data : bytes
+        The whole new content.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        # mkstemp creates 0600; give the file the permissions a plain open() would.
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+    _fsync_dir(directory)
+
+
+def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> None:
+    """Write ``text`` to ``path`` atomically; see :func:`atomic_write_bytes`."""
+    atomic_write_bytes(path, text.encode(encoding))
+
+
+def _json_default(obj: Any) -> Any:
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
+
+
+def atomic_write_json(path: str | os.PathLike, obj: Any, indent: int | None = 2) -> None:
+    """Write ``obj`` as JSON to ``path`` atomically.
+
+    NumPy scalars and arrays are converted to Python numbers and lists, paths to strings.
+    """
+    text = json.dumps(obj, indent=indent, sort_keys=False, default=_json_default)
+    atomic_write_text(path, text + "\n")
+
+
+def save_checkpoint(path: str | os.PathLike, state: dict[str, Any]) -> None:
+    """Save a flat state dictionary atomically.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Destination file (any name; the content is an uncompressed ``.npz`` archive).
+    state : dict
+        Keys are strings (not ``"__json__"``). Values that are ``numpy.ndarray`` are stored
+        bit-exactly with their dtype and shape; every other value must be JSON-serialisable
+        (NumPy scalars are converted with ``.item()``).
+
+    Raises
+    ------
+    TypeError
+        If a key is not a string or a value cannot be stored.
+    """
+    arrays: dict[str, np.ndarray] = {}
+    other: dict[str, Any] = {"__format__": CHECKPOINT_FORMAT}
+    for key, value in state.items():
+        if not isinstance(key, str) or key in (_JSON_KEY, "__format__"):
+            raise TypeError(f"checkpoint key {key!r} must be a string other than reserved names")
+        if isinstance(value, np.ndarray):
+            if value.dtype == object:
+                raise TypeError(f"checkpoint entry {key!r}: object arrays cannot be stored")
+            arrays[key] = value
+        else:
+            other[key] = value
+    try:
+        blob = json.dumps(other, default=_json_default)
+    except TypeError as exc:
+        raise TypeError(f"checkpoint state is not storable: {exc}") from exc
+    buf = io.BytesIO()
+    np.savez(buf, **arrays, **{_JSON_KEY: np.frombuffer(blob.encode(), dtype=np.uint8)})
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_checkpoint(path: str | os.PathLike) -> dict[str, Any] | None:
+    """Load a checkpoint written by :func:`save_checkpoint`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Checkpoint file.
+
+    Returns
+    -------
+    dict or None
+        The state (arrays as ``numpy.ndarray``, the rest as JSON types), or None if the file
+        does not exist. An unreadable file or one of another format also gives None, with a
+        ``RuntimeWarning``: the caller then starts afresh, which is always correct, only slower.
+    """
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            data = {key: npz[key] for key in npz.files}
+        other = json.loads(data.pop(_JSON_KEY).tobytes().decode())
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
+        warnings.warn(f"ignoring unreadable checkpoint {path}: {exc}", RuntimeWarning,
+                      stacklevel=2)
+        return None
+    fmt = other.pop("__format__", None)
+    if fmt != CHECKPOINT_FORMAT:
+        warnings.warn(f"ignoring checkpoint {path} of format {fmt!r} "
+                      f"(expected {CHECKPOINT_FORMAT!r})", RuntimeWarning, stacklevel=2)
+        return None
+    data.update(other)
+    return data
