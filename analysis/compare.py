@@ -1,0 +1,163 @@
+"""Quantitative comparison of simulation profiles with theory profiles.
+
+Each function returns plain numbers that the figure tables of the report print, so every
+statement a caption makes ("agrees within error above three diameters", "slope matches") is backed
+by a number that could have come out otherwise.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["well_measured", "ln_ratio_slope", "region_agreement", "interpolate_theory"]
+
+
+def well_measured(profiles: pd.DataFrame, max_relative_error: float) -> np.ndarray:
+    """Bins where both species are present and their densities are measured to the given precision.
+
+    Parameters
+    ----------
+    profiles : pandas.DataFrame
+        Profile table with ``n1``, ``n2``, ``n1_se``, ``n2_se``.
+    max_relative_error : float
+        Largest accepted relative standard error of n_1 and of n_2 [-].
+
+    Returns
+    -------
+    numpy.ndarray
+        Boolean mask over the rows.
+    """
+    ok = (profiles["n1"] > 0) & (profiles["n2"] > 0)
+    for col in ("n1", "n2"):
+        ok &= profiles[f"{col}_se"] <= max_relative_error * profiles[col]
+    return ok.to_numpy()
+
+
+def ln_ratio_slope(
+    profiles: pd.DataFrame,
+    max_relative_error: float,
+    z_min: float = -np.inf,
+    z_max: float = np.inf,
+) -> dict[str, float]:
+    r"""Weighted least-squares slope M of :math:`\ln(n_1/n_2)` against z̄ (paper Fig. 4).
+
+    .. math:: \ln(n_1/n_2) = c + M\,\bar z, \qquad w_k = 1/\sigma_k^2
+
+    with :math:`\sigma_k` the block standard error of bin k. The standard error of M is the
+    least-squares one, scaled by :math:`\sqrt{\chi^2_\nu}` when the scatter exceeds the error bars
+    (never scaled down), so an over-confident fit cannot pass a test against theory.
+
+    Parameters
+    ----------
+    profiles : pandas.DataFrame
+        Profile table with ``z``, ``ln_ratio``, ``ln_ratio_se`` and the density columns.
+    max_relative_error : float
+        Bin selection, see :func:`well_measured`.
+    z_min, z_max : float
+        Height range of the fit [R1].
+
+    Returns
+    -------
+    dict
+        ``slope``, ``slope_se``, ``intercept``, ``chi2_per_dof``, ``n_bins``, ``z_lo``, ``z_hi``.
+
+    Raises
+    ------
+    ValueError
+        With fewer than three usable bins.
+    """
+    z = profiles["z"].to_numpy()
+    sel = well_measured(profiles, max_relative_error) & (z >= z_min) & (z <= z_max)
+    sel &= np.isfinite(profiles["ln_ratio"].to_numpy()) & (profiles["ln_ratio_se"].to_numpy() > 0)
+    if sel.sum() < 3:
+        raise ValueError(
+            f"ln_ratio_slope: only {int(sel.sum())} usable bins in [{z_min}, {z_max}]; "
+            "longer runs or a larger theory.max_relative_error are needed"
+        )
+    x, y = z[sel], profiles["ln_ratio"].to_numpy()[sel]
+    w = 1.0 / profiles["ln_ratio_se"].to_numpy()[sel] ** 2
+    a = np.vstack([np.ones_like(x), x]).T
+    cov = np.linalg.inv(a.T @ (w[:, None] * a))
+    coef = cov @ (a.T @ (w * y))
+    resid = y - a @ coef
+    dof = max(len(x) - 2, 1)
+    chi2 = float(np.sum(w * resid**2) / dof)
+    return {
+        "slope": float(coef[1]),
+        "slope_se": float(np.sqrt(cov[1, 1]) * max(1.0, np.sqrt(chi2))),
+        "intercept": float(coef[0]),
+        "chi2_per_dof": chi2,
+        "n_bins": int(sel.sum()),
+        "z_lo": float(x.min()),
+        "z_hi": float(x.max()),
+    }
+
+
+def interpolate_theory(theory: pd.DataFrame, z: np.ndarray, column: str) -> np.ndarray:
+    """Theory column at the bin heights z (linear interpolation; NaN outside the solved range)."""
+    t = theory[np.isfinite(theory[column])]
+    if t.empty:
+        return np.full(len(z), np.nan)
+    return np.interp(z, t["z"], t[column], left=np.nan, right=np.nan)
+
+
+def region_agreement(
+    profiles: pd.DataFrame,
+    theory: pd.DataFrame,
+    column: str,
+    mask: np.ndarray,
+    theory_relative_error: float = 0.0,
+) -> dict[str, float]:
+    r"""How well simulation points agree with the theory line in a set of bins.
+
+    .. math::
+        d_k = \frac{y_k^{\rm sim} - y^{\rm th}(z_k)}
+                   {\sqrt{\sigma_k^2 + (\epsilon\,y^{\rm th}(z_k))^2}}
+
+    where :math:`\epsilon` is the relative error the theory inherits from its boundary densities
+    n_i(z0). Reported: :math:`\chi^2` per bin (1 when the deviations are purely statistical), the
+    fraction of bins within 2σ (0.95 expected), the largest :math:`|d_k|` and the mean signed
+    deviation :math:`\langle d_k\rangle`.
+
+    Parameters
+    ----------
+    profiles, theory : pandas.DataFrame
+        Simulation (with ``<column>_se``) and theory tables.
+    column : str
+        ``n1``, ``n2``, ``nu`` or ``ln_ratio``.
+    mask : numpy.ndarray
+        Bins to compare.
+    theory_relative_error : float
+        ε above [-]; for ``ln_ratio`` it is an absolute error instead.
+
+    Returns
+    -------
+    dict
+        ``n_bins``, ``chi2_per_bin``, ``frac_within_2se``, ``max_abs_dev``, ``mean_dev``
+        (NaN when no bin qualifies).
+    """
+    z = profiles["z"].to_numpy()
+    y = profiles[column].to_numpy()
+    se = profiles[f"{column}_se"].to_numpy()
+    th = interpolate_theory(theory, z, column)
+    th_err = theory_relative_error if column == "ln_ratio" else theory_relative_error * np.abs(th)
+    sigma = np.sqrt(se**2 + th_err**2)
+    ok = mask & np.isfinite(th) & np.isfinite(y) & (sigma > 0)
+    if not ok.any():
+        nan = float("nan")
+        return {
+            "n_bins": 0,
+            "chi2_per_bin": nan,
+            "frac_within_2se": nan,
+            "max_abs_dev": nan,
+            "mean_dev": nan,
+        }
+    d = (y[ok] - th[ok]) / sigma[ok]
+    return {
+        "n_bins": int(ok.sum()),
+        "chi2_per_bin": float(np.mean(d**2)),
+        "frac_within_2se": float(np.mean(np.abs(d) <= 2.0)),
+        "max_abs_dev": float(np.max(np.abs(d))),
+        "mean_dev": float(np.mean(d)),
+    }

@@ -1,0 +1,235 @@
+"""Report figures: the paper's isothermal MC figures with their comparison tables.
+
+One function per figure kind, each called by one workflow rule. Each draws the figure with
+:mod:`analysis.plotting` and writes a CSV table of the numbers behind the comparison
+(:mod:`analysis.compare`), so a reader of the report sees how well theory and simulation agree.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis.compare import ln_ratio_slope, region_agreement, well_measured  # noqa: E402
+from analysis.plotting import (  # noqa: E402
+    plot_number_density,
+    plot_number_ratio,
+    plot_volume_fraction,
+)
+
+__all__ = ["figure_number_density", "figure_number_ratio", "figure_volume_fraction"]
+
+
+def _load(profiles: list[str], theory: list[str]):
+    out = []
+    for p, t in zip(profiles, theory, strict=True):
+        meta_path = Path(t).with_suffix(".json")
+        meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+        out.append((pd.read_csv(p), pd.read_csv(t), meta))
+    return out
+
+
+def _boundary_errors(meta: dict) -> dict[str, float]:
+    """Relative errors the theory inherits from n_i(z0) (absolute for ln_ratio)."""
+    n0, se = np.asarray(meta.get("n0", [1, 1])), np.asarray(meta.get("n0_se", [0, 0]))
+    e1, e2 = se / n0
+    return {
+        "n1": e1,
+        "n2": e2,
+        "nu": math.hypot(e1, e2) / math.sqrt(2),
+        "ln_ratio": math.hypot(e1, e2),
+    }
+
+
+def _region_rows(case: dict, prof, theo, meta, columns, comparison) -> list[dict]:
+    """Agreement per column in the bulk (z above agreement_height), split dilute / dense."""
+    err = _boundary_errors(meta)
+    z = prof["z"].to_numpy()
+    measured = well_measured(prof, comparison["max_relative_error"])
+    bulk = z >= comparison["agreement_height"]
+    finite = theo[np.isfinite(theo["nu"])]
+    nu_th = np.interp(z, finite["z"], finite["nu"], left=np.inf, right=0.0)
+    dilute = nu_th < comparison["dilute_volume_fraction"]
+    regions = {
+        f"z >= {comparison['agreement_height']:g}": measured & bulk,
+        f"nu < {comparison['dilute_volume_fraction']:g}": measured & dilute,
+        f"nu >= {comparison['dilute_volume_fraction']:g}": measured & ~dilute,
+    }
+    rows = []
+    for column in columns:
+        for region, mask in regions.items():
+            stats = region_agreement(prof, theo, column, mask, err[column])
+            rows.append({"case": case["case"], "quantity": column, "region": region, **stats})
+    return rows
+
+
+def _annotate(ax, table: pd.DataFrame, what: str) -> None:
+    """Write the agreement numbers into the axes, so the figure carries its own verdict."""
+    lines = [
+        f"{r.quantity}, {r.region}: {what} = {r.chi2_per_bin:.2g} ({r.n_bins} bins)"
+        for r in table.itertuples()
+        if r.n_bins > 0
+    ]
+    ax.text(
+        0.98,
+        0.98,
+        "\n".join(lines),
+        transform=ax.transAxes,
+        ha="right",
+        va="top",
+        fontsize=6,
+        family="monospace",
+        bbox={"fc": "white", "alpha": 0.8, "lw": 0},
+    )
+
+
+def _save(fig, png: str, table: pd.DataFrame, csv: str) -> None:
+    fig.savefig(png, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+    table.to_csv(csv, index=False, float_format="%.6g")
+
+
+def figure_number_density(
+    profiles: list[str],
+    theory: list[str],
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int,
+    title: str,
+    cases: list[dict],
+    comparison: dict,
+) -> pd.DataFrame:
+    """Number densities n̄_1(z̄), n̄_2(z̄) of one case against Eq. 11 (paper Figs. 3, 12).
+
+    Parameters
+    ----------
+    profiles, theory : list of str
+        Profile and theory tables of the cases (one case for this kind).
+    png, csv : str
+        Figure and comparison table to write.
+    name, paper_figure, title : str, int, str
+        Figure identity.
+    cases : list of dict
+        Case summaries (label, radius_ratio, density_ratio, temperature, seed, ...).
+    comparison : dict
+        ``max_relative_error``, ``agreement_height``, ``dilute_volume_fraction``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The comparison table (per quantity and region: χ² per bin, fraction within 2σ, ...).
+    """
+    (prof, theo, meta), case = _load(profiles, theory)[0], cases[0]
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    plot_number_density(prof, theory=theo, ax=ax)
+    ax.set_title(f"{title}\n{case['label']}", fontsize=9)
+    rows = _region_rows(case, prof, theo, meta, ("n1", "n2", "nu"), comparison)
+    table = pd.DataFrame(rows)
+    _annotate(ax, table[table["quantity"].isin(["n1", "n2"])], "χ²/bin")
+    _save(fig, png, table, csv)
+    return table
+
+
+def figure_number_ratio(
+    profiles: list[str],
+    theory: list[str],
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int,
+    title: str,
+    cases: list[dict],
+    comparison: dict,
+) -> pd.DataFrame:
+    r"""Number ratio ln(n1/n2) against height for several cases (paper Figs. 4, 13).
+
+    The table holds, per case, the fitted slope M of ln(n1/n2) over the well-measured bins with its
+    standard error, the theory's slope over the same range, the equal-size prediction
+    :math:`M = -(1-\bar m)/\bar T` (Eq. 22), and their difference in standard errors; plus the
+    region agreement of ln(n1/n2) with the full theory line.
+    """
+    data = _load(profiles, theory)
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    plot_number_ratio([(c["label"], p, t) for c, (p, t, _) in zip(cases, data, strict=True)], ax=ax)
+    ax.set_title(title, fontsize=9)
+    rows = []
+    for case, (prof, theo, meta) in zip(cases, data, strict=True):
+        fit = ln_ratio_slope(prof, comparison["max_relative_error"])
+        t = theo[(theo["z"] >= fit["z_lo"]) & (theo["z"] <= fit["z_hi"])]
+        t = t[np.isfinite(t["ln_ratio"])]
+        theory_slope = float(np.polyfit(t["z"], t["ln_ratio"], 1)[0]) if len(t) > 2 else math.nan
+        m2 = case["masses"][1]
+        eq22 = -(1.0 - m2) / case["temperature"]
+        row = {
+            "case": case["case"],
+            "quantity": "slope of ln(n1/n2)",
+            "region": f"{fit['z_lo']:.2f} <= z <= {fit['z_hi']:.2f}",
+            "mc_slope": fit["slope"],
+            "mc_slope_se": fit["slope_se"],
+            "theory_slope": theory_slope,
+            "eq22_slope": eq22,
+            "dev_from_eq22_in_se": (fit["slope"] - eq22) / fit["slope_se"],
+            "fit_chi2_per_dof": fit["chi2_per_dof"],
+            "n_bins": fit["n_bins"],
+        }
+        rows.append(row)
+        rows += _region_rows(case, prof, theo, meta, ("ln_ratio",), comparison)
+    table = pd.DataFrame(rows)
+    slopes = table[table["quantity"] == "slope of ln(n1/n2)"]
+    text = [
+        f"{r.case}: M = {r.mc_slope:.3f} ± {r.mc_slope_se:.3f}; theory {r.theory_slope:.3f}"
+        + (f"; Eq. 22 {r.eq22_slope:.3f}" if c["radius_ratio"] == 1.0 else "")
+        for r, c in zip(slopes.itertuples(), cases, strict=True)
+    ]
+    ax.text(
+        0.02,
+        0.02,
+        "\n".join(text),
+        transform=ax.transAxes,
+        ha="left",
+        va="bottom",
+        fontsize=6,
+        family="monospace",
+        bbox={"fc": "white", "alpha": 0.8, "lw": 0},
+    )
+    _save(fig, png, table, csv)
+    return table
+
+
+def figure_volume_fraction(
+    profiles: list[str],
+    theory: list[str],
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int,
+    title: str,
+    cases: list[dict],
+    comparison: dict,
+) -> pd.DataFrame:
+    """Volume fraction ν(z̄) for several cases with the theory's ν (paper Fig. 14)."""
+    data = _load(profiles, theory)
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    plot_volume_fraction(
+        [(c["label"], p, t) for c, (p, t, _) in zip(cases, data, strict=True)], ax=ax
+    )
+    ax.set_title(title, fontsize=9)
+    rows = []
+    for case, (prof, theo, meta) in zip(cases, data, strict=True):
+        rows += _region_rows(case, prof, theo, meta, ("nu",), comparison)
+    table = pd.DataFrame(rows)
+    _annotate(ax, table[table["region"].str.startswith("nu")], "χ²/bin")
+    _save(fig, png, table, csv)
+    return table

@@ -1,0 +1,51 @@
+# granseg default configuration.
+#
+# Every case of the paper's isothermal elastic Monte Carlo figures (Khakhar, McCarthy & Ottino 1999,
+# Figs. 3, 4, 12, 13, 14) with run lengths short enough that the whole default pipeline stays under
+# 30 minutes on 2 cores. `config/paper.yaml` extends this file with paper-length runs.
+# Keys, units, defaults and bounds: workflow/schemas/config.schema.yaml (validated at start-up).
+# Units: large radius R1, large mass m1 and gravity g are 1; T = T/(m1 g R1).
+
+results_dir: results
+
+mc:                         # Metropolis MC settings shared by all `engine: mc` cases (theory.md §6)
+  n1: 300                   # heavy/large particles (paper: 600 in all; composition assumed 300 + 300)
+  n2: 300                   # light/small particles
+  box_width: 50.0           # R1 = 25 large diameters, periodic in x and y
+  lid_height: 150.0         # R1; hard lid far above the bed (the run records the highest particle)
+  equilibration_sweeps: 4000
+  production_sweeps: 20000
+  frame_interval: 20
+  checkpoint_interval: 2000
+  swap_fraction: 0.1        # share of trial moves that are identity swaps of unlike particles
+  target_acceptance: 0.4    # displacement acceptance aimed at during equilibration
+
+profiles:
+  bin_width: 0.5            # R1
+  z_max: 60.0               # R1
+  n_blocks: 10              # blocks for the standard errors
+
+theory:
+  z0: 5.0                   # R1: boundary height where n_i(z0) is taken from the simulation (Eq. 12)
+  z0_window: 1.0            # R1: half-width of the window used to estimate n_i(z0)
+  max_relative_error: 0.3   # bins with a larger relative error of n_i stay out of fits and comparisons
+  agreement_height: 6.0     # R1 (3 diameters): compare n_i(z) with theory above this height
+  dilute_volume_fraction: 0.2  # split of the comparison into dilute (nu < 0.2) and dense regions
+
+cases:
+  # Equal size, different density (Figs. 3, 4)
+  rho0.5_T1:  {engine: mc, radius_ratio: 1.0, density_ratio: 0.5,  temperature: 1.0, seed: 101}
+  rho0.25_T1: {engine: mc, radius_ratio: 1.0, density_ratio: 0.25, temperature: 1.0, seed: 102}
+  rho0.5_T2:  {engine: mc, radius_ratio: 1.0, density_ratio: 0.5,  temperature: 2.0, seed: 103}
+  rho0.75_T2: {engine: mc, radius_ratio: 1.0, density_ratio: 0.75, temperature: 2.0, seed: 104}
+  # Equal density, different size (Figs. 12, 13, 14); m = R^3
+  R0.5_T1:    {engine: mc, radius_ratio: 0.5, density_ratio: 1.0,  temperature: 1.0, seed: 201}
+  R0.7_T1:    {engine: mc, radius_ratio: 0.7, density_ratio: 1.0,  temperature: 1.0, seed: 202}
+  R0.9_T1:    {engine: mc, radius_ratio: 0.9, density_ratio: 1.0,  temperature: 1.0, seed: 203}
+
+figures:
+  fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
+  fig04: {kind: number_ratio,    paper_figure: 4,  cases: [rho0.5_T1, rho0.25_T1, rho0.5_T2, rho0.75_T2]}
+  fig12: {kind: number_density,  paper_figure: 12, cases: [R0.7_T1]}
+  fig13: {kind: number_ratio,    paper_figure: 13, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
+  fig14: {kind: volume_fraction, paper_figure: 14, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}

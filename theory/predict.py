@@ -1,0 +1,181 @@
+"""Theory profiles for a simulated case: boundary densities from the simulation, then Eq. 11.
+
+This module is the bridge the workflow calls: it reads a binned profile table, estimates
+n_i(z0) there (Eq. 12) and integrates the equilibrium ODE up and down from z0.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from theory.equilibrium import isothermal_profile, number_ratio_line
+from theory.thermo import volume_fraction
+
+__all__ = ["boundary_densities", "isothermal_prediction"]
+
+log = logging.getLogger(__name__)
+
+
+def boundary_densities(
+    profiles: pd.DataFrame, z0: float, window: float
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""Estimate the number densities n_i(z0) of a simulation profile (the IC of Eq. 12).
+
+    A weighted straight line is fitted to :math:`\ln n_i` against z over the bins with
+    :math:`|z - z_0| \le w` and evaluated at :math:`z_0`; the weights are
+    :math:`(n_i/\sigma_{n_i})^2`, the inverse variances of :math:`\ln n_i`. Fitting a window rather
+    than reading one bin cuts the noise of the boundary value, which every theory point inherits.
+
+    Parameters
+    ----------
+    profiles : pandas.DataFrame
+        Columns ``z``, ``n1``, ``n2``, ``n1_se``, ``n2_se`` [R1, R1^-3].
+    z0 : float
+        Boundary height [R1].
+    window : float
+        Half-width w of the fitting window [R1].
+
+    Returns
+    -------
+    n0, n0_se : numpy.ndarray
+        Shape (2,): n_i(z0) and its standard error [R1^-3].
+
+    Raises
+    ------
+    ValueError
+        When fewer than two bins with particles of a species lie in the window.
+    """
+    sel = profiles[(profiles["z"] - z0).abs() <= window]
+    n0, se = np.empty(2), np.empty(2)
+    for i, col in enumerate(("n1", "n2")):
+        s = sel[sel[col] > 0]
+        if len(s) < 2:
+            raise ValueError(
+                f"boundary densities: fewer than two bins with species {i + 1} within {window} R1 "
+                f"of z0 = {z0} R1; move theory.z0 into the bed or widen theory.z0_window"
+            )
+        y = np.log(s[col].to_numpy())
+        rel = (s[f"{col}_se"] / s[col]).to_numpy()
+        w = np.where(rel > 0, 1.0 / np.maximum(rel, 1e-12) ** 2, 1.0)
+        x = s["z"].to_numpy() - z0
+        a = np.vstack([np.ones_like(x), x]).T
+        cov = np.linalg.inv(a.T @ (w[:, None] * a))
+        coef = cov @ (a.T @ (w * y))
+        n0[i] = np.exp(coef[0])
+        se[i] = n0[i] * np.sqrt(cov[0, 0])
+    return n0, se
+
+
+def _solve_down_to_limit(
+    z: np.ndarray, z0: float, n0: np.ndarray, radii, masses, temperature: float
+) -> tuple[np.ndarray, float]:
+    """Solve on z; if the downward branch hits close packing, find the lowest valid height."""
+    try:
+        return isothermal_profile(z, z0, n0, radii, masses, temperature), float(z.min())
+    except ValueError as err:
+        log.warning("theory: full range failed (%s); bisecting the lowest valid height", err)
+    lo, hi = float(z.min()), min(z0, float(z.max()))
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        try:
+            isothermal_profile(np.array([mid]), z0, n0, radii, masses, temperature)
+            hi = mid
+        except ValueError:
+            lo = mid
+    out = np.full((2, len(z)), np.nan)
+    ok = z >= hi
+    out[:, ok] = isothermal_profile(z[ok], z0, n0, radii, masses, temperature)
+    return out, hi
+
+
+def _atomic_write(path: str | Path, text: str) -> None:
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
+    with os.fdopen(fd, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def isothermal_prediction(
+    profiles_csv: str | Path,
+    out_csv: str | Path,
+    out_meta: str | Path,
+    *,
+    radii: list[float],
+    masses: list[float],
+    temperature: float,
+    z0: float,
+    z0_window: float,
+    z_max: float,
+    dz: float = 0.05,
+) -> pd.DataFrame:
+    r"""Isothermal elastic theory profiles (Eq. 11) for one simulated case.
+
+    Boundary densities come from :func:`boundary_densities`; the profile is integrated up and down
+    from :math:`z_0` on a grid from the smallest particle's radius to ``z_max``. Where the downward
+    branch reaches close packing the theory has no solution; the table then holds NaN below the
+    lowest valid height, which the sidecar records. The analytic number ratio of Eq. 21 is added
+    (exact for equal sizes, ideal-gas form otherwise).
+
+    Parameters
+    ----------
+    profiles_csv : path
+        Binned simulation profile (``analysis.profiles`` table).
+    out_csv, out_meta : path
+        Theory table (columns ``z``, ``n1``, ``n2``, ``nu``, ``ln_ratio``, ``ln_ratio_eq21``)
+        and JSON sidecar (z0, n0 with errors, valid range).
+    radii, masses : list of float
+        [1, R̄] and [1, m̄] [R1, m1].
+    temperature : float
+        T̄ [-].
+    z0, z0_window : float
+        Boundary height and the half-width of its fitting window [R1].
+    z_max : float
+        Top of the grid [R1].
+    dz : float
+        Grid spacing [R1].
+
+    Returns
+    -------
+    pandas.DataFrame
+        The theory table.
+    """
+    profiles = pd.read_csv(profiles_csv)
+    n0, n0_se = boundary_densities(profiles, z0, z0_window)
+    z = np.arange(min(radii), z_max + 0.5 * dz, dz)
+    n, z_valid = _solve_down_to_limit(z, z0, n0, radii, masses, temperature)
+    nu = np.where(np.isfinite(n[0]), volume_fraction(np.nan_to_num(n.T), np.asarray(radii)), np.nan)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.log(n[0] / n[1])
+    table = pd.DataFrame(
+        {
+            "z": z,
+            "n1": n[0],
+            "n2": n[1],
+            "nu": nu,
+            "ln_ratio": ratio,
+            "ln_ratio_eq21": number_ratio_line(z, z0, n0, masses, temperature),
+        }
+    )
+    _atomic_write(out_csv, table.to_csv(index=False))
+    meta = {
+        "model": "isothermal elastic, BMCSL (Eq. 11)",
+        "z0": z0,
+        "z0_window": z0_window,
+        "n0": n0.tolist(),
+        "n0_se": n0_se.tolist(),
+        "radii": list(radii),
+        "masses": list(masses),
+        "temperature": temperature,
+        "z_lowest_valid": z_valid,
+        "truncated_below": z_valid if z_valid > z.min() else None,
+    }
+    _atomic_write(out_meta, json.dumps(meta, indent=2))
+    return table

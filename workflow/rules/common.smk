@@ -1,0 +1,91 @@
+import re
+# Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
+from hardspheres.packing import check_mc_packing
+
+OUT = config["results_dir"]
+CASES = config["cases"]
+FIGURES = config["figures"]
+
+
+wildcard_constraints:
+    case="|".join(map(re.escape, CASES)),
+    figure="[A-Za-z0-9][A-Za-z0-9_.-]*",
+
+
+def _check_config():
+    """Cross-field checks the schema cannot express; each error names the field."""
+    for name, fig in FIGURES.items():
+        for case in fig["cases"]:
+            if case not in CASES:
+                raise ValueError(
+                    f"config: figures.{name}.cases names '{case}', which is not under `cases:`; "
+                    f"known cases: {', '.join(CASES)}"
+                )
+    for name, case in CASES.items():
+        if case["engine"] == "mc":
+            mc = config["mc"]
+            check_mc_packing(
+                n1=mc["n1"],
+                n2=mc["n2"],
+                radius_ratio=case["radius_ratio"],
+                box_width=mc["box_width"],
+                lid_height=mc["lid_height"],
+                where=f"cases.{name} with mc.n1/mc.n2/mc.box_width/mc.lid_height",
+            )
+
+
+_check_config()
+
+
+def case_of(wildcards):
+    return CASES[wildcards.case]
+
+
+def species(case):
+    """Radii and masses of the two species in the theory's units (R1 = m1 = 1; m2 = rho R^3)."""
+    r = case["radius_ratio"]
+    return {"radii": [1.0, r], "masses": [1.0, case["density_ratio"] * r**3]}
+
+
+def case_label(name):
+    case = CASES[name]
+    if case["label"]:
+        return case["label"]
+    return (
+        f"R={case['radius_ratio']:g}, ρ={case['density_ratio']:g}, T={case['temperature']:g}"
+    )
+
+
+def case_summary(name):
+    """Plain description of a case for scripts and captions (no config access in scripts)."""
+    case = CASES[name]
+    return {
+        "case": name,
+        "engine": case["engine"],
+        "label": case_label(name),
+        "radius_ratio": case["radius_ratio"],
+        "density_ratio": case["density_ratio"],
+        "temperature": case["temperature"],
+        "seed": case["seed"],
+        "z0": case["z0"] if case["z0"] is not None else config["theory"]["z0"],
+        **species(case),
+    }
+
+
+def frames_of(wildcards):
+    engine = CASES[wildcards.case]["engine"]
+    return f"{OUT}/{wildcards.case}/{engine}/frames.dump"
+
+
+def simulation_meta_of(wildcards):
+    engine = CASES[wildcards.case]["engine"]
+    return f"{OUT}/{wildcards.case}/{engine}/simulation.json"
+
+
+def figures_of_kind(kind):
+    names = [n for n, f in FIGURES.items() if f["kind"] == kind]
+    return "|".join(map(re.escape, names)) if names else "(?!)"
+
+
+def all_figures():
+    return [f"{OUT}/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "csv")]

@@ -1,0 +1,104 @@
+# Figures of the report: simulation points with error bars under kinetic-theory lines, plus a table
+# of the quantitative comparison behind each figure.
+
+
+def figure_inputs(wildcards):
+    cases = FIGURES[wildcards.figure]["cases"]
+    return {
+        "profiles": [f"{OUT}/{c}/profiles.csv" for c in cases],
+        "theory": [f"{OUT}/{c}/theory.csv" for c in cases],
+    }
+
+
+def figure_params(wildcards):
+    fig = FIGURES[wildcards.figure]
+    return {
+        "name": wildcards.figure,
+        "paper_figure": fig["paper_figure"],
+        "title": fig["title"] or f"Fig. {fig['paper_figure']} (Khakhar, McCarthy & Ottino 1999)",
+        "cases": [case_summary(c) for c in fig["cases"]],
+        "comparison": {
+            k: config["theory"][k]
+            for k in (
+                "max_relative_error",
+                "agreement_height",
+                "dilute_volume_fraction",
+                "z0_window",
+            )
+        },
+    }
+
+
+rule figure_number_density:
+    input:
+        unpack(figure_inputs),
+    output:
+        png=report(
+            f"{OUT}/figures/{{figure}}.png",
+            caption="../report/number_density.rst",
+            category="Figures",
+            subcategory="Monte Carlo, isothermal elastic",
+        ),
+        csv=report(
+            f"{OUT}/figures/{{figure}}.csv",
+            caption="../report/comparison_table.rst",
+            category="Comparison tables",
+        ),
+    wildcard_constraints:
+        figure=figures_of_kind("number_density"),
+    log:
+        "logs/figure_number_density/{figure}.log",
+    params:
+        figure=figure_params,
+    script:
+        "../scripts/figure_number_density.py"
+
+
+rule figure_number_ratio:
+    input:
+        unpack(figure_inputs),
+    output:
+        png=report(
+            f"{OUT}/figures/{{figure}}.png",
+            caption="../report/number_ratio.rst",
+            category="Figures",
+            subcategory="Monte Carlo, isothermal elastic",
+        ),
+        csv=report(
+            f"{OUT}/figures/{{figure}}.csv",
+            caption="../report/comparison_table.rst",
+            category="Comparison tables",
+        ),
+    wildcard_constraints:
+        figure=figures_of_kind("number_ratio"),
+    log:
+        "logs/figure_number_ratio/{figure}.log",
+    params:
+        figure=figure_params,
+    script:
+        "../scripts/figure_number_ratio.py"
+
+
+rule figure_volume_fraction:
+    input:
+        unpack(figure_inputs),
+    output:
+        png=report(
+            f"{OUT}/figures/{{figure}}.png",
+            caption="../report/volume_fraction.rst",
+            category="Figures",
+            subcategory="Monte Carlo, isothermal elastic",
+        ),
+        csv=report(
+            f"{OUT}/figures/{{figure}}.csv",
+            caption="../report/comparison_table.rst",
+            category="Comparison tables",
+        ),
+    wildcard_constraints:
+        figure=figures_of_kind("volume_fraction"),
+    log:
+        "logs/figure_volume_fraction/{figure}.log",
+    params:
+        figure=figure_params,
+    script:
+        "../scripts/figure_volume_fraction.py"

@@ -1,0 +1,228 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: granseg configuration
+description: >
+  Configuration of the granseg workflow. All quantities are dimensionless in the theory's units
+  (large radius R1, large mass m1 and gravity g set to 1) unless a description says otherwise.
+  Validated at start-up with defaults filled in; unknown keys are rejected (typos fail early).
+type: object
+additionalProperties: false
+required: [cases, figures]
+
+properties:
+  results_dir:
+    type: string
+    description: Folder for every output of the workflow (relative to the repository root).
+    default: results
+    pattern: "^[A-Za-z0-9_./-]+$"
+
+  mc:
+    type: object
+    description: Monte Carlo run settings shared by every case with engine `mc` (theory.md §6).
+    additionalProperties: false
+    default: {}
+    properties:
+      n1:
+        type: integer
+        description: Number of species-1 (heavy/large) particles [-].
+        default: 300
+        minimum: 1
+        maximum: 200000
+      n2:
+        type: integer
+        description: Number of species-2 (light/small) particles [-].
+        default: 300
+        minimum: 0
+        maximum: 200000
+      box_width:
+        type: number
+        description: Side of the square, periodic cross-section [R1] (50 R1 = 25 large diameters, paper Sec. IV.A).
+        default: 50.0
+        minimum: 4.0
+        maximum: 1000.0
+      lid_height:
+        type: number
+        description: Height of the hard lid above the hard floor [R1]; must stay far above the highest particle (the run records the highest particle top).
+        default: 150.0
+        minimum: 4.0
+        maximum: 10000.0
+      equilibration_sweeps:
+        type: integer
+        description: Sweeps (N trial moves each) of equilibration, during which the step size is tuned [-].
+        default: 4000
+        minimum: 0
+      production_sweeps:
+        type: integer
+        description: Sweeps of production, written as frames every frame_interval sweeps [-].
+        default: 20000
+        minimum: 1
+      frame_interval:
+        type: integer
+        description: Sweeps between written frames [-].
+        default: 20
+        minimum: 1
+      checkpoint_interval:
+        type: integer
+        description: Sweeps between checkpoints; a killed run resumes from the last one [-].
+        default: 2000
+        minimum: 1
+      swap_fraction:
+        type: number
+        description: Probability that a trial move is an identity swap of an unlike pair (Eq. 55) [-].
+        default: 0.1
+        minimum: 0.0
+        maximum: 1.0
+      target_acceptance:
+        type: number
+        description: Displacement acceptance rate aimed at while tuning the step size in equilibration [-].
+        default: 0.4
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 1.0
+
+  profiles:
+    type: object
+    description: Binning of particle frames into height profiles.
+    additionalProperties: false
+    default: {}
+    properties:
+      bin_width:
+        type: number
+        description: Height of one bin [R1].
+        default: 0.5
+        exclusiveMinimum: 0.0
+        maximum: 10.0
+      z_max:
+        type: number
+        description: Top of the binned range [R1]; particles above it are not binned.
+        default: 60.0
+        exclusiveMinimum: 0.0
+      n_blocks:
+        type: integer
+        description: Number of contiguous blocks of frames for the block-averaged standard errors [-].
+        default: 10
+        minimum: 2
+        maximum: 1000
+      discard_frames:
+        type: integer
+        description: Leading frames dropped before binning (the MC writes production frames only) [-].
+        default: 0
+        minimum: 0
+
+  theory:
+    type: object
+    description: Kinetic-theory profile settings.
+    additionalProperties: false
+    default: {}
+    properties:
+      z0:
+        type: number
+        description: >
+          Height where the theory takes n_i(z0) from the simulation (Eq. 12) [R1]; a few diameters above
+          the floor, outside the wall-layering region. A case may override it.
+        default: 5.0
+        exclusiveMinimum: 0.0
+      z0_window:
+        type: number
+        description: Half-width of the window of bins around z0 whose log-densities are fitted to estimate n_i(z0) [R1].
+        default: 1.0
+        exclusiveMinimum: 0.0
+      max_relative_error:
+        type: number
+        description: Bins where either species' number density has a larger relative standard error are left out of slope fits and comparisons [-].
+        default: 0.3
+        exclusiveMinimum: 0.0
+      agreement_height:
+        type: number
+        description: Height above the floor from which simulation and theory n_i(z) are compared (bulk region, above the wall layering) [R1].
+        default: 6.0
+        minimum: 0.0
+      dilute_volume_fraction:
+        type: number
+        description: Volume fraction below which the comparison table reports the 'dilute' region separately from the dense bottom (paper Fig. 12, nu < 0.2) [-].
+        default: 0.2
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 0.74
+
+  cases:
+    type: object
+    description: Named simulation cases; each name is a `{case}` wildcard (simulate → profiles → theory).
+    minProperties: 1
+    propertyNames:
+      pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    additionalProperties:
+      $ref: "#/$defs/case"
+
+  figures:
+    type: object
+    description: Figures of the report, each drawn from one or more cases.
+    propertyNames:
+      pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    additionalProperties:
+      $ref: "#/$defs/figure"
+
+$defs:
+  case:
+    type: object
+    additionalProperties: false
+    required: [engine, seed]
+    properties:
+      engine:
+        type: string
+        description: Simulation engine of the case.
+        enum: [mc]
+      radius_ratio:
+        type: number
+        description: Size ratio R̄ = R2/R1 (species 1 is the large one) [-].
+        default: 1.0
+        minimum: 0.1
+        maximum: 1.0
+      density_ratio:
+        type: number
+        description: Material density ratio ρ̄ = ρ_s2/ρ_s1; the mass ratio is m̄ = ρ̄ R̄³ [-].
+        default: 1.0
+        exclusiveMinimum: 0.0
+        maximum: 10.0
+      temperature:
+        type: number
+        description: Dimensionless granular temperature T̄ = T/(m1 g R1) [-].
+        default: 1.0
+        exclusiveMinimum: 0.0
+        maximum: 1000.0
+      seed:
+        type: integer
+        description: Seed of every random number of the case (recorded in its outputs).
+        minimum: 0
+      z0:
+        type: [number, "null"]
+        description: Per-case override of theory.z0 [R1]; null uses theory.z0.
+        default: null
+      label:
+        type: [string, "null"]
+        description: Legend label in figures; null builds one from the parameters.
+        default: null
+
+  figure:
+    type: object
+    additionalProperties: false
+    required: [kind, cases, paper_figure]
+    properties:
+      kind:
+        type: string
+        description: >
+          What the figure shows: number_density (n̄_1, n̄_2 vs z̄ of one case with theory),
+          number_ratio (ln(n1/n2) vs z̄ of several cases with theory), volume_fraction (ν vs z̄ of several cases).
+        enum: [number_density, number_ratio, volume_fraction]
+      cases:
+        type: array
+        description: Cases drawn in the figure.
+        minItems: 1
+        items:
+          type: string
+      paper_figure:
+        type: integer
+        description: Number of the figure of Khakhar, McCarthy & Ottino (1999) that this figure reproduces.
+        minimum: 1
+        maximum: 21
+      title:
+        type: [string, "null"]
+        description: Figure title; null uses the paper figure number.
+        default: null
