@@ -1,0 +1,290 @@
+r"""Standard errors of correlated time series: block averaging and Flyvbjerg–Petersen blocking.
+
+Successive frames of a simulation are correlated, so the naive standard error
+:math:`\sigma/\sqrt{N}` underestimates the uncertainty of a time average. Two estimators live here:
+
+- :func:`block_average`: split the series into ``n_blocks`` contiguous blocks and take the standard
+  error of the block means (the estimator used for the profiles, style.md §15),
+
+  .. math::
+
+      \bar x = \frac{1}{N}\sum_t x_t, \qquad
+      \mathrm{SE} = \frac{1}{\sqrt{n_b}}
+      \left[\frac{1}{n_b-1}\sum_{b=1}^{n_b}(\bar x_b - \langle \bar x_b\rangle)^2\right]^{1/2};
+
+  it is unbiased once each block is much longer than the correlation time;
+- :func:`blocking_analysis`: the Flyvbjerg–Petersen renormalisation (pairwise block averages,
+  level by level) with the automatic choice of level of Jonsson (2018), which also gives the
+  statistical inefficiency
+  :math:`g = N\,\mathrm{Var}(\bar x)/\mathrm{Var}(x) \approx 1 + 2\tau_{int}`.
+
+References
+----------
+H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989), doi:10.1063/1.457480.
+M. Jonsson, Phys. Rev. E 98, 043304 (2018), doi:10.1103/PhysRevE.98.043304.
+M. P. Allen and D. J. Tildesley, Computer Simulation of Liquids, 2nd ed. (2017), §8.4.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+from scipy.stats import chi2
+
+__all__ = [
+    "BlockingResult",
+    "block_average",
+    "block_index",
+    "block_means",
+    "block_se",
+    "blocking_analysis",
+    "statistical_inefficiency",
+]
+
+
+def block_index(n: int, n_blocks: int) -> np.ndarray:
+    """Block number of each of ``n`` consecutive samples for ``n_blocks`` contiguous blocks.
+
+    Block sizes differ by at most one (the first ``n % n_blocks`` blocks are one longer, as in
+    :func:`numpy.array_split`).
+
+    Parameters
+    ----------
+    n : int
+        Number of samples.
+    n_blocks : int
+        Number of blocks, 1 <= n_blocks <= n.
+
+    Returns
+    -------
+    numpy.ndarray
+        Block numbers, shape (n,), int, non-decreasing from 0 to n_blocks - 1.
+
+    Examples
+    --------
+    >>> block_index(7, 3).tolist()
+    [0, 0, 0, 1, 1, 2, 2]
+    """
+    if not 1 <= n_blocks <= n:
+        raise ValueError(f"need 1 <= n_blocks <= n, got n_blocks={n_blocks}, n={n}")
+    sizes = n // n_blocks + (np.arange(n_blocks) < n % n_blocks)
+    return np.repeat(np.arange(n_blocks), sizes)
+
+
+def block_means(x: np.ndarray, n_blocks: int, axis: int = 0) -> np.ndarray:
+    """Means of ``n_blocks`` contiguous blocks of ``x`` along ``axis``.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples; ``axis`` is time.
+    n_blocks : int
+        Number of blocks.
+    axis : int
+        Time axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Block means, with ``axis`` of length ``n_blocks``.
+    """
+    x = np.moveaxis(np.asarray(x, dtype=float), axis, 0)
+    idx = block_index(x.shape[0], n_blocks)
+    sums = np.zeros((n_blocks,) + x.shape[1:])
+    np.add.at(sums, idx, x)
+    counts = np.bincount(idx, minlength=n_blocks).reshape((n_blocks,) + (1,) * (x.ndim - 1))
+    return np.moveaxis(sums / counts, 0, axis)
+
+
+def block_se(block_values: np.ndarray, axis: int = 0) -> np.ndarray:
+    """Standard error of the mean from per-block estimates, ignoring non-finite blocks.
+
+    .. math::
+
+        \\mathrm{SE} = \\mathrm{std}(\\{x_b\\}, \\mathrm{ddof}=1)/\\sqrt{n_b},
+
+    with :math:`n_b` the number of finite block values (NaN where fewer than two).
+
+    Parameters
+    ----------
+    block_values : array_like
+        One estimate per block along ``axis`` (e.g. a ratio estimator evaluated on each block's
+        sums; NaN for blocks where it is undefined, e.g. an empty bin).
+    axis : int
+        Block axis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Standard errors (``axis`` removed).
+    """
+    v = np.asarray(block_values, dtype=float)
+    ok = np.isfinite(v)
+    nb = ok.sum(axis=axis)
+    safe = np.where(ok, v, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean = safe.sum(axis=axis, keepdims=True) / np.expand_dims(nb, axis)
+        dev2 = np.where(ok, (safe - mean) ** 2, 0.0).sum(axis=axis)
+        var = dev2 / (nb - 1)
+        se = np.sqrt(np.maximum(var, 0.0) / nb)
+    return np.where(nb >= 2, se, np.nan)
+
+
+def block_average(x: np.ndarray, n_blocks: int, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Time average of ``x`` and its block-averaging standard error.
+
+    Parameters
+    ----------
+    x : array_like
+        Samples; ``axis`` is time.
+    n_blocks : int
+        Number of contiguous blocks (10-50 is usual; each block must be much longer than the
+        correlation time for the error to be unbiased).
+    axis : int
+        Time axis.
+
+    Returns
+    -------
+    mean : numpy.ndarray
+        Mean over all samples.
+    se : numpy.ndarray
+        Standard error, std(block means, ddof=1)/sqrt(n_blocks) (see the module docstring).
+
+    Examples
+    --------
+    >>> m, se = block_average(np.arange(8.0), 4)
+    >>> float(m), round(float(se), 6)
+    (3.5, 1.290994)
+    """
+    x = np.asarray(x, dtype=float)
+    return x.mean(axis=axis), block_se(block_means(x, n_blocks, axis), axis=axis)
+
+
+@dataclass
+class BlockingResult:
+    """Result of :func:`blocking_analysis`.
+
+    Attributes
+    ----------
+    mean : float
+        Sample mean.
+    se : float
+        Standard error of the mean at the chosen level.
+    statistical_inefficiency : float
+        :math:`g = N\\,\\mathrm{Var}(\\bar x)/s^2` with :math:`s^2` the sample variance (ddof=1);
+        1 for independent samples, about :math:`1 + 2\\tau_{int}` otherwise.
+    level : int
+        Chosen blocking level (block size ``2**level``).
+    converged : bool
+        False when no level passed Jonsson's test (the series is too short for its correlation
+        time; ``se`` is then the last level's value and is a lower bound).
+    levels : pandas.DataFrame
+        Per level: ``level``, ``block_size``, ``n_blocks``, ``var_mean`` (the Flyvbjerg–Petersen
+        estimate of Var(mean)), ``var_mean_err`` and Jonsson's statistic ``M``.
+    """
+
+    mean: float
+    se: float
+    statistical_inefficiency: float
+    level: int
+    converged: bool
+    levels: pd.DataFrame
+
+
+def blocking_analysis(x: np.ndarray, quantile: float = 0.99) -> BlockingResult:
+    """Flyvbjerg–Petersen blocking with Jonsson's automatic choice of level.
+
+    At level :math:`j` the series (length :math:`n_j`) is replaced by averages of neighbouring
+    pairs. The estimate of the variance of the mean at level :math:`j` is
+    :math:`c_0^{(j)}/(n_j-1)` (:math:`c_0` the variance with ddof=0); it grows with :math:`j` and
+    plateaus once blocks are longer than the correlation time. The level is the first :math:`j`
+    for which
+
+    .. math::
+
+        M_j = \\sum_{k\\ge j} n_k \\left(\\hat\\gamma_1^{(k)} / \\hat\\gamma_0^{(k)}\\right)^2
+        < \\chi^2_{q}(\\text{df} = j + 1),
+
+    with :math:`\\hat\\gamma_1` the lag-1 autocovariance about the global mean; under the
+    hypothesis of uncorrelated blocks each term is :math:`\\chi^2_1`-distributed. The degrees of
+    freedom ``j + 1`` are those of Jonsson's published code: stricter than the number of terms of
+    :math:`M_j` at the first levels, where a single correlated level is otherwise lost among many
+    uncorrelated ones (with the number of terms, an AR(1) series with g = 19 gives g = 16-18,
+    with ``j + 1`` it gives 18-19). An odd element at the end of a level is dropped (Flyvbjerg &
+    Petersen 1989).
+
+    Parameters
+    ----------
+    x : array_like
+        Time series, shape (N,), N >= 4.
+    quantile : float
+        Quantile of the chi-square test (Jonsson uses 0.99).
+
+    Returns
+    -------
+    BlockingResult
+        Mean, standard error, statistical inefficiency, chosen level and the level table.
+
+    References
+    ----------
+    Flyvbjerg & Petersen, J. Chem. Phys. 91, 461 (1989); Jonsson, Phys. Rev. E 98, 043304 (2018).
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    n = x.size
+    if n < 4:
+        raise ValueError("blocking analysis needs at least 4 samples")
+    mu = x.mean()
+    y = x - mu
+    rows = []
+    size = 1
+    while y.size >= 2:
+        m = y.size
+        c0 = np.mean((y - y.mean()) ** 2)
+        g1 = np.sum(y[:-1] * y[1:]) / m
+        rows.append((len(rows), size, m, c0 / (m - 1), c0 / (m - 1) * np.sqrt(2.0 / (m - 1)),
+                     m * (g1 / c0) ** 2 if c0 > 0 else 0.0))
+        if m % 2:
+            y = y[:-1]
+        y = 0.5 * (y[0::2] + y[1::2])
+        size *= 2
+    levels = pd.DataFrame(rows, columns=["level", "block_size", "n_blocks", "var_mean",
+                                         "var_mean_err", "term"])
+    terms = levels["term"].to_numpy()
+    M = np.cumsum(terms[::-1])[::-1]
+    df = np.arange(1, len(terms) + 1)
+    levels["M"] = M
+    levels = levels.drop(columns="term")
+    passed = np.nonzero(M < chi2.ppf(quantile, df))[0]
+    converged = passed.size > 0
+    j = int(passed[0]) if converged else len(levels) - 1
+    var_mean = float(levels["var_mean"].iloc[j])
+    s2 = x.var(ddof=1)
+    g = n * var_mean / s2 if s2 > 0 else 1.0
+    return BlockingResult(mean=float(mu), se=float(np.sqrt(var_mean)),
+                          statistical_inefficiency=float(g), level=j, converged=converged,
+                          levels=levels)
+
+
+def statistical_inefficiency(x: np.ndarray) -> float:
+    """Statistical inefficiency of a time series from :func:`blocking_analysis`.
+
+    .. math::
+
+        g = N\\,\\mathrm{Var}(\\bar x)/s^2 \\approx 1 + 2\\sum_{k\\ge1}\\rho_k ,
+
+    e.g. :math:`g = (1+\\varphi)/(1-\\varphi)` for an AR(1) process with coefficient
+    :math:`\\varphi`. The effective number of independent samples is :math:`N/g`.
+
+    Parameters
+    ----------
+    x : array_like
+        Time series, shape (N,).
+
+    Returns
+    -------
+    float
+        g [-].
+    """
+    return blocking_analysis(x).statistical_inefficiency
