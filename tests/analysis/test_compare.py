@@ -1,0 +1,87 @@
+"""Tests of the simulation-vs-theory comparison metrics (analysis.compare)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.compare import interpolate_theory, ln_ratio_slope, region_agreement, well_measured
+
+
+def synthetic_profile(slope: float, se: float, seed: int, n: int = 60) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    z = np.arange(n) * 0.5 + 0.25
+    ln_ratio = 0.3 + slope * z + rng.normal(0.0, se, n)
+    n1 = np.full(n, 0.05)
+    return pd.DataFrame(
+        {
+            "z": z,
+            "n1": n1,
+            "n2": n1 / np.exp(ln_ratio),
+            "n1_se": 0.1 * n1,
+            "n2_se": 0.1 * n1 / np.exp(ln_ratio),
+            "ln_ratio": ln_ratio,
+            "ln_ratio_se": se,
+        }
+    )
+
+
+def test_slope_recovered_within_its_error():
+    # Over 200 synthetic profiles the fitted slope falls within 2 SE of the truth ~95 % of the time
+    # (binomial: 95 % +- 1.5 %), which checks both the estimate and its standard error.
+    hits = 0
+    for seed in range(200):
+        fit = ln_ratio_slope(synthetic_profile(-0.5, 0.05, seed), max_relative_error=0.3)
+        hits += abs(fit["slope"] + 0.5) <= 2 * fit["slope_se"]
+    assert 0.90 <= hits / 200 <= 0.99
+
+
+def test_slope_error_inflated_by_excess_scatter():
+    # error bars claimed 5x smaller than the real scatter: chi2/dof ~ 25, SE scaled up by ~5
+    prof = synthetic_profile(-0.5, 0.05, 1)
+    honest = ln_ratio_slope(prof, 0.3)
+    prof["ln_ratio_se"] = 0.01
+    over = ln_ratio_slope(prof, 0.3)
+    assert over["chi2_per_dof"] == pytest.approx(25 * honest["chi2_per_dof"], rel=1e-9)
+    assert over["slope_se"] == pytest.approx(honest["slope_se"], rel=0.35)
+
+
+def test_slope_refuses_too_few_bins():
+    with pytest.raises(ValueError, match="usable bins"):
+        ln_ratio_slope(synthetic_profile(-0.5, 0.05, 0, n=2), 0.3)
+
+
+def test_well_measured_drops_noisy_and_empty_bins():
+    prof = synthetic_profile(-0.5, 0.05, 0, n=5)
+    prof.loc[1, "n1_se"] = prof.loc[1, "n1"]  # 100 % error
+    prof.loc[3, "n2"] = 0.0
+    assert well_measured(prof, 0.3).tolist() == [True, False, True, False, True]
+
+
+def test_region_agreement_statistics():
+    rng = np.random.default_rng(3)
+    z = np.linspace(0.25, 30, 4000)
+    truth = 0.1 * np.exp(-z / 5)
+    se = 0.05 * truth
+    prof = pd.DataFrame({"z": z, "n1": truth + rng.normal(0, se), "n1_se": se})
+    theory = pd.DataFrame(
+        {"z": np.linspace(0, 31, 3101), "n1": 0.1 * np.exp(-np.linspace(0, 31, 3101) / 5)}
+    )
+    ok = region_agreement(prof, theory, "n1", np.ones(len(z), bool))
+    # Gaussian deviations: chi2 per bin 1 +- sqrt(2/4000) = 0.022; 95.4 % within 2 sigma
+    assert ok["chi2_per_bin"] == pytest.approx(1.0, abs=0.1)
+    assert ok["frac_within_2se"] == pytest.approx(0.954, abs=0.02)
+    theory_biased = theory.assign(n1=theory["n1"] * 1.2)  # a 20 % error is 4 sigma per bin
+    bad = region_agreement(prof, theory_biased, "n1", np.ones(len(z), bool))
+    assert bad["chi2_per_bin"] > 10
+    assert bad["mean_dev"] < -3
+    # an honest theory error budget absorbs the bias: 20 % theory error >> 5 % data error
+    tolerant = region_agreement(prof, theory_biased, "n1", np.ones(len(z), bool), 0.2)
+    assert tolerant["chi2_per_bin"] < 1.5
+
+
+def test_interpolation_is_nan_outside_the_solved_range():
+    theory = pd.DataFrame({"z": [1.0, 2.0, 3.0], "n1": [np.nan, 2.0, 3.0]})
+    out = interpolate_theory(theory, np.array([1.5, 2.5, 3.5]), "n1")
+    assert np.isnan(out[0]) and out[1] == pytest.approx(2.5) and np.isnan(out[2])

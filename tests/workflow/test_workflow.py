@@ -1,0 +1,218 @@
+"""End-to-end tests of the Snakemake workflow on the tiny config/test.yaml.
+
+These run the real pipeline (MC → profiles → theory → figures → report) in a temporary working
+directory, so they check the glue: schema validation, cross-field checks, the DAG, reruns and the
+report. The physics of each step is tested in the package tests.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+
+
+def snakemake(workdir: Path, config: Path, *args: str, check: bool = True):
+    cmd = [
+        *SNAKEMAKE,
+        "-s",
+        str(ROOT / "Snakefile"),
+        "-d",
+        str(workdir),
+        "--configfile",
+        str(config),
+        "--replace-workflow-config",
+        *args,
+    ]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake failed:\n{proc.stdout[-4000:]}\n{proc.stderr[-4000:]}")
+    return proc
+
+
+def write_config(path: Path, cfg: dict) -> Path:
+    path.write_text(yaml.safe_dump(cfg, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="module")
+def test_config() -> dict:
+    return yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory, test_config):
+    """The whole tiny pipeline, run once for the tests of this module."""
+    work = tmp_path_factory.mktemp("wf")
+    cfg = write_config(work / "config.yaml", test_config)
+    snakemake(work, cfg, "--cores", "2")
+    return work, cfg
+
+
+def test_schema_rejects_a_typo(tmp_path, test_config):
+    cfg = dict(test_config, mc={**test_config["mc"], "equilibration_sweep": 10})
+    proc = snakemake(tmp_path, write_config(tmp_path / "c.yaml", cfg), "-n", check=False)
+    assert proc.returncode != 0
+    assert "equilibration_sweep" in proc.stdout + proc.stderr
+
+
+def test_schema_rejects_out_of_bounds_value(tmp_path, test_config):
+    cases = {**test_config["cases"]}
+    cases["rho0.5_T1"] = {**cases["rho0.5_T1"], "temperature": -1.0}
+    cfg = dict(test_config, cases=cases)
+    proc = snakemake(tmp_path, write_config(tmp_path / "c.yaml", cfg), "-n", check=False)
+    assert proc.returncode != 0
+    assert "temperature" in proc.stdout + proc.stderr
+
+
+def test_config_rejects_impossible_packing(tmp_path, test_config):
+    # 120 unit spheres (volume 503 R1^3) in a 16 x 16 x 2 box (512 R1^3): nu = 0.98 > 0.64.
+    cfg = dict(test_config, mc={**test_config["mc"], "lid_height": 2.0})
+    proc = snakemake(tmp_path, write_config(tmp_path / "c.yaml", cfg), "-n", check=False)
+    out = proc.stdout + proc.stderr
+    assert proc.returncode != 0
+    assert "impossible packing" in out and "lid_height" in out
+
+
+def test_config_rejects_unknown_case_in_figure(tmp_path, test_config):
+    figs = {
+        **test_config["figures"],
+        "fig03": {**test_config["figures"]["fig03"], "cases": ["nope"]},
+    }
+    cfg = dict(test_config, figures=figs)
+    proc = snakemake(tmp_path, write_config(tmp_path / "c.yaml", cfg), "-n", check=False)
+    assert proc.returncode != 0
+    assert "figures.fig03.cases" in proc.stdout + proc.stderr
+
+
+def test_pipeline_outputs(finished_run, test_config):
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    for case in test_config["cases"]:
+        prof = pd.read_csv(out / case / "profiles.csv")
+        for col in ("z", "n1", "n2", "n1_se", "n2_se", "nu", "nu_se"):
+            assert col in prof.columns
+        meta = json.loads((out / case / "profiles.json").read_text())
+        # the seed of the case travels into the profile sidecar
+        assert meta["seed"] == test_config["cases"][case]["seed"]
+        # particle conservation: the binned densities integrate to the particle numbers
+        # (bins cover every particle centre: z_max = 40 R1 is far above the bed at T = 1)
+        area = test_config["mc"]["box_width"] ** 2
+        dz = test_config["profiles"]["bin_width"]
+        for i in (1, 2):
+            total = prof[f"n{i}"].sum() * area * dz
+            assert total == pytest.approx(test_config["mc"][f"n{i}"], rel=1e-6)
+        theory = pd.read_csv(out / case / "theory.csv")
+        assert {"z", "n1", "n2", "nu", "ln_ratio"} <= set(theory.columns)
+    for fig in test_config["figures"]:
+        assert (out / "figures" / f"{fig}.png").stat().st_size > 10_000
+        assert not pd.read_csv(out / "figures" / f"{fig}.csv").empty
+
+
+def test_equal_size_slope_within_error(finished_run, test_config):
+    """Eq. 22: ln(n1/n2) has slope -(1 - rho)/T; the tiny run must agree within 3 of its SE."""
+    work, _ = finished_run
+    table = pd.read_csv(work / test_config["results_dir"] / "figures" / "fig04.csv")
+    row = table[table["quantity"] == "slope of ln(n1/n2)"].iloc[0]
+    assert row["eq22_slope"] == pytest.approx(-0.5)
+    assert abs(row["dev_from_eq22_in_se"]) < 3.0
+
+
+def test_nothing_to_do_after_a_run(finished_run):
+    work, cfg = finished_run
+    proc = snakemake(work, cfg, "-n")
+    assert "Nothing to be done" in proc.stdout + proc.stderr
+
+
+def _planned_jobs(proc) -> list[tuple[str, str]]:
+    """(rule, wildcards) of each job a dry run would execute."""
+    text = proc.stdout + proc.stderr
+    return re.findall(r"^rule (\w+):\n(?:.*\n)*?\s+wildcards: (\S+)", text, flags=re.M)
+
+
+def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_path):
+    work, _ = finished_run
+    cases = {**test_config["cases"]}
+    cases["R0.7_T1"] = {**cases["R0.7_T1"], "seed": 99}
+    cfg = write_config(tmp_path / "changed.yaml", dict(test_config, cases=cases))
+    jobs = _planned_jobs(snakemake(work, cfg, "-n"))
+    rules = {r for r, _ in jobs}
+    assert {"simulate_mc", "bin_profiles", "solve_theory"} <= rules
+    for rule, wc in jobs:
+        if rule in ("simulate_mc", "bin_profiles", "solve_theory"):
+            assert wc == "case=R0.7_T1", (rule, wc)
+        else:  # only the figure that draws R0.7_T1
+            assert wc == "figure=fig14", (rule, wc)
+
+
+def test_forcing_one_rule_reruns_it_and_its_dependants(finished_run):
+    work, cfg = finished_run
+    target = "results_test/rho0.5_T1/profiles.csv"
+    jobs = _planned_jobs(snakemake(work, cfg, "-n", target, "--force"))
+    assert jobs == [("bin_profiles", "case=rho0.5_T1")]
+    jobs = _planned_jobs(snakemake(work, cfg, "-n", "--forcerun", "bin_profiles"))
+    assert "simulate_mc" not in {r for r, _ in jobs}
+    assert {"bin_profiles", "solve_theory"} <= {r for r, _ in jobs}
+
+
+def test_report_builds(finished_run):
+    work, cfg = finished_run
+    snakemake(work, cfg, "--report", "report.html")
+    html = (work / "report.html").read_text(errors="replace")
+    assert len(html) > 100_000
+    for fig in ("fig03", "fig04", "fig14"):
+        assert fig in html
+
+
+def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
+    """A simulate job killed mid-run leaves its checkpoint; the rerun resumes and finishes."""
+    cfg_dict = dict(
+        test_config,
+        cases={"rho0.5_T1": test_config["cases"]["rho0.5_T1"]},
+        figures={"fig03": test_config["figures"]["fig03"]},
+    )
+    cfg_dict["mc"] = {**cfg_dict["mc"], "production_sweeps": 20000, "checkpoint_interval": 200}
+    cfg = write_config(tmp_path / "c.yaml", cfg_dict)
+    target = f"{cfg_dict['results_dir']}/rho0.5_T1/mc/frames.dump"
+    cmd = [
+        *SNAKEMAKE,
+        "-s",
+        str(ROOT / "Snakefile"),
+        "-d",
+        str(tmp_path),
+        "--configfile",
+        str(cfg),
+        "--replace-workflow-config",
+        "--cores",
+        "1",
+        target,
+    ]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
+    ckpt = tmp_path / f"{target}.ckpt"
+    import os
+    import signal
+    import time
+
+    deadline = time.time() + 300
+    while not ckpt.exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.5)
+    assert ckpt.exists(), "no checkpoint written before the kill"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / target).exists()
+    shutil.rmtree(tmp_path / ".snakemake" / "locks", ignore_errors=True)
+    snakemake(tmp_path, cfg, "--cores", "1", "--rerun-incomplete", target)
+    meta = json.loads((tmp_path / target).with_name("simulation.json").read_text())
+    assert meta.get("resumed_from_sweep", 0) > 0
