@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from theory.equilibrium import isothermal_profile, number_ratio_line
+from theory.equilibrium import ProfileError, isothermal_profile, number_ratio_line
 from theory.thermo import volume_fraction
 
 __all__ = ["boundary_densities", "isothermal_prediction"]
@@ -76,23 +76,18 @@ def boundary_densities(
 def _solve_down_to_limit(
     z: np.ndarray, z0: float, n0: np.ndarray, radii, masses, temperature: float
 ) -> tuple[np.ndarray, float]:
-    """Solve on z; if the downward branch hits close packing, find the lowest valid height."""
+    """Solve on z; where the downward branch leaves the fluid range, keep the heights above it."""
     try:
         return isothermal_profile(z, z0, n0, radii, masses, temperature), float(z.min())
-    except ValueError as err:
-        log.warning("theory: full range failed (%s); bisecting the lowest valid height", err)
-    lo, hi = float(z.min()), min(z0, float(z.max()))
-    for _ in range(30):
-        mid = 0.5 * (lo + hi)
-        try:
-            isothermal_profile(np.array([mid]), z0, n0, radii, masses, temperature)
-            hi = mid
-        except ValueError:
-            lo = mid
+    except ProfileError as err:
+        if err.z >= z0:
+            raise
+        log.warning("theory: no fluid solution below z = %.3f R1 (%s)", err.z, err)
+        cut = err.z
     out = np.full((2, len(z)), np.nan)
-    ok = z >= hi
+    ok = z > cut
     out[:, ok] = isothermal_profile(z[ok], z0, n0, radii, masses, temperature)
-    return out, hi
+    return out, float(z[ok].min())
 
 
 def _atomic_write(path: str | Path, text: str) -> None:

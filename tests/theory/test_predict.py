@@ -1,0 +1,87 @@
+"""Tests of theory.predict: boundary densities from a profile table, isothermal prediction."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from theory.predict import boundary_densities, isothermal_prediction
+
+
+def barometric_table(n10: float, n20: float, m2: float, T: float, rel_se: float = 0.05):
+    z = np.arange(0.25, 40, 0.5)
+    n1, n2 = n10 * np.exp(-z / T), n20 * np.exp(-m2 * z / T)
+    return pd.DataFrame({"z": z, "n1": n1, "n2": n2, "n1_se": rel_se * n1, "n2_se": rel_se * n2})
+
+
+def test_boundary_densities_exact_on_exponential_profile():
+    # ln n is linear in z, so the windowed straight-line fit is exact at any z0 between bins
+    prof = barometric_table(1e-3, 2e-3, 0.5, 1.0)
+    n0, se = boundary_densities(prof, 5.1, 1.0)
+    assert n0 == pytest.approx([1e-3 * np.exp(-5.1), 2e-3 * np.exp(-2.55)], rel=1e-10)
+    # four bins of 5 % error each: SE of the intercept at the window centre ~ 5 %/sqrt(4)
+    assert se / n0 == pytest.approx([0.025, 0.025], rel=0.15)
+
+
+def test_boundary_densities_refuse_empty_window():
+    prof = barometric_table(1e-3, 2e-3, 0.5, 1.0)
+    prof.loc[prof["z"] > 3, "n2"] = 0.0
+    with pytest.raises(ValueError, match="species 2"):
+        boundary_densities(prof, 10.0, 1.0)
+
+
+def test_dilute_prediction_is_barometric(tmp_path):
+    # nu ~ 4e-5: the BMCSL theory reduces to the ideal gas, n_i = n_i0 exp(-m_i (z - z0)/T) (Eq. 14)
+    T, m2 = 2.0, 0.5
+    prof = barometric_table(1e-5, 1e-5, m2, T)
+    prof.to_csv(tmp_path / "p.csv", index=False)
+    table = isothermal_prediction(
+        tmp_path / "p.csv",
+        tmp_path / "t.csv",
+        tmp_path / "t.json",
+        radii=[1.0, 1.0],
+        masses=[1.0, m2],
+        temperature=T,
+        z0=5.0,
+        z0_window=1.0,
+        z_max=30.0,
+    )
+    expect1 = 1e-5 * np.exp(-table["z"] / T)
+    expect2 = 1e-5 * np.exp(-m2 * table["z"] / T)
+    assert table["n1"].to_numpy() == pytest.approx(expect1.to_numpy(), rel=1e-3)
+    assert table["n2"].to_numpy() == pytest.approx(expect2.to_numpy(), rel=1e-3)
+    # Eq. 21: exact number-ratio line, slope -(1 - m2)/T
+    slope = np.polyfit(table["z"], table["ln_ratio_eq21"], 1)[0]
+    assert slope == pytest.approx(-(1 - m2) / T, rel=1e-12)
+    meta = json.loads((tmp_path / "t.json").read_text())
+    assert meta["truncated_below"] is None and meta["z0"] == 5.0
+
+
+def test_dense_bottom_is_truncated_not_failed(tmp_path):
+    # boundary densities give nu = 0.45 at z0 = 5; going down at T = 0.05 the bed reaches close
+    # packing near z = 3.2, so the table must hold NaN below it and finite values above it
+    n = 0.45 / (4 * np.pi / 3) / 2
+    z = np.arange(0.25, 20, 0.5)
+    prof = pd.DataFrame({"z": z, "n1": n * np.exp(-(z - 5)), "n2": n * np.exp(-(z - 5))})
+    prof["n1_se"], prof["n2_se"] = 0.05 * prof["n1"], 0.05 * prof["n2"]
+    prof.to_csv(tmp_path / "p.csv", index=False)
+    table = isothermal_prediction(
+        tmp_path / "p.csv",
+        tmp_path / "t.csv",
+        tmp_path / "t.json",
+        radii=[1.0, 1.0],
+        masses=[1.0, 0.5],
+        temperature=0.05,
+        z0=5.0,
+        z0_window=1.0,
+        z_max=20.0,
+    )
+    meta = json.loads((tmp_path / "t.json").read_text())
+    assert meta["truncated_below"] is not None and 3.0 < meta["truncated_below"] < 3.5
+    below = table["z"] < meta["truncated_below"]
+    assert table.loc[below, "n1"].isna().all()
+    assert np.isfinite(table.loc[~below, "n1"]).all()
+    assert table.loc[~below, "nu"].max() <= 0.64 + 1e-9
