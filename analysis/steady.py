@@ -1,0 +1,301 @@
+r"""Steady-state detection for simulation time series (kinetic energy, centre-of-mass height, u_x).
+
+A run is used for profiles only after its transient has been cut off and only if what is left is
+stationary. Two criteria, applied to per-frame observables (:func:`frame_observables`):
+
+1. **Truncation point: MSER** (marginal standard error rule, White 1997; MSER-5 with batch means of
+   5 frames, White, Cobb & Spratt 2000). For a candidate truncation :math:`d` the rule minimises
+
+   .. math::
+
+       \mathrm{MSER}(d) = \frac{1}{(n-d)^2}\sum_{t=d}^{n-1}\bigl(x_t - \bar x_{d}\bigr)^2 ,
+       \qquad \bar x_d = \frac{1}{n-d}\sum_{t=d}^{n-1} x_t ,
+
+   i.e. the squared standard error of the mean of the retained data as if it were uncorrelated:
+   dropping a biased transient lowers it, dropping stationary data raises it. The search is
+   restricted to the first half of the series (beyond that MSER is unstable, and a run whose
+   transient fills more than half of it is too short).
+2. **Stationarity: drift test.** Fit :math:`x_t = a + b\,t` by least squares to the retained data
+   and compare the slope with its standard error, corrected for correlation with the statistical
+   inefficiency :math:`g` of the residuals (:func:`analysis.blocking.statistical_inefficiency`):
+
+   .. math::
+
+       \mathrm{SE}(b) = \left[\frac{g\,\hat\sigma_r^2}{\sum_t (t-\bar t)^2}\right]^{1/2},
+       \qquad z = |b|/\mathrm{SE}(b) ;
+
+   the series is stationary when :math:`z < z_{max}` (default 4: a false refusal rate of about
+   1e-4 for a Gaussian statistic, so a refusal means a real drift such as the growing mean
+   velocity of a runaway chute flow, theory.md §11), or when the total drift over the window is
+   below a relative tolerance that the caller may allow.
+
+References
+----------
+K. P. White, Simulation 69, 323 (1997); K. P. White, M. J. Cobb and S. C. Spratt, Proc. 2000
+Winter Simulation Conference, 755 (2000), doi:10.1109/WSC.2000.899870.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from analysis.blocking import statistical_inefficiency
+from analysis.dump import Frame
+
+__all__ = [
+    "DriftTest",
+    "NonStationaryError",
+    "detect_steady_state",
+    "drift_test",
+    "frame_observables",
+    "is_stationary",
+    "observable_series",
+]
+
+
+class NonStationaryError(RuntimeError):
+    """A time series that is not stationary after its transient has been removed."""
+
+
+def frame_observables(
+    frame: Frame, masses: Mapping[int, float], species: Iterable[int] = (1, 2)
+) -> dict[str, float]:
+    r"""Per-frame scalars whose time series show the transient: KE, mean u_x, centre-of-mass height.
+
+    .. math::
+
+        \mathrm{ke} = \frac{1}{N}\sum_j \tfrac12 m_j |\mathbf c_j|^2, \qquad
+        u_x = \frac{\sum_j m_j c_{x,j}}{\sum_j m_j}, \qquad
+        z_{cm} = \frac{\sum_j m_j z_j}{\sum_j m_j},
+
+    over the particles of the selected species (base beads excluded). The kinetic energy includes
+    the mean flow, so a flow that keeps accelerating shows up in it.
+
+    Parameters
+    ----------
+    frame : Frame
+        Snapshot in R1 units.
+    masses : mapping int -> float
+        Mass of each species [m1].
+    species : iterable of int
+        Species included.
+
+    Returns
+    -------
+    dict
+        ``step``, ``ke`` [m1 g R1 per particle], ``ux`` [sqrt(g R1)], ``z_com`` [R1]; ``ke`` and
+        ``ux`` are NaN without velocities.
+    """
+    species = tuple(species)
+    types = np.asarray(frame.types)
+    sel = np.isin(types, species)
+    m_all = np.zeros(types.size)
+    for s in species:
+        m_all[types == s] = masses[s]
+    m = m_all[sel]
+    mtot = m.sum()
+    out = {"step": int(frame.step), "z_com": float(m @ frame.pos[sel, 2] / mtot)}
+    if frame.vel is None:
+        out["ke"] = np.nan
+        out["ux"] = np.nan
+    else:
+        c = frame.vel[sel]
+        out["ke"] = float(0.5 * (m * (c * c).sum(axis=1)).sum() / sel.sum())
+        out["ux"] = float(m @ c[:, 0] / mtot)
+    return out
+
+
+def observable_series(
+    frames: Iterable[Frame] | str | os.PathLike,
+    masses: Mapping[int, float],
+    species: Iterable[int] = (1, 2),
+    length_scale: float = 1.0,
+    velocity_scale: float = 1.0,
+) -> pd.DataFrame:
+    """Time series of :func:`frame_observables`, one row per frame.
+
+    Parameters
+    ----------
+    frames : iterable of Frame, or path of a dump file
+        The frames (a path is read with :func:`analysis.reader.read_frames`).
+    masses : mapping int -> float
+        Mass of each species [m1].
+    species : iterable of int
+        Species included.
+    length_scale, velocity_scale : float
+        Unit conversion when ``frames`` is a path (see :func:`analysis.reader.read_frames`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``step``, ``z_com``, ``ke``, ``ux``.
+    """
+    if isinstance(frames, str | os.PathLike):
+        from analysis.reader import read_frames
+
+        frames = read_frames(frames, length_scale=length_scale, velocity_scale=velocity_scale)
+    species = tuple(species)
+    return pd.DataFrame([frame_observables(f, masses, species) for f in frames],
+                        columns=["step", "z_com", "ke", "ux"])
+
+
+def _mser(x: np.ndarray, max_fraction: float) -> int:
+    n = x.size
+    tail = np.cumsum(x[::-1])[::-1]           # sum_{t>=d} x_t
+    tail2 = np.cumsum((x * x)[::-1])[::-1]    # sum_{t>=d} x_t^2
+    m = n - np.arange(n)
+    ss = np.maximum(tail2 - tail * tail / m, 0.0)
+    crit = ss / m**2
+    dmax = max(1, int(np.floor(max_fraction * n)))
+    return int(np.argmin(crit[:dmax + 1]))
+
+
+def detect_steady_state(
+    series: np.ndarray, batch_size: int = 5, max_fraction: float = 0.5
+) -> int:
+    """Index where a time series becomes stationary, by MSER-``batch_size`` (see module doc).
+
+    Parameters
+    ----------
+    series : array_like
+        Time series, shape (n,) (e.g. kinetic energy per frame).
+    batch_size : int
+        Non-overlapping batch means of this many samples are analysed (5 is MSER-5; 1 is MSER).
+    max_fraction : float
+        Largest truncation considered, as a fraction of the series.
+
+    Returns
+    -------
+    int
+        First index of the stationary part (a multiple of ``batch_size``), 0 when there is no
+        transient. Check the rest with :func:`is_stationary`: a series that never settles has a
+        truncation point too.
+
+    Examples
+    --------
+    >>> x = np.r_[np.full(50, 10.0), np.tile([0.0, 1.0], 200)]
+    >>> detect_steady_state(x)
+    50
+    """
+    x = np.asarray(series, dtype=float).ravel()
+    if not np.isfinite(x).all():
+        raise ValueError("series contains non-finite values")
+    if batch_size < 1:
+        raise ValueError("batch_size must be >= 1")
+    nb = x.size // batch_size
+    if nb < 4:
+        raise ValueError(f"series too short for MSER-{batch_size}: {x.size} samples")
+    batches = x[: nb * batch_size].reshape(nb, batch_size).mean(axis=1)
+    return _mser(batches, max_fraction) * batch_size
+
+
+@dataclass
+class DriftTest:
+    """Linear-drift statistic of a time series (see :func:`drift_test`).
+
+    Attributes
+    ----------
+    slope : float
+        Least-squares slope b per sample.
+    slope_se : float
+        Its standard error, corrected by the statistical inefficiency of the residuals.
+    z : float
+        |slope| / slope_se (inf for a noiseless drift, 0 for a constant series).
+    statistical_inefficiency : float
+        g of the residuals.
+    drift : float
+        slope × (n - 1): the fitted change over the window.
+    mean : float
+        Mean of the series.
+    n : int
+        Number of samples.
+    """
+
+    slope: float
+    slope_se: float
+    z: float
+    statistical_inefficiency: float
+    drift: float
+    mean: float
+    n: int
+
+
+def drift_test(series: np.ndarray) -> DriftTest:
+    """Least-squares drift of a time series with a correlation-corrected standard error.
+
+    .. math::
+
+        b = \\frac{\\sum_t (t-\\bar t)(x_t-\\bar x)}{\\sum_t (t-\\bar t)^2},\\qquad
+        \\mathrm{SE}(b) = \\left[\\frac{g\\,\\hat\\sigma_r^2}{\\sum_t (t-\\bar t)^2}\\right]^{1/2},
+
+    with :math:`\\hat\\sigma_r^2` the residual variance (ddof = 2) and :math:`g` the statistical
+    inefficiency of the residuals (Flyvbjerg–Petersen blocking). For a slowly varying weight
+    :math:`t-\\bar t` this is the asymptotic variance of the least-squares slope under correlated
+    noise.
+
+    Parameters
+    ----------
+    series : array_like
+        Time series, shape (n,), n >= 8.
+
+    Returns
+    -------
+    DriftTest
+        Slope, its standard error, the z statistic and the fitted total drift.
+    """
+    x = np.asarray(series, dtype=float).ravel()
+    n = x.size
+    if n < 8:
+        raise ValueError("drift test needs at least 8 samples")
+    t = np.arange(n, dtype=float)
+    tc = t - t.mean()
+    stt = tc @ tc
+    b = tc @ (x - x.mean()) / stt
+    r = x - x.mean() - b * tc
+    s2 = r @ r / (n - 2)
+    scale = max(np.abs(x).max(), 1e-300)
+    if s2 <= (1e-13 * scale) ** 2:        # noiseless: any resolvable slope is a drift
+        g = 1.0
+        se = 0.0
+        z = 0.0 if abs(b) * n <= 1e-12 * scale else np.inf
+    else:
+        g = max(statistical_inefficiency(r), 1.0)
+        se = float(np.sqrt(g * s2 / stt))
+        z = abs(b) / se
+    return DriftTest(slope=float(b), slope_se=se, z=float(z), statistical_inefficiency=float(g),
+                     drift=float(b * (n - 1)), mean=float(x.mean()), n=n)
+
+
+def is_stationary(series: np.ndarray, z_max: float = 4.0, rel_tol: float = 0.0) -> bool:
+    """Whether a (truncated) time series shows no significant linear drift.
+
+    Stationary when the drift statistic of :func:`drift_test` is below ``z_max``, or when the
+    fitted drift over the window is smaller than ``rel_tol`` times the mean's magnitude (a
+    physically negligible drift that a long run resolves statistically).
+
+    Parameters
+    ----------
+    series : array_like
+        Time series after the transient (see :func:`detect_steady_state`).
+    z_max : float
+        Largest accepted |slope|/SE(slope) [-].
+    rel_tol : float
+        Accepted relative drift |b|(n-1)/|mean| [-]; 0 (default) for the pure statistical test.
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> is_stationary(rng.normal(size=1000)), is_stationary(np.arange(1000.0))
+    (True, False)
+    """
+    d = drift_test(series)
+    return bool(d.z < z_max or abs(d.drift) < rel_tol * abs(d.mean))
