@@ -5,6 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 CONFIG ?= config/config.yaml
 CORES  ?= all
+REPORT ?= report.html
 STAMP  := $(VENV)/.installed
 
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
@@ -21,9 +22,9 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 report: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG)
-	$(BIN)/snakemake --cores 1 --configfile $(CONFIG) --report report.html
-	@echo "Report written to $(CURDIR)/report.html"
+	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG) --rerun-incomplete
+	$(BIN)/snakemake --cores 1 --configfile $(CONFIG) --report $(REPORT)
+	@echo "Report written to $(CURDIR)/$(REPORT)"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -215,4 +215,4 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
     shutil.rmtree(tmp_path / ".snakemake" / "locks", ignore_errors=True)
     snakemake(tmp_path, cfg, "--cores", "1", "--rerun-incomplete", target)
     meta = json.loads((tmp_path / target).with_name("simulation.json").read_text())
-    assert meta.get("resumed_from_sweep", 0) > 0
+    assert (meta["resumed_from_sweep"] or 0) > 0

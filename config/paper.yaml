@@ -1,0 +1,10 @@
+# Paper-length runs: `make report CONFIG=config/paper.yaml`.
+# Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs and
+# writes to a separate results folder, so the default results are kept.
+results_dir: results_paper
+
+mc:
+  equilibration_sweeps: 20000
+  production_sweeps: 200000
+  frame_interval: 100
+  checkpoint_interval: 5000
