@@ -1,0 +1,385 @@
+"""Parameters for the templates, derived from physical settings (lj units: d, m1, g).
+
+:func:`chute_params` turns a chute case (composition, size and density ratios, angle,
+contact model, stage durations) into the full parameter dict of ``chute.in.j2``: material
+densities, base beads, filling region, timestep checked against the shortest contact
+(theory.md §8: dt <= t_c/50), stage lengths in steps aligned with the output intervals.
+:func:`collision_params` does the same for ``collision.in.j2``, and
+:func:`read_collision_trace` measures the restitution coefficient and the contact duration
+from that input's trace file.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from os import PathLike
+from typing import Any
+
+import numpy as np
+
+from lammps_inputs import contact
+
+__all__ = [
+    "CHUTE_FILE_KEYS",
+    "chute_params",
+    "collision_params",
+    "read_collision_trace",
+]
+
+#: File-name parameters of ``chute.in.j2`` (all written by LAMMPS, all passed in).
+CHUTE_FILE_KEYS = (
+    "log_file",
+    "dump_file",
+    "chunk_file_1",
+    "chunk_file_2",
+    "restart_file_a",
+    "restart_file_b",
+)
+
+_PACKING_RCP = 0.6  # random close packing volume fraction, for the size of the base pile
+
+
+def _model_params(
+    model: str, k_n: float, e: float, mu: float, kt_ratio: float, gamma_n: float | None
+) -> dict[str, Any]:
+    if model not in ("hooke", "hertz"):
+        raise ValueError(f"model must be 'hooke' or 'hertz', got {model!r}")
+    p: dict[str, Any] = {
+        "pair_model": model,
+        "k_n": float(k_n),
+        "k_t": kt_ratio * float(k_n),
+        "e": float(e),
+        "mu": float(mu),
+        "x_gamma_t": 0.0,  # no tangential dashpot, as in Walton-Braun (theory.md §8.1)
+    }
+    if model == "hertz":
+        p["gamma_n"] = float(gamma_n)
+        p["gamma_t"] = 0.0
+    return p
+
+
+def chute_params(
+    *,
+    seed: int,
+    files: Mapping[str, str | PathLike],
+    n_1: int,
+    n_2: int,
+    size_ratio: float = 1.0,
+    density_ratio: float = 1.0,
+    chute_angle: float = 24.0,
+    kick_angle: float = 30.0,
+    model: str = "hooke",
+    k_n: float = 1.0e4,
+    e: float = 0.7,
+    mu: float = 0.5,
+    kt_ratio: float = 0.8,
+    v_ref: float | None = None,
+    v_max: float = 3.0,
+    dt: float | None = None,
+    steps_per_contact: float = 50.0,
+    lx: float = 10.0,
+    ly: float = 14.0,
+    diameter_base: float | None = None,
+    base_method: str = "pile",
+    base_pile_layers: float = 3.0,
+    base_layer_cut: float = 1.0,
+    fill_method: str = "random",
+    fill_number_density: float = 0.4,
+    lattice_spacing: float = 1.05,
+    t_settle: float = 10.0,
+    t_kick: float = 30.0,
+    t_flow: float = 100.0,
+    t_production: float = 100.0,
+    dump_interval: float = 1.0,
+    sample_interval: float = 0.1,
+    restart_interval: float = 10.0,
+    thermo_interval: float = 1.0,
+    bin_width: float = 0.25,
+    bin_stress: bool = False,
+    skin: float = 0.1,
+) -> dict[str, Any]:
+    """Parameters of ``chute.in.j2`` for one chute case (lj units: d, m1, g).
+
+    Species 1 has diameter 1 and mass 1 (density 6/π); species 2 has diameter
+    ``size_ratio`` = R̄ and mass m̄ = ρ̄ R̄³ (theory.md §0, §8). The timestep is
+    t_c,min / ``steps_per_contact`` over all pairs (:func:`lammps_inputs.contact.pair_table`),
+    or ``dt`` if given, which is then checked (``ValueError`` if dt > t_c,min/50).
+
+    Parameters
+    ----------
+    seed : int
+        Seed of every random choice of the input (recorded in the header).
+    files : Mapping
+        Names for :data:`CHUTE_FILE_KEYS` (relative to the run directory or absolute).
+    n_1, n_2 : int
+        Numbers of large/heavy (type 1) and small/light (type 2) spheres.
+    size_ratio, density_ratio : float
+        R̄ = d2/d1 and ρ̄ = ρ_s2/ρ_s1 [-].
+    chute_angle, kick_angle : float
+        Inclination of the flow and of the short kick that unjams the settled pile [deg]
+        (theory.md §11).
+    model : {"hooke", "hertz"}
+        ``pair_style granular`` Hooke + coeff_restitution, or ``gran/hertz/history``.
+    k_n : float
+        Normal stiffness [m1 g/d] (Hooke) or Hertz ``Kn`` [m1 g/d²]; k_t = ``kt_ratio`` k_n.
+    e, mu : float
+        Restitution coefficient (Hertz: at ``v_ref``, pair 1-1) and friction coefficient [-].
+    v_ref : float, optional
+        Hertz calibration speed [sqrt(g d)]; required for Hertz (choose √(3T/m) of the flow).
+    v_max : float
+        Largest impact speed for the Hertz contact-time check [sqrt(g d)]; raised to the
+        free-fall speed of the filling if that is larger.
+    dt : float, optional
+        Timestep [sqrt(d/g)]; derived when None.
+    lx, ly : float
+        Periodic cross-section [d] (default 10 × 14, theory.md §7).
+    diameter_base : float, optional
+        Base-bead diameter [d]; default 1 for equal sizes (density cases), 1/4 otherwise.
+    base_method : {"pile", "rsa"}
+        ``"pile"``: settle an untilted pile of ``base_pile_layers`` layers of beads and keep
+        the beads whose centres lie below ``base_layer_cut`` bead diameters (theory.md §11);
+        ``"rsa"``: random sequential adsorption of a bead monolayer on the floor.
+    fill_method : {"random", "lattice"}
+        Random insertion at ``fill_number_density`` [1/d³], or a simple-cubic lattice of
+        spacing ``lattice_spacing`` [d] with random types.
+    t_settle, t_kick, t_flow, t_production : float
+        Stage durations [sqrt(d/g)], rounded up to whole output blocks.
+    dump_interval, sample_interval, restart_interval, thermo_interval : float
+        Intervals of the dump, the in-run binning samples, restart files and thermo output
+        [sqrt(d/g)]. One chunk-average block spans one dump interval.
+    bin_width : float
+        Width of the in-run bins in z [d].
+    bin_stress : bool
+        Also bin the per-atom stress zz and xz (for the stress-ratio check).
+    skin : float
+        Neighbour skin [d].
+
+    Returns
+    -------
+    dict
+        Every parameter of ``chute.in.j2``.
+    """
+    missing = [k for k in CHUTE_FILE_KEYS if k not in files]
+    if missing:
+        raise KeyError(f"files must name {missing}")
+    if n_1 < 0 or n_2 < 0 or n_1 + n_2 == 0:
+        raise ValueError("n_1, n_2 must be >= 0 with n_1 + n_2 > 0")
+    if not 0.0 < size_ratio <= 1.0:
+        raise ValueError("size_ratio R = d2/d1 must lie in (0, 1] (species 1 is the large one)")
+    d2 = float(size_ratio)
+    m2 = density_ratio * d2**3
+    if diameter_base is None:
+        diameter_base = 1.0 if size_ratio == 1.0 else 0.25
+    mass_base = 1.0  # free: base beads are frozen; sets only base-base contacts of the pile
+    density_1 = contact.sphere_density(1.0, 1.0)
+    density_2 = contact.sphere_density(d2, m2)
+    density_base = contact.sphere_density(diameter_base, mass_base)
+
+    area = lx * ly
+    rb = 0.5 * diameter_base
+    if base_method == "pile":
+        pile_count = int(round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area
+                               / diameter_base**2))
+        # insert the pile at volume fraction 0.2 so random insertion with overlap succeeds
+        pile_height = rb + base_pile_layers * diameter_base * _PACKING_RCP / 0.2
+        base_top = base_layer_cut * diameter_base
+    elif base_method == "rsa":
+        base_top = rb
+    else:
+        raise ValueError(f"base_method must be 'pile' or 'rsa', got {base_method!r}")
+    fill_zlo = base_top + rb + 0.6
+    n_tot = n_1 + n_2
+    if fill_method == "random":
+        fill_height = n_tot / (fill_number_density * area)
+    elif fill_method == "lattice":
+        per_layer = math.floor(lx / lattice_spacing) * math.floor(ly / lattice_spacing)
+        fill_height = (math.ceil(n_tot / per_layer) + 0.5) * lattice_spacing
+    else:
+        raise ValueError(f"fill_method must be 'random' or 'lattice', got {fill_method!r}")
+    fill_zhi = fill_zlo + fill_height
+    lz = fill_zhi + 3.0
+    fall_speed = math.sqrt(2.0 * fill_height)
+
+    gamma_n = None
+    if model == "hertz":
+        if v_ref is None:
+            raise ValueError("the Hertz model needs v_ref, its calibration speed")
+        gamma_n = contact.hertz_gamma_n(k_n, e, 0.5, 0.25, v_ref)
+    v_check = max(v_max, fall_speed)
+    pairs = contact.pair_table(
+        model,
+        k_n=k_n,
+        e=e,
+        diameters=(1.0, d2, diameter_base),
+        masses=(1.0, m2, mass_base),
+        gamma_n=gamma_n,
+        v_ref=v_ref if v_ref is not None else 1.0,
+        v_max=v_check,
+        include_base_base=base_method == "pile",
+    )
+    t_c_min = min(p.contact_time for p in pairs)
+    if dt is None:
+        dt = contact.timestep_from_contact_time(t_c_min, steps_per_contact)
+    contact.check_timestep(dt, t_c_min, steps_per_contact)
+
+    def steps(t: float) -> int:
+        return max(1, int(math.ceil(t / dt - 1e-9)))
+
+    sample_every = steps(sample_interval)
+    dump_every = sample_every * max(1, int(round(dump_interval / (sample_every * dt))))
+    block = dump_every  # one chunk block per dump interval; stages are whole blocks
+
+    def blocks(t: float) -> int:
+        return block * max(1, int(math.ceil(t / (block * dt) - 1e-9)))
+
+    params: dict[str, Any] = {
+        "seed": int(seed),
+        **{k: str(files[k]) for k in CHUTE_FILE_KEYS},
+        "lx": float(lx),
+        "ly": float(ly),
+        "lz": float(lz),
+        "n_1": int(n_1),
+        "n_2": int(n_2),
+        "size_ratio": float(size_ratio),
+        "density_ratio": float(density_ratio),
+        "diameter_2": d2,
+        "density_1": density_1,
+        "density_2": density_2,
+        "diameter_base": float(diameter_base),
+        "density_base": density_base,
+        "base_method": base_method,
+        "fill_method": fill_method,
+        "fill_zlo": fill_zlo,
+        "fill_zhi": fill_zhi,
+        **_model_params(model, k_n, e, mu, kt_ratio, gamma_n),
+        "dt": float(dt),
+        "contact_time_min": t_c_min,
+        "contact_pair_min": min(pairs, key=lambda p: p.contact_time).name,
+        "steps_per_contact_min": float(steps_per_contact),
+        "skin": float(skin),
+        "chute_angle": float(chute_angle),
+        "kick_angle": float(kick_angle),
+        "steps_settle": blocks(t_settle),
+        "steps_kick": blocks(t_kick),
+        "steps_flow": blocks(t_flow),
+        "steps_production": blocks(t_production),
+        "dump_every": dump_every,
+        "chunk_every": sample_every,
+        "chunk_repeat": dump_every // sample_every,
+        "chunk_freq": dump_every,
+        "restart_every": blocks(restart_interval),
+        "thermo_every": steps(thermo_interval),
+        "bin_width": float(bin_width),
+        "bin_zmax": float(lz),
+        "bin_stress": bool(bin_stress),
+    }
+    if model == "hertz":
+        params["v_ref"] = float(v_ref)
+        for p in pairs:
+            params[f"restitution_{p.name.replace('-', '_')}"] = round(p.restitution, 4)
+    if base_method == "pile":
+        params["base_pile_count"] = pile_count
+        params["base_pile_height"] = pile_height
+        params["base_layer_cut"] = float(base_layer_cut)
+        params["steps_base_settle"] = steps(math.sqrt(2.0 * pile_height) + 3.0)
+    else:
+        # RSA jams at area fraction 0.547; ask for that many, LAMMPS stops at maxtry
+        params["base_rsa_count"] = int(0.547 * area / (math.pi * rb**2))
+    return params
+
+
+def collision_params(
+    *,
+    log_file: str | PathLike,
+    trace_file: str | PathLike,
+    speed: float,
+    model: str = "hooke",
+    k_n: float = 1.0e4,
+    e: float = 0.7,
+    mu: float = 0.5,
+    kt_ratio: float = 0.8,
+    gamma_n: float | None = None,
+    diameters: tuple[float, float] = (1.0, 1.0),
+    masses: tuple[float, float] = (1.0, 1.0),
+    frozen_2: bool = False,
+    dt: float | None = None,
+    steps_per_contact: float = 50.0,
+    gap: float = 0.01,
+) -> dict[str, Any]:
+    """Parameters of ``collision.in.j2``: a head-on collision at relative ``speed``.
+
+    The timestep is t_c/``steps_per_contact`` of this pair (Hertz: at ``speed``) unless
+    given; the run lasts until the spheres are a gap apart again, plus margin.
+    """
+    m_eff = contact.effective_mass(masses[0], None if frozen_2 else masses[1])
+    r_eff = contact.effective_radius(0.5 * diameters[0], 0.5 * diameters[1])
+    if model == "hertz":
+        if gamma_n is None:
+            raise ValueError("the Hertz model needs gamma_n")
+        t_c = contact.hertz_contact_time(k_n, gamma_n, m_eff, r_eff, speed)
+    else:
+        t_c = contact.hooke_contact_time(k_n, e, m_eff)
+    if dt is None:
+        dt = contact.timestep_from_contact_time(t_c, steps_per_contact)
+    contact.check_timestep(dt, t_c, steps_per_contact)
+    # approach (gap / speed), contact, then separation at >= e_min * speed
+    duration = gap / speed + t_c + 2.0 * gap / (0.05 * speed)
+    return {
+        "seed": 0,
+        "log_file": str(log_file),
+        "trace_file": str(trace_file),
+        **_model_params(model, k_n, e, mu, kt_ratio, gamma_n),
+        "diameter_1": float(diameters[0]),
+        "diameter_2": float(diameters[1]),
+        "density_1": contact.sphere_density(diameters[0], masses[0]),
+        "density_2": contact.sphere_density(diameters[1], masses[1]),
+        "frozen_2": bool(frozen_2),
+        "speed": float(speed),
+        "gap": float(gap),
+        "dt": float(dt),
+        "n_steps": int(math.ceil(duration / dt)),
+    }
+
+
+def read_collision_trace(
+    trace_path: str | PathLike, diameters: tuple[float, float], dt: float
+) -> dict[str, float]:
+    """Restitution coefficient and contact duration of a ``collision.in.j2`` run.
+
+    .. math:: e = -\\frac{v_2' - v_1'}{v_2 - v_1},\\qquad
+       t_c = t(\\delta \\le 0\\ \\mathrm{again}) - t(\\delta > 0\\ \\mathrm{first})
+
+    with the overlap :math:`\\delta = (d_1+d_2)/2 - (x_2 - x_1)`; both contact ends are
+    interpolated linearly between steps.
+
+    Returns
+    -------
+    dict
+        ``e``, ``contact_time`` [sqrt(d/g)], ``max_overlap`` [d], ``v_in`` and ``v_out``.
+    """
+    data = np.loadtxt(trace_path, comments="#")
+    step, x1, x2, v1, v2 = data.T
+    t = step * dt
+    overlap = 0.5 * (diameters[0] + diameters[1]) - (x2 - x1)
+    inside = np.flatnonzero(overlap > 0)
+    if inside.size == 0:
+        raise RuntimeError(f"no contact in {trace_path}")
+    i0, i1 = inside[0], inside[-1]
+    if i1 + 1 >= len(t):
+        raise RuntimeError(f"the spheres are still in contact at the end of {trace_path}")
+
+    def crossing(i: int, j: int) -> float:
+        return t[i] + (t[j] - t[i]) * (0.0 - overlap[i]) / (overlap[j] - overlap[i])
+
+    t_on = crossing(i0 - 1, i0)
+    t_off = crossing(i1, i1 + 1)
+    v_in = v2[0] - v1[0]
+    v_out = v2[-1] - v1[-1]
+    return {
+        "e": float(-v_out / v_in),
+        "contact_time": float(t_off - t_on),
+        "max_overlap": float(overlap.max()),
+        "v_in": float(v_in),
+        "v_out": float(v_out),
+    }
