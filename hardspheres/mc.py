@@ -244,18 +244,27 @@ def _rates(stats: np.ndarray) -> dict[str, float | None]:
 
 
 def _block_stats(trace: np.ndarray, n_blocks: int = 20) -> tuple[list, list]:
-    """Mean and block-averaged standard error of each column of a per-block-mean trace."""
-    if len(trace) == 0:
-        return [None, None], [None, None]
-    mean = np.nanmean(trace, axis=0)
-    nb = min(n_blocks, len(trace))
-    if nb < 2:
-        return mean.tolist(), [None, None]
-    usable = (len(trace) // nb) * nb
-    blocks = trace[len(trace) - usable:].reshape(nb, -1, trace.shape[1]).mean(axis=1)
-    se = blocks.std(axis=0, ddof=1) / math.sqrt(nb)
-    return [None if not np.isfinite(m) else float(m) for m in mean], \
-           [None if not np.isfinite(s) else float(s) for s in se]
+    """Mean and block-averaged standard error of each column of a trace of block means.
+
+    The trace is cut into ``n_blocks`` equal blocks (the oldest remainder rows are dropped);
+    SE = std(block means, ddof=1) / sqrt(n_blocks). An all-NaN column (absent species) and
+    fewer than 2 blocks give None.
+    """
+    means: list = []
+    ses: list = []
+    for col in np.asarray(trace, dtype=float).reshape(len(trace), -1).T:
+        if len(col) == 0 or not np.all(np.isfinite(col)):
+            means.append(None)
+            ses.append(None)
+            continue
+        means.append(float(col.mean()))
+        nb = min(n_blocks, len(col))
+        if nb < 2:
+            ses.append(None)
+            continue
+        blocks = col[len(col) - (len(col) // nb) * nb:].reshape(nb, -1).mean(axis=1)
+        ses.append(float(blocks.std(ddof=1) / math.sqrt(nb)))
+    return means, ses
 
 
 # --------------------------------------------------------------------------- the run
@@ -364,7 +373,8 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     stats = np.zeros(K.N_STATS, dtype=np.int64)
     stats_tune = stats.copy()  # stats at the last δ update
     stats_equil = None  # stats at the end of equilibration
-    top = np.array([float(np.max(pos[:, 2] + radius))])
+    top = np.array([float(np.max(pos[:, 2] + radius))])  # whole run
+    top_p = np.array([-math.inf])  # production only
     frames_bytes = 0
     n_frames = 0
     trace_e: list[list[float]] = []
@@ -399,6 +409,7 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             stats_equil = (None if ck["stats_equil"] is None
                            else np.array(ck["stats_equil"], dtype=np.int64))
             top = np.array([float(ck["top"])])
+            top_p = np.array([float(ck["top_p"])])
             frames_bytes = int(ck["frames_bytes"])
             n_frames = int(ck["n_frames"])
             trace_e = ck["trace_e"]
@@ -412,6 +423,8 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     with open(partial_path, "ab") as fh:
         fh.truncate(frames_bytes)
 
+    if E == 0 and resumed_from is None:
+        top_p[0] = top[0]
     checks = []
     _assert_valid_state(pos, radius, L, H, "at start" if resumed_from is None
                         else f"on resume at sweep {resumed_from}")
@@ -438,7 +451,8 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             "pos": pos, "species": species, "delta": delta, "sweep": sweep,
             "rng_state": rng.bit_generator.state, "stats": stats, "stats_tune": stats_tune,
             "stats_equil": None if stats_equil is None else stats_equil.tolist(),
-            "top": float(top[0]), "frames_bytes": frames_bytes, "n_frames": n_frames,
+            "top": float(top[0]), "top_p": float(top_p[0]),
+            "frames_bytes": frames_bytes, "n_frames": n_frames,
             "trace_e": trace_e, "trace_p": trace_p, "blk_sum": blk_sum, "blk_cnt": blk_cnt,
         })
 
@@ -475,7 +489,8 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             t0 = time.perf_counter()
             K.mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, L, H, T,
                                swap_fraction_f, m, head, nxt, prv, cell_of, ncx, ncy, ncz,
-                               wx, wy, wz, rng, stats, top, ztrace_buf)
+                               wx, wy, wz, rng, stats, top if sweep < E else top_p,
+                               ztrace_buf)
             kernel_time += time.perf_counter() - t0
             sweeps_run += m
             # centre-of-mass trace, in blocks of blk_e / blk_p sweeps
@@ -503,6 +518,8 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
                     stats_tune = stats.copy()
                 if sweep == E and stats_equil is None:
                     stats_equil = stats.copy()
+            if sweep == E:
+                top_p[0] = float(np.max(pos[:, 2] + radius))
             if sweep > E and (sweep - E) % fi == 0:
                 buf = io.StringIO()
                 write_frame(buf, Frame(step=sweep, box=box, ids=ids, types=types,
@@ -534,6 +551,7 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     if stats_equil is None:
         stats_equil = np.zeros(K.N_STATS, dtype=np.int64)
     prod = stats - stats_equil
+    top[0] = max(top[0], top_p[0])
     lid_reached = bool(top[0] >= H - LID_MARGIN)
     if lid_reached:
         warnings.warn(f"a sphere top reached {top[0]:.3f}, within {LID_MARGIN} of the lid "
@@ -561,6 +579,7 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
                               "swap": int(prod[K.ST_SWAP_TRIAL])},
         "delta_final": delta.tolist(),
         "highest_top": float(top[0]),
+        "highest_top_production": float(top_p[0]),
         "lid_height": H,
         "lid_margin": LID_MARGIN,
         "lid_reached": lid_reached,
