@@ -1,0 +1,697 @@
+r"""Equilibrium (zero diffusion flux) number-density profiles of a binary mixture in gravity.
+
+Two problems, one integrator:
+
+* the isothermal elastic case (Eq. 11, theory.md §2), :func:`isothermal_profile`;
+* the chute case with a given temperature profile T(z) (Eqs. 27-30, theory.md §3.6),
+  :func:`chute_profile`, with the ablations of Figs. 7, 8, 16 and 18.
+
+Both are initial-value problems: :math:`n_i(z_0) = n_{i0}` (Eq. 12) at a height :math:`z_0` a few
+diameters above the floor, integrated up and down from there. The state vector is
+:math:`y = (\ln n_1, \ln n_2)`; in these variables the system is regular as
+:math:`n_i \to 0`. With :math:`A_{ik} = \mu_{ik} n_k / T` (which is
+:math:`\delta_{ik} + O(\nu)`) Eq. 27 reads
+
+.. math::
+
+    \sum_k A_{ik}\,\frac{d\ln n_k}{dz} = -\frac{H_i}{T}, \qquad
+    H_i = m_i \cos\beta + B_i \frac{dT}{dz},
+
+which is solved for :math:`d\ln n_k/dz` by Cramer's rule (Eqs. 29-30). All quantities are
+dimensionless (R1 = m1 = g = 1, theory.md §0).
+
+References
+----------
+.. [KMO] D. V. Khakhar, J. J. McCarthy, J. M. Ottino, Chaos 9, 594 (1999),
+   doi:10.1063/1.166434. Eqs. 11-12, 14-16, 19-22, 27-30.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp
+
+from theory import thermo
+
+__all__ = [
+    "TemperatureProfile",
+    "ProfileError",
+    "NU_MAX_DEFAULT",
+    "isothermal_profile",
+    "chute_profile",
+    "number_ratio_line",
+    "equilibrium_rhs",
+]
+
+NU_MAX_DEFAULT = 0.64
+"""Default volume fraction at which a profile solve stops (random close packing, ~0.64)."""
+
+_RTOL = 1e-10
+_ATOL = 1e-12  # on ln n_i, which are O(1..10): an absolute error of 1e-12 is ~1e-12 relative in n
+
+
+@runtime_checkable
+class TemperatureProfile(Protocol):
+    """A granular temperature profile: called with heights, returns (T, dT/dz).
+
+    Implementations (constant, linear, polynomial) are in :mod:`theory.fits`. Any callable
+    ``z -> (T, dTdz)`` works, with ``T`` in units of :math:`m_1 g R_1` and ``dTdz`` in
+    :math:`m_1 g`; both are evaluated at scalar ``z`` by the ODE right-hand side.
+    """
+
+    def __call__(self, z: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]: ...
+
+
+class ProfileError(ValueError):
+    """A profile solve failed or left the range of the fluid theory.
+
+    Attributes
+    ----------
+    z : float
+        Height where the solve stopped [R1].
+    n : numpy.ndarray
+        Number densities there, shape (2,) [R1^-3].
+    nu : float
+        Volume fraction there [-].
+    """
+
+    def __init__(self, message: str, z: float, n: NDArray[np.float64], nu: float) -> None:
+        super().__init__(message)
+        self.z = float(z)
+        self.n = np.asarray(n, dtype=float)
+        self.nu = float(nu)
+
+
+# ---------------------------------------------------------------------------------------------
+# compiled right-hand side: thermo.chemical_potential_jacobian for one state, as scalars
+# ---------------------------------------------------------------------------------------------
+_FOUR_PI_3 = 4.0 * math.pi / 3.0
+_NQ = 48
+_QC = np.array([k + 2.0 - 1.0 / (k + 2.0) for k in range(_NQ)])
+
+
+@njit(cache=True)
+def _q_derivs(x: float) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """q, q', q'' of theory.thermo (series below x = 0.2, closed form above)."""
+    if x < 0.2:
+        q = 0.0
+        q1 = 0.0
+        q2 = 0.0
+        for k in range(_NQ - 1, -1, -1):
+            q = q * x + _QC[k]
+        for k in range(_NQ - 1, 0, -1):
+            q1 = q1 * x + k * _QC[k]
+        for k in range(_NQ - 1, 1, -1):
+            q2 = q2 * x + k * (k - 1) * _QC[k]
+        return q, q1, q2
+    lg = math.log1p(-x)
+    w = 1.0 - x
+    q = lg / x**2 + 1.0 / (x * w**2)
+    q1 = -2.0 * lg / x**3 - 1.0 / (x**2 * w) - 1.0 / (x**2 * w**2) + 2.0 / (x * w**3)
+    q2 = (
+        6.0 * lg / x**4
+        + 4.0 / (x**3 * w)
+        - 1.0 / (x**2 * w**2)
+        + 2.0 / (x**3 * w**2)
+        - 4.0 / (x**2 * w**3)
+        + 6.0 / (x * w**4)
+    )
+    return q, q1, q2
+
+
+@njit(cache=True)
+def _log_jacobian(
+    n1: float, n2: float, r1: float, r2: float
+) -> tuple[float, float, float, float, float]:  # pragma: no cover - compiled
+    """A_ik = (mu_ik / T) n_k of theory.thermo and nu, for one state."""
+    x0 = _FOUR_PI_3 * (n1 + n2)
+    x1 = _FOUR_PI_3 * (n1 * r1 + n2 * r2)
+    x2 = _FOUR_PI_3 * (n1 * r1**2 + n2 * r2**2)
+    x = _FOUR_PI_3 * (n1 * r1**3 + n2 * r2**3)
+    if not x < 1.0:
+        return math.nan, math.nan, math.nan, math.nan, x
+    w = 1.0 - x
+    q, q1, q2 = _q_derivs(x)
+    p03 = 1.0 / w
+    p12 = 3.0 / w
+    p13 = 3.0 * x2 / w**2
+    p22 = 6.0 * x2 * q
+    p23 = 3.0 * x1 / w**2 + 3.0 * x2**2 * q1
+    p33 = x0 / w**2 + 6.0 * x1 * x2 / w**3 + x2**3 * q2
+
+    def quad(a: float, b: float) -> float:
+        # sum_pq a^p b^q Phi_pq
+        return (
+            p03 * (b**3 + a**3)
+            + p12 * (a * b**2 + a**2 * b)
+            + p13 * (a * b**3 + a**3 * b)
+            + p22 * a**2 * b**2
+            + p23 * (a**2 * b**3 + a**3 * b**2)
+            + p33 * a**3 * b**3
+        )
+
+    j11 = _FOUR_PI_3 * quad(r1, r1)
+    j12 = _FOUR_PI_3 * quad(r1, r2)
+    j22 = _FOUR_PI_3 * quad(r2, r2)
+    return 1.0 + j11 * n1, j12 * n2, j12 * n1, 1.0 + j22 * n2, x
+
+
+@njit(cache=True)
+def _dlogn_dz(
+    y1: float, y2: float, r1: float, r2: float, h1: float, h2: float
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """Solve sum_k A_ik dy_k/dz = -h_i for dy/dz (Cramer's rule, Eqs. 29-30); also nu."""
+    a11, a12, a21, a22, nu = _log_jacobian(math.exp(y1), math.exp(y2), r1, r2)
+    det = a11 * a22 - a12 * a21
+    return (h2 * a12 - h1 * a22) / det, (h1 * a21 - h2 * a11) / det, nu
+
+
+def _bracket_constants(m1: float, m2: float) -> NDArray[np.float64]:
+    """Pair brackets of theory.md §3.5 at T = 1: (b(1,2) x 8, b(2,1) x 8, b11L(1), b11L(2))."""
+    c = math.sqrt(2.0 * math.pi)
+    out = []
+    for mi, mj in ((m1, m2), (m2, m1)):
+        m0 = mi + mj
+        out += [
+            -(8.0 / 3.0) * c * math.sqrt(mj / (mi * m0)),  # b00s
+            (8.0 / 3.0) * c * math.sqrt(mi / (mj * m0)),  # b00c
+            -(4.0 / 3.0) * c * mj**1.5 * mi**-0.5 * m0**-1.5,  # b01s
+            (4.0 / 3.0) * c * mi**1.5 * mj**-0.5 * m0**-1.5,  # b01c
+            -(4.0 / 3.0) * c * mj**1.5 * mi**-1.5 * m0**-1.5,  # b10s
+            (4.0 / 3.0) * c * mj**0.5 * mi**-0.5 * m0**-1.5,  # b10c
+            -(2.0 / 3.0) * c * mj**0.5 * (30 * mi**2 + 16 * mi * mj + 13 * mj**2)
+            * mi**-1.5 * m0**-2.5,  # b11s
+            18.0 * c * math.sqrt(mi * mj) * m0**-2.5,  # b11c
+        ]  # fmt: skip
+    out += [-(16.0 / 3.0) * math.sqrt(math.pi) * m**-1.5 for m in (m1, m2)]  # like pairs
+    return np.array(out)
+
+
+@njit(cache=True)
+def _temperature_coefficients(
+    n1: float, n2: float, r1: float, r2: float, m1: float, m2: float, b: NDArray, enskog: bool
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """B_i = (n/n_i)(A_i + s_i k_T) for one state (theory.md §3.3, 3.5, 3.6).
+
+    A compiled copy of ``theory.transport.transport_coefficients(...).B`` for the ODE
+    right-hand side (the NumPy version costs ~0.2 ms a call); the tests hold the two equal.
+    k_T = alpha_1^T / alpha_1^D by Cramer's rule on the 3x3 system L y = r (det L cancels).
+    """
+    x2 = _FOUR_PI_3 * (n1 * r1**2 + n2 * r2**2)
+    w = 1.0 - _FOUR_PI_3 * (n1 * r1**3 + n2 * r2**3)
+    red11, red12, red22 = 0.5 * r1, r1 * r2 / (r1 + r2), 0.5 * r2
+    g11 = 1.0 / w + 3.0 * red11 * x2 / w**2 + 2.0 * red11**2 * x2**2 / w**3
+    g12 = 1.0 / w + 3.0 * red12 * x2 / w**2 + 2.0 * red12**2 * x2**2 / w**3
+    g22 = 1.0 / w + 3.0 * red22 * x2 / w**2 + 2.0 * red22**2 * x2**2 / w**3
+    s11, s12, s22 = 8.0 * r1**3, (r1 + r2) ** 3, 8.0 * r2**3  # R_ik^3
+    M12, M21 = m1 / (m1 + m2), m2 / (m1 + m2)  # M_ik = m_i / (m_i + m_k); M_ii = 1/2
+    ntot = n1 + n2
+    # B_i = n A_i / n_i = 1 + (4 pi / 3) sum_k n_k R_ik^3 g_ik M_ik    (Eq. 28)
+    B1 = 1.0 + _FOUR_PI_3 * (n1 * s11 * g11 * 0.5 + n2 * s12 * g12 * M12)
+    B2 = 1.0 + _FOUR_PI_3 * (n1 * s12 * g12 * M21 + n2 * s22 * g22 * 0.5)
+    if not enskog:
+        return B1, B2
+    e12 = (r1 + r2) ** 2 * n1 * n2 * g12
+    e11 = 4.0 * r1**2 * n1 * n1 * g11
+    e22 = 4.0 * r2**2 * n2 * n2 * g22
+    L01 = e12 * b[2]
+    L02 = e12 * b[3]
+    L11 = e12 * b[6] + e11 * b[16]
+    L12 = e12 * b[7]
+    L21 = e12 * b[15]
+    L22 = e12 * b[14] + e22 * b[17]
+    # the alpha-column (L00, L10, L20) cancels in k_T = alpha_1^T / alpha_1^D
+    K1 = 1.0 + (8.0 * math.pi / 5.0) * (n1 * s11 * g11 * 0.25 + n2 * s12 * g12 * M12 * M21)
+    K2 = 1.0 + (8.0 * math.pi / 5.0) * (n1 * s12 * g12 * M21 * M12 + n2 * s22 * g22 * 0.25)
+    t1 = 2.5 * n1 / m1 * K1
+    t2 = 2.5 * n2 / m2 * K2
+    num = -t1 * (L01 * L22 - L02 * L21) + t2 * (L01 * L12 - L02 * L11)
+    kT = num / (ntot * (L11 * L22 - L12 * L21))
+    return B1 + ntot * kT / n1, B2 - ntot * kT / n2
+
+
+def equilibrium_rhs(n: ArrayLike, radii: ArrayLike, T: float, H: ArrayLike) -> NDArray[np.float64]:
+    r"""Density gradients of the equilibrium ODE at one state (Eqs. 11, 27, 29-30).
+
+    .. math::
+
+        \sum_k \mu_{ik}\,\frac{dn_k}{dz} = -H_i
+        \quad\Longrightarrow\quad
+        \frac{dn_1}{dz} = \frac{\mu_{12}H_2 - \mu_{22}H_1}{\mu_{11}\mu_{22} - \mu_{12}\mu_{21}},\;
+        \frac{dn_2}{dz} = \frac{\mu_{21}H_1 - \mu_{11}H_2}{\mu_{11}\mu_{22} - \mu_{12}\mu_{21}} .
+
+    Isothermal elastic case: :math:`H_i = m_i`; chute: :math:`H_i = m_i\cos\beta + B_i\,dT/dz`.
+
+    Parameters
+    ----------
+    n : array_like, shape (2,)
+        Number densities [-].
+    radii : array_like, shape (2,)
+        Radii [-].
+    T : float
+        Temperature [-].
+    H : array_like, shape (2,)
+        Driving terms :math:`\bar H_i` [-].
+
+    Returns
+    -------
+    numpy.ndarray, shape (2,)
+        :math:`d\bar n_i/d\bar z` [-].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> dn = equilibrium_rhs([1e-9, 1e-9], [1.0, 1.0], 1.0, [1.0, 0.5])
+    >>> bool(np.allclose(dn / 1e-9, [-1.0, -0.5], rtol=1e-6))  # barometric: dn/dz = -m n / T
+    True
+    """
+    n = np.asarray(n, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    thermo.volume_fraction(n, radii)  # validates shapes and signs
+    if np.any(n <= 0.0):
+        raise ValueError(f"equilibrium_rhs needs positive densities; got n = {n.tolist()}")
+    H = np.asarray(H, dtype=float)
+    d1, d2, nu = _dlogn_dz(math.log(n[0]), math.log(n[1]), radii[0], radii[1], H[0] / T, H[1] / T)
+    if not nu < 1.0:
+        raise ValueError(f"volume fraction nu = {nu:.6g} >= 1 at n = {n.tolist()}")
+    return n * np.array([d1, d2])
+
+
+# ---------------------------------------------------------------------------------------------
+# integration up and down from z0
+# ---------------------------------------------------------------------------------------------
+def _validate_common(
+    z: ArrayLike, z0: float, n0: ArrayLike, radii: ArrayLike, masses: ArrayLike, name: str
+) -> tuple[NDArray[np.float64], float, NDArray[np.float64], NDArray[np.float64], NDArray]:
+    z = np.asarray(z, dtype=float)
+    if z.ndim != 1:
+        raise ValueError(f"{name}: z must be one-dimensional; got shape {z.shape}")
+    if not np.all(np.isfinite(z)) or not np.isfinite(z0):
+        raise ValueError(f"{name}: z and z0 must be finite")
+    n0 = np.asarray(n0, dtype=float)
+    radii = np.asarray(radii, dtype=float)
+    masses = np.asarray(masses, dtype=float)
+    if masses.shape != (2,) or np.any(masses <= 0.0) or not np.all(np.isfinite(masses)):
+        raise ValueError(f"{name}: masses must be two positive numbers; got {masses.tolist()}")
+    if n0.shape != (2,) or np.any(n0 <= 0.0) or not np.all(np.isfinite(n0)):
+        raise ValueError(
+            f"{name}: n0 must be two positive number densities (a species absent at z0 is "
+            f"absent everywhere at equilibrium); got {n0.tolist()}"
+        )
+    nu0 = float(thermo.volume_fraction(n0, radii))  # validates radii
+    return z, float(z0), n0, radii, masses, nu0
+
+
+def _integrate(
+    rhs: Callable[[float, NDArray[np.float64]], NDArray[np.float64]],
+    z: NDArray[np.float64],
+    z0: float,
+    n0: NDArray[np.float64],
+    radii: NDArray[np.float64],
+    nu_max: float,
+    name: str,
+    rtol: float,
+    atol: float,
+) -> NDArray[np.float64]:
+    """Integrate d(ln n)/dz = rhs up and down from z0; return n at z (order kept), shape (2, m)."""
+    out = np.empty((2, z.size))
+    y0 = np.log(n0)
+    r3 = radii**3
+
+    def close_packing(_z: float, y: NDArray[np.float64]) -> float:
+        return _FOUR_PI_3 * float(np.exp(y) @ r3) - nu_max
+
+    close_packing.terminal = True  # type: ignore[attr-defined]
+    close_packing.direction = 1.0  # type: ignore[attr-defined]
+
+    at_z0 = z == z0
+    out[:, at_z0] = n0[:, None]
+    for sign in (1.0, -1.0):
+        sel = (z - z0) * sign > 0.0
+        if not np.any(sel):
+            continue
+        idx = np.flatnonzero(sel)
+        zs, inverse = np.unique(z[idx], return_inverse=True)  # strictly increasing
+        if sign < 0:
+            zs, inverse = zs[::-1], zs.size - 1 - inverse
+        end = float(zs[-1])
+        where = "up" if sign > 0 else "down"
+        try:
+            sol = solve_ivp(
+                rhs,
+                (z0, end),
+                y0,
+                method="DOP853",
+                t_eval=zs,
+                events=close_packing,
+                rtol=rtol,
+                atol=atol,
+            )
+        except ValueError as err:  # raised by a temperature profile or the transport code
+            raise ValueError(f"{name}: integrating {where} from z0 = {z0:g}: {err}") from err
+        if sol.status == 1 and sol.t_events[0].size:
+            ze = float(sol.t_events[0][0])
+            ne = np.exp(sol.y_events[0][0])
+            raise ProfileError(
+                f"{name}: the volume fraction reaches nu = {nu_max:g} (random close packing, "
+                f"where the fluid theory ends) at z = {ze:.6g} while integrating {where} from "
+                f"z0 = {z0:g} (n1 = {ne[0]:.6g}, n2 = {ne[1]:.6g}, nu = {nu_max:g}); the "
+                f"requested heights reach z = {end:g}. Choose a higher z0, lower densities n0 "
+                "at z0, or restrict z.",
+                ze,
+                ne,
+                nu_max,
+            )
+        ts, ys = np.asarray(sol.t, dtype=float), np.asarray(sol.y, dtype=float)
+        if not sol.success or ts.size != zs.size or not np.all(np.isfinite(ys)):
+            zl = float(ts[-1]) if ts.size else z0
+            nl = np.exp(ys.reshape(2, -1)[:, -1]) if ys.size else n0
+            nul = _FOUR_PI_3 * float(nl @ r3)
+            raise ProfileError(
+                f"{name}: solve_ivp failed integrating {where} from z0 = {z0:g} "
+                f"({sol.message}); last state z = {zl:.6g}, n1 = {nl[0]:.6g}, "
+                f"n2 = {nl[1]:.6g}, nu = {nul:.6g}",
+                zl,
+                nl,
+                nul,
+            )
+        out[:, idx] = np.exp(ys)[:, inverse]
+    return out
+
+
+def _check_start(name: str, z0: float, n0: NDArray[np.float64], nu0: float, nu_max: float):
+    if nu0 >= nu_max:
+        raise ProfileError(
+            f"{name}: the boundary state at z0 = {z0:g} (n1 = {n0[0]:.6g}, n2 = {n0[1]:.6g}) "
+            f"has nu = {nu0:.6g} >= nu_max = {nu_max:g} (close packing); choose a higher z0 or "
+            "lower densities",
+            z0,
+            n0,
+            nu0,
+        )
+
+
+def isothermal_profile(
+    z: ArrayLike,
+    z0: float,
+    n0: ArrayLike,
+    radii: ArrayLike,
+    masses: ArrayLike,
+    T: float,
+    *,
+    nu_max: float = NU_MAX_DEFAULT,
+    rtol: float = _RTOL,
+    atol: float = _ATOL,
+) -> NDArray[np.float64]:
+    r"""Isothermal equilibrium profiles of elastic spheres in gravity (Eq. 11, theory.md §2).
+
+    .. math::
+
+        m_i g + \sum_k \mu_{ik}\,\frac{dn_k}{dz} = 0, \quad i = 1, 2, \qquad
+        n_i(z_0) = n_{i0} \ \text{(Eq. 12)},
+
+    with the BMCSL :math:`\mu_{ik}` of :func:`theory.thermo.chemical_potential_jacobian`,
+    integrated in :math:`\ln n_i` with ``scipy.integrate.solve_ivp`` (DOP853) up and down from
+    :math:`z_0`.
+
+    Parameters
+    ----------
+    z : array_like, shape (m,)
+        Heights [R1], in any order; need not contain ``z0``.
+    z0 : float
+        Height of the boundary condition [R1].
+    n0 : array_like, shape (2,)
+        Number densities at ``z0`` [R1^-3], both positive.
+    radii : array_like, shape (2,)
+        Radii (1, R̄) [R1].
+    masses : array_like, shape (2,)
+        Masses (1, m̄) [m1].
+    T : float
+        Temperature :math:`\bar T = T/(m_1 g R_1)` [-], positive.
+    nu_max : float, optional
+        Volume fraction at which the solve stops with :class:`ProfileError` (default 0.64).
+    rtol, atol : float, optional
+        Tolerances of ``solve_ivp`` on :math:`\ln n_i`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2, m)
+        :math:`\bar n_1(z), \bar n_2(z)` in the order of ``z``.
+
+    Raises
+    ------
+    ProfileError
+        (a ``ValueError``) if the volume fraction reaches ``nu_max`` within the requested heights
+        or the solver fails; the message names the state (z, n1, n2, nu), the attributes hold it.
+    ValueError
+        For invalid inputs.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> n = isothermal_profile([0.0, 5.0], 0.0, [1e-6, 1e-6], [1.0, 1.0], [1.0, 0.5], 1.0)
+    >>> bool(np.allclose(n[:, 1], 1e-6 * np.exp([-5.0, -2.5]), rtol=1e-6))  # dilute: Eq. 14
+    True
+
+    References
+    ----------
+    KMO Eqs. 10-12; theory.md §2.
+    """
+    name = "isothermal_profile"
+    z, z0, n0, radii, masses, nu0 = _validate_common(z, z0, n0, radii, masses, name)
+    T = float(T)
+    if not T > 0.0 or not np.isfinite(T):
+        raise ValueError(f"{name}: temperature must be positive and finite; got T = {T}")
+    _check_start(name, z0, n0, nu0, nu_max)
+    r1, r2 = float(radii[0]), float(radii[1])
+    h1, h2 = float(masses[0]) / T, float(masses[1]) / T
+
+    def rhs(_z: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        d1, d2, _ = _dlogn_dz(y[0], y[1], r1, r2, h1, h2)
+        return np.array([d1, d2])
+
+    return _integrate(rhs, z, z0, n0, radii, nu_max, name, rtol, atol)
+
+
+def _as_temperature(temperature: TemperatureProfile | float) -> TemperatureProfile:
+    if callable(temperature):
+        return temperature
+    T = float(temperature)
+
+    def constant(zz: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        zz = np.asarray(zz, dtype=float)
+        return np.full_like(zz, T), np.zeros_like(zz)
+
+    return constant
+
+
+def _check_temperature(temp: TemperatureProfile, lo: float, hi: float, name: str) -> None:
+    """Refuse a temperature profile that is not positive and finite on [lo, hi]."""
+    if hasattr(temp, "minimum_on"):  # polynomial profiles of theory.fits: exact minimum
+        tmin, where = temp.minimum_on(lo, hi)
+    else:  # any other callable: a dense sample of the range
+        zz = np.linspace(lo, hi, 2001)
+        tt = np.asarray(temp(zz)[0], dtype=float) * np.ones_like(zz)
+        bad = ~(np.isfinite(tt) & (tt > 0.0))
+        i = int(np.argmax(bad)) if np.any(bad) else int(np.argmin(tt))
+        tmin, where = float(tt[i]), float(zz[i])
+    if not (math.isfinite(tmin) and tmin > 0.0):
+        raise ValueError(
+            f"{name}: the temperature profile gives T = {tmin:.6g} <= 0 (or not finite) at "
+            f"z = {where:.6g}, inside the integration range [{lo:.6g}, {hi:.6g}]"
+        )
+
+
+def chute_profile(
+    z: ArrayLike,
+    z0: float,
+    n0: ArrayLike,
+    radii: ArrayLike,
+    masses: ArrayLike,
+    temperature: TemperatureProfile | float,
+    *,
+    beta_deg: float = 0.0,
+    temperature_diffusion: bool = True,
+    pressure_diffusion: bool = True,
+    closure: str = "enskog",
+    transport: Callable | None = None,
+    nu_max: float = NU_MAX_DEFAULT,
+    rtol: float = _RTOL,
+    atol: float = _ATOL,
+) -> NDArray[np.float64]:
+    r"""Equilibrium profiles in chute flow with a temperature profile (Eqs. 27-30, theory.md §3.6).
+
+    .. math::
+
+        0 = m_i g\cos\beta + B_i\,\frac{dT}{dz} + \sum_k \mu_{ik}\,\frac{dn_k}{dz},
+        \qquad B_i = \frac{n}{n_i}\left(A_i + s_i k_T\right),\ s_1 = +1,\ s_2 = -1,
+
+    where T(z) is an input (a fit to the simulated temperature), :math:`\mu_{ik}` is taken at the
+    local T, and :math:`B_i` (T-independent) are those of
+    :func:`theory.transport.transport_coefficients`. Integrated in :math:`\ln n_i` up and down
+    from :math:`z_0` (IC :math:`n_i(z_0) = n_{i0}`). Ablations (Figs. 7, 8, 16, 18):
+    ``temperature_diffusion=False`` sets :math:`B_i = 0`; ``pressure_diffusion=False`` drops
+    :math:`m_i\cos\beta`. With dT/dz = 0 and β = 0 this is :func:`isothermal_profile`.
+
+    Parameters
+    ----------
+    z : array_like, shape (m,)
+        Heights normal to the base [R1], any order.
+    z0 : float
+        Height of the boundary condition [R1].
+    n0 : array_like, shape (2,)
+        Number densities at ``z0`` [R1^-3].
+    radii : array_like, shape (2,)
+        Radii [R1].
+    masses : array_like, shape (2,)
+        Masses [m1].
+    temperature : TemperatureProfile or float
+        Callable ``z -> (T, dT/dz)`` (see :mod:`theory.fits`), or a constant T [m1 g R1].
+        T must stay positive on the integration range.
+    beta_deg : float, optional
+        Chute inclination β [degrees]; the gravity component normal to the base is g cos β.
+    temperature_diffusion : bool, optional
+        Keep the :math:`B_i\,dT/dz` term (default True).
+    pressure_diffusion : bool, optional
+        Keep the :math:`m_i\cos\beta` term (default True).
+    closure : {"enskog", "none"}, optional
+        Thermal-diffusion closure of ``theory.transport.transport_coefficients``: "enskog"
+        (default, theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`).
+    transport : callable, optional
+        ``transport(n, radii, masses, T, closure) -> object with attribute B`` (shape (2,)).
+        Default None: a compiled copy of :func:`theory.transport.transport_coefficients` (held
+        equal to it by the tests; ~100x faster per call). Pass
+        ``theory.transport.transport_coefficients`` itself, or another model of B_i, to use it.
+    nu_max : float, optional
+        Volume fraction at which the solve stops with :class:`ProfileError`.
+    rtol, atol : float, optional
+        ``solve_ivp`` tolerances on :math:`\ln n_i`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2, m)
+        :math:`\bar n_1(z), \bar n_2(z)` in the order of ``z``.
+
+    Raises
+    ------
+    ProfileError
+        As :func:`isothermal_profile`.
+    ValueError
+        For invalid inputs, or where T <= 0 is met during the solve.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> z = np.array([0.0, 3.0])
+    >>> a = chute_profile(z, 1.0, [0.02, 0.02], [1.0, 0.7], [1.0, 0.343], 1.0)
+    >>> b = isothermal_profile(z, 1.0, [0.02, 0.02], [1.0, 0.7], [1.0, 0.343], 1.0)
+    >>> bool(np.allclose(a, b, rtol=1e-12))
+    True
+
+    References
+    ----------
+    KMO Eqs. 23a, 24-30; theory.md §3.2-3.6.
+    """
+    name = "chute_profile"
+    z, z0, n0, radii, masses, nu0 = _validate_common(z, z0, n0, radii, masses, name)
+    _check_start(name, z0, n0, nu0, nu_max)
+    temp = _as_temperature(temperature)
+    if z.size:
+        _check_temperature(temp, min(float(z.min()), z0), max(float(z.max()), z0), name)
+    r1, r2 = float(radii[0]), float(radii[1])
+    cosb = math.cos(math.radians(float(beta_deg)))
+    g1 = float(masses[0]) * cosb if pressure_diffusion else 0.0
+    g2 = float(masses[1]) * cosb if pressure_diffusion else 0.0
+
+    if closure not in ("enskog", "none"):
+        raise ValueError(f"{name}: closure must be 'enskog' or 'none'; got {closure!r}")
+    m1, m2 = float(masses[0]), float(masses[1])
+    consts = _bracket_constants(m1, m2)
+    enskog = closure == "enskog"
+
+    def rhs(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        T, dT = temp(zz)
+        T, dT = float(T), float(dT)
+        if not T > 0.0:
+            raise ValueError(f"the temperature profile gives T = {T:.6g} <= 0 at z = {zz:.6g}")
+        h1, h2 = g1, g2
+        if temperature_diffusion and dT != 0.0:
+            if transport is None:
+                b1, b2 = _temperature_coefficients(
+                    math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, consts, enskog
+                )
+            else:
+                b1, b2 = (float(v) for v in transport(np.exp(y), radii, masses, T, closure).B)
+            h1 += b1 * dT
+            h2 += b2 * dT
+        d1, d2, _ = _dlogn_dz(y[0], y[1], r1, r2, h1 / T, h2 / T)
+        return np.array([d1, d2])
+
+    return _integrate(rhs, z, z0, n0, radii, nu_max, name, rtol, atol)
+
+
+def number_ratio_line(
+    z: ArrayLike,
+    z0: float,
+    n0: ArrayLike,
+    masses: ArrayLike,
+    T: float,
+    cos_beta: float = 1.0,
+) -> NDArray[np.float64]:
+    r"""Analytic number-ratio line :math:`\ln(n_1/n_2)` (Eqs. 16, 21-22, theory.md §2).
+
+    .. math::
+
+        \ln\frac{n_1}{n_2} = \ln\frac{n_{10}}{n_{20}}
+            - \frac{(m_1 - m_2)\,g\cos\beta\,(z - z_0)}{T} ,
+
+    a straight line of slope :math:`M = -(1-\bar m)\cos\beta/\bar T`. It is **exact for equal
+    sizes** at any volume fraction (Eq. 21: the excess chemical potentials of equal spheres are
+    equal, so they cancel in the difference of the two Eq. 11 equations) and the ideal-gas
+    result (Eq. 16) for unequal sizes, where it holds only as :math:`\nu \to 0`. ``cos_beta``
+    scales gravity to its component normal to a chute base (isothermal chute, Eq. 27 with
+    dT/dz = 0); it is 1 for the box of Sec. IV.A.
+
+    Parameters
+    ----------
+    z : array_like
+        Heights [R1].
+    z0 : float
+        Reference height [R1].
+    n0 : array_like, shape (2,)
+        Number densities at ``z0`` [R1^-3] (only their ratio matters).
+    masses : array_like, shape (2,)
+        Masses (1, m̄) [m1].
+    T : float
+        Temperature [m1 g R1].
+    cos_beta : float, optional
+        cos β of the chute inclination (default 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        :math:`\ln(n_1/n_2)` at ``z``, same shape as ``z``.
+
+    Examples
+    --------
+    >>> float(number_ratio_line(2.0, 0.0, [0.1, 0.1], [1.0, 0.5], 1.0))  # slope -(1 - 0.5) / 1
+    -1.0
+
+    References
+    ----------
+    KMO Eqs. 16, 21, 22.
+    """
+    z = np.asarray(z, dtype=float)
+    n0 = np.asarray(n0, dtype=float)
+    masses = np.asarray(masses, dtype=float)
+    if n0.shape != (2,) or np.any(n0 <= 0.0):
+        raise ValueError(f"number_ratio_line: n0 must be two positive densities; got {n0}")
+    if not float(T) > 0.0:
+        raise ValueError(f"number_ratio_line: temperature must be positive; got T = {T}")
+    return np.log(n0[0] / n0[1]) - (masses[0] - masses[1]) * cos_beta * (z - z0) / float(T)
