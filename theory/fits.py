@@ -610,8 +610,8 @@ def fit_linear_effective_temperature(
         res = least_squares(
             residuals,
             x0,
-            jac="3-point",
-            diff_step=1e-4,  # the profile is solved to ~1e-10: a 1e-4 step keeps J to ~1e-6
+            jac="2-point",
+            diff_step=1e-5,  # profiles solved to ~1e-10: J to ~1e-5 (truncation and noise)
             bounds=([t_floor, t_floor], [np.inf, np.inf]),
             x_scale="jac",
             xtol=1e-12,
@@ -638,6 +638,7 @@ def fit_linear_effective_temperature(
     # (a, b) = G x with b = (x1 - x0)/span, a = x0 - b lo
     G = np.array([[1.0 + lo / span, -lo / span], [-1.0 / span, 1.0 / span]])
     cov = G @ cov_x @ G.T
+    cov = 0.5 * (cov + cov.T)
     profile = LinearTemperature(a, b)
     _refuse_nonpositive(profile, lo, hi, name)
     return LinearTemperatureFit(
