@@ -179,8 +179,9 @@ def chute_params(
     area = lx * ly
     rb = 0.5 * diameter_base
     if base_method == "pile":
-        pile_count = int(round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area
-                               / diameter_base**2))
+        pile_count = int(
+            round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area / diameter_base**2)
+        )
         # insert the pile at volume fraction 0.2 so random insertion with overlap succeeds
         pile_height = rb + base_pile_layers * diameter_base * _PACKING_RCP / 0.2
         base_top = base_layer_cut * diameter_base
@@ -306,11 +307,15 @@ def collision_params(
     dt: float | None = None,
     steps_per_contact: float = 50.0,
     gap: float = 0.01,
+    phase: float = 0.0,
 ) -> dict[str, Any]:
     """Parameters of ``collision.in.j2``: a head-on collision at relative ``speed``.
 
     The timestep is t_c/``steps_per_contact`` of this pair (Hertz: at ``speed``) unless
-    given; the run lasts until the spheres are a gap apart again, plus margin.
+    given; the run lasts until the spheres are a gap apart again, plus margin. ``phase``
+    in [0, 1) widens the initial ``gap`` by ``phase * speed * dt``, which moves the instant
+    of first contact within a timestep (the realised e depends on it, by up to
+    ±0.53 % × 100/``steps_per_contact``).
     """
     m_eff = contact.effective_mass(masses[0], None if frozen_2 else masses[1])
     r_eff = contact.effective_radius(0.5 * diameters[0], 0.5 * diameters[1])
@@ -323,6 +328,7 @@ def collision_params(
     if dt is None:
         dt = contact.timestep_from_contact_time(t_c, steps_per_contact)
     contact.check_timestep(dt, t_c, steps_per_contact)
+    gap = gap + phase * speed * dt
     # approach (gap / speed), contact, then separation at >= e_min * speed
     duration = gap / speed + t_c + 2.0 * gap / (0.05 * speed)
     return {

@@ -294,7 +294,11 @@ def run_lammps(
     t0 = time.monotonic()
     with tempfile.TemporaryFile(mode="w+") as screen:
         proc = subprocess.Popen(
-            cmd, cwd=workdir, stdout=screen, stderr=subprocess.STDOUT, env=env,
+            cmd,
+            cwd=workdir,
+            stdout=screen,
+            stderr=subprocess.STDOUT,
+            env=env,
             start_new_session=True,
         )
         try:
