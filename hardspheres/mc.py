@@ -462,8 +462,15 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
 
         bar = tqdm(total=total, initial=sweep, unit="sweep", desc="MC", smoothing=0.1,
                    dynamic_ncols=True)
+    # compile or load the kernels now, so the timings below measure the moves only
+    K.mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, L, H, T, swap_fraction_f, 0,
+                head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz, rng, stats, top,
+                np.empty((1, 2)))
     kernel_time = 0.0
     sweeps_run = 0
+    kernel_time_p = 0.0  # production part (delta frozen)
+    kernel_cpu_p = 0.0  # the same in CPU time (insensitive to other processes on the core)
+    sweeps_run_p = 0
     ztrace_buf = np.empty((0, 2))
     stopped = False
     fh = open(partial_path, "ab")
@@ -487,12 +494,18 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             if ztrace_buf.shape[0] < m:
                 ztrace_buf = np.empty((m, 2))
             t0 = time.perf_counter()
+            c0 = time.thread_time()
             K.mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, L, H, T,
                                swap_fraction_f, m, head, nxt, prv, cell_of, ncx, ncy, ncz,
                                wx, wy, wz, rng, stats, top if sweep < E else top_p,
                                ztrace_buf)
-            kernel_time += time.perf_counter() - t0
+            dt = time.perf_counter() - t0
+            kernel_time += dt
             sweeps_run += m
+            if sweep >= E:
+                kernel_time_p += dt
+                kernel_cpu_p += time.thread_time() - c0
+                sweeps_run_p += m
             # centre-of-mass trace, in blocks of blk_e / blk_p sweeps
             for j in range(m):
                 s_now = sweep + j + 1
@@ -595,6 +608,10 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         "kernel_seconds_this_invocation": kernel_time,
         "sweeps_per_s": sweeps_run / kernel_time if kernel_time > 0 else None,
         "moves_per_s": sweeps_run * n / kernel_time if kernel_time > 0 else None,
+        "moves_per_s_production": (sweeps_run_p * n / kernel_time_p if kernel_time_p > 0
+                                   else None),
+        "moves_per_cpu_s_production": (sweeps_run_p * n / kernel_cpu_p if kernel_cpu_p > 0
+                                       else None),
         "overlap_checks_passed": checks,
         "cell_grid": [ncx, ncy, ncz],
     }
