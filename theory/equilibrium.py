@@ -236,6 +236,39 @@ def _temperature_coefficients(
     return B1 + ntot * kT / n1, B2 - ntot * kT / n2
 
 
+@njit(cache=True)
+def _chute_rhs_polynomial(
+    z: float,
+    y: NDArray,
+    coef: NDArray,
+    r1: float,
+    r2: float,
+    m1: float,
+    m2: float,
+    b: NDArray,
+    enskog: bool,
+    g1: float,
+    g2: float,
+    tdiff: bool,
+) -> NDArray:  # pragma: no cover - compiled
+    """Right-hand side of Eq. 27 in ln n for T(z) = sum_k coef[k] z^k, all compiled."""
+    T = 0.0
+    dT = 0.0
+    for k in range(coef.size - 1, -1, -1):
+        dT = dT * z + T
+        T = T * z + coef[k]
+    h1, h2 = g1, g2
+    if tdiff and dT != 0.0:
+        b1, b2 = _temperature_coefficients(
+            math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, enskog
+        )
+        h1 += b1 * dT
+        h2 += b2 * dT
+    out = np.empty(2)
+    out[0], out[1], _ = _dlogn_dz(y[0], y[1], r1, r2, h1 / T, h2 / T)
+    return out
+
+
 def equilibrium_rhs(n: ArrayLike, radii: ArrayLike, T: float, H: ArrayLike) -> NDArray[np.float64]:
     r"""Density gradients of the equilibrium ODE at one state (Eqs. 11, 27, 29-30).
 
@@ -614,6 +647,19 @@ def chute_profile(
     m1, m2 = float(masses[0]), float(masses[1])
     consts = _bracket_constants(m1, m2)
     enskog = closure == "enskog"
+
+    coef = getattr(temp, "coefficients", None)  # polynomial profiles (theory.fits)
+    if not callable(temperature):
+        coef = (float(temperature),)
+    if coef is not None and transport is None:
+        coef_a = np.asarray(coef, dtype=float)
+
+        def rhs_compiled(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+            return _chute_rhs_polynomial(
+                zz, y, coef_a, r1, r2, m1, m2, consts, enskog, g1, g2, temperature_diffusion
+            )
+
+        return _integrate(rhs_compiled, z, z0, n0, radii, nu_max, name, rtol, atol)
 
     def rhs(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
         T, dT = temp(zz)

@@ -271,12 +271,30 @@ def test_reference_transport_hook_gives_the_same_profile():
     np.testing.assert_allclose(a, b, rtol=1e-8)
 
 
+def test_generic_callable_equals_compiled_polynomial_path():
+    # polynomial profiles run a fully compiled right-hand side; any other callable goes through
+    # Python. Same equations, so the same profile to the solver tolerance (1e-8).
+    radii, masses, z0 = [1.0, 0.6], [1.0, 0.6**3], 2.0
+    n0 = state_from_nu(0.38, 0.6)
+    quad = PolynomialTemperature((0.7, 0.02, 0.001))
+    z = np.array([0.3, 1.0, 4.0, 9.0])
+    a = eq.chute_profile(z, z0, n0, radii, masses, quad, beta_deg=25.0)
+    b = eq.chute_profile(
+        z, z0, n0, radii, masses, lambda x: (0.7 + 0.02 * x + 0.001 * x**2, 0.02 + 0.002 * x),
+        beta_deg=25.0,
+    )  # fmt: skip
+    np.testing.assert_allclose(a, b, rtol=1e-8)
+
+
 def test_negative_temperature_is_refused():
-    with pytest.raises(ValueError, match=r"T = .* <= 0"):
-        eq.chute_profile(
-            [0.0, 30.0], 3.0, state_from_nu(0.2, 1.0), [1, 1], [1, 0.5],
-            LinearTemperature(1.0, -0.1), beta_deg=25.0,
-        )  # fmt: skip
+    # T = 1 - 0.1 z reaches 0 at z = 10, inside the requested range: refused before solving,
+    # for polynomial profiles (exact minimum) and generic callables (sampled)
+    for temperature in (LinearTemperature(1.0, -0.1), lambda x: (1.0 - 0.1 * x, -0.1)):
+        with pytest.raises(ValueError, match=r"T = .* <= 0.*integration range"):
+            eq.chute_profile(
+                [0.0, 30.0], 3.0, state_from_nu(0.2, 1.0), [1, 1], [1, 0.5], temperature,
+                beta_deg=25.0,
+            )  # fmt: skip
 
 
 @settings(max_examples=25, deadline=None)

@@ -1,0 +1,102 @@
+"""Benchmark: wall time of one equilibrium-profile solve (issue 3 target: <= 20 ms).
+
+Prints one line per measurement, ``<name>: <value> ms`` (the median of repeated solves, after
+one warm-up solve that loads the compiled kernels). Cases:
+
+* ``isothermal_profile_R0.7``: Eq. 11, R = 0.7, equal density, T = 1, nu(z0) = 0.4,
+  81 heights on [0, 40], z0 = 3 (a Fig. 12 style MC comparison);
+* ``chute_profile_R0.7``: Eqs. 27-30 with a quadratic T(z), beta = 25 deg, same state (Fig. 15-18);
+* ``chute_profile_R1_rho0.5``: equal sizes, rho = 0.5 (Fig. 5-8);
+* ``chute_profile_R0.7_reference_transport``: as the second, with B_i from the NumPy
+  ``theory.transport.transport_coefficients`` instead of the compiled copy (for comparison);
+* ``fit_linear_effective_temperature_R0.9``: one Fig. 20 style fit (16 points), in ms.
+
+Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/theory.py``.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import sys
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+# this file is named like the package it measures: drop its own folder from the import path
+_HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path[:] = [p for p in sys.path if os.path.abspath(p or os.curdir) != _HERE]
+os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(_HERE, "..", ".numba_cache"))
+
+from theory import equilibrium as eq  # noqa: E402
+from theory import fits  # noqa: E402
+from theory.transport import transport_coefficients  # noqa: E402
+
+FOUR_PI_3 = 4.0 * np.pi / 3.0
+
+
+def state_from_nu(nu: float, R: float, x1: float = 0.5) -> np.ndarray:
+    n_tot = nu / (FOUR_PI_3 * (x1 + (1.0 - x1) * R**3))
+    return np.array([x1 * n_tot, (1.0 - x1) * n_tot])
+
+
+def median_ms(fn: Callable[[], object], repeat: int) -> float:
+    fn()  # warm-up: compiled kernels, caches
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
+def main() -> None:
+    z = np.linspace(0.0, 40.0, 81)
+    z0 = 3.0
+    n0 = state_from_nu(0.4, 0.7)
+    radii, masses = [1.0, 0.7], [1.0, 0.343]
+    T_quad = fits.PolynomialTemperature((0.6, 0.04, -0.0005))
+    n0_eq = state_from_nu(0.4, 1.0)
+
+    cases = {
+        "isothermal_profile_R0.7": (
+            lambda: eq.isothermal_profile(z, z0, n0, radii, masses, 1.0),
+            20,
+        ),
+        "chute_profile_R0.7": (
+            lambda: eq.chute_profile(z, z0, n0, radii, masses, T_quad, beta_deg=25.0),
+            20,
+        ),
+        "chute_profile_R1_rho0.5": (
+            lambda: eq.chute_profile(z, z0, n0_eq, [1, 1], [1, 0.5], T_quad, beta_deg=25.0),
+            20,
+        ),
+        "chute_profile_R0.7_reference_transport": (
+            lambda: eq.chute_profile(
+                z, z0, n0, radii, masses, T_quad, beta_deg=25.0, transport=transport_coefficients
+            ),
+            3,
+        ),
+    }
+    for name, (fn, repeat) in cases.items():
+        print(f"{name}: {median_ms(fn, repeat):.2f} ms", flush=True)
+
+    R = 0.9
+    n09 = state_from_nu(0.4, R)
+    zd = np.linspace(3.5, 15.0, 16)
+    truth = eq.chute_profile(
+        zd, z0, n09, [1, R], [1, R**3], fits.LinearTemperature(0.4, 0.03), beta_deg=24.0
+    )
+    y = np.log(truth[0] / truth[1]) + np.random.default_rng(0).normal(0, 0.02, zd.size)
+
+    def fit() -> None:
+        fits.fit_linear_effective_temperature(
+            zd, y, np.full(zd.size, 0.02), z0, n09, [1, R], [1, R**3], 24.0
+        )
+
+    print(f"fit_linear_effective_temperature_R0.9: {median_ms(fit, 3):.1f} ms", flush=True)
+
+
+if __name__ == "__main__":
+    main()
