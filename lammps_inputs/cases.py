@@ -279,6 +279,8 @@ def chute_params(
         params["v_ref"] = float(v_ref)
         for p in pairs:
             params[f"restitution_{p.name.replace('-', '_')}"] = round(p.restitution, 4)
+    if fill_method == "lattice":
+        params["lattice_spacing"] = float(lattice_spacing)
     if base_method == "pile":
         params["base_pile_count"] = pile_count
         params["base_pile_height"] = pile_height

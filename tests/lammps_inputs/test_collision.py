@@ -12,8 +12,9 @@ def collide(tmp_path, **kw):
     p = collision_params(log_file="log.lammps", trace_file="trace.txt", **kw)
     render_input("collision.in.j2", p, tmp_path / "in.collision")
     run_lammps(tmp_path / "in.collision", tmp_path / "log.lammps", workdir=tmp_path)
-    return p, read_collision_trace(tmp_path / "trace.txt", (p["diameter_1"], p["diameter_2"]),
-                                   p["dt"])
+    return p, read_collision_trace(
+        tmp_path / "trace.txt", (p["diameter_1"], p["diameter_2"]), p["dt"]
+    )
 
 
 # pairs of the chute cases: equal spheres, a light partner (rho = 0.5), the smallest pair of
@@ -36,13 +37,11 @@ PHASES = (0.0, 0.25, 0.5, 0.75)
 @pytest.mark.parametrize("speed", [0.1, 3.0])
 def test_hooke_restitution_and_contact_time(tmp_path, pair, speed):
     kw = PAIRS[pair]
-    m_eff = contact.effective_mass(kw["masses"][0], None if kw.get("frozen_2") else
-                                   kw["masses"][1])
+    m_eff = contact.effective_mass(kw["masses"][0], None if kw.get("frozen_2") else kw["masses"][1])
     t_c = contact.hooke_contact_time(1.0e4, 0.7, m_eff)
     es = []
     for phase in PHASES:
-        _, res = collide(tmp_path, speed=speed, model="hooke", k_n=1.0e4, e=0.7, phase=phase,
-                         **kw)
+        _, res = collide(tmp_path, speed=speed, model="hooke", k_n=1.0e4, e=0.7, phase=phase, **kw)
         es.append(res["e"])
         # contact ends interpolated between steps: the error is a fraction of dt = t_c/50 (2 %)
         assert res["contact_time"] == pytest.approx(t_c, rel=0.01)
@@ -56,8 +55,16 @@ def test_hooke_restitution_and_contact_time(tmp_path, pair, speed):
 def test_hooke_restitution_every_phase_at_fine_dt(tmp_path, pair):
     # with dt = t_c/120 every single collision is within 0.5 % of e (0.53 % x 100/120 = 0.44 %)
     for phase in PHASES:
-        _, res = collide(tmp_path, speed=1.0, model="hooke", k_n=1.0e4, e=0.7, phase=phase,
-                         steps_per_contact=120, **PAIRS[pair])
+        _, res = collide(
+            tmp_path,
+            speed=1.0,
+            model="hooke",
+            k_n=1.0e4,
+            e=0.7,
+            phase=phase,
+            steps_per_contact=120,
+            **PAIRS[pair],
+        )
         assert res["e"] == pytest.approx(0.7, rel=5e-3)
 
 
@@ -71,6 +78,7 @@ def test_hertz_restitution_curve(tmp_path):
         expected = contact.hertz_restitution(k, g, m_eff, r_eff, v)
         assert res["e"] == pytest.approx(expected, rel=0.01)
         assert res["contact_time"] == pytest.approx(
-            contact.hertz_contact_time(k, g, m_eff, r_eff, v), rel=0.02)
+            contact.hertz_contact_time(k, g, m_eff, r_eff, v), rel=0.02
+        )
     # and e really depends on speed (theory.md §11: 0.80 -> 0.64 for v = 0.1 -> 3)
     assert contact.hertz_restitution(k, g, m_eff, r_eff, 0.3) > 0.75

@@ -62,8 +62,12 @@ def test_timestep_check():
 def test_pair_table_frozen_partner_and_minimum():
     # density case rho = 0.5: the light-light pair (m_eff = 1/4) has the shortest contact;
     # against the frozen base m_eff is the mobile mass (theory.md §11)
-    pairs = {p.name: p for p in contact.pair_table(
-        "hooke", k_n=1e4, e=0.7, diameters=(1.0, 1.0, 1.0), masses=(1.0, 0.5, 1.0))}
+    pairs = {
+        p.name: p
+        for p in contact.pair_table(
+            "hooke", k_n=1e4, e=0.7, diameters=(1.0, 1.0, 1.0), masses=(1.0, 0.5, 1.0)
+        )
+    }
     assert pairs["1-base"].m_eff == 1.0
     assert pairs["2-2"].m_eff == 0.25
     assert min(pairs.values(), key=lambda p: p.contact_time).name == "2-2"

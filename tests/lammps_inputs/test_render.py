@@ -22,7 +22,8 @@ def test_header_lists_every_parameter_and_seed(tmp_path):
     p = chute_params(seed=12345, files=FILES, n_1=10, n_2=20, density_ratio=0.5)
     text = render_input("chute.in.j2", p, tmp_path / "in.chute")
     assert (tmp_path / "in.chute").read_text() == text
-    header = [line for line in text.splitlines() if line.startswith("#   ")]
+    head = text.split("\n# @log_file")[0]  # the header ends where the template's text begins
+    header = [line for line in head.splitlines() if line.startswith("#   ")]
     keys = {line.split("=")[0].strip("# ").strip() for line in header}
     assert keys == set(p)
     assert text.splitlines()[1] == "# seed = 12345"

@@ -1,0 +1,135 @@
+"""A tiny chute end to end: render, run, inserted count, dump frames, in-run chunk profiles."""
+
+import math
+import re
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from analysis.reader import read_frames
+from lammps_inputs.cases import chute_params
+from lammps_inputs.chunks import chunk_profiles
+from lammps_inputs.render import render_input
+from lammps_inputs.run import LammpsError, run_lammps
+
+FILES = {
+    "log_file": "log.lammps",
+    "dump_file": "prod.dump",
+    "chunk_file_1": "chunks.1.txt",
+    "chunk_file_2": "chunks.2.txt",
+    "restart_file_a": "restart.a",
+    "restart_file_b": "restart.b",
+}
+
+
+def run_chute(tmp_path, **kw):
+    p = chute_params(seed=11, files=FILES, **kw)
+    render_input("chute.in.j2", p, tmp_path / "in.chute")
+    result = run_lammps(tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path)
+    return p, result, (tmp_path / "log.lammps").read_text()
+
+
+def max_overlap(frame, box):
+    """Largest relative overlap (R_i + R_j - r) / (R_i + R_j) of any pair (periodic x, y)."""
+    pos = frame.pos.copy()
+    lengths = box[:, 1] - box[:, 0]
+    pos[:, :2] = (pos[:, :2] - box[:2, 0]) % lengths[:2]
+    # z is not periodic: put it in a box far taller than the bed
+    tree = cKDTree(pos - [0, 0, box[2, 0]], boxsize=[lengths[0], lengths[1], 1e6])
+    pairs = tree.query_pairs(2.0 * frame.radius.max(), output_type="ndarray")
+    i, j = pairs.T
+    d = tree.data
+    dr = d[i] - d[j]
+    dr[:, :2] -= lengths[:2] * np.round(dr[:, :2] / lengths[:2])
+    r = np.linalg.norm(dr, axis=1)
+    s = frame.radius[i] + frame.radius[j]
+    return float(np.max((s - r) / s))
+
+
+def test_tiny_chute_end_to_end(tmp_path):
+    # ~1000 grains (rho = 0.5 density case), ~1.2e4 steps
+    n1 = n2 = 500
+    p, result, log = run_chute(
+        tmp_path,
+        n_1=n1,
+        n_2=n2,
+        density_ratio=0.5,
+        t_settle=1.5,
+        t_kick=0.5,
+        t_flow=0.5,
+        t_production=1.5,
+        dump_interval=0.5,
+        restart_interval=1.0,
+    )
+    steps = p["steps_settle"] + p["steps_kick"] + p["steps_flow"] + p["steps_production"]
+    assert 0.8e4 < steps < 1.6e4
+    assert f"CHUTE_DONE step {steps}" in log
+    # inserted count checked by the input itself and again here from the log
+    m = re.search(r"inserted: (\d+) type 1 \(expected (\d+)\), (\d+) type 2", log)
+    assert m and (int(m[1]), int(m[3])) == (n1, n2)
+    n_base = int(re.search(r"base: (\d+) beads", log)[1])
+    # a bottom layer of d = 1 beads on 10 x 14: area fraction between RSA (0.55) and a
+    # hexagonal monolayer (0.91)
+    assert 0.55 < n_base * math.pi / 4 / (10 * 14) < 0.91
+    assert re.search(r"timestep .*= 50\.0 steps", log)
+
+    frames = list(
+        read_frames(tmp_path / "prod.dump", length_scale=2.0, velocity_scale=math.sqrt(2.0))
+    )
+    assert len(frames) == p["steps_production"] // p["dump_every"] + 1
+    for f in frames:
+        assert np.count_nonzero(f.types == 1) == n1 and np.count_nonzero(f.types == 2) == n2
+        assert np.count_nonzero(f.types == 3) == n_base
+        assert np.all(f.pos[f.types == 3, 2] <= 2.0 * 1.0 + 1e-9)  # base frozen in its layer
+    # soft spheres with k_n = 1e4: overlaps stay small (1e-3 typical; 5 % bounds the impacts of
+    # the settling fall at ~5 sqrt(g d), delta = v sqrt(m_eff/k) = 3.5 %)
+    assert max_overlap(frames[-1], frames[-1].box) < 0.05
+
+    # in-run binning: number conservation, sum_z n_i A dz = N_i in the theory's units
+    table = chunk_profiles(
+        tmp_path / "chunks.1.txt",
+        tmp_path / "chunks.2.txt",
+        masses=(1.0, p["density_ratio"]),
+        n_blocks=3,
+    )
+    area = (2 * p["lx"]) * (2 * p["ly"])
+    dz = 2 * p["bin_width"]
+    assert table["n1"].sum() * area * dz == pytest.approx(n1, rel=1e-6)  # 10-digit output
+    assert table["n2"].sum() * area * dz == pytest.approx(n2, rel=1e-6)
+    assert np.nanmin(table[["T1", "T2"]].to_numpy()) >= 0.0
+    # the mean flow is down the slope
+    bulk = table["count1"] + table["count2"] > 5
+    assert table.loc[bulk, "ux"].mean() > 0
+
+
+def test_lattice_filling_and_rsa_base(tmp_path):
+    p, _, log = run_chute(
+        tmp_path,
+        n_1=120,
+        n_2=80,
+        size_ratio=0.5,
+        fill_method="lattice",
+        base_method="rsa",
+        t_settle=0.3,
+        t_kick=0.1,
+        t_flow=0.1,
+        t_production=0.2,
+        dump_interval=0.1,
+    )
+    m = re.search(r"inserted: (\d+) type 1 \(expected (\d+)\), (\d+) type 2", log)
+    assert m and (int(m[1]), int(m[3])) == (120, 80)
+    frame = next(iter(read_frames(tmp_path / "prod.dump")))
+    assert set(np.round(frame.radius[frame.types == 2], 6)) == {0.25}  # d2 = R d1 = 0.5
+    assert set(np.round(frame.radius[frame.types == 3], 6)) == {0.125}  # base d = 1/4 (size case)
+    # RSA monolayer of d = 0.25 beads: area fraction near the RSA jamming limit 0.547
+    n_base = np.count_nonzero(frame.types == 3)
+    assert 0.45 < n_base * math.pi * 0.125**2 / (10 * 14) < 0.548
+
+
+def test_failed_insertion_stops_the_run(tmp_path):
+    p = chute_params(seed=2, files=FILES, n_1=400, n_2=400, base_method="rsa")
+    p["fill_zhi"] = p["fill_zlo"] + 2.0  # room for far fewer than 800 spheres
+    render_input("chute.in.j2", p, tmp_path / "in.chute")
+    with pytest.raises(LammpsError, match=r"ERROR: inserted \d+ \+ \d+ particles, expected 400"):
+        run_lammps(tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path)
