@@ -219,11 +219,16 @@ def test_temperature_scaling(state):
     n, radii, masses, T = state
     a = tr.transport_coefficients(n, radii, masses, T)
     b = tr.transport_coefficients(n, radii, masses, 3.7 * T)
-    for name in ("kT", "t0", "a0", "A", "B"):
-        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12, atol=1e-300)
+    # k_T and a_i0 can vanish by cancellation (k_T changes sign in dense states), so they also
+    # get an absolute round-off allowance: 1e-12 of O(1) k_T, of n t_i0 for a_i0.
+    for name in ("t0", "A", "B"):
+        np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=1e-12)
+    np.testing.assert_allclose(b.kT, a.kT, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(b.a0, a.a0, rtol=1e-12, atol=1e-12 * np.abs(n.sum() * a.t0).max())
     np.testing.assert_allclose(b.D12, np.sqrt(3.7) * a.D12, rtol=1e-12)
     np.testing.assert_allclose(tr.zero_gravity_alpha12(n, radii, masses, 3.7 * T),
-                               tr.zero_gravity_alpha12(n, radii, masses, T), rtol=1e-10)
+                               tr.zero_gravity_alpha12(n, radii, masses, T), rtol=1e-10,
+                               atol=1e-12)  # alpha_12 = O(1), and 0 for identical species
 
 
 @SETTINGS
