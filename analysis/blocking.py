@@ -179,7 +179,8 @@ class BlockingResult:
         Chosen blocking level (block size ``2**level``).
     converged : bool
         False when no level passed Jonsson's test (the series is too short for its correlation
-        time; ``se`` is then the last level's value and is a lower bound).
+        time); ``se`` is then the largest estimate among the levels with at least 8 blocks,
+        probably still an underestimate.
     levels : pandas.DataFrame
         Per level: ``level``, ``block_size``, ``n_blocks``, ``var_mean`` (the Flyvbjerg–Petersen
         estimate of Var(mean)), ``var_mean_err`` and Jonsson's statistic ``M``.
@@ -242,9 +243,12 @@ def blocking_analysis(x: np.ndarray, quantile: float = 0.99) -> BlockingResult:
     while y.size >= 2:
         m = y.size
         c0 = np.mean((y - y.mean()) ** 2)
+        # Jonsson's test statistic: variance and lag-1 covariance both about the global mean
+        # (a level's own mean differs from it once odd elements have been dropped)
+        s0 = np.mean(y * y)
         g1 = np.sum(y[:-1] * y[1:]) / m
         rows.append((len(rows), size, m, c0 / (m - 1), c0 / (m - 1) * np.sqrt(2.0 / (m - 1)),
-                     m * (g1 / c0) ** 2 if c0 > 0 else 0.0))
+                     m * (g1 / s0) ** 2 if s0 > 0 else 0.0))
         if m % 2:
             y = y[:-1]
         y = 0.5 * (y[0::2] + y[1::2])
@@ -258,7 +262,11 @@ def blocking_analysis(x: np.ndarray, quantile: float = 0.99) -> BlockingResult:
     levels = levels.drop(columns="term")
     passed = np.nonzero(M < chi2.ppf(quantile, df))[0]
     converged = passed.size > 0
-    j = int(passed[0]) if converged else len(levels) - 1
+    if converged:
+        j = int(passed[0])
+    else:  # conservative: the largest estimate among levels with at least 8 blocks
+        cand = levels.index[levels["n_blocks"] >= 8]
+        j = int(levels["var_mean"].loc[cand].idxmax()) if len(cand) else len(levels) - 1
     var_mean = float(levels["var_mean"].iloc[j])
     s2 = x.var(ddof=1)
     g = n * var_mean / s2 if s2 > 0 else 1.0

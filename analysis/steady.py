@@ -17,7 +17,7 @@ stationary. Two criteria, applied to per-frame observables (:func:`frame_observa
    transient fills more than half of it is too short).
 2. **Stationarity: drift test.** Fit :math:`x_t = a + b\,t` by least squares to the retained data
    and compare the slope with its standard error, corrected for correlation with the statistical
-   inefficiency :math:`g` of the residuals (:func:`analysis.blocking.statistical_inefficiency`):
+   inefficiency :math:`g` of the residuals (:func:`analysis.blocking.blocking_analysis`):
 
    .. math::
 
@@ -27,7 +27,9 @@ stationary. Two criteria, applied to per-frame observables (:func:`frame_observa
    the series is stationary when :math:`z < z_{max}` (default 4: a false refusal rate of about
    1e-4 for a Gaussian statistic, so a refusal means a real drift such as the growing mean
    velocity of a runaway chute flow, theory.md §11), or when the total drift over the window is
-   below a relative tolerance that the caller may allow.
+   below a relative tolerance that the caller may allow. The drift test looks for trends over
+   the whole window; a transient that decays early in a long series is MSER's job, and the
+   drift test alone may not see it.
 
 References
 ----------
@@ -44,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from analysis.blocking import statistical_inefficiency
+from analysis.blocking import blocking_analysis
 from analysis.dump import Frame
 
 __all__ = [
@@ -234,9 +236,10 @@ def drift_test(series: np.ndarray) -> DriftTest:
         \\mathrm{SE}(b) = \\left[\\frac{g\\,\\hat\\sigma_r^2}{\\sum_t (t-\\bar t)^2}\\right]^{1/2},
 
     with :math:`\\hat\\sigma_r^2` the residual variance (ddof = 2) and :math:`g` the statistical
-    inefficiency of the residuals (Flyvbjerg–Petersen blocking). For a slowly varying weight
-    :math:`t-\\bar t` this is the asymptotic variance of the least-squares slope under correlated
-    noise.
+    inefficiency of the residuals (Flyvbjerg–Petersen blocking; the largest estimate from
+    Jonsson's level on among levels with at least 16 blocks, a conservative plateau value). For
+    a slowly varying weight :math:`t-\\bar t` this is the asymptotic variance of the
+    least-squares slope under correlated noise.
 
     Parameters
     ----------
@@ -264,7 +267,14 @@ def drift_test(series: np.ndarray) -> DriftTest:
         se = 0.0
         z = 0.0 if abs(b) * n <= 1e-12 * scale else np.inf
     else:
-        g = max(statistical_inefficiency(r), 1.0)
+        # conservative g: the largest blocking estimate from Jonsson's level on, among levels
+        # with at least 16 blocks (his level alone underestimates g by O(tau/L), which would
+        # inflate z for strongly correlated series)
+        res = blocking_analysis(r)
+        lv = res.levels
+        ok = (lv["level"] >= res.level) & (lv["n_blocks"] >= 16)
+        var_mean = lv["var_mean"][ok].max() if ok.any() else res.se**2
+        g = max(n * var_mean / r.var(ddof=1), 1.0)
         se = float(np.sqrt(g * s2 / stt))
         z = abs(b) / se
     return DriftTest(slope=float(b), slope_se=se, z=float(z), statistical_inefficiency=float(g),

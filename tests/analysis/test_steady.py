@@ -1,0 +1,129 @@
+"""Steady-state detection: MSER truncation, drift refusal, observables, auto-discard in binning."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from analysis.blocking import blocking_analysis
+from analysis.dump import Frame, write_frame
+from analysis.profiles import bin_profiles
+from analysis.steady import (
+    NonStationaryError,
+    detect_steady_state,
+    drift_test,
+    frame_observables,
+    is_stationary,
+    observable_series,
+)
+
+
+def _ar1(rng, n, phi=0.5, sigma=1.0):
+    eps = rng.normal(scale=sigma, size=n)
+    eps[0] /= np.sqrt(1 - phi**2)
+    return lfilter([1.0], [1.0, -phi], eps)
+
+
+def test_transient_is_cut_where_its_bias_is_below_the_noise():
+    rng = np.random.default_rng(10)
+    n, tau, amp = 5000, 100.0, 5.0
+    t = np.arange(n)
+    transient = amp * np.exp(-t / tau)
+    x = 2.0 + transient + _ar1(rng, n)
+    d = detect_steady_state(x)
+    assert 0 < d < n // 2
+    # MSER's aim: the transient left in the kept data biases its mean by less than its SE
+    se = blocking_analysis(x[d:]).se
+    assert transient[d:].mean() < 2 * se
+    assert transient.mean() > 2 * se                 # and without the cut it would not be
+    assert is_stationary(x[d:])
+
+
+def test_stationary_series_is_kept_whole_and_accepted():
+    rng = np.random.default_rng(11)
+    x = 1.0 + _ar1(rng, 4000, phi=0.8)
+    assert detect_steady_state(x) < 400             # nothing to cut (MSER noise only)
+    assert is_stationary(x)
+    assert is_stationary(np.full(100, 3.0))         # a constant is stationary
+    d = drift_test(np.full(100, 3.0))
+    assert d.z == 0.0 and d.drift == 0.0
+
+
+def test_drifting_series_is_refused_with_a_significant_statistic():
+    # e.g. the mean velocity of a runaway chute flow grows linearly (theory.md §11)
+    rng = np.random.default_rng(12)
+    n, slope = 6000, 2e-3                            # drift 12 over noise of sd 2.3 (g = 19)
+    x = slope * np.arange(n) + _ar1(rng, n, phi=0.9)
+    d = detect_steady_state(x)                      # MSER cuts a trend as late as allowed
+    assert not is_stationary(x[d:])
+    assert drift_test(x[d:]).z > 4
+    # the slope and its correlation-corrected error: true slope within 3 SE
+    d_all = drift_test(x)
+    assert abs(d_all.slope - slope) < 3 * d_all.slope_se
+    assert d_all.statistical_inefficiency > 10      # AR(1) phi = 0.9 has g = 19
+    # a caller may accept a drift that is physically negligible: 12 over a mean of 6
+    assert is_stationary(x, rel_tol=2.5)
+    assert not is_stationary(x, rel_tol=1.5)
+    assert not is_stationary(np.arange(1000.0))     # noiseless ramp: z = inf
+
+
+def test_drift_statistic_has_unit_spread_on_stationary_ar1():
+    # the correlation correction must make z ~ |N(0,1)|: without it (g = 1) an AR(1) with
+    # phi = 0.9 would give z about sqrt(19) times larger
+    rng = np.random.default_rng(13)
+    z = np.array([drift_test(_ar1(rng, 4096, phi=0.9)).z for _ in range(60)])
+    # E[z^2] = 1 for a standard normal; 60 samples: sd of mean(z^2) ~ 0.18, and g's own
+    # estimate scatters by ~15 %
+    assert 0.4 < np.mean(z**2) < 1.7
+
+
+def test_frame_observables_by_hand():
+    f = Frame(step=7, box=np.zeros((3, 2)), ids=np.arange(4), types=np.array([1, 2, 2, 3]),
+              radius=np.ones(4), pos=np.array([[0, 0, 1.0], [0, 0, 3.0], [0, 0, 5.0],
+                                               [0, 0, 0.0]]),
+              vel=np.array([[1.0, 0, 0], [0, 2.0, 0], [3.0, 0, 0], [9.0, 9, 9]]))
+    obs = frame_observables(f, {1: 1.0, 2: 0.5})
+    # base bead (type 3) excluded; masses 1, 0.5, 0.5
+    assert obs["step"] == 7
+    assert np.isclose(obs["z_com"], (1 * 1 + 0.5 * 3 + 0.5 * 5) / 2)
+    assert np.isclose(obs["ux"], (1 * 1 + 0.5 * 0 + 0.5 * 3) / 2)
+    assert np.isclose(obs["ke"], (0.5 * 1 * 1 + 0.5 * 0.5 * 4 + 0.5 * 0.5 * 9) / 3)
+    f.vel = None
+    assert np.isnan(frame_observables(f, {1: 1.0, 2: 0.5})["ke"])
+
+
+def _settling_dump(path, n_frames, drift=0.0, seed=14, n=60):
+    """Particles whose mean height relaxes from 8 to 4 (tau = 20 frames), plus optional drift."""
+    rng = np.random.default_rng(seed)
+    with open(path, "w") as fh:
+        for k in range(n_frames):
+            zbar = 4.0 + 4.0 * np.exp(-k / 20.0) + drift * k
+            z = 1.0 + rng.exponential(zbar - 1.0, n)
+            pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
+            vel = rng.normal(size=(n, 3))
+            vel[:, 0] += drift * k
+            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                                  ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
+                                  radius=np.ones(n), pos=pos, vel=vel))
+    return path
+
+
+def test_bin_profiles_auto_discard_and_refusal(tmp_path):
+    masses = {1: 1.0, 2: 0.5}
+    path = _settling_dump(tmp_path / "settle.dump", 300)
+    obs = observable_series(path, masses)
+    assert len(obs) == 300 and obs["z_com"].iloc[:10].mean() > obs["z_com"].iloc[-100:].mean()
+    bin_profiles(path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=1.0, z_max=20.0,
+                 masses=masses, n_blocks=10, discard_frames="auto", meta={"case": "settle"})
+    meta = json.loads((tmp_path / "p.json").read_text())
+    d = meta["frames_discarded"]
+    assert d == meta["steady_state"]["discard"] and 20 <= d < 150   # > one tau, < half
+    assert meta["frames_used"] == 300 - d
+    drifting = _settling_dump(tmp_path / "run.dump", 300, drift=0.02)
+    with pytest.raises(NonStationaryError, match="not stationary"):
+        bin_profiles(drifting, tmp_path / "q.csv", tmp_path / "q.json", bin_width=1.0,
+                     z_max=20.0, masses=masses, n_blocks=10, discard_frames="auto")
+    assert not (tmp_path / "q.csv").exists()        # nothing written for a refused run
