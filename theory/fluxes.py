@@ -64,6 +64,12 @@ def _state(n, radii, masses, T):
     return _tr._as_state(n, radii, masses, T)
 
 
+def _state_nT(n, T):
+    """Validated n (..., 2) and T broadcast to n.shape[:-1], for the gradient conversions."""
+    n, _, _, T = _tr._as_state(n, [1.0, 1.0], [1.0, 1.0], T)
+    return n, T
+
+
 def _scalar_grad(x: ArrayLike, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
     x = np.asarray(x, dtype=float)
     try:
@@ -116,7 +122,7 @@ def pressure_gradient(
     Parameters
     ----------
     n : array_like, shape (..., 2)
-        Number densities [-].
+        Number densities [-], both positive.
     radii : array_like, shape (2,)
         Radii [-].
     T : array_like
@@ -141,8 +147,7 @@ def pressure_gradient(
     ----------
     KMO Eq. 6; theory.md §1.4 (b).
     """
-    n = np.asarray(n, dtype=float)
-    T = np.broadcast_to(np.asarray(T, dtype=float), n.shape[:-1])
+    n, T = _state_nT(n, T)
     gn = _grad_n(grad_n, n.shape)
     gT = _scalar_grad(grad_T, n.shape[:-1], "grad_T")
     jac = thermo.chemical_potential_jacobian(n, radii, T)
@@ -172,7 +177,7 @@ def number_density_gradients(
     Parameters
     ----------
     n : array_like, shape (..., 2)
-        Number densities [-].
+        Number densities [-], both positive.
     radii : array_like, shape (2,)
         Radii [-].
     T : array_like
@@ -195,8 +200,7 @@ def number_density_gradients(
     ----------
     KMO Eq. 33; theory.md §4.
     """
-    n = np.asarray(n, dtype=float)
-    T = np.broadcast_to(np.asarray(T, dtype=float), n.shape[:-1])
+    n, T = _state_nT(n, T)
     shape = n.shape[:-1]
     gp = _scalar_grad(grad_p, shape, "grad_p")
     gT = _scalar_grad(grad_T, shape, "grad_T")

@@ -45,6 +45,7 @@ References
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -124,8 +125,10 @@ def _check_order(order: int) -> None:
 # ---------------------------------------------------------------------------------------------
 # private kernels (validated float arrays in, T = 1 unless stated)
 # ---------------------------------------------------------------------------------------------
+@lru_cache(maxsize=128)
 def _pair_brackets(mi: float, mj: float) -> dict[str, float]:
-    """Unlike-pair brackets of theory.md §3.5 for the ordered pair (i, j), at T = 1."""
+    """Unlike-pair brackets of theory.md §3.5 for the ordered pair (i, j), at T = 1 (cached:
+    they depend on the masses only; callers must not modify the returned dict)."""
     m0 = mi + mj
     return {
         "b00s": -(8.0 / 3.0) * _C * np.sqrt(mj / (mi * m0)),

@@ -371,6 +371,10 @@ def test_invalid_inputs_raise():
         fx.mass_flux(n, radii, masses, 1.0, [0.0, 0.0, 0.0])
     with pytest.raises(ValueError, match="grad_p"):
         fx.flux_components(n, radii, masses, 1.0, [1.0, 2.0])
+    with pytest.raises(ValueError, match="positive"):
+        fx.number_density_gradients([0.01, 0.0], radii, 1.0, 1.0)
+    with pytest.raises(ValueError, match="temperature"):
+        fx.pressure_gradient(n, radii, -1.0, [0.0, 0.0])
     with pytest.raises(ValueError, match="n1"):
         fx.flux_reversal_bracket(0.0, radii, masses)
     with pytest.raises(ValueError, match="rel_step"):
