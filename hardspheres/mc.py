@@ -138,10 +138,17 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
 
 # --------------------------------------------------------------------------- set-up helpers
 def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid_height: float,
-                    rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """Non-overlapping start: a simple cubic lattice filled from the floor up.
+                    rng: np.random.Generator, nu_start: float = 0.25
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    r"""Non-overlapping start: a square-lattice stack of layers filled from the floor up.
 
-    Lattice spacing a = 2 R_max (1 + 1e-9); species are assigned by a random permutation.
+    In-plane spacing s = L/p with the largest p such that s >= a = 2 R_max (1 + 1e-9).
+    The layer spacing is stretched from a toward a local packing fraction ``nu_start``,
+
+    .. math:: a_z = \max\left(a, \frac{\bar v}{s^2 \nu_\mathrm{start}}\right),
+
+    (v̄ the mean sphere volume) but no more than the lid allows, so the start is neither
+    jammed nor needlessly tall. Species are assigned by a random permutation.
 
     Parameters
     ----------
@@ -153,6 +160,8 @@ def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid
         L and H [R1].
     rng : numpy.random.Generator
         Source of the species permutation.
+    nu_start : float
+        Target local packing fraction of the lattice [-].
 
     Returns
     -------
@@ -179,13 +188,17 @@ def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid
     if top > lid_height:
         raise ValueError(f"the initial lattice ({layers} layers, top {top:.3f}) does not fit "
                          f"under lid_height={lid_height}: raise lid_height or box_width")
+    v_mean = 4.0 / 3.0 * math.pi * (n1 + n2 * radius_ratio ** 3) / n
+    a_z = max(a, v_mean / (spacing ** 2 * nu_start))
+    if layers > 1:
+        a_z = max(a, min(a_z, (lid_height - 2.0 * r_max) / (layers - 1)))
     k = np.arange(n)
     layer, rem = np.divmod(k, per_layer)
     iy, ix = np.divmod(rem, per_row)
     pos = np.empty((n, 3))
     pos[:, 0] = (ix + 0.5) * spacing
     pos[:, 1] = (iy + 0.5) * spacing
-    pos[:, 2] = r_max + layer * a
+    pos[:, 2] = r_max + layer * a_z
     species = np.zeros(n, dtype=np.int64)
     species[n1:] = 1
     species = species[rng.permutation(n)]
