@@ -164,6 +164,28 @@ def test_first_diffusivity_is_chapman_cowling_closed_form(state):
 
 
 @SETTINGS
+@given(st.floats(0.05, 20.0), st.floats(0.05, 20.0))
+def test_pair_brackets_onsager_symmetry_and_momentum_conservation(mi, mj):
+    # theory.md §3.5 checks on the bracket table itself (the private _pair_brackets):
+    # (i) the 4x4 collision matrix over (alpha_i, alpha_j, beta_i, beta_j) is symmetric when the
+    #     momentum rows are divided by their test-function mass m (Onsager reciprocity);
+    # (ii) momentum is conserved in unlike collisions: the alpha-rows of i and j add to zero.
+    # Exact algebra: round-off only.
+    bij = tr._pair_brackets(mi, mj)
+    bji = tr._pair_brackets(mj, mi)
+    rows = {  # coefficient of (alpha_i, alpha_j, beta_i, beta_j) in each equation
+        "alpha_i": np.array([bij["b00s"], bij["b00c"], bij["b01s"], bij["b01c"]]) / mi,
+        "alpha_j": np.array([bji["b00c"], bji["b00s"], bji["b01c"], bji["b01s"]]) / mj,
+        "beta_i": np.array([bij["b10s"], bij["b10c"], bij["b11s"], bij["b11c"]]),
+        "beta_j": np.array([bji["b10c"], bji["b10s"], bji["b11c"], bji["b11s"]]),
+    }
+    M = np.stack(list(rows.values()))
+    np.testing.assert_allclose(M, M.T, rtol=1e-13, atol=1e-15 * np.abs(M).max())
+    np.testing.assert_allclose(mi * rows["alpha_i"] + mj * rows["alpha_j"], 0.0,
+                               atol=1e-14 * np.abs(M).max() * max(mi, mj))
+
+
+@SETTINGS
 @given(physical_states())
 def test_second_diffusivity_not_below_first(state):
     # Successive Sonine approximations to D12 increase (Chapman & Cowling §9.81, variational
