@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.integrate import quad
+from scipy.integrate import fixed_quad
 
 from analysis.dump import Frame, write_frame
 from analysis.profiles import (
@@ -29,8 +29,10 @@ from analysis.profiles import (
 def test_sphere_slab_volume_matches_quadrature_of_cross_sections(zc, r, lo, w):
     hi = lo + w
     a, b = max(lo, zc - r), min(hi, zc + r)
-    ref = quad(lambda z: np.pi * (r * r - (z - zc) ** 2), a, b)[0] if b > a else 0.0
-    # quad is exact for a quadratic to round-off; 1e-12 of the sphere volume is round-off
+    # Gauss-Legendre over the disc areas pi (R^2 - (z - zc)^2): 5 points integrate polynomials
+    # up to degree 9 exactly, so the difference is round-off (1e-12 of the sphere's volume)
+    area = lambda z: np.pi * (r * r - (z - zc) ** 2)  # noqa: E731
+    ref = fixed_quad(area, a, b, n=5)[0] if b > a else 0.0
     assert abs(sphere_slab_volume(zc, r, lo, hi) - ref) <= 1e-12 * (4 / 3) * np.pi * r**3
 
 
