@@ -250,7 +250,7 @@ def test_same_seed_gives_identical_frames(tmp_path):
     assert not (da / "frames.dump.partial").exists() and not (da / "frames.dump.ckpt").exists()
 
 
-@pytest.mark.parametrize("stop", [130, 260])  # during equilibration; during production
+@pytest.mark.parametrize("stop", [70, 260])  # mid-tuning in equilibration; in production
 def test_resume_after_interruption_is_identical(tmp_path, stop):
     ref, _ = _run(tmp_path, "ref", production_sweeps=300)
     d = tmp_path / "cut"
@@ -279,7 +279,7 @@ def test_checkpoint_with_other_parameters_is_ignored(tmp_path):
 def test_resume_after_sigkill(tmp_path):
     kw = {**BASE, "n1": 60, "n2": 60, "box_width": 14.0, "lid_height": 50.0,
           "equilibration_sweeps": 200,
-          "production_sweeps": 60000, "frame_interval": 2000, "checkpoint_interval": 500}
+          "production_sweeps": 30000, "frame_interval": 1000, "checkpoint_interval": 500}
     d = tmp_path / "killed"
     script = textwrap.dedent(f"""
         from hardspheres.mc import run_mc
