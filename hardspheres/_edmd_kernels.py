@@ -44,7 +44,8 @@ Exact predictions
   holds the first contact, found by safeguarded Newton–bisection. The earliest root can
   therefore not be skipped. A cheap bounding-box test rejects most beads first.
 * Planes (floor, lid) and cell faces under gravity: the unique upward (downward) crossing
-  of a level by a parabola, :math:`t=2D/(v+\\sqrt{v^2+2aD})`.
+  of a level by a parabola, :math:`t=2D/(v+\\sqrt{v^2+2aD})` for v >= 0 and
+  :math:`t=(\\sqrt{v^2+2aD}-v)/a` for v < 0 (both free of cancellation).
 
 Safety
 ------
@@ -177,10 +178,17 @@ def _exit_up(D, v, a):
     disc = v * v + 2.0 * a * D
     if disc < 0.0:
         return INF
-    s = v + np.sqrt(disc)
-    if s <= 0.0:
+    sq = np.sqrt(disc)
+    if v >= 0.0:
+        s = v + sq
+        if s <= 0.0:
+            return INF
+        return 2.0 * D / s
+    # moving away (v < 0): only a > 0 brings it back; (sq - v)/a avoids the cancellation
+    # of v + sq that would lose a return trip starting at the level (D ~ 0)
+    if a <= 0.0:
         return INF
-    return 2.0 * D / s
+    return (sq - v) / a
 
 
 @njit(cache=True, inline="always", _nrt=False, error_model="numpy")

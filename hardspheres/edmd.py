@@ -414,6 +414,12 @@ class EDMDSystem:
             self.time = float(t_last)
         return int(n_coll)
 
+    def set_restitution(self, restitution, restitution_base=None) -> None:
+        """Change e for species pairs (and against the base) from now on."""
+        self.epp[:] = _as_pair_matrix(restitution, "restitution")
+        if restitution_base is not None:
+            self.eb[:] = _as_species_vector(restitution_base, "restitution_base")
+
     def reset_stats(self) -> None:
         """Zero the event counters and the virial/dissipation sums."""
         self.stats[:] = 0
