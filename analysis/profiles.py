@@ -551,7 +551,7 @@ def bin_profiles(
                          f"{n_total}")
     frames = read_frames(frames_path, length_scale=length_scale,
                          velocity_scale=velocity_scale, start=discard)
-    binner = ProfileBinner(frames, bin_width=bin_width * 1.0, z_max=z_max, masses=masses,
+    binner = ProfileBinner(frames, bin_width=float(bin_width), z_max=z_max, masses=masses,
                            n_blocks=n_blocks, z_origin=z_origin, species=species,
                            nu_species=nu_species, n_frames=n_total - discard).run()
     table = binner.results.table
