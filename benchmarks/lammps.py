@@ -1,0 +1,218 @@
+"""Speed of the rendered LAMMPS chute against LAMMPS's own chute benchmark, side by side.
+
+Prints one ``<name>: <value> <unit>`` line per measurement, ending with
+``rendered/reference: <ratio>`` (issue 5 goal: >= 0.9).
+
+What is compared, on the same flowing configuration (a chute of ~1000 grains, ρ̄ = 0.5,
+β = 24°, Hooke + coeff_restitution, taken at the start of production):
+
+* **rendered**: ``chute.in.j2``'s production stage resumed from that restart file through
+  :func:`lammps_inputs.run.run_lammps`, with its dump every ``dump_interval`` and the in-run
+  per-species binning sampled every ``sample_interval``;
+* **reference**: the same particles (``lmp -restart2data``) in the wheel's own benchmark input
+  ``share/lammps/bench/in.chute`` with only its data file, pair style (ours, so the pair
+  cost is the same), base type, angle, timestep and run length substituted: LAMMPS's bench
+  settings (``newton off``, ``neighbor 0.1 bin``, ``neigh_modify every 1 delay 0``,
+  ``boundary p p fs``, ``thermo 100``, no output files);
+* the rendered input with the dump and the binning made rare, to price them.
+
+Rates are per CPU second (LAMMPS's wall-clock rate divided by its "% CPU use"), since the
+machine is shared. Each variant runs ``--repeats`` times, alternating, and the best rate is
+kept (the least disturbed run). Run with ``nice``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from lammps_inputs.cases import chute_params
+from lammps_inputs.render import render_input
+from lammps_inputs.run import find_lmp, restart_step, run_lammps
+
+FILES = {
+    "log_file": "log.lammps",
+    "dump_file": "prod.dump",
+    "chunk_file_1": "chunks.1.txt",
+    "chunk_file_2": "chunks.2.txt",
+    "restart_file_a": "restart.a",
+    "restart_file_b": "restart.b",
+}
+
+_PERF = re.compile(r"Performance:.*?([\d.]+) Matom-step/s\s*\n\s*([\d.]+)% CPU use")
+
+
+def _cpu_rate(log_text: str) -> float:
+    """Atom-step rate of the last run of a log per CPU second [Matom-step/s].
+
+    LAMMPS's rate is per wall second; on a shared machine the process is descheduled part
+    of the time, which LAMMPS reports as "% CPU use". Dividing by it gives the rate per
+    second of CPU actually used, which is what the comparison needs.
+    """
+    rate, cpu = _PERF.findall(log_text)[-1]
+    return float(rate) / (float(cpu) / 100.0)
+
+
+def _params(n: int, t_production: float) -> dict:
+    # stages of 5 time units and restarts every 5: the restart at the end of the flow stage
+    # is the production's starting point for every variant
+    return chute_params(
+        seed=2024,
+        files=FILES,
+        n_1=n // 2,
+        n_2=n - n // 2,
+        density_ratio=0.5,
+        t_settle=5.0,
+        t_kick=5.0,
+        t_flow=5.0,
+        t_production=t_production,
+        dump_interval=1.0,
+        sample_interval=0.1,
+        restart_interval=5.0,
+    )
+
+
+def _section_seconds(log_text: str, section: str) -> tuple[float, float]:
+    """Seconds of one row of the last LAMMPS timing breakdown, and the loop's seconds."""
+    loop = float(re.findall(r"Loop time of ([\d.eE+-]+) on", log_text)[-1])
+    rows = re.findall(rf"^{section}\s*\|\s*([\d.eE+-]+)", log_text, re.MULTILINE)
+    return float(rows[-1]), loop
+
+
+def _rendered_rate(root: Path, name: str, restart: Path, params: dict) -> float:
+    work = root / name
+    shutil.rmtree(work, ignore_errors=True)
+    work.mkdir()
+    shutil.copy(restart, work / "restart.a")
+    render_input("chute.in.j2", params, work / "in.chute")
+    result = run_lammps(work / "in.chute", work / "log.lammps", workdir=work)
+    if result["resumed_from"] is None:
+        raise RuntimeError("the benchmark run did not resume from the prepared restart")
+    return _cpu_rate((work / "log.lammps").read_text())
+
+
+def _reference_input(data_file: Path, params: dict, n_steps: int) -> str:
+    # (this script is itself named lammps.py, so the wheel is located, not imported)
+    dist = importlib.metadata.distribution("lammps")
+    bench = Path(dist.locate_file("lammps/share/lammps/bench/in.chute"))
+    text = bench.read_text()
+    pair = (
+        "pair_style      granular\n"
+        f"pair_coeff      * * hooke {params['k_n']} {params['e']} tangential linear_history "
+        f"{params['k_t']} {params['x_gamma_t']} {params['mu']} damping coeff_restitution"
+    )
+    subs = [
+        (r"read_data\s+data\.chute", f"read_data       {data_file}"),
+        (r"pair_style\s+gran/hooke/history.*\npair_coeff\s+\* \*", pair),
+        (r"timestep\s+0\.0001", f"timestep        {params['dt']}"),
+        (r"group\s+bottom type 2", "group           bottom type 3"),
+        (r"chute 26\.0", f"chute {params['chute_angle']}"),
+        (r"run\s+100\b", f"run             {n_steps}"),
+    ]
+    for pattern, new in subs:
+        text, count = re.subn(pattern, new, text)
+        if count != 1:
+            raise RuntimeError(f"bench/in.chute changed: {pattern!r} matched {count} times")
+    return text
+
+
+def _reference_rate(root: Path, data_file: Path, params: dict, n_steps: int) -> float:
+    work = root / "reference"
+    work.mkdir(exist_ok=True)
+    (work / "in.reference").write_text(_reference_input(data_file, params, n_steps))
+    run_lammps(work / "in.reference", work / "log.lammps", workdir=work)
+    return _cpu_rate((work / "log.lammps").read_text())
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--grains", type=int, default=1000)
+    ap.add_argument("--production", type=float, default=5.0, help="time units measured")
+    ap.add_argument("--repeats", type=int, default=2)
+    ap.add_argument("--keep", type=Path, default=None, help="keep the run files here")
+    args = ap.parse_args(argv)
+
+    root = Path(args.keep or tempfile.mkdtemp(prefix="granseg-bench-lammps-"))
+    root.mkdir(parents=True, exist_ok=True)
+    full = _params(args.grains, args.production)
+
+    # prepare the flowing state: settle, kick and flow once, keep the restart at end of flow
+    prep = root / "prep"
+    shutil.rmtree(prep, ignore_errors=True)
+    prep.mkdir()
+    prep_params = _params(args.grains, 1.0)
+    render_input("chute.in.j2", prep_params, prep / "in.chute")
+    run_lammps(prep / "in.chute", prep / "log.lammps", workdir=prep)
+    end_flow = full["steps_settle"] + full["steps_kick"] + full["steps_flow"]
+    restart = next(
+        p for p in (prep / "restart.a", prep / "restart.b") if restart_step(p) == end_flow
+    )
+    data_file = root / "data.flowing"
+    subprocess.run(
+        [find_lmp(), "-restart2data", str(restart), str(data_file), "-log", "none"],
+        check=True,
+        capture_output=True,
+    )
+
+    n_steps = full["steps_production"]
+    t_prod = n_steps * full["dt"]
+    # same stages and steps; only the output intervals differ
+    dump_only = {**full, "chunk_every": full["dump_every"], "chunk_repeat": 1}
+    bare = {
+        **full,
+        "dump_every": n_steps,
+        "chunk_every": n_steps,
+        "chunk_repeat": 1,
+        "chunk_freq": n_steps,
+    }
+    variants = {
+        "rendered": full,
+        "rendered_dump_only": dump_only,  # one binning sample per dump: prices the other 9
+        "rendered_bare": bare,  # no dump frame and one binning sample in the run
+    }
+    best: dict[str, float] = {}
+    for _ in range(args.repeats):
+        best["reference"] = max(
+            best.get("reference", 0.0), _reference_rate(root, data_file, full, n_steps)
+        )
+        for name, params in variants.items():
+            best[name] = max(best.get(name, 0.0), _rendered_rate(root, name, restart, params))
+
+    ref_log = (root / "reference" / "log.lammps").read_text()
+    n_atoms = int(re.findall(r"Loop time of .* steps with (\d+) atoms", ref_log)[-1])
+    print(f"atoms: {n_atoms} atoms (grains + frozen base)")
+    print(f"steps: {n_steps} steps (dt = {full['dt']:.4g}, {t_prod:.3g} time units)")
+    print(f"lammps_version: {importlib.metadata.version('lammps')} -")
+    unit = "Matom-step/s (per CPU second)"
+    print(f"reference_rate: {best['reference']:.3f} {unit}")
+    print(f"rendered_rate: {best['rendered']:.3f} {unit}")
+    print(f"rendered_dump_only_rate: {best['rendered_dump_only']:.3f} {unit}")
+    print(f"rendered_bare_rate: {best['rendered_bare']:.3f} {unit}")
+    bare_cost = 1.0 / best["rendered_bare"]
+    binning = (1.0 / best["rendered"] - 1.0 / best["rendered_dump_only"]) / bare_cost
+    dumps = (1.0 / best["rendered_dump_only"] - bare_cost) / bare_cost
+    print(f"binning_cost: {100 * binning:.1f} % of the bare step time (10 samples per dump)")
+    print(f"dump_cost: {100 * dumps:.1f} % of the bare step time (dump every 1 time unit)")
+    # the same costs from LAMMPS's own timing breakdown (fix ave/chunk runs in "Modify",
+    # the dump in "Output"), free of the run-to-run noise of a shared machine
+    logs = {n: (root / n / "log.lammps").read_text() for n in variants}
+    out_s, loop_s = _section_seconds(logs["rendered"], "Output")
+    print(f"dump_output_time: {100 * out_s / loop_s:.2f} % of the rendered loop time")
+    mod_full, loop_full = _section_seconds(logs["rendered"], "Modify")
+    mod_bare, loop_bare = _section_seconds(logs["rendered_bare"], "Modify")
+    extra = mod_full / loop_full - mod_bare / loop_bare
+    print(f"binning_modify_time: {100 * extra:.2f} % of the loop time (Modify, rendered - bare)")
+    print(f"rendered_bare/reference: {best['rendered_bare'] / best['reference']:.3f}")
+    print(f"rendered/reference: {best['rendered'] / best['reference']:.3f}")
+    if args.keep is None:
+        shutil.rmtree(root, ignore_errors=True)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
