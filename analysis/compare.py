@@ -10,7 +10,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-__all__ = ["well_measured", "ln_ratio_slope", "region_agreement", "interpolate_theory"]
+__all__ = [
+    "well_measured",
+    "ln_ratio_slope",
+    "region_agreement",
+    "interpolate_theory",
+    "theory_on_bins",
+]
 
 
 def well_measured(profiles: pd.DataFrame, max_relative_error: float) -> np.ndarray:
@@ -102,6 +108,35 @@ def interpolate_theory(theory: pd.DataFrame, z: np.ndarray, column: str) -> np.n
     return np.interp(z, t["z"], t[column], left=np.nan, right=np.nan)
 
 
+def theory_on_bins(theory: pd.DataFrame, profiles: pd.DataFrame, column: str) -> np.ndarray:
+    r"""Theory averaged over each simulation bin, the quantity a binned simulation measures.
+
+    .. math::
+        \bar y_k = \frac{1}{z_{k,\rm hi} - z_{k,\rm lo}}
+                   \int_{z_{k,\rm lo}}^{z_{k,\rm hi}} y(z)\,dz
+
+    (trapezoidal rule on the theory grid, which must be finer than the bins). For
+    :math:`n \propto e^{-kz}` the bin average exceeds the centre value by :math:`(kh)^2/24`
+    (0.75 % for the heavy species at T̄ = 1, h = 0.5 R1), comparable to the statistical error of a
+    long run. Volume fractions use the theory's ``nu_slab`` (sphere-smeared) column when present.
+    NaN for bins not wholly inside the solved range. Without ``z_lo``/``z_hi`` columns the theory
+    is interpolated at the bin centres.
+    """
+    if column == "nu" and "nu_slab" in theory:
+        column = "nu_slab"
+    if not {"z_lo", "z_hi"} <= set(profiles.columns):
+        return interpolate_theory(theory, profiles["z"].to_numpy(), column)
+    t = theory[np.isfinite(theory[column])]
+    if len(t) < 2:
+        return np.full(len(profiles), np.nan)
+    zt, yt = t["z"].to_numpy(), t[column].to_numpy()
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (yt[1:] + yt[:-1]) * np.diff(zt))])
+    lo, hi = profiles["z_lo"].to_numpy(), profiles["z_hi"].to_numpy()
+    inside = (lo >= zt[0]) & (hi <= zt[-1])
+    avg = (np.interp(hi, zt, cum) - np.interp(lo, zt, cum)) / (hi - lo)
+    return np.where(inside, avg, np.nan)
+
+
 def region_agreement(
     profiles: pd.DataFrame,
     theory: pd.DataFrame,
@@ -137,10 +172,9 @@ def region_agreement(
         ``n_bins``, ``chi2_per_bin``, ``frac_within_2se``, ``max_abs_dev``, ``mean_dev``
         (NaN when no bin qualifies).
     """
-    z = profiles["z"].to_numpy()
     y = profiles[column].to_numpy()
     se = profiles[f"{column}_se"].to_numpy()
-    th = interpolate_theory(theory, z, column)
+    th = theory_on_bins(theory, profiles, column)
     th_err = theory_relative_error if column == "ln_ratio" else theory_relative_error * np.abs(th)
     sigma = np.sqrt(se**2 + th_err**2)
     ok = mask & np.isfinite(th) & np.isfinite(y) & (sigma > 0)

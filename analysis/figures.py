@@ -37,6 +37,23 @@ def _load(profiles: list[str], theory: list[str]):
     return out
 
 
+def _top_of_bed(profiles: list[pd.DataFrame], column: str | None = None) -> float:
+    """Height above which a figure shows nothing: the highest bin with data, plus a margin."""
+    tops = []
+    for prof in profiles:
+        if column is None:
+            total = prof["n1"] + prof["n2"]
+            has = total >= 1e-3 * total.max()
+        else:
+            has = np.isfinite(prof[column]) & (prof[column] != 0)
+        tops.append(float(prof.loc[has, "z"].max()) if has.any() else float(prof["z"].max()))
+    return 1.1 * max(tops) + 1.0
+
+
+def _crop(theory: pd.DataFrame, z_top: float) -> pd.DataFrame:
+    return theory[theory["z"] <= z_top]
+
+
 def _boundary_errors(meta: dict) -> dict[str, float]:
     """Relative errors the theory inherits from n_i(z0) (absolute for ln_ratio)."""
     n0, se = np.asarray(meta.get("n0", [1, 1])), np.asarray(meta.get("n0_se", [0, 0]))
@@ -130,8 +147,10 @@ def figure_number_density(
         The comparison table (per quantity and region: χ² per bin, fraction within 2σ, ...).
     """
     (prof, theo, meta), case = _load(profiles, theory)[0], cases[0]
+    z_top = _top_of_bed([prof])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    plot_number_density(prof, theory=theo, ax=ax)
+    plot_number_density(prof[prof["z"] <= z_top], theory=_crop(theo, z_top), ax=ax)
+    ax.set_xlim(0.0, z_top)
     ax.set_title(f"{title}\n{case['label']}", fontsize=9)
     rows = _region_rows(case, prof, theo, meta, ("n1", "n2", "nu"), comparison)
     table = pd.DataFrame(rows)
@@ -160,8 +179,13 @@ def figure_number_ratio(
     region agreement of ln(n1/n2) with the full theory line.
     """
     data = _load(profiles, theory)
+    z_top = _top_of_bed([p for p, _, _ in data], "ln_ratio")
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    plot_number_ratio([(c["label"], p, t) for c, (p, t, _) in zip(cases, data, strict=True)], ax=ax)
+    plot_number_ratio(
+        [(c["label"], p, _crop(t, z_top)) for c, (p, t, _) in zip(cases, data, strict=True)],
+        ax=ax,
+    )
+    ax.set_xlim(0.0, z_top)
     ax.set_title(title, fontsize=9)
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
@@ -221,10 +245,16 @@ def figure_volume_fraction(
 ) -> pd.DataFrame:
     """Volume fraction ν(z̄) for several cases with the theory's ν (paper Fig. 14)."""
     data = _load(profiles, theory)
+    z_top = _top_of_bed([p for p, _, _ in data])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_volume_fraction(
-        [(c["label"], p, t) for c, (p, t, _) in zip(cases, data, strict=True)], ax=ax
+        [
+            (c["label"], p[p["z"] <= z_top], _crop(t, z_top))
+            for c, (p, t, _) in zip(cases, data, strict=True)
+        ],
+        ax=ax,
     )
+    ax.set_xlim(0.0, z_top)
     ax.set_title(title, fontsize=9)
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):

@@ -14,9 +14,9 @@ mc:                         # Metropolis MC settings shared by all `engine: mc` 
   box_width: 50.0           # R1 = 25 large diameters, periodic in x and y
   lid_height: 150.0         # R1; hard lid far above the bed (the run records the highest particle)
   equilibration_sweeps: 4000
-  production_sweeps: 20000
-  frame_interval: 20
-  checkpoint_interval: 2000
+  production_sweeps: 200000
+  frame_interval: 100
+  checkpoint_interval: 10000
   swap_fraction: 0.1        # share of trial moves that are identity swaps of unlike particles
   target_acceptance: 0.4    # displacement acceptance aimed at during equilibration
 
@@ -26,8 +26,9 @@ profiles:
   n_blocks: 10              # blocks for the standard errors
 
 theory:
-  z0: 5.0                   # R1: boundary height where n_i(z0) is taken from the simulation (Eq. 12)
-  z0_window: 1.0            # R1: half-width of the window used to estimate n_i(z0)
+  z0: 7.0                   # R1: boundary height where n_i(z0) is taken from the simulation (Eq. 12),
+                            #     three diameters above the floor contact, outside the wall layering
+  z0_window: 1.5            # R1: half-width of the window of bins fitted to estimate n_i(z0)
   max_relative_error: 0.3   # bins with a larger relative error of n_i stay out of fits and comparisons
   agreement_height: 6.0     # R1 (3 diameters): compare n_i(z) with theory above this height
   dilute_volume_fraction: 0.2  # split of the comparison into dilute (nu < 0.2) and dense regions

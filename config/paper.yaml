@@ -5,6 +5,6 @@ results_dir: results_paper
 
 mc:
   equilibration_sweeps: 20000
-  production_sweeps: 200000
-  frame_interval: 100
-  checkpoint_interval: 5000
+  production_sweeps: 2000000
+  frame_interval: 500
+  checkpoint_interval: 50000

@@ -18,7 +18,7 @@ import pandas as pd
 from theory.equilibrium import ProfileError, isothermal_profile, number_ratio_line
 from theory.thermo import volume_fraction
 
-__all__ = ["boundary_densities", "isothermal_prediction"]
+__all__ = ["boundary_densities", "isothermal_prediction", "slab_volume_fraction"]
 
 log = logging.getLogger(__name__)
 
@@ -28,10 +28,13 @@ def boundary_densities(
 ) -> tuple[np.ndarray, np.ndarray]:
     r"""Estimate the number densities n_i(z0) of a simulation profile (the IC of Eq. 12).
 
-    A weighted straight line is fitted to :math:`\ln n_i` against z over the bins with
-    :math:`|z - z_0| \le w` and evaluated at :math:`z_0`; the weights are
-    :math:`(n_i/\sigma_{n_i})^2`, the inverse variances of :math:`\ln n_i`. Fitting a window rather
-    than reading one bin cuts the noise of the boundary value, which every theory point inherits.
+    A weighted polynomial is fitted to :math:`\ln n_i` against z over the bins with
+    :math:`|z - z_0| \le w` and evaluated at :math:`z_0`: a parabola when the window holds at
+    least five bins, else a straight line. The weights are :math:`(n_i/\sigma_{n_i})^2`, the inverse
+    variances of :math:`\ln n_i`. Fitting a window rather than reading one bin cuts the noise of the
+    boundary value, which every theory point inherits; the parabola removes the bias a straight
+    line has on a curved :math:`\ln n_i(z)` (for a window of ±1 R1 at T̄ = 1 the line is biased
+    by about the statistical error of a 2×10⁴-sweep run).
 
     Parameters
     ----------
@@ -52,7 +55,7 @@ def boundary_densities(
     ValueError
         When fewer than two bins with particles of a species lie in the window.
     """
-    sel = profiles[(profiles["z"] - z0).abs() <= window]
+    sel = profiles[(profiles["z"] - z0).abs() <= window + 1e-9]
     n0, se = np.empty(2), np.empty(2)
     for i, col in enumerate(("n1", "n2")):
         s = sel[sel[col] > 0]
@@ -65,12 +68,51 @@ def boundary_densities(
         rel = (s[f"{col}_se"] / s[col]).to_numpy()
         w = np.where(rel > 0, 1.0 / np.maximum(rel, 1e-12) ** 2, 1.0)
         x = s["z"].to_numpy() - z0
-        a = np.vstack([np.ones_like(x), x]).T
+        degree = 2 if len(s) >= 5 else 1
+        a = np.vander(x, degree + 1, increasing=True)
         cov = np.linalg.inv(a.T @ (w[:, None] * a))
         coef = cov @ (a.T @ (w * y))
         n0[i] = np.exp(coef[0])
         se[i] = n0[i] * np.sqrt(cov[0, 0])
     return n0, se
+
+
+def slab_volume_fraction(z: np.ndarray, n: np.ndarray, radii) -> np.ndarray:
+    r"""Volume fraction of slices at height z of spheres whose centres have densities n_i(z).
+
+    .. math::
+        \nu_{\rm slab}(z) = \sum_i \int n_i(z')\,\pi\,[R_i^2 - (z - z')^2]_+\,dz'
+
+    This is what a simulation measures with exact sphere–slab volumes: the centre-density
+    volume fraction :math:`\nu = \tfrac{4\pi}{3}\sum_i n_i R_i^3` smeared over each sphere's
+    height. For :math:`n \propto e^{-kz}` the two differ by the factor
+    :math:`1 + (kR)^2/10 + O(k^4R^4)` (7 % for the heavy species at T̄ = 1), so simulation
+    ν must be compared with this, not with ν.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Uniform grid [R1], shape (m,).
+    n : numpy.ndarray
+        Number densities on the grid, shape (2, m) [R1^-3]; NaN where the theory has no
+        solution (the result is NaN wherever a sphere would reach such a point).
+    radii : sequence of float
+        R_1, R_2 [R1].
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (m,).
+    """
+    dz = float(z[1] - z[0])
+    out = np.zeros(len(z))
+    for i, r in enumerate(radii):
+        k = int(np.floor(r / dz))
+        s = np.arange(-k, k + 1) * dz
+        kernel = np.pi * np.clip(r * r - s * s, 0.0, None) * dz
+        kernel *= (4.0 * np.pi * r**3 / 3.0) / kernel.sum()  # exact sphere volume on the grid
+        out += np.convolve(n[i], kernel, mode="same")
+    return out
 
 
 def _solve_down_to_limit(
@@ -124,7 +166,8 @@ def isothermal_prediction(
     profiles_csv : path
         Binned simulation profile (``analysis.profiles`` table).
     out_csv, out_meta : path
-        Theory table (columns ``z``, ``n1``, ``n2``, ``nu``, ``ln_ratio``, ``ln_ratio_eq21``)
+        Theory table (columns ``z``, ``n1``, ``n2``, ``nu``, ``nu_slab``, ``ln_ratio``,
+        ``ln_ratio_eq21``)
         and JSON sidecar (z0, n0 with errors, valid range).
     radii, masses : list of float
         [1, R̄] and [1, m̄] [R1, m1].
@@ -155,6 +198,7 @@ def isothermal_prediction(
             "n1": n[0],
             "n2": n[1],
             "nu": nu,
+            "nu_slab": slab_volume_fraction(z, n, radii),
             "ln_ratio": ratio,
             "ln_ratio_eq21": number_ratio_line(z, z0, n0, masses, temperature),
         }

@@ -85,3 +85,16 @@ def test_interpolation_is_nan_outside_the_solved_range():
     theory = pd.DataFrame({"z": [1.0, 2.0, 3.0], "n1": [np.nan, 2.0, 3.0]})
     out = interpolate_theory(theory, np.array([1.5, 2.5, 3.5]), "n1")
     assert np.isnan(out[0]) and out[1] == pytest.approx(2.5) and np.isnan(out[2])
+
+
+def test_theory_bin_average_of_an_exponential():
+    from analysis.compare import theory_on_bins
+
+    zt = np.arange(0.0, 20.0, 0.001)
+    theory = pd.DataFrame({"z": zt, "n1": np.exp(-0.85 * zt)})
+    prof = pd.DataFrame({"z": [5.25, 19.9], "z_lo": [5.0, 19.75], "z_hi": [5.5, 20.05]})
+    avg = theory_on_bins(theory, prof, "n1")
+    exact = (np.exp(-0.85 * 5.0) - np.exp(-0.85 * 5.5)) / (0.85 * 0.5)
+    assert avg[0] == pytest.approx(exact, rel=1e-6)  # trapezoid error (k dz)^2/12 ~ 6e-8
+    assert avg[0] / np.exp(-0.85 * 5.25) == pytest.approx(1 + (0.85 * 0.5) ** 2 / 24, rel=1e-3)
+    assert np.isnan(avg[1])  # bin sticks out of the solved range

@@ -85,3 +85,30 @@ def test_dense_bottom_is_truncated_not_failed(tmp_path):
     assert table.loc[below, "n1"].isna().all()
     assert np.isfinite(table.loc[~below, "n1"]).all()
     assert table.loc[~below, "nu"].max() <= 0.64 + 1e-9
+
+
+def test_slab_volume_fraction_uniform_and_exponential():
+    from theory.predict import slab_volume_fraction
+
+    z = np.arange(0.0, 40.0, 0.01)
+    # uniform centres: the smeared volume fraction equals (4 pi/3) sum n_i R_i^3 away from the ends
+    n = np.vstack([np.full_like(z, 0.02), np.full_like(z, 0.05)])
+    nu = slab_volume_fraction(z, n, [1.0, 0.5])
+    assert nu[1000:3000] == pytest.approx(4 * np.pi / 3 * (0.02 + 0.05 * 0.125), rel=1e-12)
+    # n = e^{-kz}: smearing over the sphere gives the factor 3 (x cosh x - sinh x) / x^3, x = kR
+    k, r = 0.85, 1.0
+    n = np.vstack([np.exp(-k * z), np.zeros_like(z)])
+    x = k * r
+    factor = 3 * (x * np.cosh(x) - np.sinh(x)) / x**3  # = 1 + x^2/10 + ... = 1.0735
+    ratio = slab_volume_fraction(z, n, [r, 0.5])[1000:3000] / (4 * np.pi / 3 * n[0, 1000:3000])
+    # grid quadrature of the kernel: error O(dz^2 k^2) ~ 1e-5
+    assert ratio == pytest.approx(factor, rel=1e-4)
+
+
+def test_boundary_parabola_exact_on_gaussian_log_profile():
+    # ln n quadratic in z (a curved profile): the five-bin parabola fit is exact, a line is not
+    z = np.arange(0.25, 20, 0.5)
+    n = 0.05 * np.exp(-0.3 * (z - 7) - 0.02 * (z - 7) ** 2)
+    prof = pd.DataFrame({"z": z, "n1": n, "n2": n, "n1_se": 0.01 * n, "n2_se": 0.01 * n})
+    n0, _ = boundary_densities(prof, 7.1, 1.5)
+    assert n0 == pytest.approx(0.05 * np.exp(-0.03 - 0.0002), rel=1e-10)

@@ -53,17 +53,17 @@ properties:
       production_sweeps:
         type: integer
         description: Sweeps of production, written as frames every frame_interval sweeps [-].
-        default: 20000
+        default: 200000
         minimum: 1
       frame_interval:
         type: integer
         description: Sweeps between written frames [-].
-        default: 20
+        default: 100
         minimum: 1
       checkpoint_interval:
         type: integer
         description: Sweeps between checkpoints; a killed run resumes from the last one [-].
-        default: 2000
+        default: 10000
         minimum: 1
       swap_fraction:
         type: number
@@ -118,12 +118,12 @@ properties:
         description: >
           Height where the theory takes n_i(z0) from the simulation (Eq. 12) [R1]; a few diameters above
           the floor, outside the wall-layering region. A case may override it.
-        default: 5.0
+        default: 7.0
         exclusiveMinimum: 0.0
       z0_window:
         type: number
-        description: Half-width of the window of bins around z0 whose log-densities are fitted to estimate n_i(z0) [R1].
-        default: 1.0
+        description: Half-width of the window of bins around z0 whose log-densities are fitted (parabola) to estimate n_i(z0) [R1].
+        default: 1.5
         exclusiveMinimum: 0.0
       max_relative_error:
         type: number
