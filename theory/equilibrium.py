@@ -28,6 +28,7 @@ References
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Callable
 from typing import Protocol, runtime_checkable
@@ -39,6 +40,8 @@ from scipy.integrate import solve_ivp
 
 from theory import thermo
 
+log = logging.getLogger(__name__)
+
 __all__ = [
     "TemperatureProfile",
     "ProfileError",
@@ -47,6 +50,7 @@ __all__ = [
     "chute_profile",
     "number_ratio_line",
     "equilibrium_rhs",
+    "solve_with_truncation",
 ]
 
 NU_MAX_DEFAULT = 0.64
@@ -741,3 +745,38 @@ def number_ratio_line(
     if not float(T) > 0.0:
         raise ValueError(f"number_ratio_line: temperature must be positive; got T = {T}")
     return np.log(n0[0] / n0[1]) - (masses[0] - masses[1]) * cos_beta * (z - z0) / float(T)
+
+
+def solve_with_truncation(
+    solve: Callable[[np.ndarray], np.ndarray], z: np.ndarray, z0: float
+) -> tuple[np.ndarray, float]:
+    """Solve a profile on z; where the downward branch leaves the fluid range, keep what is above.
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(z) -> (2, len(z))`` that raises :class:`theory.equilibrium.ProfileError` with the
+        height where it stopped.
+    z : numpy.ndarray
+        Heights [R1].
+    z0 : float
+        Boundary height [R1]; a failure above it is re-raised (nothing sensible to keep).
+
+    Returns
+    -------
+    n : numpy.ndarray
+        Shape (2, len(z)), NaN below the lowest valid height.
+    z_valid : float
+        Lowest height with a solution [R1].
+    """
+    try:
+        return solve(z), float(z.min())
+    except ProfileError as err:
+        if err.z >= z0:
+            raise
+        log.warning("theory: no fluid solution below z = %.3f R1 (%s)", err.z, err)
+        cut = err.z
+    out = np.full((2, len(z)), np.nan)
+    ok = z > cut
+    out[:, ok] = solve(z[ok])
+    return out, float(z[ok].min())

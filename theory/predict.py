@@ -6,16 +6,14 @@ n_i(z0) there (Eq. 12) and integrates the equilibrium ODE up and down from z0.
 
 from __future__ import annotations
 
-import json
 import logging
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from theory.equilibrium import ProfileError, isothermal_profile, number_ratio_line
+from hardspheres.checkpoint import atomic_write_json, atomic_write_text
+from theory.equilibrium import isothermal_profile, number_ratio_line, solve_with_truncation
 from theory.thermo import volume_fraction
 
 __all__ = ["boundary_densities", "isothermal_prediction", "slab_volume_fraction"]
@@ -115,31 +113,6 @@ def slab_volume_fraction(z: np.ndarray, n: np.ndarray, radii) -> np.ndarray:
     return out
 
 
-def _solve_down_to_limit(
-    z: np.ndarray, z0: float, n0: np.ndarray, radii, masses, temperature: float
-) -> tuple[np.ndarray, float]:
-    """Solve on z; where the downward branch leaves the fluid range, keep the heights above it."""
-    try:
-        return isothermal_profile(z, z0, n0, radii, masses, temperature), float(z.min())
-    except ProfileError as err:
-        if err.z >= z0:
-            raise
-        log.warning("theory: no fluid solution below z = %.3f R1 (%s)", err.z, err)
-        cut = err.z
-    out = np.full((2, len(z)), np.nan)
-    ok = z > cut
-    out[:, ok] = isothermal_profile(z[ok], z0, n0, radii, masses, temperature)
-    return out, float(z[ok].min())
-
-
-def _atomic_write(path: str | Path, text: str) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
-
-
 def isothermal_prediction(
     profiles_csv: str | Path,
     out_csv: str | Path,
@@ -188,7 +161,9 @@ def isothermal_prediction(
     profiles = pd.read_csv(profiles_csv)
     n0, n0_se = boundary_densities(profiles, z0, z0_window)
     z = np.arange(min(radii), z_max + 0.5 * dz, dz)
-    n, z_valid = _solve_down_to_limit(z, z0, n0, radii, masses, temperature)
+    n, z_valid = solve_with_truncation(
+        lambda zz: isothermal_profile(zz, z0, n0, radii, masses, temperature), z, z0
+    )
     nu = np.where(np.isfinite(n[0]), volume_fraction(np.nan_to_num(n.T), np.asarray(radii)), np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.log(n[0] / n[1])
@@ -203,7 +178,7 @@ def isothermal_prediction(
             "ln_ratio_eq21": number_ratio_line(z, z0, n0, masses, temperature),
         }
     )
-    _atomic_write(out_csv, table.to_csv(index=False))
+    atomic_write_text(out_csv, table.to_csv(index=False))
     meta = {
         "model": "isothermal elastic, BMCSL (Eq. 11)",
         "z0": z0,
@@ -216,5 +191,5 @@ def isothermal_prediction(
         "z_lowest_valid": z_valid,
         "truncated_below": z_valid if z_valid > z.min() else None,
     }
-    _atomic_write(out_meta, json.dumps(meta, indent=2))
+    atomic_write_json(out_meta, meta)
     return table
