@@ -19,6 +19,7 @@ include: "workflow/rules/mc.smk"
 include: "workflow/rules/profiles.smk"
 include: "workflow/rules/theory.smk"
 include: "workflow/rules/figures.smk"
+include: "workflow/rules/chute_theory.smk"
 
 
 rule all:

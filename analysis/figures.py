@@ -22,10 +22,17 @@ from analysis.compare import ln_ratio_slope, region_agreement, well_measured  # 
 from analysis.plotting import (  # noqa: E402
     plot_number_density,
     plot_number_ratio,
+    plot_theory_profiles,
     plot_volume_fraction,
 )
+from theory.ablations import equal_size_temperature_diffusion  # noqa: E402
 
-__all__ = ["figure_number_density", "figure_number_ratio", "figure_volume_fraction"]
+__all__ = [
+    "figure_number_density",
+    "figure_number_ratio",
+    "figure_volume_fraction",
+    "figure_chute_theory",
+]
 
 
 def _load(profiles: list[str], theory: list[str]):
@@ -249,7 +256,7 @@ def figure_volume_fraction(
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_volume_fraction(
         [
-            (c["label"], p[p["z"] <= z_top], _crop(t, z_top))
+            (c["label"], p[p["z"] <= z_top], _crop(t, z_top).assign(nu=t["nu_slab"]))
             for c, (p, t, _) in zip(cases, data, strict=True)
         ],
         ax=ax,
@@ -261,5 +268,111 @@ def figure_volume_fraction(
         rows += _region_rows(case, prof, theo, meta, ("nu",), comparison)
     table = pd.DataFrame(rows)
     _annotate(ax, table[table["region"].str.startswith("nu")], "χ²/bin")
+    _save(fig, png, table, csv)
+    return table
+
+
+def figure_chute_theory(
+    theory: str,
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int,
+    radius_ratio: float,
+    density_ratio: float,
+    temperature_coefficients: list[float],
+    temperature_source: str,
+    beta_deg: float = 25.0,
+    z0: float = 4.0,
+    z_min: float = 1.0,
+    z_max: float = 20.0,
+    **_: object,
+) -> pd.DataFrame:
+    r"""Theory-only chute figure: n̄_i(z̄) and ln(n1/n2) for the three variants (Figs. 8, 18).
+
+    The table gives, per variant, the change of ln(n1/n2) from z0 to z0 + 5 R1 and from z0 up to
+    the top of the solved range, so the effect of each mechanism is a number. For equal sizes it
+    adds the coefficients B_1 − B_2 against ν
+    (:func:`theory.ablations.equal_size_temperature_diffusion`): temperature diffusion leaves the
+    equal-size number ratio unchanged only if B_1 = B_2.
+    """
+    long = pd.read_csv(theory)
+    variants = {v: g for v, g in long.groupby("variant", sort=False)}
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2))
+    plot_theory_profiles(
+        variants, ("n1", "n2"), (r"$\bar n_1$", r"$\bar n_2$"), ax=ax1, ylabel=r"$\bar n_i$"
+    )
+    ax1.set_ylim(bottom=0)
+    plot_theory_profiles(
+        variants,
+        ("ln_ratio",),
+        (r"$\ln(\bar n_1/\bar n_2)$",),
+        ax=ax2,
+        ylabel=r"$\ln(\bar n_1/\bar n_2)$",
+    )
+    fig.suptitle(
+        f"Fig. {paper_figure} (theory only): R = {radius_ratio:g}, ρ = {density_ratio:g}, "
+        f"β = {beta_deg:g}°; {temperature_source}",
+        fontsize=8,
+    )
+    rows = []
+    for v, g in variants.items():
+        g = g[np.isfinite(g["ln_ratio"])]
+        at = lambda zz, g=g: float(np.interp(zz, g["z"], g["ln_ratio"]))  # noqa: E731
+        top = float(g["z"].max())
+        rows.append(
+            {
+                "variant": v,
+                "quantity": "change of ln(n1/n2)",
+                "z_from": z0,
+                "z_to": z0 + 5.0,
+                "value": at(z0 + 5.0) - at(z0),
+            }
+        )
+        rows.append(
+            {
+                "variant": v,
+                "quantity": "change of ln(n1/n2)",
+                "z_from": z0,
+                "z_to": top,
+                "value": at(top) - at(z0),
+            }
+        )
+        rows.append(
+            {
+                "variant": v,
+                "quantity": "lowest height with a fluid solution",
+                "z_from": math.nan,
+                "z_to": math.nan,
+                "value": float(g["z"].min()),
+            }
+        )
+    if radius_ratio == 1.0:
+        coef = equal_size_temperature_diffusion(density_ratio)
+        for r in coef.itertuples():
+            rows.append(
+                {
+                    "variant": "equal sizes",
+                    "quantity": f"B1 - B2 at nu = {r.nu:g}",
+                    "z_from": math.nan,
+                    "z_to": math.nan,
+                    "value": r.B1_minus_B2,
+                }
+            )
+        ax2.text(
+            0.02,
+            0.02,
+            "B1 − B2 (equal sizes, x1 = 0.5): "
+            + ", ".join(
+                f"{r.B1_minus_B2:.3g} at ν={r.nu:g}"
+                for r in coef.itertuples()
+                if r.nu in (1e-6, 0.3)
+            ),
+            transform=ax2.transAxes,
+            fontsize=6,
+            family="monospace",
+        )
+    table = pd.DataFrame(rows)
     _save(fig, png, table, csv)
     return table

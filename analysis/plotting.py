@@ -20,6 +20,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 __all__ = [
+    "plot_theory_profiles",
     "plot_number_density",
     "plot_number_ratio",
     "plot_temperature",
@@ -53,8 +54,16 @@ def _points(ax: Axes, z, y, yerr, *, label, color, marker, filled=True, **kw):
     ok = np.isfinite(y) & np.isfinite(z)
     if yerr is not None:
         yerr = np.where(np.isfinite(yerr), yerr, 0.0)[ok]
-    style = dict(fmt=marker, ms=3.5, capsize=1.5, elinewidth=0.7, lw=0, color=color,
-                 mfc=color if filled else "white", label=label)
+    style = dict(
+        fmt=marker,
+        ms=3.5,
+        capsize=1.5,
+        elinewidth=0.7,
+        lw=0,
+        color=color,
+        mfc=color if filled else "white",
+        label=label,
+    )
     style.update(kw)
     cont = ax.errorbar(z[ok], y[ok], yerr=yerr, **style)
     cont.lines[0].set_gid("simulation")
@@ -109,13 +118,27 @@ def plot_number_density(
     """
     ax = _axes(ax)
     for i, (s, lab) in enumerate(zip(species, labels, strict=True)):
-        _points(ax, profiles["z"], profiles[f"n{s}"], profiles.get(f"n{s}_se"), label=lab,
-                color=f"C{i}", marker=_MARKERS[i], filled=(i == 0), **kw)
+        _points(
+            ax,
+            profiles["z"],
+            profiles[f"n{s}"],
+            profiles.get(f"n{s}_se"),
+            label=lab,
+            color=f"C{i}",
+            marker=_MARKERS[i],
+            filled=(i == 0),
+            **kw,
+        )
     for j, (name, th) in enumerate(_variants(theory)):
         for i, (s, lab) in enumerate(zip(species, labels, strict=True)):
-            _theory_line(ax, th["z"], th[f"n{s}"], color=f"C{i}",
-                         linestyle=_LINESTYLES[j % len(_LINESTYLES)],
-                         label=f"{lab}, {name}" if name else f"{lab}, theory")
+            _theory_line(
+                ax,
+                th["z"],
+                th[f"n{s}"],
+                color=f"C{i}",
+                linestyle=_LINESTYLES[j % len(_LINESTYLES)],
+                label=f"{lab}, {name}" if name else f"{lab}, theory",
+            )
     ax.set_xlabel(Z_LABEL)
     ax.set_ylabel(r"$\bar n_i$")
     ax.set_ylim(bottom=0)
@@ -129,15 +152,21 @@ def _series_plot(ax, series, column, se_column, theory_values, **kw) -> Axes:
         color = f"C{i % 10}"
         se = prof[se_column] if se_column in prof else None
         y = _ln_ratio(prof) if column == "ln_ratio" else prof[column]
-        _points(ax, prof["z"], y, se, label=label, color=color,
-                marker=_MARKERS[i % len(_MARKERS)], **kw)
+        _points(
+            ax, prof["z"], y, se, label=label, color=color, marker=_MARKERS[i % len(_MARKERS)], **kw
+        )
         for j, (name, th) in enumerate(_variants(theory)):
             vals = theory_values(th)
             if vals is None:
                 continue
-            _theory_line(ax, th["z"], vals, color=color,
-                         linestyle=_LINESTYLES[j % len(_LINESTYLES)],
-                         label=f"{label}, {name}" if name else None)
+            _theory_line(
+                ax,
+                th["z"],
+                vals,
+                color=color,
+                linestyle=_LINESTYLES[j % len(_LINESTYLES)],
+                label=f"{label}, {name}" if name else None,
+            )
     ax.set_xlabel(Z_LABEL)
     ax.legend(fontsize=7, frameon=False)
     return ax
@@ -195,8 +224,14 @@ def plot_volume_fraction(
     matplotlib.axes.Axes
     """
     ax = _axes(ax)
-    _series_plot(ax, series, "nu", "nu_se",
-                 lambda th: th["nu"].to_numpy(dtype=float) if "nu" in th else None, **kw)
+    _series_plot(
+        ax,
+        series,
+        "nu",
+        "nu_se",
+        lambda th: th["nu"].to_numpy(dtype=float) if "nu" in th else None,
+        **kw,
+    )
     ax.set_ylabel(r"$\nu$")
     ax.set_ylim(bottom=0)
     return ax
@@ -232,13 +267,29 @@ def plot_temperature(
         One error-bar container for T (three with ``per_species``), one line for the fit.
     """
     ax = _axes(ax)
-    _points(ax, profiles["z"], profiles["T"], profiles.get("T_se"), label=r"$\bar T$",
-            color="k", marker="o", **kw)
+    _points(
+        ax,
+        profiles["z"],
+        profiles["T"],
+        profiles.get("T_se"),
+        label=r"$\bar T$",
+        color="k",
+        marker="o",
+        **kw,
+    )
     if per_species:
         for i, s in enumerate((1, 2)):
-            _points(ax, profiles["z"], profiles[f"T{s}"], profiles.get(f"T{s}_se"),
-                    label=rf"$\bar T_{s}$", color=f"C{i}", marker=_MARKERS[i + 1],
-                    filled=False, **kw)
+            _points(
+                ax,
+                profiles["z"],
+                profiles[f"T{s}"],
+                profiles.get(f"T{s}_se"),
+                label=rf"$\bar T_{s}$",
+                color=f"C{i}",
+                marker=_MARKERS[i + 1],
+                filled=False,
+                **kw,
+            )
     if fit is not None:
         if isinstance(fit, pd.DataFrame):
             zf, tf = fit["z"].to_numpy(dtype=float), fit["T"].to_numpy(dtype=float)
@@ -251,5 +302,51 @@ def plot_temperature(
     ax.set_xlabel(Z_LABEL)
     ax.set_ylabel(r"$\bar T$")
     ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7, frameon=False)
+    return ax
+
+
+def plot_theory_profiles(
+    variants: Mapping[str, pd.DataFrame],
+    columns: Sequence[str],
+    labels: Sequence[str],
+    ax: Axes | None = None,
+    ylabel: str | None = None,
+) -> Axes:
+    r"""Theory-only profiles of several variants (paper Figs. 8, 18): lines, no points.
+
+    Parameters
+    ----------
+    variants : mapping label -> DataFrame
+        One profile table (``z`` and the ``columns``) per variant, e.g. full / no temperature
+        diffusion / no pressure diffusion; each variant gets its own line style.
+    columns : sequence of str
+        Columns drawn, each in its own colour (e.g. ``("n1", "n2")`` or ``("ln_ratio",)``).
+    labels : sequence of str
+        Legend label of each column.
+    ax : matplotlib.axes.Axes, optional
+        Axes to draw on.
+    ylabel : str, optional
+        Ordinate label.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        One line per column and variant.
+    """
+    ax = _axes(ax)
+    for j, (name, th) in enumerate(variants.items()):
+        for i, (col, lab) in enumerate(zip(columns, labels, strict=True)):
+            _theory_line(
+                ax,
+                th["z"],
+                th[col],
+                color=f"C{i}",
+                linestyle=_LINESTYLES[j % len(_LINESTYLES)],
+                label=f"{lab}, {name}",
+            )
+    ax.set_xlabel(Z_LABEL)
+    if ylabel:
+        ax.set_ylabel(ylabel)
     ax.legend(fontsize=7, frameon=False)
     return ax

@@ -50,3 +50,33 @@ figures:
   fig12: {kind: number_density,  paper_figure: 12, cases: [R0.7_T1]}
   fig13: {kind: number_ratio,    paper_figure: 13, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
+
+chute_theory:
+  # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure
+  # diffusion (no m_i g cos(beta) term). The paper uses the fitted T(z) of its EDMD runs (Figs. 6, 17);
+  # until the EDMD engine supplies those, T(z) is a documented stand-in: linear, rising with height
+  # as in the paper's Figs. 6 and 17.
+  fig08:
+    paper_figure: 8
+    radius_ratio: 1.0
+    density_ratio: 0.5
+    beta_deg: 25.0
+    z0: 4.0
+    nu0: 0.3
+    x0: 0.5
+    temperature_coefficients: [0.5, 0.04]
+    temperature_source: "stand-in T = 0.5 + 0.04 z (linear, rising upward like the paper's Fig. 6)"
+    z_min: 1.0
+    z_max: 20.0
+  fig18:
+    paper_figure: 18
+    radius_ratio: 0.7
+    density_ratio: 1.0
+    beta_deg: 25.0
+    z0: 4.0
+    nu0: 0.3
+    x0: 0.5
+    temperature_coefficients: [0.5, 0.04]
+    temperature_source: "stand-in T = 0.5 + 0.04 z (linear, rising upward like the paper's Fig. 17)"
+    z_min: 1.0
+    z_max: 20.0

@@ -34,3 +34,17 @@ figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
   fig04: {kind: number_ratio,    paper_figure: 4,  cases: [rho0.5_T1]}
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [rho0.5_T1, R0.7_T1]}
+
+chute_theory:
+  fig08:
+    paper_figure: 8
+    radius_ratio: 1.0
+    density_ratio: 0.5
+    beta_deg: 25.0
+    z0: 4.0
+    nu0: 0.3
+    x0: 0.5
+    temperature_coefficients: [0.5, 0.04]
+    temperature_source: "stand-in T = 0.5 + 0.04 z"
+    z_min: 1.0
+    z_max: 12.0

@@ -114,9 +114,21 @@ def test_pipeline_outputs(finished_run, test_config):
             assert total == pytest.approx(test_config["mc"][f"n{i}"], rel=1e-6)
         theory = pd.read_csv(out / case / "theory.csv")
         assert {"z", "n1", "n2", "nu", "ln_ratio"} <= set(theory.columns)
-    for fig in test_config["figures"]:
+    for fig in [*test_config["figures"], *test_config["chute_theory"]]:
         assert (out / "figures" / f"{fig}.png").stat().st_size > 10_000
         assert not pd.read_csv(out / "figures" / f"{fig}.csv").empty
+
+
+def test_chute_theory_figure_table(finished_run, test_config):
+    """Equal sizes: the table reports B1 - B2 = 0.276 at nu -> 0 (theory.md §10 item 1) and the
+    no-pressure-diffusion ratio changes far less than the full one (pressure diffusion dominates)."""
+    work, _ = finished_run
+    table = pd.read_csv(work / test_config["results_dir"] / "figures" / "fig08.csv")
+    b = table[table["quantity"] == "B1 - B2 at nu = 1e-06"]["value"].iloc[0]
+    assert b == pytest.approx(0.276044, rel=1e-4)
+    change = table[(table["quantity"] == "change of ln(n1/n2)") & (table["z_to"] == 9.0)]
+    by = dict(zip(change["variant"], change["value"], strict=True))
+    assert by["full"] < by["no temperature diffusion"] < by["no pressure diffusion"] < 0
 
 
 def test_equal_size_slope_within_error(finished_run, test_config):

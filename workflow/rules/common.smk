@@ -14,6 +14,12 @@ wildcard_constraints:
 
 def _check_config():
     """Cross-field checks the schema cannot express; each error names the field."""
+    clash = set(FIGURES) & set(config["chute_theory"])
+    if clash:
+        raise ValueError(
+            f"config: {', '.join(sorted(clash))} named under both `figures:` and `chute_theory:`; "
+            "figure names must be unique"
+        )
     for name, fig in FIGURES.items():
         for case in fig["cases"]:
             if case not in CASES:
@@ -88,4 +94,5 @@ def figures_of_kind(kind):
 
 
 def all_figures():
-    return [f"{OUT}/figures/{name}.{ext}" for name in FIGURES for ext in ("png", "csv")]
+    names = [*FIGURES, *config["chute_theory"]]
+    return [f"{OUT}/figures/{name}.{ext}" for name in names for ext in ("png", "csv")]

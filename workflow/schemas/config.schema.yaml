@@ -159,7 +159,87 @@ properties:
     additionalProperties:
       $ref: "#/$defs/figure"
 
+  chute_theory:
+    type: object
+    description: >
+      Theory-only chute figures (paper Figs. 8, 18): Eq. 27 solved for a given T(z) in three variants,
+      full / no temperature diffusion / no pressure diffusion.
+    default: {}
+    propertyNames:
+      pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    additionalProperties:
+      $ref: "#/$defs/chute_theory_figure"
+
 $defs:
+  chute_theory_figure:
+    type: object
+    additionalProperties: false
+    required: [paper_figure, radius_ratio, density_ratio, temperature_coefficients, temperature_source]
+    properties:
+      paper_figure:
+        type: integer
+        description: Figure of Khakhar, McCarthy & Ottino (1999) that this figure reproduces.
+        minimum: 1
+        maximum: 21
+      radius_ratio:
+        type: number
+        description: Size ratio R̄ = R2/R1 [-].
+        minimum: 0.1
+        maximum: 1.0
+      density_ratio:
+        type: number
+        description: Material density ratio ρ̄; m̄ = ρ̄R̄³ [-].
+        exclusiveMinimum: 0.0
+        maximum: 10.0
+      beta_deg:
+        type: number
+        description: Chute inclination β [deg].
+        default: 25.0
+        minimum: 0.0
+        exclusiveMaximum: 90.0
+      z0:
+        type: number
+        description: Height of the boundary state [R1].
+        default: 4.0
+        exclusiveMinimum: 0.0
+      nu0:
+        type: number
+        description: Volume fraction at z0 [-].
+        default: 0.3
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 0.64
+      x0:
+        type: number
+        description: Number fraction of species 1 at z0 [-].
+        default: 0.5
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 1.0
+      temperature_coefficients:
+        type: array
+        description: T̄(z̄) = c0 + c1 z̄ + c2 z̄² + … (increasing powers); must stay positive on [z_min, z_max].
+        minItems: 1
+        maxItems: 6
+        items:
+          type: number
+      temperature_source:
+        type: string
+        description: Where the temperature profile comes from, stated in the caption (e.g. a stand-in until the EDMD case exists).
+      z_min:
+        type: number
+        description: Lowest height of the solved range [R1].
+        default: 1.0
+        exclusiveMinimum: 0.0
+      z_max:
+        type: number
+        description: Highest height of the solved range [R1].
+        default: 20.0
+        exclusiveMinimum: 0.0
+      closure:
+        type: string
+        description: Thermal-diffusion closure (`enskog`, theory.md §3.5; `none`, a_i0 = 0).
+        default: enskog
+        enum: [enskog, none]
+
   case:
     type: object
     additionalProperties: false
