@@ -1,5 +1,4 @@
 # Theory-only chute figures (paper Figs. 8, 18): Eq. 27 with each diffusion mechanism switched off.
-CHUTE_THEORY = config["chute_theory"]
 
 
 rule solve_chute_theory:

@@ -5,6 +5,7 @@ from hardspheres.packing import check_mc_packing
 OUT = config["results_dir"]
 CASES = config["cases"]
 FIGURES = config["figures"]
+CHUTE_THEORY = config["chute_theory"]
 
 
 wildcard_constraints:
@@ -96,3 +97,30 @@ def figures_of_kind(kind):
 def all_figures():
     names = [*FIGURES, *config["chute_theory"]]
     return [f"{OUT}/figures/{name}.{ext}" for name in names for ext in ("png", "csv")]
+
+
+def figure_inputs(wildcards):
+    cases = FIGURES[wildcards.figure]["cases"]
+    return {
+        "profiles": [f"{OUT}/{c}/profiles.csv" for c in cases],
+        "theory": [f"{OUT}/{c}/theory.csv" for c in cases],
+    }
+
+
+def figure_params(wildcards):
+    fig = FIGURES[wildcards.figure]
+    return {
+        "name": wildcards.figure,
+        "paper_figure": fig["paper_figure"],
+        "title": fig["title"] or f"Fig. {fig['paper_figure']} (Khakhar, McCarthy & Ottino 1999)",
+        "cases": [case_summary(c) for c in fig["cases"]],
+        "comparison": {
+            k: config["theory"][k]
+            for k in (
+                "max_relative_error",
+                "agreement_height",
+                "dilute_volume_fraction",
+                "z0_window",
+            )
+        },
+    }

@@ -2,33 +2,6 @@
 # of the quantitative comparison behind each figure.
 
 
-def figure_inputs(wildcards):
-    cases = FIGURES[wildcards.figure]["cases"]
-    return {
-        "profiles": [f"{OUT}/{c}/profiles.csv" for c in cases],
-        "theory": [f"{OUT}/{c}/theory.csv" for c in cases],
-    }
-
-
-def figure_params(wildcards):
-    fig = FIGURES[wildcards.figure]
-    return {
-        "name": wildcards.figure,
-        "paper_figure": fig["paper_figure"],
-        "title": fig["title"] or f"Fig. {fig['paper_figure']} (Khakhar, McCarthy & Ottino 1999)",
-        "cases": [case_summary(c) for c in fig["cases"]],
-        "comparison": {
-            k: config["theory"][k]
-            for k in (
-                "max_relative_error",
-                "agreement_height",
-                "dilute_volume_fraction",
-                "z0_window",
-            )
-        },
-    }
-
-
 rule figure_number_density:
     input:
         unpack(figure_inputs),
