@@ -1,1 +1,57 @@
-"""granseg: lammps_inputs package."""
+"""granseg: LAMMPS DEM inputs for the frictional chute (theory.md §7-8, §11; issue 5).
+
+Modules
+-------
+:mod:`lammps_inputs.contact`
+    Contact models: Hooke + coeff_restitution damping and contact time, the Hertz
+    ``gran/hertz/history`` calibration of ``gamma_n`` (e at a reference speed), the timestep
+    check dt <= t_c,min/50, and the conversion table from LAMMPS lj units (d, m1, g) to the
+    theory's units (R1, m1, g).
+:mod:`lammps_inputs.cases`
+    Template parameters from physical settings: :func:`chute_params`,
+    :func:`collision_params`, and :func:`read_collision_trace` for the two-body checks.
+:mod:`lammps_inputs.render`
+    :func:`render_input`: jinja2 with StrictUndefined; every input starts with a header of
+    its parameters and seed; atomic write.
+:mod:`lammps_inputs.run`
+    :func:`run_lammps`: the wheel's ``lmp`` in its own process group, LAMMPS errors raised
+    with their message, resume from the newest valid restart file (documented there).
+:mod:`lammps_inputs.chunks`
+    :func:`chunk_profiles`: the in-run ``fix ave/chunk`` files as per-species profiles in the
+    theory's units, with the same columns as :mod:`analysis.profiles`.
+
+Templates (package data)
+------------------------
+``chute.in.j2``
+    Binary chute on a rough frozen base: build (base, filling, count check), then the
+    restartable stages settle, kick, flow and production (dump + in-run binning).
+``collision.in.j2``
+    Two-sphere head-on collision with a per-step trace.
+``_contact.j2``
+    The pair-style and wall macros shared by both.
+
+Typical use::
+
+    from lammps_inputs import chute_params, render_input, run_lammps
+    p = chute_params(seed=1, files={...}, n_1=500, n_2=500, density_ratio=0.5)
+    render_input("chute.in.j2", p, "run/in.chute")
+    run_lammps("run/in.chute", "run/log.lammps", workdir="run")
+"""
+
+from lammps_inputs.cases import chute_params, collision_params, read_collision_trace
+from lammps_inputs.chunks import chunk_profiles, read_chunk_file, stress_ratio
+from lammps_inputs.render import render_input
+from lammps_inputs.run import LammpsError, LammpsTimeout, run_lammps
+
+__all__ = [
+    "LammpsError",
+    "LammpsTimeout",
+    "chunk_profiles",
+    "chute_params",
+    "collision_params",
+    "read_chunk_file",
+    "read_collision_trace",
+    "render_input",
+    "run_lammps",
+    "stress_ratio",
+]

@@ -133,3 +133,30 @@ def test_failed_insertion_stops_the_run(tmp_path):
     render_input("chute.in.j2", p, tmp_path / "in.chute")
     with pytest.raises(LammpsError, match=r"ERROR: inserted \d+ \+ \d+ particles, expected 400"):
         run_lammps(tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path)
+
+
+def test_tiny_hertz_chute_runs(tmp_path):
+    # gran/hertz/history, Kn matched to the Hooke k = 1e4 at overlap 1e-3 d (theory.md §8.2),
+    # gamma_n calibrated to e = 0.7 at v* = 0.3
+    from lammps_inputs import contact
+
+    k_hertz = contact.hertz_stiffness_matching_hooke(1.0e4, 0.25, 1.0e-3)
+    p, _, log = run_chute(
+        tmp_path,
+        n_1=100,
+        n_2=100,
+        density_ratio=0.5,
+        model="hertz",
+        k_n=k_hertz,
+        v_ref=0.3,
+        t_settle=0.3,
+        t_kick=0.1,
+        t_flow=0.1,
+        t_production=0.2,
+        dump_interval=0.1,
+    )
+    assert "pair_style      gran/hertz/history" in log
+    assert p["restitution_1_1"] == pytest.approx(0.7, abs=1e-4)
+    # the lighter pair is more elastic at the same speed (theory.md §11)
+    assert p["restitution_2_2"] > p["restitution_1_1"] > p["restitution_1_base"]
+    assert re.search(r"inserted: 100 type 1 \(expected 100\), 100 type 2", log)

@@ -153,3 +153,30 @@ def test_killed_run_resumes_and_finishes(tmp_path):
     expected_blocks = list(range(end_flow + p["chunk_freq"], end + 1, p["chunk_freq"]))
     for name in ("chunks.1.txt", "chunks.2.txt"):
         assert _chunk_steps(tmp_path / name) == expected_blocks
+
+
+@pytest.mark.parametrize(
+    ("kw", "marker"), [({"mpi_ranks": 2}, "2 MPI tasks"), ({"omp_threads": 2}, "2 OpenMP threads")]
+)
+def test_parallel_launch_gives_the_serial_collision(tmp_path, kw, marker):
+    # same Hertz collision serially, on 2 MPI ranks (bundled MPICH) and on 2 OpenMP threads
+    # (gran/hertz/history/omp): the same restitution to round-off
+    from lammps_inputs import contact
+    from lammps_inputs.cases import collision_params, read_collision_trace
+
+    g = contact.hertz_gamma_n(1.0e5, 0.7, 0.5, 0.25, 1.0)
+    p = collision_params(
+        log_file="log.lammps",
+        trace_file="trace.txt",
+        speed=1.0,
+        model="hertz",
+        k_n=1.0e5,
+        gamma_n=g,
+    )
+    render_input("collision.in.j2", p, tmp_path / "in.c")
+    e = {}
+    for name, extra in (("serial", {}), ("parallel", kw)):
+        run_lammps(tmp_path / "in.c", tmp_path / "log.lammps", workdir=tmp_path, **extra)
+        e[name] = read_collision_trace(tmp_path / "trace.txt", (1.0, 1.0), p["dt"])["e"]
+    assert marker in (tmp_path / "log.lammps").read_text()
+    assert e["parallel"] == pytest.approx(e["serial"], rel=1e-9)  # summation order only
