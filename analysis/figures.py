@@ -74,24 +74,41 @@ def _boundary_errors(meta: dict) -> dict[str, float]:
 
 
 def _region_rows(case: dict, prof, theo, meta, columns, comparison) -> list[dict]:
-    """Agreement per column in the bulk (z above agreement_height), split dilute / dense."""
+    """Agreement per column in three regions of the bed.
+
+    ``bulk``: z̄ at or above ``agreement_height`` (outside the wall layering); ``near floor``: below
+    it; ``dense``: bins whose *measured* volume fraction is at least ``dilute_volume_fraction``
+    (wherever they are). Each row also gives the measured ν range of its bins.
+    """
     err = _boundary_errors(meta)
     z = prof["z"].to_numpy()
+    nu = prof["nu"].to_numpy()
     measured = well_measured(prof, comparison["max_relative_error"])
-    bulk = z >= comparison["agreement_height"]
-    finite = theo[np.isfinite(theo["nu"])]
-    nu_th = np.interp(z, finite["z"], finite["nu"], left=np.inf, right=0.0)
-    dilute = nu_th < comparison["dilute_volume_fraction"]
+    h, nu_d = comparison["agreement_height"], comparison["dilute_volume_fraction"]
     regions = {
-        f"z >= {comparison['agreement_height']:g}": measured & bulk,
-        f"nu < {comparison['dilute_volume_fraction']:g}": measured & dilute,
-        f"nu >= {comparison['dilute_volume_fraction']:g}": measured & ~dilute,
+        f"bulk, z >= {h:g}": measured & (z >= h),
+        f"near floor, z < {h:g}": measured & (z < h),
+        f"dense, nu >= {nu_d:g}": measured & (nu >= nu_d),
     }
     rows = []
     for column in columns:
         for region, mask in regions.items():
             stats = region_agreement(prof, theo, column, mask, err[column])
-            rows.append({"case": case["case"], "quantity": column, "region": region, **stats})
+            nu_range = (
+                (float(nu[mask].min()), float(nu[mask].max()))
+                if mask.any()
+                else (math.nan, math.nan)
+            )
+            rows.append(
+                {
+                    "case": case["case"],
+                    "quantity": column,
+                    "region": region,
+                    **stats,
+                    "nu_min": nu_range[0],
+                    "nu_max": nu_range[1],
+                }
+            )
     return rows
 
 
@@ -196,7 +213,10 @@ def figure_number_ratio(
     ax.set_title(title, fontsize=9)
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
-        fit = ln_ratio_slope(prof, comparison["max_relative_error"])
+        # The contact bin (the first bin above the floor contact z = R1) is left out: its
+        # ratio of bin averages is weighted toward the contact peak, not the bin centre.
+        width = float((prof["z_hi"] - prof["z_lo"]).iloc[0]) if "z_hi" in prof else 0.0
+        fit = ln_ratio_slope(prof, comparison["max_relative_error"], z_min=1.0 + width)
         t = theo[(theo["z"] >= fit["z_lo"]) & (theo["z"] <= fit["z_hi"])]
         t = t[np.isfinite(t["ln_ratio"])]
         theory_slope = float(np.polyfit(t["z"], t["ln_ratio"], 1)[0]) if len(t) > 2 else math.nan
@@ -267,7 +287,7 @@ def figure_volume_fraction(
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
         rows += _region_rows(case, prof, theo, meta, ("nu",), comparison)
     table = pd.DataFrame(rows)
-    _annotate(ax, table[table["region"].str.startswith("nu")], "χ²/bin")
+    _annotate(ax, table[~table["region"].str.startswith("dense")], "χ²/bin")
     _save(fig, png, table, csv)
     return table
 

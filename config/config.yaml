@@ -39,6 +39,9 @@ cases:
   rho0.25_T1: {engine: mc, radius_ratio: 1.0, density_ratio: 0.25, temperature: 1.0, seed: 102}
   rho0.5_T2:  {engine: mc, radius_ratio: 1.0, density_ratio: 0.5,  temperature: 2.0, seed: 103}
   rho0.75_T2: {engine: mc, radius_ratio: 1.0, density_ratio: 0.75, temperature: 2.0, seed: 104}
+  # The paper's box (25 diameters, 600 spheres) holds less than a close-packed monolayer, so the
+  # bed above is dilute (nu < 0.26). The same case in a box half as wide is four times deeper.
+  rho0.5_T1_dense: {engine: mc, radius_ratio: 1.0, density_ratio: 0.5, temperature: 1.0, seed: 105, box_width: 25.0}
   # Equal density, different size (Figs. 12, 13, 14); m = R^3
   R0.5_T1:    {engine: mc, radius_ratio: 0.5, density_ratio: 1.0,  temperature: 1.0, seed: 201}
   R0.7_T1:    {engine: mc, radius_ratio: 0.7, density_ratio: 1.0,  temperature: 1.0, seed: 202}
@@ -46,7 +49,8 @@ cases:
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
-  fig04: {kind: number_ratio,    paper_figure: 4,  cases: [rho0.5_T1, rho0.25_T1, rho0.5_T2, rho0.75_T2]}
+  fig03_dense: {kind: number_density, paper_figure: 3, cases: [rho0.5_T1_dense], title: "Fig. 3 in a box 25 R1 wide (deeper, denser bed)"}
+  fig04: {kind: number_ratio,    paper_figure: 4,  cases: [rho0.5_T1, rho0.25_T1, rho0.5_T2, rho0.75_T2, rho0.5_T1_dense]}
   fig12: {kind: number_density,  paper_figure: 12, cases: [R0.7_T1]}
   fig13: {kind: number_ratio,    paper_figure: 13, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}

@@ -76,8 +76,9 @@ def test_schema_rejects_out_of_bounds_value(tmp_path, test_config):
 
 
 def test_config_rejects_impossible_packing(tmp_path, test_config):
-    # 120 unit spheres (volume 503 R1^3) in a 16 x 16 x 2 box (512 R1^3): nu = 0.98 > 0.64.
-    cfg = dict(test_config, mc={**test_config["mc"], "lid_height": 2.0})
+    # 120 spheres (volume 345 R1^3) in a 5 x 5 x 10 box (250 R1^3): nu = 1.4 > 0.64, although
+    # every value is inside its schema bounds
+    cfg = dict(test_config, mc={**test_config["mc"], "box_width": 5.0, "lid_height": 10.0})
     proc = snakemake(tmp_path, write_config(tmp_path / "c.yaml", cfg), "-n", check=False)
     out = proc.stdout + proc.stderr
     assert proc.returncode != 0

@@ -30,15 +30,28 @@ def _check_config():
                 )
     for name, case in CASES.items():
         if case["engine"] == "mc":
-            mc = config["mc"]
+            run = mc_run(name)
             check_mc_packing(
-                n1=mc["n1"],
-                n2=mc["n2"],
-                radius_ratio=case["radius_ratio"],
-                box_width=mc["box_width"],
-                lid_height=mc["lid_height"],
-                where=f"cases.{name} with mc.n1/mc.n2/mc.box_width/mc.lid_height",
+                n1=run["n1"],
+                n2=run["n2"],
+                radius_ratio=run["radius_ratio"],
+                box_width=run["box_width"],
+                lid_height=run["lid_height"],
+                where=f"cases.{name} with mc.n1/mc.n2/box_width/mc.lid_height",
             )
+
+
+def mc_run(name):
+    """Arguments of hardspheres.mc.run_mc for one case: the mc block with the case's values."""
+    case = CASES[name]
+    return {
+        **config["mc"],
+        "box_width": case["box_width"] or config["mc"]["box_width"],
+        "radius_ratio": case["radius_ratio"],
+        "density_ratio": case["density_ratio"],
+        "temperature": case["temperature"],
+        "seed": case["seed"],
+    }
 
 
 _check_config()

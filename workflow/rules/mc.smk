@@ -10,13 +10,7 @@ rule simulate_mc:
     benchmark:
         f"{OUT}/benchmarks/simulate_mc/{{case}}.tsv"
     params:
-        run=lambda wc: {
-            **config["mc"],
-            "radius_ratio": case_of(wc)["radius_ratio"],
-            "density_ratio": case_of(wc)["density_ratio"],
-            "temperature": case_of(wc)["temperature"],
-            "seed": case_of(wc)["seed"],
-        },
+        run=lambda wc: mc_run(wc.case),
     threads: 1
     script:
         "../scripts/simulate_mc.py"

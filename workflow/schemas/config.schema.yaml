@@ -275,6 +275,12 @@ $defs:
         type: [number, "null"]
         description: Per-case override of theory.z0 [R1]; null uses theory.z0.
         default: null
+      box_width:
+        type: [number, "null"]
+        description: Per-case override of mc.box_width [R1] (a narrower box gives a deeper, denser bed); null uses mc.box_width.
+        default: null
+        minimum: 4.0
+        maximum: 1000.0
       label:
         type: [string, "null"]
         description: Legend label in figures; null builds one from the parameters.
