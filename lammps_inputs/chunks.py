@@ -140,7 +140,9 @@ def _profiles(s: tuple[dict, dict], masses: tuple[float, float], nb: np.ndarray)
             out[f"T{i + 1}"] = t_i[i]
             out[f"ux{i + 1}"] = s1[i][..., 0, :] / s0[i]
             out[f"n{i + 1}"] = s[i]["dens"] / nb
-        out["T"] = (s0[0] * t_i[0] + s0[1] * t_i[1]) / (s0[0] + s0[1])
+        # a species absent from a bin has T_i = NaN; it carries no weight in the mixture's T
+        weighted = [np.where(s0[i] > 0, s0[i] * t_i[i], 0.0) for i in (0, 1)]
+        out["T"] = (weighted[0] + weighted[1]) / (s0[0] + s0[1])
         out["ln_ratio"] = np.log(out["n1"] / out["n2"])
         if "szz" in s[0]:
             out["stress_zz"] = (s[0]["szz"] + s[1]["szz"]) / nb

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from analysis.profiles import ProfileBinner
 from analysis.reader import read_frames
 from lammps_inputs.cases import chute_params
-from lammps_inputs.chunks import chunk_profiles
+from lammps_inputs.chunks import chunk_profiles, read_chunk_file
 from lammps_inputs.render import render_input
 from lammps_inputs.run import LammpsError, run_lammps
 
@@ -60,6 +61,7 @@ def test_tiny_chute_end_to_end(tmp_path):
         t_flow=0.5,
         t_production=1.5,
         dump_interval=0.5,
+        sample_interval=0.5,  # one binning sample per dump frame: see the cross-check below
         restart_interval=1.0,
     )
     steps = p["steps_settle"] + p["steps_kick"] + p["steps_flow"] + p["steps_production"]
@@ -98,6 +100,31 @@ def test_tiny_chute_end_to_end(tmp_path):
     assert table["n1"].sum() * area * dz == pytest.approx(n1, rel=1e-6)  # 10-digit output
     assert table["n2"].sum() * area * dz == pytest.approx(n2, rel=1e-6)
     assert np.nanmin(table[["T1", "T2"]].to_numpy()) >= 0.0
+    # cross-check with the dump-based profiles of analysis.profiles: each chunk block is one
+    # sample taken at a dump step, with the same bin edges (0.25 d = 0.5 R1), so the two
+    # codes must agree to the 10 printed digits
+    block_steps = set(read_chunk_file(tmp_path / "chunks.1.txt").steps.tolist())
+    assert block_steps == {f.step for f in frames}
+    binner = ProfileBinner(
+        frames,
+        bin_width=2 * p["bin_width"],
+        z_max=2 * p["bin_zmax"],
+        masses={1: 1.0, 2: p["density_ratio"]},
+        n_blocks=3,
+    ).run()
+    both = binner.results.table.merge(table, on="z", suffixes=("_dump", "_chunk"))
+    assert len(both) >= 40
+    both = both[both["count1_chunk"] + both["count2_chunk"] > 0]  # empty bins: NaN vs 0
+    for col in ("n1", "n2", "ux", "ux1"):
+        np.testing.assert_allclose(
+            both[f"{col}_chunk"], both[f"{col}_dump"], rtol=1e-6, atol=1e-9, err_msg=col
+        )
+    # T from the chunk moments is <v^2> - <v>^2 of 10-digit numbers: where the variance is
+    # 1e-5 of <v^2> (slow top bins) the cancellation leaves ~1e-5 relative, hence 1e-4
+    for col in ("T1", "T2", "T"):
+        np.testing.assert_allclose(
+            both[f"{col}_chunk"], both[f"{col}_dump"], rtol=1e-4, atol=1e-9, err_msg=col
+        )
     # the mean flow is down the slope
     bulk = table["count1"] + table["count2"] > 5
     assert table.loc[bulk, "ux"].mean() > 0
