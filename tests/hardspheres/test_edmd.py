@@ -325,10 +325,18 @@ def test_chute_no_overlap_nothing_below_base(layout):
 
 @pytest.mark.slow
 def test_chute_no_overlap_1e7_events():
-    s = _chute(n1=300, n2=300, box_width=30.0)
-    s.run(n_events=10_000_000)
-    rep = s.overlap_report()
-    assert rep["n_overlaps"] == 0 and rep["min_floor_gap"] >= -1e-12, rep
+    """10^7 collisions of the steady 600-particle chute (beta = 12 deg, square base of
+    spacing 1.5 bead diameters; at 25 deg the flow runs away and 10^7 collisions would take
+    thousands of time units of ever faster flow). Checked every 10^6 collisions."""
+    s = _chute(n1=300, n2=300, box_width=30.0, beta_deg=12.0, base_spacing=1.5)
+    for _ in range(10):
+        s.run(n_events=1_000_000)
+        rep = s.overlap_report()
+        assert rep["n_overlaps"] == 0 and rep["min_floor_gap"] >= -1e-12, rep
+        pos, _ = s.state_at_time()
+        assert np.all(pos[:, 2] >= s.floor_z + s.radius - 1e-12)
+    assert s.n_collisions >= 10_000_000
+    assert s.event_counts()["overlap_executions"] == 0
 
 
 def test_inelastic_collapse_guard_on_floor():
