@@ -29,6 +29,16 @@ def _check_config():
                     f"known cases: {', '.join(CASES)}"
                 )
     for name, case in CASES.items():
+        if case["engine"] in ("edmd", "dem") and case["beta_deg"] is None:
+            raise ValueError(
+                f"config: cases.{name} uses the chute engine {case['engine']} but sets no beta_deg "
+                "(the chute inclination in degrees)"
+            )
+        if case["engine"] == "mc" and case["theory_temperature"] != "measured":
+            raise ValueError(
+                f"config: cases.{name}.theory_temperature applies to chute engines only; the MC is "
+                "isothermal at `temperature`"
+            )
         if case["engine"] == "mc":
             run = mc_run(name)
             check_mc_packing(
@@ -39,6 +49,52 @@ def _check_config():
                 lid_height=run["lid_height"],
                 where=f"cases.{name} with mc.n1/mc.n2/box_width/mc.lid_height",
             )
+
+
+def edmd_run(name):
+    """Arguments of hardspheres.edmd.run_edmd for one case: the edmd block with the case's values."""
+    case = CASES[name]
+    return {
+        **config["edmd"],
+        "n1": case["n1"] or config["edmd"]["n1"],
+        "n2": case["n2"] if case["n2"] is not None else config["edmd"]["n2"],
+        "lid_height": None,
+        "radius_ratio": case["radius_ratio"],
+        "density_ratio": case["density_ratio"],
+        "beta_deg": case["beta_deg"],
+        "seed": case["seed"],
+    }
+
+
+def dem_run(name):
+    """Settings of one DEM case: the dem block with the case's composition, ratios, angle, seed."""
+    case = CASES[name]
+    return {
+        **config["dem"],
+        "n1": case["n1"] or config["dem"]["n1"],
+        "n2": case["n2"] if case["n2"] is not None else config["dem"]["n2"],
+        "radius_ratio": case["radius_ratio"],
+        "density_ratio": case["density_ratio"],
+        "beta_deg": case["beta_deg"],
+        "seed": case["seed"],
+    }
+
+
+def profile_settings(wildcards):
+    """Binning arguments of analysis.profiles.bin_profiles for one case's engine."""
+    case = case_of(wildcards)
+    chute = case["engine"] in ("edmd", "dem")
+    return {
+        "bin_width": config["profiles"]["bin_width"],
+        "z_max": config["profiles"]["z_max"],
+        "n_blocks": config["profiles"]["n_blocks"],
+        # chute runs: drop the transient by MSER-5 and refuse a drifting remainder
+        "discard_frames": "auto" if chute else config["profiles"]["discard_frames"],
+        "masses": {1: 1.0, 2: species(case)["masses"][1]},
+        # LAMMPS writes lengths in large diameters d and velocities in sqrt(g d) (theory.md §0)
+        "length_scale": 2.0 if case["engine"] == "dem" else 1.0,
+        "velocity_scale": 2.0**0.5 if case["engine"] == "dem" else 1.0,
+    }
 
 
 def mc_run(name):

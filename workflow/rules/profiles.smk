@@ -11,13 +11,7 @@ rule bin_profiles:
     log:
         "logs/bin_profiles/{case}.log",
     params:
-        binning=lambda wc: {
-            "bin_width": config["profiles"]["bin_width"],
-            "z_max": config["profiles"]["z_max"],
-            "n_blocks": config["profiles"]["n_blocks"],
-            "discard_frames": config["profiles"]["discard_frames"],
-            "masses": {1: 1.0, 2: species(case_of(wc))["masses"][1]},
-        },
+        binning=profile_settings,
         case=lambda wc: case_summary(wc.case),
     script:
         "../scripts/bin_profiles.py"

@@ -78,6 +78,203 @@ properties:
         exclusiveMinimum: 0.0
         exclusiveMaximum: 1.0
 
+  edmd:
+    type: object
+    description: Event-driven MD chute settings shared by every case with engine `edmd` (paper Sec. IV.B.1).
+    additionalProperties: false
+    default: {}
+    properties:
+      n1:
+        type: integer
+        description: Number of species-1 (heavy/large) particles [-].
+        default: 300
+        minimum: 1
+      n2:
+        type: integer
+        description: Number of species-2 particles [-].
+        default: 300
+        minimum: 0
+      box_width:
+        type: number
+        description: Period of the square cross-section [R1] (30 R1 = 15 large diameters, paper).
+        default: 30.0
+        minimum: 4.0
+      base_bead_radius:
+        type: number
+        description: Radius of the fixed base beads [R1] (paper 0.5).
+        default: 0.5
+        exclusiveMinimum: 0.0
+        maximum: 2.0
+      base_layout:
+        type: string
+        description: Arrangement of the base beads (square or hex lattice, or random).
+        default: square
+        enum: [square, hex, random]
+      base_spacing:
+        type: number
+        description: Bead spacing in bead diameters (>= 1; larger is rougher) [-].
+        default: 1.5
+        minimum: 1.0
+        maximum: 4.0
+      base_jitter:
+        type: number
+        description: Random vertical bead offsets as a fraction of the bead radius [-].
+        default: 0.0
+        minimum: 0.0
+        maximum: 1.0
+      restitution:
+        type: number
+        description: Particle-particle coefficient of restitution e [-] (paper 0.9).
+        default: 0.9
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+      restitution_base:
+        type: number
+        description: Particle-base coefficient of restitution [-].
+        default: 0.9
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+      equilibration_time:
+        type: number
+        description: Simulated time before frames are written [sqrt(R1/g)].
+        default: 300.0
+        minimum: 0.0
+      production_time:
+        type: number
+        description: Simulated time of production [sqrt(R1/g)].
+        default: 1000.0
+        exclusiveMinimum: 0.0
+      frame_interval:
+        type: number
+        description: Time between frames [sqrt(R1/g)].
+        default: 1.0
+        exclusiveMinimum: 0.0
+      checkpoint_interval:
+        type: number
+        description: Time between checkpoints [sqrt(R1/g)].
+        default: 100.0
+        exclusiveMinimum: 0.0
+      tc:
+        type: number
+        description: Duration of the TC model against inelastic collapse (collisions within tc of the last one are elastic) [sqrt(R1/g)].
+        default: 1.0e-5
+        minimum: 0.0
+
+  dem:
+    type: object
+    description: >
+      LAMMPS DEM chute settings shared by every case with engine `dem` (paper Sec. IV.B.2; theory.md §8).
+      Lengths in large diameters d, times in sqrt(d/g) (LAMMPS lj units); profiles are converted to R1.
+    additionalProperties: false
+    default: {}
+    properties:
+      n1:
+        type: integer
+        description: Number of large/heavy grains (type 1) [-].
+        default: 500
+        minimum: 1
+      n2:
+        type: integer
+        description: Number of small/light grains (type 2) [-].
+        default: 500
+        minimum: 0
+      model:
+        type: string
+        description: Contact model, hooke (pair granular, velocity-independent e, §8.1) or hertz (gran/hertz/history calibrated at v_ref, §8.2).
+        default: hooke
+        enum: [hooke, hertz]
+      k_n:
+        type: number
+        description: Normal stiffness [m1 g/d] (Hooke) or Hertz Kn [m1 g/d^2] (paper k1 = 1e4; unit uncertain, theory.md §8.1).
+        default: 10000.0
+        exclusiveMinimum: 0.0
+      e:
+        type: number
+        description: Coefficient of restitution [-] (paper 0.7).
+        default: 0.7
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 1.0
+      mu:
+        type: number
+        description: Friction coefficient [-] (paper 0.5).
+        default: 0.5
+        minimum: 0.0
+      kt_ratio:
+        type: number
+        description: Tangential to normal stiffness ratio [-] (paper 0.8).
+        default: 0.8
+        exclusiveMinimum: 0.0
+      v_ref:
+        type: [number, "null"]
+        description: Hertz calibration speed [sqrt(g d)]; required for model hertz.
+        default: null
+      lx:
+        type: number
+        description: Periodic length along the flow [d] (paper 14).
+        default: 14.0
+        minimum: 2.0
+      ly:
+        type: number
+        description: Periodic width across the flow [d] (paper 10).
+        default: 10.0
+        minimum: 2.0
+      kick_angle:
+        type: number
+        description: Inclination of the short kick that unjams the settled pile [deg] (theory.md §11).
+        default: 30.0
+        minimum: 0.0
+        exclusiveMaximum: 90.0
+      t_settle:
+        type: number
+        description: Settling time of the untilted pile [sqrt(d/g)].
+        default: 10.0
+        minimum: 0.0
+      t_kick:
+        type: number
+        description: Duration of the kick [sqrt(d/g)].
+        default: 30.0
+        minimum: 0.0
+      t_flow:
+        type: number
+        description: Flow time at the chute angle before production [sqrt(d/g)].
+        default: 100.0
+        minimum: 0.0
+      t_production:
+        type: number
+        description: Production time with dumps and in-run binning [sqrt(d/g)].
+        default: 100.0
+        exclusiveMinimum: 0.0
+      dump_interval:
+        type: number
+        description: Time between dump frames [sqrt(d/g)].
+        default: 1.0
+        exclusiveMinimum: 0.0
+      sample_interval:
+        type: number
+        description: Time between in-run binning samples [sqrt(d/g)].
+        default: 0.1
+        exclusiveMinimum: 0.0
+      restart_interval:
+        type: number
+        description: Time between restart files; a killed run resumes from the last one [sqrt(d/g)].
+        default: 10.0
+        exclusiveMinimum: 0.0
+      steps_per_contact:
+        type: number
+        description: Timestep as a fraction of the shortest contact time, dt = t_c/steps_per_contact (at least 50).
+        default: 50.0
+        minimum: 50.0
+      mpi_ranks:
+        type: integer
+        description: MPI ranks of lmp (bundled mpirun); pays off above a few thousand grains.
+        default: 1
+        minimum: 1
+      omp_threads:
+        type: integer
+        description: OpenMP threads of lmp (pair granular has no OpenMP variant, so 1 is right for it).
+        default: 1
+        minimum: 1
+
   profiles:
     type: object
     description: Binning of particle frames into height profiles.
@@ -247,8 +444,10 @@ $defs:
     properties:
       engine:
         type: string
-        description: Simulation engine of the case.
-        enum: [mc]
+        description: >
+          Simulation engine: mc (Metropolis MC, elastic, isothermal box), edmd (event-driven MD,
+          inelastic frictionless chute), dem (LAMMPS DEM, inelastic frictional chute).
+        enum: [mc, edmd, dem]
       radius_ratio:
         type: number
         description: Size ratio R̄ = R2/R1 (species 1 is the large one) [-].
@@ -285,6 +484,30 @@ $defs:
         type: [string, "null"]
         description: Legend label in figures; null builds one from the parameters.
         default: null
+      beta_deg:
+        type: [number, "null"]
+        description: Chute inclination β [deg]; required for the chute engines (edmd, dem), unused by mc.
+        default: null
+        minimum: 0.0
+        exclusiveMaximum: 90.0
+      n1:
+        type: [integer, "null"]
+        description: Per-case override of the engine block's n1 (e.g. DEM size runs, where N rises as R̄ falls); null keeps it.
+        default: null
+        minimum: 1
+      n2:
+        type: [integer, "null"]
+        description: Per-case override of the engine block's n2; null keeps it.
+        default: null
+        minimum: 0
+      theory_temperature:
+        type: string
+        description: >
+          Temperature profile the chute theory uses: measured (quadratic fit of the simulated T̄(z̄),
+          Figs. 5-8, 15-18), effective_constant (constant T̄ from the slope of ln(n1/n2), Figs. 9-10),
+          effective_linear (T̄ = a + b z̄ fitted to ln(n1/n2), Figs. 19-20). Unused by mc.
+        default: measured
+        enum: [measured, effective_constant, effective_linear]
 
   figure:
     type: object

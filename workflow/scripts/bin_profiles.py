@@ -10,7 +10,11 @@ from analysis.profiles import bin_profiles
 def main(frames: str, sim_meta: str, csv: str, meta: str, binning: dict, case: dict) -> None:
     with open(sim_meta) as fh:
         simulation = json.load(fh)
-    bin_profiles(frames, csv, meta, meta={**case, "simulation": simulation}, **binning)
+    # chute engines record where their base ends (z_origin, in R1); the MC floor is z = 0
+    z_origin = float(simulation.get("z_origin", 0.0))
+    bin_profiles(
+        frames, csv, meta, meta={**case, "simulation": simulation}, z_origin=z_origin, **binning
+    )
 
 
 if __name__ == "__main__":
