@@ -1,2 +1,63 @@
-# LAMMPS DEM of inelastic frictional spheres down a rough chute (paper Sec. IV.B.2).
-# (rules to come: render the chute input, run lmp with resume, convert the dump)
+# LAMMPS DEM of inelastic frictional spheres down a rough chute (paper Sec. IV.B.2; issue 5).
+# render chute.in.j2 -> run lmp (resumes from its restart files) -> frames, chunk files, record;
+# then bin_profiles (profiles.smk) and the cross-check of the in-run chunk averages against it.
+import re as _re
+
+DEM_CASES = [name for name, case in CASES.items() if case["engine"] == "dem"]
+DEM_CASE_RE = "|".join(map(_re.escape, DEM_CASES)) if DEM_CASES else "(?!)"
+
+
+def dem_checks():
+    """Chunk-check tables of every dem case (targets for rule all)."""
+    return [f"{OUT}/{name}/chunk_check.csv" for name in DEM_CASES]
+
+
+# The LAMMPS run directory {OUT}/{case}/dem/run is deliberately not an output: Snakemake never
+# deletes it on failure, so a rerun after a kill resumes from its newest restart file. The
+# rule's log is the LAMMPS log itself (the rendered input appends to it).
+rule simulate_dem:
+    output:
+        frames=f"{OUT}/{{case}}/dem/frames.dump",
+        meta=f"{OUT}/{{case}}/dem/simulation.json",
+        chunks_1=f"{OUT}/{{case}}/dem/chunks_1.txt",
+        chunks_2=f"{OUT}/{{case}}/dem/chunks_2.txt",
+    log:
+        "logs/simulate_dem/{case}.log",
+    benchmark:
+        f"{OUT}/benchmarks/simulate_dem/{{case}}.tsv"
+    wildcard_constraints:
+        case=DEM_CASE_RE,
+    params:
+        run=lambda wc: dem_run(wc.case),
+        workdir=lambda wc: f"{OUT}/{wc.case}/dem/run",
+        # in-run bins as wide as the profile bins, so the chunk check compares bin by bin
+        bin_width=config["profiles"]["bin_width"],
+    threads: config["dem"]["mpi_ranks"] * config["dem"]["omp_threads"]
+    script:
+        "../scripts/simulate_dem.py"
+
+
+rule check_dem_chunks:
+    input:
+        chunks_1=f"{OUT}/{{case}}/dem/chunks_1.txt",
+        chunks_2=f"{OUT}/{{case}}/dem/chunks_2.txt",
+        simulation=f"{OUT}/{{case}}/dem/simulation.json",
+        # outputs of rule bin_profiles (profiles.smk, included after this file)
+        profiles=f"{OUT}/{{case}}/profiles.csv",
+        profiles_meta=f"{OUT}/{{case}}/profiles.json",
+    output:
+        report(
+            f"{OUT}/{{case}}/chunk_check.csv",
+            category="DEM checks",
+            labels={"case": "{case}", "check": "in-run chunks vs dump profiles"},
+        ),
+    log:
+        "logs/check_dem_chunks/{case}.log",
+    wildcard_constraints:
+        case=DEM_CASE_RE,
+    params:
+        case=lambda wc: wc.case,
+        masses=lambda wc: species(case_of(wc))["masses"],
+        n_blocks=config["profiles"]["n_blocks"],
+    script:
+        "../scripts/check_dem_chunks.py"
