@@ -22,12 +22,14 @@ from analysis.compare import ln_ratio_slope, region_agreement, well_measured  # 
 from analysis.plotting import (  # noqa: E402
     plot_number_density,
     plot_number_ratio,
+    plot_temperature,
     plot_theory_profiles,
     plot_volume_fraction,
 )
 from theory.ablations import equal_size_temperature_diffusion  # noqa: E402
 
 __all__ = [
+    "figure_temperature",
     "figure_number_density",
     "figure_number_ratio",
     "figure_volume_fraction",
@@ -36,12 +38,25 @@ __all__ = [
 
 
 def _load(profiles: list[str], theory: list[str]):
+    """(profile table, main theory table, theory sidecar) per case; the sidecar gains the
+    chute theory's variants (``theory_variants.csv`` beside ``theory.csv``) under "variants"."""
     out = []
     for p, t in zip(profiles, theory, strict=True):
         meta_path = Path(t).with_suffix(".json")
         meta = json.loads(meta_path.read_text()) if meta_path.exists() else {}
+        variants_path = Path(t).with_name("theory_variants.csv")
+        if variants_path.exists():
+            long = pd.read_csv(variants_path)
+            meta["variants"] = {v: g for v, g in long.groupby("variant", sort=False)}
         out.append((pd.read_csv(p), pd.read_csv(t), meta))
     return out
+
+
+def _theory_for_plot(theo: pd.DataFrame, meta: dict, z_top: float):
+    """The main theory line, or every chute-theory variant, cropped to the figure."""
+    if "variants" in meta:
+        return {k: _crop(v, z_top) for k, v in meta["variants"].items()}
+    return _crop(theo, z_top)
 
 
 def _top_of_bed(profiles: list[pd.DataFrame], column: str | None = None) -> float:
@@ -84,7 +99,7 @@ def _region_rows(case: dict, prof, theo, meta, columns, comparison) -> list[dict
     z = prof["z"].to_numpy()
     nu = prof["nu"].to_numpy()
     measured = well_measured(prof, comparison["max_relative_error"])
-    h, nu_d = comparison["agreement_height"], comparison["dilute_volume_fraction"]
+    h, nu_d = case["agreement_height"], comparison["dilute_volume_fraction"]
     regions = {
         f"bulk, z >= {h:g}": measured & (z >= h),
         f"near floor, z < {h:g}": measured & (z < h),
@@ -173,7 +188,7 @@ def figure_number_density(
     (prof, theo, meta), case = _load(profiles, theory)[0], cases[0]
     z_top = _top_of_bed([prof])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
-    plot_number_density(prof[prof["z"] <= z_top], theory=_crop(theo, z_top), ax=ax)
+    plot_number_density(prof[prof["z"] <= z_top], theory=_theory_for_plot(theo, meta, z_top), ax=ax)
     ax.set_xlim(0.0, z_top)
     ax.set_title(f"{title}\n{case['label']}", fontsize=9)
     rows = _region_rows(case, prof, theo, meta, ("n1", "n2", "nu"), comparison)
@@ -206,7 +221,10 @@ def figure_number_ratio(
     z_top = _top_of_bed([p for p, _, _ in data], "ln_ratio")
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_number_ratio(
-        [(c["label"], p, _crop(t, z_top)) for c, (p, t, _) in zip(cases, data, strict=True)],
+        [
+            (c["label"], p, _theory_for_plot(t, m, z_top))
+            for c, (p, t, m) in zip(cases, data, strict=True)
+        ],
         ax=ax,
     )
     ax.set_xlim(0.0, z_top)
@@ -216,31 +234,46 @@ def figure_number_ratio(
         # The contact bin (the first bin above the floor contact z = R1) is left out: its
         # ratio of bin averages is weighted toward the contact peak, not the bin centre.
         width = float((prof["z_hi"] - prof["z_lo"]).iloc[0]) if "z_hi" in prof else 0.0
-        fit = ln_ratio_slope(prof, comparison["max_relative_error"], z_min=1.0 + width)
+        z_min = 1.0 + width if case["engine"] == "mc" else case["agreement_height"]
+        fit = ln_ratio_slope(prof, comparison["max_relative_error"], z_min=z_min)
         t = theo[(theo["z"] >= fit["z_lo"]) & (theo["z"] <= fit["z_hi"])]
         t = t[np.isfinite(t["ln_ratio"])]
         theory_slope = float(np.polyfit(t["z"], t["ln_ratio"], 1)[0]) if len(t) > 2 else math.nan
         m2 = case["masses"][1]
-        eq22 = -(1.0 - m2) / case["temperature"]
+        # Eq. 22 (exact for equal sizes) needs a constant T: the isothermal MC only
+        eq22 = -(1.0 - m2) / case["temperature"] if case["engine"] == "mc" else math.nan
         row = {
             "case": case["case"],
             "quantity": "slope of ln(n1/n2)",
             "region": f"{fit['z_lo']:.2f} <= z <= {fit['z_hi']:.2f}",
-            "mc_slope": fit["slope"],
-            "mc_slope_se": fit["slope_se"],
+            "sim_slope": fit["slope"],
+            "sim_slope_se": fit["slope_se"],
             "theory_slope": theory_slope,
             "eq22_slope": eq22,
             "dev_from_eq22_in_se": (fit["slope"] - eq22) / fit["slope_se"],
+            "dev_from_theory_in_se": (fit["slope"] - theory_slope) / fit["slope_se"],
             "fit_chi2_per_dof": fit["chi2_per_dof"],
             "n_bins": fit["n_bins"],
         }
+        for label, g in meta.get("variants", {}).items():
+            g = g[(g["z"] >= fit["z_lo"]) & (g["z"] <= fit["z_hi"]) & np.isfinite(g["ln_ratio"])]
+            if len(g) > 2:
+                row[f"slope, theory {label}"] = float(np.polyfit(g["z"], g["ln_ratio"], 1)[0])
+        if "measured T" in meta.get("variants", {}):
+            row["measured-T slope / simulated slope"] = (
+                row["slope, theory measured T"] / fit["slope"]
+            )
         rows.append(row)
         rows += _region_rows(case, prof, theo, meta, ("ln_ratio",), comparison)
     table = pd.DataFrame(rows)
     slopes = table[table["quantity"] == "slope of ln(n1/n2)"]
     text = [
-        f"{r.case}: M = {r.mc_slope:.3f} ± {r.mc_slope_se:.3f}; theory {r.theory_slope:.3f}"
-        + (f"; Eq. 22 {r.eq22_slope:.3f}" if c["radius_ratio"] == 1.0 else "")
+        f"{r.case}: M = {r.sim_slope:.3f} ± {r.sim_slope_se:.3f}; theory {r.theory_slope:.3f}"
+        + (
+            f"; Eq. 22 {r.eq22_slope:.3f}"
+            if np.isfinite(r.eq22_slope) and c["radius_ratio"] == 1
+            else ""
+        )
         for r, c in zip(slopes.itertuples(), cases, strict=True)
     ]
     ax.text(
@@ -276,7 +309,7 @@ def figure_volume_fraction(
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_volume_fraction(
         [
-            (c["label"], p[p["z"] <= z_top], _crop(t, z_top).assign(nu=t["nu_slab"]))
+            (c["label"], p[p["z"] <= z_top], _crop(t, z_top).assign(nu=_crop(t, z_top)["nu_slab"]))
             for c, (p, t, _) in zip(cases, data, strict=True)
         ],
         ax=ax,
@@ -288,6 +321,64 @@ def figure_volume_fraction(
         rows += _region_rows(case, prof, theo, meta, ("nu",), comparison)
     table = pd.DataFrame(rows)
     _annotate(ax, table[~table["region"].str.startswith("dense")], "χ²/bin")
+    _save(fig, png, table, csv)
+    return table
+
+
+def figure_temperature(
+    profiles: list[str],
+    theory: list[str],
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int,
+    title: str,
+    cases: list[dict],
+    comparison: dict,
+) -> pd.DataFrame:
+    """Granular temperature T̄(z̄) of a chute case with its quadratic fit (Figs. 6, 11, 17).
+
+    Points: mixture and per-species temperatures about the local mean velocity; line: the
+    second-order polynomial that the chute theory uses (from the theory sidecar). The table gives
+    the fit coefficients with standard errors and χ², and the mean ratio T̄_2/T̄_1 over the
+    well-measured bins (equipartition would give 1).
+    """
+    (prof, _theo, meta), case = _load(profiles, theory)[0], cases[0]
+    fit = meta["temperature_fit"]
+    coef = np.asarray(fit["coefficients"])
+    z_top = _top_of_bed([prof])
+    shown = prof[(prof["z"] <= z_top) & np.isfinite(prof["T"])]
+    fig, ax = plt.subplots(figsize=(5.5, 4.2))
+    plot_temperature(
+        shown, fit=lambda z: np.polynomial.polynomial.polyval(z, coef), ax=ax, per_species=True
+    )
+    ax.set_xlim(0.0, z_top)
+    ax.set_title(f"{title}\n{case['label']}", fontsize=9)
+    se = np.sqrt(np.diag(np.asarray(fit["covariance"])))
+    rows = [
+        {"case": case["case"], "quantity": f"T fit c{k}", "value": c, "se": e}
+        for k, (c, e) in enumerate(zip(coef, se, strict=True))
+    ]
+    rows.append(
+        {
+            "case": case["case"],
+            "quantity": "T fit chi2/dof",
+            "value": fit["chi2"] / max(fit["dof"], 1),
+            "se": math.nan,
+        }
+    )
+    ok = well_measured(prof, comparison["max_relative_error"])
+    ratio = (prof["T2"] / prof["T1"])[ok]
+    rows.append(
+        {
+            "case": case["case"],
+            "quantity": "mean T2/T1 (well-measured bins)",
+            "value": float(ratio.mean()),
+            "se": float(ratio.std(ddof=1) / np.sqrt(len(ratio))) if len(ratio) > 1 else math.nan,
+        }
+    )
+    table = pd.DataFrame(rows)
     _save(fig, png, table, csv)
     return table
 

@@ -20,6 +20,22 @@ mc:                         # Metropolis MC settings shared by all `engine: mc` 
   swap_fraction: 0.1        # share of trial moves that are identity swaps of unlike particles
   target_acceptance: 0.4    # displacement acceptance aimed at during equilibration
 
+edmd:                       # event-driven MD chute settings shared by all `engine: edmd` cases
+  n1: 300                   # paper: 600 particles (composition assumed 300 + 300)
+  n2: 300
+  box_width: 30.0           # R1 = 15 large diameters, periodic in x and y
+  base_bead_radius: 0.5     # R1, fixed base beads (paper)
+  base_layout: square       # bead lattice; roughness set by the spacing
+  base_spacing: 1.5         # bead diameters: the one base on which the 600-sphere flow is steady (README)
+  base_jitter: 0.0
+  restitution: 0.9          # particle-particle e (paper)
+  restitution_base: 0.9
+  equilibration_time: 300.0 # sqrt(R1/g): transient before frames are written
+  production_time: 1000.0
+  frame_interval: 1.0
+  checkpoint_interval: 100.0
+  tc: 1.0e-5                # TC model against inelastic collapse
+
 profiles:
   bin_width: 0.5            # R1
   z_max: 60.0               # R1
@@ -46,6 +62,11 @@ cases:
   R0.5_T1:    {engine: mc, radius_ratio: 0.5, density_ratio: 1.0,  temperature: 1.0, seed: 201}
   R0.7_T1:    {engine: mc, radius_ratio: 0.7, density_ratio: 1.0,  temperature: 1.0, seed: 202}
   R0.9_T1:    {engine: mc, radius_ratio: 0.9, density_ratio: 1.0,  temperature: 1.0, seed: 203}
+  # Inelastic frictionless chute, equal sizes (Figs. 5-7). The paper's 25 degrees runs away on every
+  # base tried (README); 12 degrees on the square base of spacing 1.5 is steady.
+  edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 12.0, seed: 301, z0: 3.5, agreement_height: 2.0}
+  edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 12.0, seed: 302, z0: 3.5, agreement_height: 2.0}
+  edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 12.0, seed: 303, z0: 3.5, agreement_height: 2.0}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
@@ -54,6 +75,9 @@ figures:
   fig12: {kind: number_density,  paper_figure: 12, cases: [R0.7_T1]}
   fig13: {kind: number_ratio,    paper_figure: 13, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
+  fig05: {kind: number_density,  paper_figure: 5,  cases: [edmd_rho0.5]}
+  fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5]}
+  fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75]}
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure

@@ -14,6 +14,22 @@ mc:
   swap_fraction: 0.1
   target_acceptance: 0.4
 
+edmd:                     # the steady 600-sphere chute of the default config, shorter
+  n1: 300
+  n2: 300
+  box_width: 30.0
+  base_bead_radius: 0.5
+  base_layout: square
+  base_spacing: 1.5
+  base_jitter: 0.0
+  restitution: 0.9
+  restitution_base: 0.9
+  equilibration_time: 300.0
+  production_time: 400.0
+  frame_interval: 2.0
+  checkpoint_interval: 100.0
+  tc: 1.0e-5
+
 profiles:
   bin_width: 0.5
   z_max: 40.0
@@ -29,11 +45,14 @@ theory:
 cases:
   rho0.5_T1: {engine: mc, radius_ratio: 1.0, density_ratio: 0.5, temperature: 1.0, seed: 7}
   R0.7_T1:   {engine: mc, radius_ratio: 0.7, density_ratio: 1.0, temperature: 1.0, seed: 8}
+  edmd_rho0.5: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5, beta_deg: 12.0, seed: 9, z0: 3.5, agreement_height: 2.0}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
   fig04: {kind: number_ratio,    paper_figure: 4,  cases: [rho0.5_T1]}
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [rho0.5_T1, R0.7_T1]}
+  fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5]}
+  fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5]}
 
 chute_theory:
   fig08:

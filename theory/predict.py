@@ -7,22 +7,38 @@ n_i(z0) there (Eq. 12) and integrates the equilibrium ODE up and down from z0.
 from __future__ import annotations
 
 import logging
+import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 from hardspheres.checkpoint import atomic_write_json, atomic_write_text
-from theory.equilibrium import isothermal_profile, number_ratio_line, solve_with_truncation
+from theory.equilibrium import (
+    chute_profile,
+    isothermal_profile,
+    number_ratio_line,
+    solve_with_truncation,
+)
+from theory.fits import (
+    effective_temperature_from_slope,
+    fit_linear_effective_temperature,
+    fit_temperature_polynomial,
+)
 from theory.thermo import volume_fraction
 
-__all__ = ["boundary_densities", "isothermal_prediction", "slab_volume_fraction"]
+__all__ = [
+    "boundary_densities",
+    "isothermal_prediction",
+    "chute_prediction",
+    "slab_volume_fraction",
+]
 
 log = logging.getLogger(__name__)
 
 
 def boundary_densities(
-    profiles: pd.DataFrame, z0: float, window: float
+    profiles: pd.DataFrame, z0: float, window: float, method: str = "fit"
 ) -> tuple[np.ndarray, np.ndarray]:
     r"""Estimate the number densities n_i(z0) of a simulation profile (the IC of Eq. 12).
 
@@ -42,6 +58,10 @@ def boundary_densities(
         Boundary height [R1].
     window : float
         Half-width w of the fitting window [R1].
+    method : {"fit", "layer_mean"}
+        ``"fit"`` as above; ``"layer_mean"``: the plain mean of n_i over the window, for layered
+        chute flows where n_i oscillates with the particle layers and a fit through the
+        oscillation is meaningless (take w = R1, one large diameter, one layer period).
 
     Returns
     -------
@@ -54,6 +74,17 @@ def boundary_densities(
         When fewer than two bins with particles of a species lie in the window.
     """
     sel = profiles[(profiles["z"] - z0).abs() <= window + 1e-9]
+    if method == "layer_mean":
+        if len(sel) < 2 or (sel[["n1", "n2"]] <= 0).all().any():
+            raise ValueError(
+                f"boundary densities: no particles of a species within {window} R1 of z0 = {z0} "
+                "R1; move the case's z0 into the bed"
+            )
+        n0 = sel[["n1", "n2"]].mean().to_numpy()
+        se = np.sqrt((sel[["n1_se", "n2_se"]] ** 2).sum().to_numpy()) / len(sel)
+        return n0, se
+    if method != "fit":
+        raise ValueError(f"method must be 'fit' or 'layer_mean', got {method!r}")
     n0, se = np.empty(2), np.empty(2)
     for i, col in enumerate(("n1", "n2")):
         s = sel[sel[col] > 0]
@@ -193,3 +224,233 @@ def isothermal_prediction(
     }
     atomic_write_json(out_meta, meta)
     return table
+
+
+def _chute_variants(
+    z: np.ndarray,
+    z0: float,
+    n0: np.ndarray,
+    radii,
+    masses,
+    beta_deg: float,
+    temperatures: dict[str, tuple],
+    closure: str,
+) -> pd.DataFrame:
+    """Long table of chute profiles, one block per (label, temperature, T-diff, p-diff) variant."""
+    frames = []
+    for label, (temperature, tdiff, pdiff) in temperatures.items():
+
+        def solve(zz, temperature=temperature, tdiff=tdiff, pdiff=pdiff):
+            return chute_profile(
+                zz,
+                z0,
+                n0,
+                radii,
+                masses,
+                temperature,
+                beta_deg=beta_deg,
+                temperature_diffusion=tdiff,
+                pressure_diffusion=pdiff,
+                closure=closure,
+            )
+
+        n, _ = solve_with_truncation(solve, z, z0)
+        finite = np.isfinite(n[0])
+        nu = np.full(len(z), np.nan)
+        nu[finite] = volume_fraction(n[:, finite].T, np.asarray(radii, dtype=float))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.log(n[0] / n[1])
+        frames.append(
+            pd.DataFrame(
+                {
+                    "variant": label,
+                    "z": z,
+                    "n1": n[0],
+                    "n2": n[1],
+                    "nu": nu,
+                    "nu_slab": slab_volume_fraction(z, n, radii),
+                    "ln_ratio": ratio,
+                    "T": temperature(z)[0],
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True)
+
+
+def chute_prediction(
+    profiles_csv: str | Path,
+    out_csv: str | Path,
+    out_variants: str | Path,
+    out_meta: str | Path,
+    *,
+    radii: list[float],
+    masses: list[float],
+    density_ratio: float,
+    beta_deg: float,
+    temperature_mode: str,
+    z0: float,
+    z_max: float,
+    max_relative_error: float,
+    fit_z_min: float,
+    closure: str = "enskog",
+    dz: float = 0.05,
+) -> pd.DataFrame:
+    r"""Chute-flow theory profiles (Eq. 27) for one simulated chute case.
+
+    The boundary densities n_i(z0) come from the simulation (:func:`boundary_densities`). The
+    temperature profile is chosen by ``temperature_mode``:
+
+    ``measured``
+        a quadratic fit of the simulated mixture temperature T̄(z̄) over the well-measured bins
+        above ``fit_z_min`` (paper Figs. 5-7, 15-17); variants: full theory, no temperature
+        diffusion (B_i = 0), no pressure diffusion.
+    ``effective_constant``
+        :math:`\bar T_{eff} = -(1-\bar\rho)\cos\beta/M` from the fitted slope M of ln(n1/n2)
+        (equal sizes, Figs. 9-10); variants: effective T, and the full theory with the measured
+        (quadratic) T, whose slope the paper finds much steeper than the simulation's.
+    ``effective_linear``
+        :math:`\bar T = a + b\bar z` fitted by least squares of the theory's ln(n1/n2) to the
+        simulated one (Figs. 19-20); variants: effective T, and the theory with the measured T.
+
+    Parameters
+    ----------
+    profiles_csv : path
+        Binned chute profile (with ``T``, ``T_se`` and the ln-ratio columns).
+    out_csv, out_variants, out_meta : path
+        Main theory table (the case's temperature mode, full theory; same columns as
+        :func:`isothermal_prediction`), long table of every variant, and JSON sidecar with the
+        temperature fits (coefficients, covariances, effective temperatures) and slopes.
+    radii, masses : list of float
+        [1, R̄] and [1, m̄].
+    density_ratio : float
+        ρ̄ (for the effective temperature of equal sizes).
+    beta_deg : float
+        Chute inclination [deg].
+    temperature_mode : {"measured", "effective_constant", "effective_linear"}
+    z0 : float
+        Boundary height [R1]; n_i(z0) is the mean over z0 ± 1 R1 (layer average).
+    z_max : float
+        Top of the theory grid [R1].
+    max_relative_error : float
+        Bins with a larger relative error of n_i stay out of the fits.
+    fit_z_min : float
+        Lowest bin centre used by the temperature and slope fits [R1].
+    closure : str
+        Thermal-diffusion closure (theory.transport).
+    dz : float
+        Grid spacing [R1].
+
+    Returns
+    -------
+    pandas.DataFrame
+        The main theory table.
+    """
+    from analysis.compare import ln_ratio_slope, well_measured
+
+    profiles = pd.read_csv(profiles_csv)
+    # chute beds are layered throughout: average n_i over one large diameter around z0
+    n0, n0_se = boundary_densities(profiles, z0, 1.0, method="layer_mean")
+    ok = well_measured(profiles, max_relative_error) & (profiles["z"] >= fit_z_min).to_numpy()
+    ok &= np.isfinite(profiles["T"].to_numpy()) & (profiles["T_se"].to_numpy() > 0)
+    sel = profiles[ok]
+    if len(sel) < 4:
+        raise ValueError(
+            f"chute theory: only {len(sel)} well-measured bins above z = {fit_z_min} R1 in "
+            f"{profiles_csv}; run longer or lower theory.z0 / the case's agreement height"
+        )
+    tfit = fit_temperature_polynomial(sel["z"], sel["T"], sel["T_se"], degree=2)
+    z_lo, z_hi = float(sel["z"].min()), float(sel["z"].max())
+    z = np.arange(z_lo, min(z_max, z_hi + 2.0) + 0.5 * dz, dz)
+    if tfit.profile.minimum_on(float(z[0]), float(z[-1]))[0] <= 0:
+        z = z[(z >= tfit.domain[0]) & (z <= tfit.domain[1])]
+    meta = {
+        "model": "chute equilibrium, Eq. 27 (theory.md §3.6), revised-Enskog first Sonine",
+        "temperature_mode": temperature_mode,
+        "closure": closure,
+        "beta_deg": beta_deg,
+        "z0": z0,
+        "n0_method": "mean over z0 +- 1 R1 (one large diameter, one layer period)",
+        "n0": n0.tolist(),
+        "n0_se": n0_se.tolist(),
+        "radii": list(radii),
+        "masses": list(masses),
+        "temperature_fit": {
+            "degree": 2,
+            "coefficients": tfit.coefficients.tolist(),
+            "covariance": tfit.covariance.tolist(),
+            "chi2": tfit.chi2,
+            "dof": tfit.dof,
+            "domain": list(tfit.domain),
+        },
+    }
+    measured = tfit.profile
+    if temperature_mode == "measured":
+        variants = {
+            "full": (measured, True, True),
+            "no temperature diffusion": (measured, False, True),
+            "no pressure diffusion": (measured, True, False),
+        }
+    elif temperature_mode == "effective_constant":
+        slope = ln_ratio_slope(profiles, max_relative_error, z_min=fit_z_min)
+        teff = effective_temperature_from_slope(
+            slope["slope"], slope["slope_se"], density_ratio, beta_deg, include_cos_beta=True
+        )
+        meta["ln_ratio_slope"] = slope
+        meta["effective_temperature"] = {
+            "value": teff.value,
+            "standard_error": teff.standard_error,
+            "definition": "T_eff = -(1 - rho) cos(beta) / M (cos beta included: the chute's "
+            "normal gravity is g cos(beta))",
+        }
+        variants = {
+            "effective T": (teff.profile, True, True),
+            "measured T": (measured, True, True),
+        }
+    elif temperature_mode == "effective_linear":
+        prof = profiles[ok & np.isfinite(profiles["ln_ratio"]).to_numpy()]
+        lin = fit_linear_effective_temperature(
+            prof["z"],
+            prof["ln_ratio"],
+            prof["ln_ratio_se"],
+            z0,
+            n0,
+            radii,
+            masses,
+            beta_deg,
+            closure=closure,
+        )
+        meta["effective_temperature"] = {
+            "a": lin.a,
+            "a_se": lin.a_se,
+            "b": lin.b,
+            "b_se": lin.b_se,
+            "chi2": lin.chi2,
+            "dof": lin.dof,
+            "domain": list(lin.domain),
+            "definition": "T = a + b z fitted by least squares of the theory's ln(n1/n2)",
+        }
+        variants = {
+            "effective T": (lin.profile, True, True),
+            "measured T": (measured, True, True),
+        }
+    else:
+        raise ValueError(
+            f"temperature_mode must be measured, effective_constant or effective_linear; got "
+            f"{temperature_mode!r}"
+        )
+    table = _chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
+    main_label = next(iter(variants))
+    main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
+    main["ln_ratio_eq21"] = number_ratio_line(
+        main["z"], z0, n0, masses, float(measured.value(z0)), math.cos(math.radians(beta_deg))
+    )
+    # slopes of each variant over the fitted range, for the comparison tables
+    meta["variant_slopes"] = {}
+    for label, g in table.groupby("variant", sort=False):
+        g = g[np.isfinite(g["ln_ratio"]) & (g["z"] >= z_lo) & (g["z"] <= z_hi)]
+        if len(g) > 2:
+            meta["variant_slopes"][label] = float(np.polyfit(g["z"], g["ln_ratio"], 1)[0])
+    atomic_write_text(out_csv, main.to_csv(index=False))
+    atomic_write_text(out_variants, table.to_csv(index=False))
+    atomic_write_json(out_meta, meta)
+    return main

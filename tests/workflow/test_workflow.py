@@ -108,11 +108,15 @@ def test_pipeline_outputs(finished_run, test_config):
         assert meta["seed"] == test_config["cases"][case]["seed"]
         # particle conservation: the binned densities integrate to the particle numbers
         # (bins cover every particle centre: z_max = 40 R1 is far above the bed at T = 1)
-        area = test_config["mc"]["box_width"] ** 2
+        engine = test_config["cases"][case]["engine"]
+        area = test_config[engine]["box_width"] ** 2
         dz = test_config["profiles"]["bin_width"]
         for i in (1, 2):
             total = prof[f"n{i}"].sum() * area * dz
-            assert total == pytest.approx(test_config["mc"][f"n{i}"], rel=1e-6)
+            assert total == pytest.approx(test_config[engine][f"n{i}"], rel=1e-6)
+        if engine == "edmd":  # chute profiles carry the flow and the granular temperature
+            assert {"ux", "T", "T1", "T2"} <= set(prof.columns)
+            assert (prof.loc[prof["count1"] + prof["count2"] > 100, "ux"] > 0).all()
         theory = pd.read_csv(out / case / "theory.csv")
         assert {"z", "n1", "n2", "nu", "ln_ratio"} <= set(theory.columns)
     for fig in [*test_config["figures"], *test_config["chute_theory"]]:
@@ -122,7 +126,7 @@ def test_pipeline_outputs(finished_run, test_config):
 
 def test_chute_theory_figure_table(finished_run, test_config):
     """Equal sizes: the table reports B1 - B2 = 0.276 at nu -> 0 (theory.md §10 item 1) and the
-    no-pressure-diffusion ratio changes far less than the full one (pressure diffusion dominates)."""
+    no-pressure-diffusion ratio changes far less than the full one (pressure diffusion wins)."""
     work, _ = finished_run
     table = pd.read_csv(work / test_config["results_dir"] / "figures" / "fig08.csv")
     b = table[table["quantity"] == "B1 - B2 at nu = 1e-06"]["value"].iloc[0]
@@ -139,6 +143,25 @@ def test_equal_size_slope_within_error(finished_run, test_config):
     row = table[table["quantity"] == "slope of ln(n1/n2)"].iloc[0]
     assert row["eq22_slope"] == pytest.approx(-0.5)
     assert abs(row["dev_from_eq22_in_se"]) < 3.0
+
+
+def test_edmd_chute_figures(finished_run, test_config):
+    """Chute theory with the measured T(z): the temperature fit is reported, and for equal sizes
+    the ln(n1/n2) slope is set by pressure diffusion (dropping it flattens the slope)."""
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    temp = pd.read_csv(out / "figures" / "fig06.csv")
+    c0 = temp[temp["quantity"] == "T fit c0"]["value"].iloc[0]
+    assert 0.05 < c0 < 1.0  # T of this chute is ~0.2 m1 g R1 (README)
+    table = pd.read_csv(out / "figures" / "fig07.csv")
+    row = table[table["quantity"] == "slope of ln(n1/n2)"].iloc[0]
+    assert row["sim_slope"] < 0  # heavy particles low
+    full, no_p = row["slope, theory full"], row["slope, theory no pressure diffusion"]
+    assert full < 0 and abs(no_p) < 0.5 * abs(full)
+    meta = json.loads((out / "edmd_rho0.5" / "theory.json").read_text())
+    assert (
+        meta["temperature_mode"] == "measured" and len(meta["temperature_fit"]["coefficients"]) == 3
+    )
 
 
 def test_nothing_to_do_after_a_run(finished_run):

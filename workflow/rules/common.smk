@@ -127,9 +127,11 @@ def case_label(name):
     case = CASES[name]
     if case["label"]:
         return case["label"]
-    return (
-        f"R={case['radius_ratio']:g}, ρ={case['density_ratio']:g}, T={case['temperature']:g}"
-    )
+    if case["engine"] == "mc":
+        return (
+            f"R={case['radius_ratio']:g}, ρ={case['density_ratio']:g}, T={case['temperature']:g}"
+        )
+    return f"R={case['radius_ratio']:g}, ρ={case['density_ratio']:g}, β={case['beta_deg']:g}° ({case['engine']})"
 
 
 def case_summary(name):
@@ -144,6 +146,13 @@ def case_summary(name):
         "temperature": case["temperature"],
         "seed": case["seed"],
         "z0": case["z0"] if case["z0"] is not None else config["theory"]["z0"],
+        "agreement_height": (
+            case["agreement_height"]
+            if case["agreement_height"] is not None
+            else config["theory"]["agreement_height"]
+        ),
+        "beta_deg": case["beta_deg"],
+        "theory_temperature": case["theory_temperature"],
         **species(case),
     }
 
@@ -156,6 +165,12 @@ def frames_of(wildcards):
 def simulation_meta_of(wildcards):
     engine = CASES[wildcards.case]["engine"]
     return f"{OUT}/{wildcards.case}/{engine}/simulation.json"
+
+
+def cases_of_engine(*engines):
+    """Wildcard constraint matching the cases simulated by the given engines."""
+    names = [n for n, c in CASES.items() if c["engine"] in engines]
+    return "|".join(map(re.escape, names)) if names else "(?!)"
 
 
 def figures_of_kind(kind):

@@ -10,7 +10,7 @@ rule figure_number_density:
             f"{OUT}/figures/{{figure}}.png",
             caption="../report/number_density.rst",
             category="Figures",
-            subcategory="Monte Carlo, isothermal elastic",
+            subcategory="{figure}",
         ),
         csv=report(
             f"{OUT}/figures/{{figure}}.csv",
@@ -35,7 +35,7 @@ rule figure_number_ratio:
             f"{OUT}/figures/{{figure}}.png",
             caption="../report/number_ratio.rst",
             category="Figures",
-            subcategory="Monte Carlo, isothermal elastic",
+            subcategory="{figure}",
         ),
         csv=report(
             f"{OUT}/figures/{{figure}}.csv",
@@ -60,7 +60,7 @@ rule figure_volume_fraction:
             f"{OUT}/figures/{{figure}}.png",
             caption="../report/volume_fraction.rst",
             category="Figures",
-            subcategory="Monte Carlo, isothermal elastic",
+            subcategory="{figure}",
         ),
         csv=report(
             f"{OUT}/figures/{{figure}}.csv",
@@ -75,3 +75,28 @@ rule figure_volume_fraction:
         figure=figure_params,
     script:
         "../scripts/figure_volume_fraction.py"
+
+
+rule figure_temperature:
+    input:
+        unpack(figure_inputs),
+    output:
+        png=report(
+            f"{OUT}/figures/{{figure}}.png",
+            caption="../report/temperature.rst",
+            category="Figures",
+            subcategory="{figure}",
+        ),
+        csv=report(
+            f"{OUT}/figures/{{figure}}.csv",
+            caption="../report/comparison_table.rst",
+            category="Comparison tables",
+        ),
+    wildcard_constraints:
+        figure=figures_of_kind("temperature"),
+    log:
+        "logs/figure_temperature/{figure}.log",
+    params:
+        figure=figure_params,
+    script:
+        "../scripts/figure_temperature.py"

@@ -474,6 +474,11 @@ $defs:
         type: [number, "null"]
         description: Per-case override of theory.z0 [R1]; null uses theory.z0.
         default: null
+      agreement_height:
+        type: [number, "null"]
+        description: Per-case override of theory.agreement_height [R1] (chute beds are thinner than the MC bed); null uses theory.agreement_height.
+        default: null
+        minimum: 0.0
       box_width:
         type: [number, "null"]
         description: Per-case override of mc.box_width [R1] (a narrower box gives a deeper, denser bed); null uses mc.box_width.
@@ -518,8 +523,9 @@ $defs:
         type: string
         description: >
           What the figure shows: number_density (n̄_1, n̄_2 vs z̄ of one case with theory),
-          number_ratio (ln(n1/n2) vs z̄ of several cases with theory), volume_fraction (ν vs z̄ of several cases).
-        enum: [number_density, number_ratio, volume_fraction]
+          number_ratio (ln(n1/n2) vs z̄ of several cases with theory), volume_fraction (ν vs z̄ of several cases),
+          temperature (granular temperature T̄(z̄) of one chute case with the quadratic fit the theory uses).
+        enum: [number_density, number_ratio, volume_fraction, temperature]
       cases:
         type: array
         description: Cases drawn in the figure.
