@@ -37,6 +37,9 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/mc.py
+	$(BIN)/python benchmarks/theory.py
+	$(BIN)/python benchmarks/edmd.py
+	$(BIN)/python benchmarks/lammps.py
 
 clean:
 	rm -rf results logs .snakemake report.html
