@@ -27,4 +27,5 @@ include: "workflow/rules/chute_theory.smk"
 rule all:
     input:
         all_figures(),
+        dem_checks(),
     default_target: True
