@@ -150,6 +150,13 @@ def test_chunk_check_passes_and_catches_a_disagreement(tiny, tmp_path):
     )
     assert pd.read_csv(tmp_path / "check.csv")["passed"].all()
 
+    # bins that do not coincide (profiles binned from a base plane a quarter bin higher)
+    # cannot be compared bin by bin: refused, not interpolated
+    shifted = {**pmeta, "z_origin": pmeta["z_origin"] + 0.125}
+    with pytest.raises(ChunkCheckError, match="do not coincide"):
+        check_chunk_profiles(chunks, tmp_path / "p.csv", shifted, rec, case="tiny",
+                             masses=(1.0, RHO), n_blocks=5)
+
     # a profile table 30 % too dense in species 1 must fail, naming the case and the column
     bad = pd.read_csv(tmp_path / "p.csv")
     bad["n1"] *= 1.3
