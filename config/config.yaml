@@ -36,6 +36,28 @@ edmd:                       # event-driven MD chute settings shared by all `engi
   checkpoint_interval: 100.0
   tc: 1.0e-5                # TC model against inelastic collapse
 
+dem:                        # LAMMPS DEM chute settings shared by all `engine: dem` cases (lj units: d, m1, g)
+  n1: 500                   # paper: 1000 grains for the density runs (composition assumed 500 + 500)
+  n2: 500
+  model: hooke              # pair granular hooke + coeff_restitution: velocity-independent e (theory.md §8.1)
+  k_n: 10000.0              # m1 g/d (paper k1 = 1e4; its unit is uncertain, theory.md §8.1)
+  e: 0.7
+  mu: 0.5
+  kt_ratio: 0.8
+  lx: 14.0                  # d, flow direction
+  ly: 10.0                  # d
+  kick_angle: 30.0          # a short kick unjams the settled pile (theory.md §11)
+  t_settle: 5.0             # sqrt(d/g)
+  t_kick: 10.0              # a 30-unit kick overshoots to 4x the steady energy and takes ~80 units to decay
+  t_flow: 100.0
+  t_production: 100.0
+  dump_interval: 1.0
+  sample_interval: 0.1
+  restart_interval: 10.0
+  steps_per_contact: 50.0
+  mpi_ranks: 1
+  omp_threads: 1
+
 profiles:
   bin_width: 0.5            # R1
   z_max: 60.0               # R1
@@ -67,6 +89,12 @@ cases:
   edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 12.0, seed: 301, z0: 3.5, agreement_height: 2.0}
   edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 12.0, seed: 302, z0: 3.5, agreement_height: 2.0}
   edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 12.0, seed: 303, z0: 3.5, agreement_height: 2.0}
+  # Frictional chute, LAMMPS DEM, equal sizes (Figs. 9-11). Heights in R1 in the box frame (the
+  # base-bead cut plane is at 2 R1); the bed is about 9 diameters (18 R1) deep. Only the runs that
+  # the steady-state test accepts at these run lengths are in the default (README): rho = 0.25 and
+  # the size cases (Figs. 19-21) still drift or accelerate after 100 time units.
+  dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
+  dem_rho0.75: {engine: dem, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 24.0, seed: 403, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
@@ -78,6 +106,9 @@ figures:
   fig05: {kind: number_density,  paper_figure: 5,  cases: [edmd_rho0.5]}
   fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5]}
   fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75]}
+  fig09: {kind: number_density,  paper_figure: 9,  cases: [dem_rho0.5]}
+  fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5, dem_rho0.75]}
+  fig11: {kind: temperature,     paper_figure: 11, cases: [dem_rho0.5]}
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure

@@ -208,3 +208,8 @@ def figure_params(wildcards):
             )
         },
     }
+
+
+def dem_checks():
+    """Chunk-check tables of every dem case (targets for rule all)."""
+    return [f"{OUT}/{n}/chunk_check.csv" for n, c in CASES.items() if c["engine"] == "dem"]

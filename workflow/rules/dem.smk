@@ -1,17 +1,6 @@
 # LAMMPS DEM of inelastic frictional spheres down a rough chute (paper Sec. IV.B.2; issue 5).
 # render chute.in.j2 -> run lmp (resumes from its restart files) -> frames, chunk files, record;
 # then bin_profiles (profiles.smk) and the cross-check of the in-run chunk averages against it.
-import re as _re
-
-DEM_CASES = [name for name, case in CASES.items() if case["engine"] == "dem"]
-DEM_CASE_RE = "|".join(map(_re.escape, DEM_CASES)) if DEM_CASES else "(?!)"
-
-
-def dem_checks():
-    """Chunk-check tables of every dem case (targets for rule all)."""
-    return [f"{OUT}/{name}/chunk_check.csv" for name in DEM_CASES]
-
-
 # The LAMMPS run directory {OUT}/{case}/dem/run is deliberately not an output: Snakemake never
 # deletes it on failure, so a rerun after a kill resumes from its newest restart file. The
 # rule's log is the LAMMPS log itself (the rendered input appends to it).
@@ -26,7 +15,7 @@ rule simulate_dem:
     benchmark:
         f"{OUT}/benchmarks/simulate_dem/{{case}}.tsv"
     wildcard_constraints:
-        case=DEM_CASE_RE,
+        case=cases_of_engine("dem"),
     params:
         run=lambda wc: dem_run(wc.case),
         workdir=lambda wc: f"{OUT}/{wc.case}/dem/run",
@@ -48,13 +37,14 @@ rule check_dem_chunks:
     output:
         report(
             f"{OUT}/{{case}}/chunk_check.csv",
+            caption="../report/chunk_check.rst",
             category="DEM checks",
             labels={"case": "{case}", "check": "in-run chunks vs dump profiles"},
         ),
     log:
         "logs/check_dem_chunks/{case}.log",
     wildcard_constraints:
-        case=DEM_CASE_RE,
+        case=cases_of_engine("dem"),
     params:
         case=lambda wc: wc.case,
         masses=lambda wc: species(case_of(wc))["masses"],
