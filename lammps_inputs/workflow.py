@@ -28,6 +28,7 @@ like. The measured highest bead centre and bead top are recorded next to it.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 import re
@@ -61,6 +62,8 @@ __all__ = [
 CHECK_COLUMNS = ("n1", "n2", "ux", "T")
 
 #: File names inside the run directory (relative to it; the log is passed in).
+_log = logging.getLogger(__name__)
+
 RUN_FILES = {
     "dump_file": "prod.dump",
     "chunk_file_1": "chunks_1.txt",
@@ -80,13 +83,19 @@ def lammps_version(lmp: str = "lmp") -> str | None:
     """Version line of the ``lmp`` executable (e.g. ``"LAMMPS (22 Jul 2025 - Update 1)"``)."""
     try:
         proc = subprocess.run(
-            [find_lmp(lmp), "-h"], capture_output=True, text=True, timeout=60,
+            [find_lmp(lmp), "-h"],
+            capture_output=True,
+            text=True,
+            timeout=60,
             start_new_session=True,
         )
     except (OSError, subprocess.TimeoutExpired):
         return None
-    m = re.search(r"^Large-scale Atomic/Molecular Massively Parallel Simulator - (.*)$",
-                  proc.stdout, re.MULTILINE)
+    m = re.search(
+        r"^Large-scale Atomic/Molecular Massively Parallel Simulator - (.*)$",
+        proc.stdout,
+        re.MULTILINE,
+    )
     if m:
         return m.group(1).strip()
     m = re.search(r"^LAMMPS \(.*\)$", proc.stdout, re.MULTILINE)
@@ -221,33 +230,78 @@ def simulate_dem_case(
     log.parent.mkdir(parents=True, exist_ok=True)
     files = {**RUN_FILES, "log_file": os.path.relpath(log, workdir)}
     settings = {
-        "seed": int(seed), "n1": int(n1), "n2": int(n2), "radius_ratio": float(radius_ratio),
-        "density_ratio": float(density_ratio), "beta_deg": float(beta_deg), "model": model,
-        "k_n": float(k_n), "e": float(e), "mu": float(mu), "kt_ratio": float(kt_ratio),
-        "v_ref": v_ref, "lx": float(lx), "ly": float(ly), "kick_angle": float(kick_angle),
-        "t_settle": float(t_settle), "t_kick": float(t_kick), "t_flow": float(t_flow),
-        "t_production": float(t_production), "dump_interval": float(dump_interval),
-        "sample_interval": float(sample_interval), "restart_interval": float(restart_interval),
-        "steps_per_contact": float(steps_per_contact), "mpi_ranks": int(mpi_ranks),
-        "omp_threads": int(omp_threads), "bin_width": float(bin_width),
+        "seed": int(seed),
+        "n1": int(n1),
+        "n2": int(n2),
+        "radius_ratio": float(radius_ratio),
+        "density_ratio": float(density_ratio),
+        "beta_deg": float(beta_deg),
+        "model": model,
+        "k_n": float(k_n),
+        "e": float(e),
+        "mu": float(mu),
+        "kt_ratio": float(kt_ratio),
+        "v_ref": v_ref,
+        "lx": float(lx),
+        "ly": float(ly),
+        "kick_angle": float(kick_angle),
+        "t_settle": float(t_settle),
+        "t_kick": float(t_kick),
+        "t_flow": float(t_flow),
+        "t_production": float(t_production),
+        "dump_interval": float(dump_interval),
+        "sample_interval": float(sample_interval),
+        "restart_interval": float(restart_interval),
+        "steps_per_contact": float(steps_per_contact),
+        "mpi_ranks": int(mpi_ranks),
+        "omp_threads": int(omp_threads),
+        "bin_width": float(bin_width),
     }
     params = chute_params(
-        seed=int(seed), files=files, n_1=int(n1), n_2=int(n2), size_ratio=float(radius_ratio),
-        density_ratio=float(density_ratio), chute_angle=float(beta_deg),
-        kick_angle=float(kick_angle), model=model, k_n=float(k_n), e=float(e), mu=float(mu),
-        kt_ratio=float(kt_ratio), v_ref=v_ref, steps_per_contact=float(steps_per_contact),
-        lx=float(lx), ly=float(ly), t_settle=float(t_settle), t_kick=float(t_kick),
-        t_flow=float(t_flow), t_production=float(t_production),
-        dump_interval=float(dump_interval), sample_interval=float(sample_interval),
-        restart_interval=float(restart_interval), bin_width=float(bin_width) / _LJ_LENGTH,
+        seed=int(seed),
+        files=files,
+        n_1=int(n1),
+        n_2=int(n2),
+        size_ratio=float(radius_ratio),
+        density_ratio=float(density_ratio),
+        chute_angle=float(beta_deg),
+        kick_angle=float(kick_angle),
+        model=model,
+        k_n=float(k_n),
+        e=float(e),
+        mu=float(mu),
+        kt_ratio=float(kt_ratio),
+        v_ref=v_ref,
+        steps_per_contact=float(steps_per_contact),
+        lx=float(lx),
+        ly=float(ly),
+        t_settle=float(t_settle),
+        t_kick=float(t_kick),
+        t_flow=float(t_flow),
+        t_production=float(t_production),
+        dump_interval=float(dump_interval),
+        sample_interval=float(sample_interval),
+        restart_interval=float(restart_interval),
+        bin_width=float(bin_width) / _LJ_LENGTH,
     )
     input_path = workdir / "in.chute"
-    render_input("chute.in.j2", params, input_path)
+    previous = input_path.read_text() if input_path.exists() else None
+    text = render_input("chute.in.j2", params, input_path)
+    if previous is not None and previous != text:
+        # The settings changed since the restart files were written: resuming would continue a
+        # different run. Start afresh (run_lammps deletes the declared outputs of a fresh start).
+        for name in ("restart_file_a", "restart_file_b"):
+            (workdir / RUN_FILES[name]).unlink(missing_ok=True)
+        _log.warning("%s: settings changed since the last run; restart files removed", input_path)
 
     t0 = time.monotonic()
     result = run_lammps(
-        input_path, log, workdir=workdir, omp_threads=int(omp_threads),
-        mpi_ranks=int(mpi_ranks), timeout=timeout,
+        input_path,
+        log,
+        workdir=workdir,
+        omp_threads=int(omp_threads),
+        mpi_ranks=int(mpi_ranks),
+        timeout=timeout,
     )
     wall = time.monotonic() - t0
 
@@ -276,9 +330,12 @@ def simulate_dem_case(
     gamma_n = params.get("gamma_n")
     fill_height = params["fill_zhi"] - params["fill_zlo"]
     pairs = contact.pair_table(
-        model, k_n=float(k_n), e=float(e),
+        model,
+        k_n=float(k_n),
+        e=float(e),
         diameters=(1.0, params["diameter_2"], params["diameter_base"]),
-        masses=(1.0, m2, 1.0), gamma_n=gamma_n,
+        masses=(1.0, m2, 1.0),
+        gamma_n=gamma_n,
         v_ref=v_ref if v_ref is not None else 1.0,
         v_max=max(3.0, math.sqrt(2.0 * fill_height)),
         include_base_base=params["base_method"] == "pile",
@@ -290,9 +347,14 @@ def simulate_dem_case(
         "dt": params["dt"],
         "units": "lj: large diameter d, large mass m1, g (dump, chunk files); z_origin in R1",
         "contact_table": [
-            {"pair": p.name, "m_eff": p.m_eff, "r_eff": p.r_eff,
-             "contact_time": p.contact_time, "steps_per_contact": p.contact_time / params["dt"],
-             "restitution": p.restitution}
+            {
+                "pair": p.name,
+                "m_eff": p.m_eff,
+                "r_eff": p.r_eff,
+                "contact_time": p.contact_time,
+                "steps_per_contact": p.contact_time / params["dt"],
+                "restitution": p.restitution,
+            }
             for p in pairs
         ],
         "inserted": {"n1": counts[1], "n2": counts[2], "base": counts[3]},
@@ -300,8 +362,11 @@ def simulate_dem_case(
         "z_origin": base_plane * _LJ_LENGTH,
         "z_origin_definition": (
             "plane bounding the base-bead centres from above "
-            + ("(pile cut height base_layer_cut x diameter_base)" if params["base_method"] ==
-               "pile" else "(RSA monolayer centre plane)")
+            + (
+                "(pile cut height base_layer_cut x diameter_base)"
+                if params["base_method"] == "pile"
+                else "(RSA monolayer centre plane)"
+            )
         ),
         "base_top_centre": summary["base_top_centre"] * _LJ_LENGTH,
         "base_top_surface": summary["base_top_surface"] * _LJ_LENGTH,
@@ -419,7 +484,11 @@ def check_chunk_profiles(
     # (heights above z_origin): put the chunk bins in the same frame
     shift = 0.0 if math.isclose(float(dump["z_lo"].iloc[0]), z_origin, abs_tol=1e-9) else z_origin
     chunk = chunk_profiles(
-        chunk_paths[0], chunk_paths[1], masses=masses, start_step=start, n_blocks=n_blocks,
+        chunk_paths[0],
+        chunk_paths[1],
+        masses=masses,
+        start_step=start,
+        n_blocks=n_blocks,
         z_origin=shift,
     )
     width_c = float(np.median(chunk["z_hi"] - chunk["z_lo"]))
@@ -451,21 +520,24 @@ def check_chunk_profiles(
         i = int(np.argmax(np.abs(z))) if z.size else None
         max_z = float(abs(z[i])) if z.size else math.nan
         passed = bool(z.size) and max_z <= z_limit
-        rows.append({
-            "column": col,
-            "bins": int(ok.sum()),
-            "max_abs_z": max_z,
-            "z_at": float(zk[i]) if z.size else math.nan,
-            "chi2_per_bin": float(np.mean(z**2)) if z.size else math.nan,
-            "first_step": first_step,
-            "chunk_first_block": int(chunk.attrs["steps_used"][0]),
-            "frames_used": frames_used,
-            "chunk_blocks_used": int(chunk.attrs["steps_used"][2]),
-            "passed": passed,
-        })
+        rows.append(
+            {
+                "column": col,
+                "bins": int(ok.sum()),
+                "max_abs_z": max_z,
+                "z_at": float(zk[i]) if z.size else math.nan,
+                "chi2_per_bin": float(np.mean(z**2)) if z.size else math.nan,
+                "first_step": first_step,
+                "chunk_first_block": int(chunk.attrs["steps_used"][0]),
+                "frames_used": frames_used,
+                "chunk_blocks_used": int(chunk.attrs["steps_used"][2]),
+                "passed": passed,
+            }
+        )
         if not passed:
             failures.append(
-                f"{col}: no well-populated bins" if not z.size
+                f"{col}: no well-populated bins"
+                if not z.size
                 else f"{col}: |z| = {max_z:.3g} > {z_limit} at z = {zk[i]:.3g} R1 "
                 f"(chunk {a[ok][i]:.6g} ± {sa[ok][i]:.2g}, dump {b[ok][i]:.6g} ± {sb[ok][i]:.2g})"
             )

@@ -227,3 +227,13 @@ def test_lammps_error_surfaces_its_message(tmp_path):
         run_case(tmp_path, t_settle=2.0)
     assert err.value.log_path == str(tmp_path / "logs" / "lammps.log")
     assert not (tmp_path / "frames.dump").exists()
+
+
+def test_changed_settings_do_not_resume_a_stale_run(tmp_path):
+    """Restart files of a run with other settings are discarded: resuming them would splice two
+    different runs (found when a config change of t_kick met an interrupted run)."""
+    first = run_case(tmp_path, seed=5)
+    assert (tmp_path / "run" / "restart.a").exists() or (tmp_path / "run" / "restart.b").exists()
+    second = run_case(tmp_path, seed=6)
+    assert second["resumed"] is False
+    assert second["seed"] == 6 and first["seed"] == 5
