@@ -460,7 +460,7 @@ def _atomic_write(path: str | os.PathLike, write) -> None:
 
 
 def _steady_window(frames_path, masses, species, length_scale, velocity_scale,
-                   z_max_stat: float) -> tuple[int, dict[str, Any]]:
+                   z_max_stat: float, rel_tol: float = 0.0) -> tuple[int, dict[str, Any]]:
     """Discard count from MSER-5 on the observables; refuse a drifting remainder."""
     from analysis.steady import observable_series
 
@@ -469,13 +469,14 @@ def _steady_window(frames_path, masses, species, length_scale, velocity_scale,
               if np.isfinite(obs[c].to_numpy()).all()}
     discard = max(detect_steady_state(x) for x in series.values())
     info: dict[str, Any] = {"criterion": "MSER-5 truncation (max over series), then linear "
-                            f"drift |b|/SE(b) < {z_max_stat} on the rest", "discard": discard}
+                            f"drift |b|/SE(b) < {z_max_stat} or |drift| < {rel_tol} |mean| on "
+                            "the rest", "discard": discard}
     bad = []
     for name, x in series.items():
         d = drift_test(x[discard:])
         info[name] = {"z": d.z, "slope_per_frame": d.slope, "slope_se": d.slope_se,
                       "drift": d.drift, "mean": d.mean}
-        if not d.z < z_max_stat:
+        if not (d.z < z_max_stat or abs(d.drift) < rel_tol * abs(d.mean)):
             bad.append(f"{name}: drift {d.drift:.4g} over {d.n} frames, |b|/SE = {d.z:.3g}")
     if bad:
         raise NonStationaryError(f"{frames_path}: not stationary after discarding {discard} "
@@ -500,6 +501,7 @@ def bin_profiles(
     meta: Mapping[str, Any] | None = None,
     nu_species: Sequence[int] | None = None,
     stationarity_z_max: float = 4.0,
+    stationarity_rel_tol: float = 0.0,
 ) -> pd.DataFrame:
     """Bin a dump file into ``profiles.csv`` plus a JSON sidecar (the ``bin_profiles`` rule).
 
@@ -528,6 +530,10 @@ def bin_profiles(
         Case metadata for the sidecar (case, seed, parameters, ...).
     nu_species : sequence of int, optional
         Species counted in ν (default ``species``; add 3 to include base beads).
+    stationarity_rel_tol : float
+        With ``"auto"``, also accept a series whose fitted drift over the window is below this
+        fraction of its mean: statistically resolved but physically negligible (a runaway or a
+        jam drifts by far more) [-].
     stationarity_z_max : float
         Largest accepted drift statistic when ``discard_frames="auto"``.
 
@@ -543,7 +549,8 @@ def bin_profiles(
     steady_info = None
     if discard_frames == "auto":
         discard, steady_info = _steady_window(frames_path, masses, species, length_scale,
-                                              velocity_scale, stationarity_z_max)
+                                              velocity_scale, stationarity_z_max,
+                                              stationarity_rel_tol)
     else:
         discard = int(discard_frames)
     if not 0 <= discard < n_total:

@@ -62,6 +62,7 @@ profiles:
   bin_width: 0.5            # R1
   z_max: 60.0               # R1
   n_blocks: 10              # blocks for the standard errors
+  stationarity_rel_tol: 0.02  # chute runs: a drift below 2 % of the mean passes the steady-state test
 
 theory:
   z0: 7.0                   # R1: boundary height where n_i(z0) is taken from the simulation (Eq. 12),

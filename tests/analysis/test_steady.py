@@ -127,3 +127,36 @@ def test_bin_profiles_auto_discard_and_refusal(tmp_path):
         bin_profiles(drifting, tmp_path / "q.csv", tmp_path / "q.json", bin_width=1.0,
                      z_max=20.0, masses=masses, n_blocks=10, discard_frames="auto")
     assert not (tmp_path / "q.csv").exists()        # nothing written for a refused run
+
+
+def _flowing_dump(path, n_frames, drift, n=600, seed=3):
+    """A steady flow (u_x = 1, mean height 5) whose height and speed creep by ``drift`` per frame."""
+    rng = np.random.default_rng(seed)
+    with open(path, "w") as fh:
+        for k in range(n_frames):
+            z = 1.0 + rng.exponential(4.0 + drift * k, n)
+            pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
+            vel = rng.normal(size=(n, 3))
+            vel[:, 0] += 1.0 + drift * k
+            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                                  ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
+                                  radius=np.ones(n), pos=pos, vel=vel))
+    return path
+
+
+def test_relative_tolerance_accepts_negligible_drift_only(tmp_path):
+    # height and u_x creep by 5e-4 per frame: u_x by ~12 % over the window, resolved by 600
+    # particles (|b|/SE ~ 10 > 4) but below rel_tol = 0.2; a creep of 0.01 per frame (u_x
+    # tripling, a runaway) is refused at the same tolerance
+    masses = {1: 1.0, 2: 0.5}
+    kw = dict(bin_width=1.0, z_max=60.0, masses=masses, n_blocks=10, discard_frames="auto")
+    creeping = _flowing_dump(tmp_path / "creep.dump", 300, drift=5e-4)
+    with pytest.raises(NonStationaryError):
+        bin_profiles(creeping, tmp_path / "a.csv", tmp_path / "a.json", **kw)
+    bin_profiles(creeping, tmp_path / "b.csv", tmp_path / "b.json", stationarity_rel_tol=0.2,
+                 **kw)
+    assert (tmp_path / "b.csv").exists()
+    runaway = _flowing_dump(tmp_path / "run.dump", 300, drift=1e-2)
+    with pytest.raises(NonStationaryError):
+        bin_profiles(runaway, tmp_path / "c.csv", tmp_path / "c.json", stationarity_rel_tol=0.2,
+                     **kw)

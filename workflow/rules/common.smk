@@ -90,6 +90,9 @@ def profile_settings(wildcards):
         "n_blocks": config["profiles"]["n_blocks"],
         # chute runs: drop the transient by MSER-5 and refuse a drifting remainder
         "discard_frames": "auto" if chute else config["profiles"]["discard_frames"],
+        **(
+            {"stationarity_rel_tol": config["profiles"]["stationarity_rel_tol"]} if chute else {}
+        ),
         "masses": {1: 1.0, 2: species(case)["masses"][1]},
         # LAMMPS writes lengths in large diameters d and velocities in sqrt(g d) (theory.md §0)
         "length_scale": 2.0 if case["engine"] == "dem" else 1.0,

@@ -298,6 +298,15 @@ properties:
         default: 10
         minimum: 2
         maximum: 1000
+      stationarity_rel_tol:
+        type: number
+        description: >
+          Chute runs: after MSER-5 truncation a kinetic-energy, u_x or centre-of-mass series passes the
+          steady-state test if its drift is statistically insignificant (|b|/SE < 4) or smaller than this
+          fraction of its mean over the window; runaway and jammed flows drift by far more [-].
+        default: 0.02
+        minimum: 0.0
+        maximum: 0.5
       discard_frames:
         type: integer
         description: Leading frames dropped before binning (the MC writes production frames only) [-].
