@@ -130,7 +130,7 @@ def test_bin_profiles_auto_discard_and_refusal(tmp_path):
 
 
 def _flowing_dump(path, n_frames, drift, n=600, seed=3):
-    """A steady flow (u_x = 1, mean height 5) whose height and speed creep by ``drift`` per frame."""
+    """A steady flow (u_x = 1, mean height 5) whose height and speed creep by `drift` a frame."""
     rng = np.random.default_rng(seed)
     with open(path, "w") as fh:
         for k in range(n_frames):
