@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from hardspheres.checkpoint import atomic_write_json, atomic_write_text
-from theory.equilibrium import chute_profile, solve_with_truncation
+from theory.equilibrium import chute_profile, slab_volume_fraction, solve_with_truncation
 from theory.fits import PolynomialTemperature
 from theory.thermo import volume_fraction
 from theory.transport import transport_coefficients, zero_gravity_alpha12
@@ -29,6 +29,7 @@ from theory.transport import transport_coefficients, zero_gravity_alpha12
 __all__ = [
     "VARIANTS",
     "densities_from_volume_fraction",
+    "chute_variants",
     "chute_ablations",
     "equal_size_temperature_diffusion",
     "solve_chute_theory",
@@ -78,6 +79,80 @@ def densities_from_volume_fraction(nu: float, x1: float, radii: Sequence[float])
     return np.array([x1 * n, (1.0 - x1) * n])
 
 
+def chute_variants(
+    z: np.ndarray,
+    z0: float,
+    n0: np.ndarray,
+    radii,
+    masses,
+    beta_deg: float,
+    temperatures: dict[str, tuple],
+    closure: str,
+) -> pd.DataFrame:
+    """Long table of chute profiles (Eq. 27), one block per variant.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [R1].
+    z0, n0 : float, sequence of float
+        Boundary height [R1] and n_i(z0) [R1^-3] (Eq. 12).
+    radii, masses : sequence of float
+        (1, R̄) [R1] and (1, m̄) [m1].
+    beta_deg : float
+        Chute inclination β [deg].
+    temperatures : dict
+        label -> (temperature profile ``z -> (T, dT/dz)``, temperature_diffusion,
+        pressure_diffusion).
+    closure : str
+        Thermal-diffusion closure of :func:`theory.transport.transport_coefficients`.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``variant``, ``z``, ``n1``, ``n2``, ``nu``, ``nu_slab`` (sphere-smeared, as a
+        simulation measures it), ``ln_ratio``, ``T``; NaN where a variant has no fluid solution.
+    """
+    frames = []
+    for label, (temperature, tdiff, pdiff) in temperatures.items():
+
+        def solve(zz, temperature=temperature, tdiff=tdiff, pdiff=pdiff):
+            return chute_profile(
+                zz,
+                z0,
+                n0,
+                radii,
+                masses,
+                temperature,
+                beta_deg=beta_deg,
+                temperature_diffusion=tdiff,
+                pressure_diffusion=pdiff,
+                closure=closure,
+            )
+
+        n, _ = solve_with_truncation(solve, z, z0)
+        finite = np.isfinite(n[0])
+        nu = np.full(len(z), np.nan)
+        nu[finite] = volume_fraction(n[:, finite].T, np.asarray(radii, dtype=float))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.log(n[0] / n[1])
+        frames.append(
+            pd.DataFrame(
+                {
+                    "variant": label,
+                    "z": z,
+                    "n1": n[0],
+                    "n2": n[1],
+                    "nu": nu,
+                    "nu_slab": slab_volume_fraction(z, n, radii),
+                    "ln_ratio": ratio,
+                    "T": temperature(z)[0],
+                }
+            )
+        )
+    return pd.concat(frames, ignore_index=True)
+
+
 def chute_ablations(
     z: np.ndarray,
     z0: float,
@@ -90,50 +165,23 @@ def chute_ablations(
 ) -> pd.DataFrame:
     """Chute equilibrium profiles (Eq. 27) for the full theory and its two ablations.
 
+    :func:`chute_variants` with one temperature profile and the switches of :data:`VARIANTS`.
+
     Parameters
     ----------
-    z : numpy.ndarray
-        Heights [R1].
-    z0, n0 : float, sequence of float
-        Boundary height [R1] and n_i(z0) [R1^-3] (Eq. 12).
-    radii, masses : sequence of float
-        (1, R̄) [R1] and (1, m̄) [m1].
+    z, z0, n0, radii, masses, beta_deg, closure
+        As in :func:`chute_variants`.
     temperature : callable
         ``z -> (T, dT/dz)`` (e.g. :class:`theory.fits.PolynomialTemperature`).
-    beta_deg : float
-        Chute inclination β [deg].
-    closure : str
-        Thermal-diffusion closure of :func:`theory.transport.transport_coefficients`.
 
     Returns
     -------
     pandas.DataFrame
-        Long table: ``variant``, ``z``, ``n1``, ``n2``, ``nu``, ``ln_ratio``, ``T`` (NaN where a
-        variant has no fluid solution).
+        The long table of :func:`chute_variants`, variants "full", "no temperature diffusion",
+        "no pressure diffusion".
     """
-    frames = []
-    t_of_z = temperature(z)[0]
-    for name, (tdiff, pdiff) in VARIANTS.items():
-
-        def solve(zz, tdiff=tdiff, pdiff=pdiff):
-            return chute_profile(
-                zz, z0, n0, radii, masses, temperature, beta_deg=beta_deg,
-                temperature_diffusion=tdiff, pressure_diffusion=pdiff, closure=closure,
-            )
-
-        n, _ = solve_with_truncation(solve, z, z0)
-        finite = np.isfinite(n[0])
-        nu = np.full(len(z), np.nan)
-        nu[finite] = volume_fraction(n[:, finite].T, np.asarray(radii, dtype=float))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.log(n[0] / n[1])
-        frames.append(
-            pd.DataFrame(
-                {"variant": name, "z": z, "n1": n[0], "n2": n[1], "nu": nu, "ln_ratio": ratio,
-                 "T": t_of_z}
-            )
-        )
-    return pd.concat(frames, ignore_index=True)
+    variants = {name: (temperature, t, p) for name, (t, p) in VARIANTS.items()}
+    return chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
 
 
 def equal_size_temperature_diffusion(
@@ -257,8 +305,10 @@ def solve_chute_theory(
         "x0": x0,
         "temperature_coefficients": list(temperature_coefficients),
         "closure": closure,
-        "variants": {k: {"temperature_diffusion": v[0], "pressure_diffusion": v[1]}
-                     for k, v in VARIANTS.items()},
+        "variants": {
+            k: {"temperature_diffusion": v[0], "pressure_diffusion": v[1]}
+            for k, v in VARIANTS.items()
+        },
     }
     atomic_write_json(out_meta, meta)
     return table

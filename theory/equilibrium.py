@@ -51,6 +51,7 @@ __all__ = [
     "number_ratio_line",
     "equilibrium_rhs",
     "solve_with_truncation",
+    "slab_volume_fraction",
 ]
 
 NU_MAX_DEFAULT = 0.64
@@ -780,3 +781,41 @@ def solve_with_truncation(
     ok = z > cut
     out[:, ok] = solve(z[ok])
     return out, float(z[ok].min())
+
+
+def slab_volume_fraction(z: np.ndarray, n: np.ndarray, radii) -> np.ndarray:
+    r"""Volume fraction of slices at height z of spheres whose centres have densities n_i(z).
+
+    .. math::
+        \nu_{\rm slab}(z) = \sum_i \int n_i(z')\,\pi\,[R_i^2 - (z - z')^2]_+\,dz'
+
+    This is what a simulation measures with exact sphere–slab volumes: the centre-density
+    volume fraction :math:`\nu = \tfrac{4\pi}{3}\sum_i n_i R_i^3` smeared over each sphere's
+    height. For :math:`n \propto e^{-kz}` the two differ by the factor
+    :math:`1 + (kR)^2/10 + O(k^4R^4)` (7 % for the heavy species at T̄ = 1), so simulation
+    ν must be compared with this, not with ν.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Uniform grid [R1], shape (m,).
+    n : numpy.ndarray
+        Number densities on the grid, shape (2, m) [R1^-3]; NaN where the theory has no
+        solution (the result is NaN wherever a sphere would reach such a point).
+    radii : sequence of float
+        R_1, R_2 [R1].
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (m,).
+    """
+    dz = float(z[1] - z[0])
+    out = np.zeros(len(z))
+    for i, r in enumerate(radii):
+        k = int(np.floor(r / dz))
+        s = np.arange(-k, k + 1) * dz
+        kernel = np.pi * np.clip(r * r - s * s, 0.0, None) * dz
+        kernel *= (4.0 * np.pi * r**3 / 3.0) / kernel.sum()  # exact sphere volume on the grid
+        out += np.convolve(n[i], kernel, mode="same")
+    return out

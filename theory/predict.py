@@ -14,10 +14,11 @@ import numpy as np
 import pandas as pd
 
 from hardspheres.checkpoint import atomic_write_json, atomic_write_text
+from theory.ablations import chute_variants
 from theory.equilibrium import (
-    chute_profile,
     isothermal_profile,
     number_ratio_line,
+    slab_volume_fraction,
     solve_with_truncation,
 )
 from theory.fits import (
@@ -106,44 +107,6 @@ def boundary_densities(
     return n0, se
 
 
-def slab_volume_fraction(z: np.ndarray, n: np.ndarray, radii) -> np.ndarray:
-    r"""Volume fraction of slices at height z of spheres whose centres have densities n_i(z).
-
-    .. math::
-        \nu_{\rm slab}(z) = \sum_i \int n_i(z')\,\pi\,[R_i^2 - (z - z')^2]_+\,dz'
-
-    This is what a simulation measures with exact sphere–slab volumes: the centre-density
-    volume fraction :math:`\nu = \tfrac{4\pi}{3}\sum_i n_i R_i^3` smeared over each sphere's
-    height. For :math:`n \propto e^{-kz}` the two differ by the factor
-    :math:`1 + (kR)^2/10 + O(k^4R^4)` (7 % for the heavy species at T̄ = 1), so simulation
-    ν must be compared with this, not with ν.
-
-    Parameters
-    ----------
-    z : numpy.ndarray
-        Uniform grid [R1], shape (m,).
-    n : numpy.ndarray
-        Number densities on the grid, shape (2, m) [R1^-3]; NaN where the theory has no
-        solution (the result is NaN wherever a sphere would reach such a point).
-    radii : sequence of float
-        R_1, R_2 [R1].
-
-    Returns
-    -------
-    numpy.ndarray
-        Shape (m,).
-    """
-    dz = float(z[1] - z[0])
-    out = np.zeros(len(z))
-    for i, r in enumerate(radii):
-        k = int(np.floor(r / dz))
-        s = np.arange(-k, k + 1) * dz
-        kernel = np.pi * np.clip(r * r - s * s, 0.0, None) * dz
-        kernel *= (4.0 * np.pi * r**3 / 3.0) / kernel.sum()  # exact sphere volume on the grid
-        out += np.convolve(n[i], kernel, mode="same")
-    return out
-
-
 def isothermal_prediction(
     profiles_csv: str | Path,
     out_csv: str | Path,
@@ -224,57 +187,6 @@ def isothermal_prediction(
     }
     atomic_write_json(out_meta, meta)
     return table
-
-
-def _chute_variants(
-    z: np.ndarray,
-    z0: float,
-    n0: np.ndarray,
-    radii,
-    masses,
-    beta_deg: float,
-    temperatures: dict[str, tuple],
-    closure: str,
-) -> pd.DataFrame:
-    """Long table of chute profiles, one block per (label, temperature, T-diff, p-diff) variant."""
-    frames = []
-    for label, (temperature, tdiff, pdiff) in temperatures.items():
-
-        def solve(zz, temperature=temperature, tdiff=tdiff, pdiff=pdiff):
-            return chute_profile(
-                zz,
-                z0,
-                n0,
-                radii,
-                masses,
-                temperature,
-                beta_deg=beta_deg,
-                temperature_diffusion=tdiff,
-                pressure_diffusion=pdiff,
-                closure=closure,
-            )
-
-        n, _ = solve_with_truncation(solve, z, z0)
-        finite = np.isfinite(n[0])
-        nu = np.full(len(z), np.nan)
-        nu[finite] = volume_fraction(n[:, finite].T, np.asarray(radii, dtype=float))
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = np.log(n[0] / n[1])
-        frames.append(
-            pd.DataFrame(
-                {
-                    "variant": label,
-                    "z": z,
-                    "n1": n[0],
-                    "n2": n[1],
-                    "nu": nu,
-                    "nu_slab": slab_volume_fraction(z, n, radii),
-                    "ln_ratio": ratio,
-                    "T": temperature(z)[0],
-                }
-            )
-        )
-    return pd.concat(frames, ignore_index=True)
 
 
 def chute_prediction(
@@ -438,7 +350,7 @@ def chute_prediction(
             f"temperature_mode must be measured, effective_constant or effective_linear; got "
             f"{temperature_mode!r}"
         )
-    table = _chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
+    table = chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
     main_label = next(iter(variants))
     main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
     main["ln_ratio_eq21"] = number_ratio_line(
