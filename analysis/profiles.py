@@ -40,7 +40,6 @@ import json
 import math
 import os
 import subprocess
-import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from itertools import islice
 from pathlib import Path
@@ -58,6 +57,7 @@ from analysis.steady import (
     drift_test,
     frame_observables,
 )
+from hardspheres.checkpoint import atomic_write_text
 
 __all__ = [
     "PROFILE_COLUMNS",
@@ -443,22 +443,6 @@ def code_version() -> dict[str, str | None]:
     return {"granseg": version, "git": _git_describe()}
 
 
-def _atomic_write(path: str | os.PathLike, write) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def _steady_window(frames_path, masses, species, length_scale, velocity_scale,
                    z_max_stat: float, rel_tol: float = 0.0) -> tuple[int, dict[str, Any]]:
     """Discard count from MSER-5 on the observables; refuse a drifting remainder."""
@@ -585,8 +569,10 @@ def bin_profiles(
         "columns": {c: PROFILE_COLUMNS.get(c, _describe(c)) for c in table.columns},
         "code_version": code_version(),
     }
-    _atomic_write(csv_path, lambda fh: table.to_csv(fh, index=False, float_format="%.10g"))
-    _atomic_write(meta_path, lambda fh: json.dump(sidecar, fh, indent=2, default=_json_default))
+    for path in (csv_path, meta_path):
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(csv_path, table.to_csv(index=False, float_format="%.10g"))
+    atomic_write_text(meta_path, json.dumps(sidecar, indent=2, default=_json_default))
     return table
 
 

@@ -44,6 +44,7 @@ __all__ = [
     "atomic_write_json",
     "save_checkpoint",
     "load_checkpoint",
+    "load_matching_checkpoint",
 ]
 
 #: Version tag stored in every checkpoint; a file with another tag is not loaded.
@@ -192,3 +193,54 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any] | None:
         return None
     data.update(other)
     return data
+
+
+def load_matching_checkpoint(
+    path: str | os.PathLike,
+    *,
+    kind: str,
+    version: int,
+    params: dict[str, Any],
+    partial_path: str | os.PathLike,
+) -> dict[str, Any] | None:
+    """A checkpoint that can continue this very run, or None (with a warning saying why not).
+
+    Usable only if it was written by the same engine (``kind``) and checkpoint ``version``, with
+    parameters equal to ``params``, and the partial frames file it points into still holds at
+    least its recorded ``frames_bytes``. Any other checkpoint is ignored with a
+    :class:`RuntimeWarning` so that a changed parameter simply reruns afresh and a stale state is
+    never mixed into new output.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Checkpoint file.
+    kind, version : str, int
+        Engine name and checkpoint format version recorded in the checkpoint.
+    params : dict
+        The call's validated parameters.
+    partial_path : str or os.PathLike
+        The run's partial frames file.
+
+    Returns
+    -------
+    dict or None
+        The checkpoint state, or None when there is none or it cannot be used.
+    """
+    ck = load_checkpoint(path)
+    if ck is None:
+        return None
+    partial_path = Path(partial_path)
+    reason = None
+    if ck.get("kind") != kind or ck.get("version") != version:
+        reason = f"it was not written by this version of {kind}"
+    elif ck.get("params") != params:
+        diff = sorted(k for k in params if ck.get("params", {}).get(k) != params[k])
+        reason = f"its parameters differ from this call's ({', '.join(diff)})"
+    elif not partial_path.exists() or partial_path.stat().st_size < ck["frames_bytes"]:
+        reason = f"its partial frames file {partial_path} is missing or too short"
+    if reason is not None:
+        warnings.warn(f"ignoring checkpoint {path}: {reason}; starting afresh",
+                      RuntimeWarning, stacklevel=3)
+        return None
+    return ck

@@ -75,7 +75,6 @@ import math
 import os
 import platform
 import time
-import warnings
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -85,7 +84,7 @@ import numpy as np
 
 from analysis.dump import Frame, write_frame
 from hardspheres import _edmd_kernels as K
-from hardspheres.checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
+from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
 
 __all__ = [
     "EDMDSystem",
@@ -818,39 +817,28 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     t_last_ckpt = 0.0
     resumed_from = None
 
-    ck = load_checkpoint(ckpt_path)
+    ck = load_matching_checkpoint(ckpt_path, kind="hardspheres.edmd", version=_CKPT_VERSION,
+                                  params=params, partial_path=partial_path)
     if ck is not None:
-        reason = None
-        if ck.get("kind") != "hardspheres.edmd" or ck.get("version") != _CKPT_VERSION:
-            reason = "it was not written by this version of hardspheres.edmd"
-        elif ck.get("params") != params:
-            diff = sorted(x for x in params if ck.get("params", {}).get(x) != params[x])
-            reason = f"its parameters differ from this call's ({', '.join(diff)})"
-        elif not partial_path.exists() or partial_path.stat().st_size < ck["frames_bytes"]:
-            reason = f"its partial frames file {partial_path} is missing or too short"
-        if reason is not None:
-            warnings.warn(f"ignoring checkpoint {ckpt_path}: {reason}; starting afresh",
-                          RuntimeWarning, stacklevel=2)
-        else:
-            sys_.time = float(ck["time"])
-            sys_.pos[:] = ck["pos"]
-            sys_.vel[:] = ck["vel"]
-            sys_.tl[:] = sys_.time
-            sys_.tcoll[:] = ck["tcoll"]
-            sys_.cnt[:] = ck["cnt"]
-            sys_.lastp[:] = ck["lastp"]
-            sys_.stats[:] = ck["stats"]
-            sys_.fstats[:] = ck["fstats"]
-            sys_.synchronize()
-            k = int(ck["k"])
-            frames_bytes = int(ck["frames_bytes"])
-            n_frames = int(ck["n_frames"])
-            frame_times = list(ck["frame_times"])
-            frame_steps = list(ck["frame_steps"])
-            series = ck["series"]
-            n_coll_total = int(ck["n_coll_total"])
-            t_last_ckpt = float(ck["t_last_ckpt"])
-            resumed_from = sys_.time
+        sys_.time = float(ck["time"])
+        sys_.pos[:] = ck["pos"]
+        sys_.vel[:] = ck["vel"]
+        sys_.tl[:] = sys_.time
+        sys_.tcoll[:] = ck["tcoll"]
+        sys_.cnt[:] = ck["cnt"]
+        sys_.lastp[:] = ck["lastp"]
+        sys_.stats[:] = ck["stats"]
+        sys_.fstats[:] = ck["fstats"]
+        sys_.synchronize()
+        k = int(ck["k"])
+        frames_bytes = int(ck["frames_bytes"])
+        n_frames = int(ck["n_frames"])
+        frame_times = list(ck["frame_times"])
+        frame_steps = list(ck["frame_steps"])
+        series = ck["series"]
+        n_coll_total = int(ck["n_coll_total"])
+        t_last_ckpt = float(ck["t_last_ckpt"])
+        resumed_from = sys_.time
     with open(partial_path, "ab") as fh:
         fh.truncate(frames_bytes)
 

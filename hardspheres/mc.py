@@ -60,7 +60,7 @@ import numpy as np
 
 from analysis.dump import Frame, write_frame
 from hardspheres import _mc_kernels as K
-from hardspheres.checkpoint import atomic_write_json, load_checkpoint, save_checkpoint
+from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
 
 __all__ = ["run_mc", "initial_lattice", "count_overlaps", "LID_MARGIN"]
 
@@ -396,40 +396,29 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     blk_cnt = 0
     resumed_from = None
 
-    ck = load_checkpoint(ckpt_path)
+    ck = load_matching_checkpoint(ckpt_path, kind="hardspheres.mc", version=_CKPT_VERSION,
+                                  params=params, partial_path=partial_path)
     if ck is not None:
-        reason = None
-        if ck.get("kind") != "hardspheres.mc" or ck.get("version") != _CKPT_VERSION:
-            reason = "it was not written by this version of hardspheres.mc"
-        elif ck.get("params") != params:
-            diff = sorted(k for k in params if ck.get("params", {}).get(k) != params[k])
-            reason = f"its parameters differ from this call's ({', '.join(diff)})"
-        elif not partial_path.exists() or partial_path.stat().st_size < ck["frames_bytes"]:
-            reason = f"its partial frames file {partial_path} is missing or too short"
-        if reason is not None:
-            warnings.warn(f"ignoring checkpoint {ckpt_path}: {reason}; starting afresh",
-                          RuntimeWarning, stacklevel=2)
-        else:
-            pos = np.ascontiguousarray(ck["pos"], dtype=np.float64)
-            if not np.array_equal(ck["species"], species):
-                raise RuntimeError(f"checkpoint {ckpt_path} has a species assignment that the "
-                                   "seed does not give: the file is inconsistent")
-            delta = np.array(ck["delta"], dtype=np.float64)
-            sweep = int(ck["sweep"])
-            rng.bit_generator.state = ck["rng_state"]
-            stats = np.array(ck["stats"], dtype=np.int64)
-            stats_tune = np.array(ck["stats_tune"], dtype=np.int64)
-            stats_equil = (None if ck["stats_equil"] is None
-                           else np.array(ck["stats_equil"], dtype=np.int64))
-            top = np.array([float(ck["top"])])
-            top_p = np.array([float(ck["top_p"])])
-            frames_bytes = int(ck["frames_bytes"])
-            n_frames = int(ck["n_frames"])
-            trace_e = ck["trace_e"]
-            trace_p = ck["trace_p"]
-            blk_sum = np.array(ck["blk_sum"], dtype=np.float64)
-            blk_cnt = int(ck["blk_cnt"])
-            resumed_from = sweep
+        pos = np.ascontiguousarray(ck["pos"], dtype=np.float64)
+        if not np.array_equal(ck["species"], species):
+            raise RuntimeError(f"checkpoint {ckpt_path} has a species assignment that the "
+                               "seed does not give: the file is inconsistent")
+        delta = np.array(ck["delta"], dtype=np.float64)
+        sweep = int(ck["sweep"])
+        rng.bit_generator.state = ck["rng_state"]
+        stats = np.array(ck["stats"], dtype=np.int64)
+        stats_tune = np.array(ck["stats_tune"], dtype=np.int64)
+        stats_equil = (None if ck["stats_equil"] is None
+                       else np.array(ck["stats_equil"], dtype=np.int64))
+        top = np.array([float(ck["top"])])
+        top_p = np.array([float(ck["top_p"])])
+        frames_bytes = int(ck["frames_bytes"])
+        n_frames = int(ck["n_frames"])
+        trace_e = ck["trace_e"]
+        trace_p = ck["trace_p"]
+        blk_sum = np.array(ck["blk_sum"], dtype=np.float64)
+        blk_cnt = int(ck["blk_cnt"])
+        resumed_from = sweep
     if resumed_from is None:
         frames_bytes = 0
     # truncate (resume) or create (fresh) the partial frames file
