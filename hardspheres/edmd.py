@@ -95,9 +95,24 @@ __all__ = [
     "enskog_collision_rate",
     "haff_temperature",
     "BASE_LAYOUTS",
+    "ChuteStopped",
 ]
 
 BASE_LAYOUTS = ("square", "hex", "random")
+
+
+class ChuteStopped(RuntimeError):
+    """The chute flow stopped: the bed came to rest (jammed) or collapsed inelastically.
+
+    Raised by :func:`run_edmd` as soon as it is detected, so a run on a base or at an angle
+    where no flow exists ends in seconds instead of crawling. The checkpoint and partial
+    frames are kept. Attributes: ``time`` (simulated time of detection) and ``reason``.
+    """
+
+    def __init__(self, message: str, *, time: float, reason: str) -> None:
+        super().__init__(message)
+        self.time = time
+        self.reason = reason
 _CKPT_VERSION = 1
 _STAT_NAMES = ("pair", "bead", "floor", "lid", "cell_crossing", "stale", "tc_elastic",
                "overlap_executions", "receding_at_execution")
@@ -387,7 +402,8 @@ class EDMDSystem:
             Stop after this many collisions (cell crossings and stale events not counted).
         t_stop : float, optional
             Stop before the first event later than this time; ``self.time`` then becomes
-            ``t_stop``. At least one of the two must be given.
+            ``t_stop`` (or the time of the last collision if ``n_events`` stopped the run
+            first). At least one of the two must be given.
 
         Returns
         -------
@@ -407,7 +423,9 @@ class EDMDSystem:
             self.ev_t, self.ev_kind, self.heap, self.hpos, self.beads, self._bstart,
             self._blist, self.epp, self.eb, self.el, self.geo, self.igeo, self.stats,
             self.fstats)
-        if t_stop is not None:
+        if n_coll >= max_coll:  # stopped by the count: the clock is at the last event
+            self.time = max(self.time, float(t_last))
+        elif t_stop is not None:
             self.time = ts
         elif t_last > self.time:
             self.time = float(t_last)
@@ -709,6 +727,9 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     q["base_spacing"] = num("base_spacing", 1.0, lo_open=False)
     q["base_jitter"] = num("base_jitter", 0.0, 1.0, lo_open=False)
     q["tc"] = num("tc", 0.0, lo_open=False)
+    q["jam_temperature"] = num("jam_temperature", 0.0, lo_open=False)
+    q["jam_samples"] = int(num("jam_samples", 0.0))
+    q["max_collision_rate"] = num("max_collision_rate", 0.0)
     if q["base_layout"] not in BASE_LAYOUTS:
         raise ValueError(f"base_layout must be one of {BASE_LAYOUTS}")
     if q["lid_height"] is not None:
@@ -727,7 +748,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
              lid_height: float | None, equilibration_time: float, production_time: float,
              frame_interval: float, checkpoint_interval: float, seed: int,
              checkpoint_path=None, progress: bool = True, base_spacing: float = 1.0,
-             base_jitter: float = 0.0, tc: float = 1e-5) -> dict:
+             base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 1e-3,
+             jam_samples: int = 10, max_collision_rate: float = 1e5) -> dict:
     """Run the inelastic hard-sphere chute and write frames and metadata.
 
     Parameters
@@ -770,11 +792,27 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         Base roughness knobs (:func:`make_base`).
     tc : float
         TC-model duration [√(R1/g)].
+    jam_temperature : float
+        The bed counts as jammed when its temperature about the bed-mean velocity,
+        :math:`\\sum_i m_i|\\mathbf v_i-\\mathbf u|^2/(3N)` (which includes the shear of a flowing
+        bed), stays below this value [m1 g R1] for ``jam_samples`` consecutive frame intervals
+        (a flowing bed of the default case has ≈ 0.2); 0 disables the check.
+    jam_samples : int
+        Consecutive samples below ``jam_temperature`` that stop the run.
+    max_collision_rate : float
+        Inelastic-collapse guard: collisions per particle per unit time [√(g/R1)] above which
+        the run stops (checked every 200 N collisions; a dense flowing bed has ~10²–10³).
 
     Returns
     -------
     dict
         The metadata also written to ``meta_path``.
+
+    Raises
+    ------
+    ChuteStopped
+        The bed jammed or collapsed (see ``jam_temperature``, ``max_collision_rate``): no
+        steady flow exists at this angle on this base; the message says what to change.
     """
     params = _validate(dict(
         n1=n1, n2=n2, radius_ratio=radius_ratio, density_ratio=density_ratio,
@@ -783,7 +821,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         lid_height=lid_height, equilibration_time=equilibration_time,
         production_time=production_time, frame_interval=frame_interval,
         checkpoint_interval=checkpoint_interval, seed=seed, base_spacing=base_spacing,
-        base_jitter=base_jitter, tc=tc))
+        base_jitter=base_jitter, tc=tc, jam_temperature=jam_temperature,
+        jam_samples=jam_samples, max_collision_rate=max_collision_rate))
     frames_path = Path(frames_path)
     meta_path = Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
@@ -879,7 +918,7 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             k += 1
             t_k = k * dt_f
             w0 = time.perf_counter()
-            nc = sys_.run(t_stop=t_k)
+            nc = _advance_guarded(sys_, t_k, params["max_collision_rate"])
             sys_.synchronize()
             kernel_time += time.perf_counter() - w0
             coll_run += nc
@@ -896,6 +935,7 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             series["zcm"].append(float(np.sum(m * pos[:, 2]) / mt))
             series["T"].append(float(np.sum(m * np.sum(c * c, axis=1)) / (3 * n)))
             series["collisions"].append(n_coll_total)
+            _check_jam(series["T"], t_k, params)
             if t_k >= t_eq - 1e-9 * dt_f:
                 text = _frame_text(Frame(step=n_coll_total, box=box, ids=ids, types=types,
                                          radius=sys_.radius, pos=pos, vel=vel))
@@ -972,6 +1012,47 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     except FileNotFoundError:
         pass
     return meta
+
+
+def _advance_guarded(sys_: EDMDSystem, t_stop: float, max_rate: float) -> int:
+    """Run to ``t_stop`` in chunks of 200 N collisions; stop a collapsing bed.
+
+    Chunking changes nothing in the trajectory (the event loop stops and restarts between
+    two events). A chunk that advances the clock by less than 200 / ``max_rate`` means more
+    than ``max_rate`` collisions per particle per unit time: inelastic collapse.
+    """
+    chunk = 200 * sys_.n
+    total = 0
+    while True:
+        t0 = sys_.time
+        nc = sys_.run(n_events=chunk, t_stop=t_stop)
+        total += nc
+        if nc < chunk:
+            return total
+        rate = nc / (sys_.n * max(sys_.time - t0, 1e-300))
+        if rate > max_rate:
+            raise ChuteStopped(
+                f"inelastic collapse at t = {sys_.time:.4g}: {rate:.3g} collisions per particle "
+                f"per unit time (max_collision_rate = {max_rate:.3g}); the bed has come to rest. "
+                "No flow at this angle on this base: raise beta_deg or make the base smoother "
+                "(smaller base_spacing), or start from a flowing state.",
+                time=sys_.time, reason="collapse")
+
+
+def _check_jam(temps: list, t: float, params: dict[str, Any]) -> None:
+    """Raise :class:`ChuteStopped` if the last ``jam_samples`` temperatures are all low."""
+    m = params["jam_samples"]
+    thr = params["jam_temperature"]
+    if thr <= 0.0 or len(temps) < m:
+        return
+    recent = temps[-m:]
+    if max(recent) < thr:
+        raise ChuteStopped(
+            f"the bed jammed: its temperature stayed below jam_temperature = {thr:.3g} m1 g R1 "
+            f"for {m} frame intervals up to t = {t:.4g} (last {recent[-1]:.3g}). No flow at "
+            f"beta_deg = {params['beta_deg']} on this base: raise beta_deg or make the base "
+            "smoother (smaller base_spacing).",
+            time=t, reason="jammed")
 
 
 def _frame_text(frame: Frame) -> str:

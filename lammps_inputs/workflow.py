@@ -175,6 +175,7 @@ def simulate_dem_case(
     steps_per_contact: float,
     mpi_ranks: int,
     omp_threads: int,
+    base_diameter: float | None = None,
     log_path: str | PathLike | None = None,
     bin_width: float = 0.5,
     timeout: float | None = None,
@@ -201,6 +202,9 @@ def simulate_dem_case(
     workdir : str or os.PathLike
         LAMMPS run directory (input, restart files, raw dump); kept between attempts so that a
         rerun resumes from the newest restart file.
+    base_diameter : float, optional
+        Diameter of the frozen base beads [d]; None: 1 for equal sizes, 1/4 for size cases
+        (the paper's bases, :func:`lammps_inputs.cases.chute_params`).
     log_path : str or os.PathLike, optional
         The LAMMPS log (default ``workdir/log.lammps``); the input names it relative to
         ``workdir`` and appends to it.
@@ -255,6 +259,7 @@ def simulate_dem_case(
         "steps_per_contact": float(steps_per_contact),
         "mpi_ranks": int(mpi_ranks),
         "omp_threads": int(omp_threads),
+        "base_diameter": None if base_diameter is None else float(base_diameter),
         "bin_width": float(bin_width),
     }
     params = chute_params(
@@ -275,6 +280,7 @@ def simulate_dem_case(
         steps_per_contact=float(steps_per_contact),
         lx=float(lx),
         ly=float(ly),
+        diameter_base=None if base_diameter is None else float(base_diameter),
         t_settle=float(t_settle),
         t_kick=float(t_kick),
         t_flow=float(t_flow),

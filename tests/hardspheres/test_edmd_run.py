@@ -131,3 +131,62 @@ def test_invalid_parameters_are_rejected(tmp_path):
         run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "restitution": 1.2})
     with pytest.raises(ValueError):
         run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "frame_interval": 10.0})
+
+
+def test_chunked_run_is_the_same_trajectory():
+    # run_edmd advances in chunks of collisions (collapse guard); stopping the event loop
+    # between two events must not change a single bit of the trajectory
+    kw = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
+              restitution_base=0.9, beta_deg=25.0, box_width=12.0, base_bead_radius=0.5,
+              base_layout="random", lid_height=None, seed=5, base_jitter=0.5)
+    a = edmd.chute_system(**kw)
+    b = edmd.chute_system(**kw)
+    na = a.run(t_stop=3.0)
+    nb = 0
+    while True:
+        c = b.run(n_events=97, t_stop=3.0)
+        nb += c
+        assert b.time <= 3.0
+        if c < 97:
+            break
+    assert na == nb > 500
+    assert a.time == b.time == 3.0
+    a.synchronize()
+    b.synchronize()
+    np.testing.assert_array_equal(a.pos, b.pos)
+    np.testing.assert_array_equal(a.vel, b.vel)
+
+
+def test_jammed_bed_stops_the_run_early(tmp_path):
+    # no down-slope gravity: the inelastic bed settles and comes to rest on the base; the run
+    # must stop with ChuteStopped long before its 400 time units, keeping its checkpoint
+    f = tmp_path / "frames.dump"
+    m = tmp_path / "meta.json"
+    params = {**PARAMS, "beta_deg": 0.0, "equilibration_time": 300.0, "production_time": 100.0,
+              "frame_interval": 1.0, "checkpoint_interval": 5.0, "jam_samples": 5}
+    with pytest.raises(edmd.ChuteStopped, match="beta_deg") as err:
+        run_edmd(f, m, **params)
+    assert err.value.reason in ("jammed", "collapse")
+    assert err.value.time < 300.0
+    assert not m.exists() and not f.exists()
+    assert (tmp_path / "frames.dump.ckpt").exists()
+
+
+def test_flowing_bed_is_not_called_jammed(tmp_path):
+    # the same bed at 25 degrees flows: a jam threshold far above nothing it reaches
+    meta = run_edmd(tmp_path / "f.dump", tmp_path / "m.json",
+                    **{**PARAMS, "jam_samples": 3, "jam_temperature": 1e-3})
+    assert min(meta["timeseries"]["T"]) > 1e-2
+
+
+def test_collapse_guard_names_the_rate():
+    # a dense elastic box collides ~4 times per particle per unit time: a limit of 1 must
+    # trip the guard after the first chunk of 200 N collisions, and a limit of 1e3 must not
+    box = edmd.EDMDSystem.random_box(200, 0.7, seed=1)
+    with pytest.raises(edmd.ChuteStopped, match="collisions per particle") as err:
+        edmd._advance_guarded(box, 1e3, 1.0)
+    assert err.value.reason == "collapse"
+    assert box.n_collisions == 200 * 200
+    box = edmd.EDMDSystem.random_box(200, 0.7, seed=1)
+    n = edmd._advance_guarded(box, 100.0, 1e3)
+    assert box.time == 100.0 and n > 200 * 200

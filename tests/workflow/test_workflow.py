@@ -85,6 +85,24 @@ def test_config_rejects_impossible_packing(tmp_path, test_config):
     assert "impossible packing" in out and "lid_height" in out
 
 
+@pytest.mark.parametrize(
+    ("settings", "expected"),
+    [
+        ({"production_tim": 10.0}, "cases.edmd_rho0.5.settings has production_tim"),
+        ({"restitution": 1.5}, "cases.edmd_rho0.5.settings.restitution"),
+        ({"base_spacing": 0.5}, "cases.edmd_rho0.5.settings.base_spacing"),
+    ],
+)
+def test_config_rejects_bad_case_settings(tmp_path, test_config, settings, expected):
+    # per-case overrides of the engine block are checked against that block's schema
+    cases = {**test_config["cases"]}
+    cases["edmd_rho0.5"] = {**cases["edmd_rho0.5"], "settings": settings}
+    cfg = dict(test_config, cases=cases)
+    proc = snakemake(tmp_path, write_config(tmp_path / "c.yaml", cfg), "-n", check=False)
+    assert proc.returncode != 0
+    assert expected in proc.stdout + proc.stderr
+
+
 def test_config_rejects_unknown_case_in_figure(tmp_path, test_config):
     figs = {
         **test_config["figures"],

@@ -1,4 +1,9 @@
 import re
+from pathlib import Path
+
+import jsonschema
+import yaml
+
 # Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
 from hardspheres.packing import check_mc_packing
 
@@ -28,7 +33,26 @@ def _check_config():
                     f"config: figures.{name}.cases names '{case}', which is not under `cases:`; "
                     f"known cases: {', '.join(CASES)}"
                 )
+    schema = yaml.safe_load(
+        (Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml").read_text()
+    )
     for name, case in CASES.items():
+        engine = case["engine"]
+        block = schema["properties"][engine]
+        unknown = sorted(set(case["settings"]) - set(block["properties"]))
+        if unknown:
+            raise ValueError(
+                f"config: cases.{name}.settings has {', '.join(unknown)}, which the `{engine}:` "
+                f"block does not know; its keys are {', '.join(block['properties'])}"
+            )
+        try:
+            jsonschema.validate(engine_settings(name), block)
+        except jsonschema.ValidationError as err:
+            field = ".".join(str(p) for p in err.absolute_path)
+            raise ValueError(
+                f"config: cases.{name}.settings.{field}: {err.message} "
+                f"(schema of the `{engine}:` block)"
+            ) from None
         if case["engine"] in ("edmd", "dem") and case["beta_deg"] is None:
             raise ValueError(
                 f"config: cases.{name} uses the chute engine {case['engine']} but sets no beta_deg "
@@ -51,13 +75,20 @@ def _check_config():
             )
 
 
+def engine_settings(name):
+    """The engine block of one case (`mc:`, `edmd:` or `dem:`) with its `settings:` overrides."""
+    case = CASES[name]
+    return {**config[case["engine"]], **case["settings"]}
+
+
 def edmd_run(name):
     """Arguments of hardspheres.edmd.run_edmd for one case: the edmd block with the case's values."""
     case = CASES[name]
+    block = engine_settings(name)
     return {
-        **config["edmd"],
-        "n1": case["n1"] or config["edmd"]["n1"],
-        "n2": case["n2"] if case["n2"] is not None else config["edmd"]["n2"],
+        **block,
+        "n1": case["n1"] or block["n1"],
+        "n2": case["n2"] if case["n2"] is not None else block["n2"],
         "lid_height": None,
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
@@ -69,10 +100,11 @@ def edmd_run(name):
 def dem_run(name):
     """Settings of one DEM case: the dem block with the case's composition, ratios, angle, seed."""
     case = CASES[name]
+    block = engine_settings(name)
     return {
-        **config["dem"],
-        "n1": case["n1"] or config["dem"]["n1"],
-        "n2": case["n2"] if case["n2"] is not None else config["dem"]["n2"],
+        **block,
+        "n1": case["n1"] or block["n1"],
+        "n2": case["n2"] if case["n2"] is not None else block["n2"],
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
         "beta_deg": case["beta_deg"],
@@ -103,9 +135,10 @@ def profile_settings(wildcards):
 def mc_run(name):
     """Arguments of hardspheres.mc.run_mc for one case: the mc block with the case's values."""
     case = CASES[name]
+    block = engine_settings(name)
     return {
-        **config["mc"],
-        "box_width": case["box_width"] or config["mc"]["box_width"],
+        **block,
+        "box_width": case["box_width"] or block["box_width"],
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
         "temperature": case["temperature"],

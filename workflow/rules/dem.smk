@@ -21,7 +21,7 @@ rule simulate_dem:
         workdir=lambda wc: f"{OUT}/{wc.case}/dem/run",
         # in-run bins as wide as the profile bins, so the chunk check compares bin by bin
         bin_width=config["profiles"]["bin_width"],
-    threads: config["dem"]["mpi_ranks"] * config["dem"]["omp_threads"]
+    threads: lambda wc: dem_run(wc.case)["mpi_ranks"] * dem_run(wc.case)["omp_threads"]
     script:
         "../scripts/simulate_dem.py"
 

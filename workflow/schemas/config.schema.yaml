@@ -159,6 +159,25 @@ properties:
         description: Duration of the TC model against inelastic collapse (collisions within tc of the last one are elastic) [sqrt(R1/g)].
         default: 1.0e-5
         minimum: 0.0
+      jam_temperature:
+        type: number
+        description: >
+          The run stops with an error when the bed's temperature about its mean velocity (shear included)
+          stays below this for jam_samples frame intervals: the flow has stopped [m1 g R1]; 0 disables.
+        default: 1.0e-3
+        minimum: 0.0
+      jam_samples:
+        type: integer
+        description: Consecutive frame intervals below jam_temperature that stop the run [-].
+        default: 10
+        minimum: 1
+      max_collision_rate:
+        type: number
+        description: >
+          Inelastic-collapse guard: the run stops with an error above this many collisions per particle
+          per unit time [sqrt(g/R1)] (a dense flowing bed has 1e2-1e3).
+        default: 100000.0
+        exclusiveMinimum: 0.0
 
   dem:
     type: object
@@ -218,6 +237,14 @@ properties:
         description: Periodic width across the flow [d] (paper 10).
         default: 10.0
         minimum: 2.0
+      base_diameter:
+        type: [number, "null"]
+        description: >
+          Diameter of the frozen base beads [d]; null uses the paper's bases, 1 for equal sizes and 1/4
+          for size cases. Larger beads make a rougher base.
+        default: null
+        exclusiveMinimum: 0.0
+        maximum: 4.0
       kick_angle:
         type: number
         description: Inclination of the short kick that unjams the settled pile [deg] (theory.md §11).
@@ -514,6 +541,13 @@ $defs:
         description: Per-case override of the engine block's n2; null keeps it.
         default: null
         minimum: 0
+      settings:
+        type: object
+        description: >
+          Per-case overrides of the engine block (`mc:`, `edmd:` or `dem:`), e.g. a longer t_flow or a
+          rougher base for one DEM case; each key must be one of that block's and is checked against
+          its schema. Empty keeps the block as it is.
+        default: {}
       theory_temperature:
         type: string
         description: >
