@@ -431,6 +431,19 @@ class EDMDSystem:
             self.time = float(t_last)
         return int(n_coll)
 
+    def set_gravity(self, gravity) -> None:
+        """Change the acceleration from ``self.time`` on (e.g. the end of a kick at a steeper
+        angle): every particle is brought to the current time and every event re-predicted."""
+        g = np.asarray(gravity, dtype=np.float64)
+        if g.shape != (3,) or g[1] != 0.0:
+            raise ValueError("gravity must be (gx, 0, gz)")
+        if len(self.beads) and g[2] >= 0.0:
+            raise ValueError("beads need downward gravity (bounded search window)")
+        K.sync_all(self.time, self.pos, self.vel, self.tl, self.geo, self.igeo)
+        self.gravity = g
+        self.geo[K.G_A:K.G_A + 3] = g
+        self.synchronize()
+
     def set_restitution(self, restitution, restitution_base=None) -> None:
         """Change e for species pairs (and against the base) from now on."""
         self.epp[:] = _as_pair_matrix(restitution, "restitution")
@@ -727,6 +740,15 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     q["base_spacing"] = num("base_spacing", 1.0, lo_open=False)
     q["base_jitter"] = num("base_jitter", 0.0, 1.0, lo_open=False)
     q["tc"] = num("tc", 0.0, lo_open=False)
+    if q["kick_angle"] is not None:
+        q["kick_angle"] = num("kick_angle", 0.0, 90.0, lo_open=False)
+    q["kick_time"] = num("kick_time", 0.0, lo_open=False)
+    if q["kick_time"] > q["equilibration_time"] * (1 + 1e-12):
+        raise ValueError("kick_time must not exceed equilibration_time (frames are taken at "
+                         "beta_deg only)")
+    if q["kick_angle"] is not None and \
+            abs(q["kick_time"] / q["frame_interval"] - round(q["kick_time"] / q["frame_interval"])) > 1e-9:
+        raise ValueError("kick_time must be a whole number of frame intervals")
     q["jam_temperature"] = num("jam_temperature", 0.0, lo_open=False)
     q["jam_samples"] = int(num("jam_samples", 0.0))
     q["max_collision_rate"] = num("max_collision_rate", 0.0)
@@ -749,7 +771,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
              frame_interval: float, checkpoint_interval: float, seed: int,
              checkpoint_path=None, progress: bool = True, base_spacing: float = 1.0,
              base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 1e-3,
-             jam_samples: int = 10, max_collision_rate: float = 1e5) -> dict:
+             jam_samples: int = 10, max_collision_rate: float = 1e5,
+             kick_angle: float | None = None, kick_time: float = 0.0) -> dict:
     """Run the inelastic hard-sphere chute and write frames and metadata.
 
     Parameters
@@ -799,6 +822,13 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         (a flowing bed of the default case has ≈ 0.2); 0 disables the check.
     jam_samples : int
         Consecutive samples below ``jam_temperature`` that stop the run.
+    kick_angle : float or None
+        Inclination [degrees] of a start-up stage of ``kick_time`` time units before the flow
+        runs at ``beta_deg`` (a bed started at rest can jam at an angle where a flowing bed
+        keeps flowing; the kick starts it, as for the DEM, theory.md §11). None: no kick.
+    kick_time : float
+        Duration of the kick [√(R1/g)], a whole number of frame intervals, at most
+        ``equilibration_time``.
     max_collision_rate : float
         Inelastic-collapse guard: collisions per particle per unit time [√(g/R1)] above which
         the run stops (checked every 200 N collisions; a dense flowing bed has ~10²–10³).
@@ -822,7 +852,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         production_time=production_time, frame_interval=frame_interval,
         checkpoint_interval=checkpoint_interval, seed=seed, base_spacing=base_spacing,
         base_jitter=base_jitter, tc=tc, jam_temperature=jam_temperature,
-        jam_samples=jam_samples, max_collision_rate=max_collision_rate))
+        jam_samples=jam_samples, max_collision_rate=max_collision_rate,
+        kick_angle=kick_angle, kick_time=kick_time))
     frames_path = Path(frames_path)
     meta_path = Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
@@ -841,7 +872,12 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         base_layout=params["base_layout"], lid_height=params["lid_height"],
         seed=params["seed"], base_spacing=params["base_spacing"],
         base_jitter=params["base_jitter"], tc=params["tc"])
+    gravity_flow = sys_.gravity.copy()
+    kicking = params["kick_angle"] is not None and params["kick_time"] > 0.0
+    if kicking:
+        sys_.set_gravity(_chute_gravity(params["kick_angle"]))
     dt_f = params["frame_interval"]
+    k_kick_end = int(round(params["kick_time"] / dt_f)) if kicking else 0
     t_eq = params["equilibration_time"]
     t_end = t_eq + params["production_time"]
     n_samples = int(math.floor(t_end / dt_f + 1e-9))  # samples k = 1..n_samples at k*dt_f
@@ -878,6 +914,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         n_coll_total = int(ck["n_coll_total"])
         t_last_ckpt = float(ck["t_last_ckpt"])
         resumed_from = sys_.time
+        if kicking and k >= k_kick_end:
+            sys_.set_gravity(gravity_flow)
     with open(partial_path, "ab") as fh:
         fh.truncate(frames_bytes)
 
@@ -936,6 +974,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
             series["T"].append(float(np.sum(m * np.sum(c * c, axis=1)) / (3 * n)))
             series["collisions"].append(n_coll_total)
             _check_jam(series["T"], t_k, params)
+            if kicking and k == k_kick_end:
+                sys_.set_gravity(gravity_flow)
             if t_k >= t_eq - 1e-9 * dt_f:
                 text = _frame_text(Frame(step=n_coll_total, box=box, ids=ids, types=types,
                                          radius=sys_.radius, pos=pos, vel=vel))
@@ -1012,6 +1052,12 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     except FileNotFoundError:
         pass
     return meta
+
+
+def _chute_gravity(beta_deg: float) -> np.ndarray:
+    """g = (sin β, 0, −cos β) in the chute frame [g]."""
+    b = math.radians(beta_deg)
+    return np.array([math.sin(b), 0.0, -math.cos(b)])
 
 
 def _advance_guarded(sys_: EDMDSystem, t_stop: float, max_rate: float) -> int:

@@ -72,9 +72,11 @@ def test_same_seed_same_output_other_seed_differs(tmp_path):
     assert (a / "f.dump").read_bytes() != (c / "f.dump").read_bytes()
 
 
-def test_killed_run_resumes_byte_identical(tmp_path, monkeypatch):
+@pytest.mark.parametrize("kick", [{}, {"kick_angle": 40.0, "kick_time": 0.5}])
+def test_killed_run_resumes_byte_identical(tmp_path, monkeypatch, kick):
+    params = {**PARAMS, **kick}
     ref = tmp_path / "ref"
-    run_edmd(ref / "f.dump", ref / "m.json", **PARAMS)
+    run_edmd(ref / "f.dump", ref / "m.json", **params)
 
     run = tmp_path / "run"
     real_append = edmd._append_frame
@@ -91,11 +93,11 @@ def test_killed_run_resumes_byte_identical(tmp_path, monkeypatch):
 
     monkeypatch.setattr(edmd, "_append_frame", dying_append)
     with pytest.raises(KeyboardInterrupt):
-        run_edmd(run / "f.dump", run / "m.json", **PARAMS)
+        run_edmd(run / "f.dump", run / "m.json", **params)
     assert (run / "f.dump.ckpt").exists() and (run / "f.dump.partial").exists()
     assert not (run / "f.dump").exists()
     monkeypatch.setattr(edmd, "_append_frame", real_append)
-    meta = run_edmd(run / "f.dump", run / "m.json", **PARAMS)
+    meta = run_edmd(run / "f.dump", run / "m.json", **params)
     assert meta["resumed_from_time"] is not None and meta["resumed_from_time"] > 1.0
     # the continuation is exact: byte-identical frames and identical event counts
     assert (run / "f.dump").read_bytes() == (ref / "f.dump").read_bytes()
@@ -124,6 +126,19 @@ def test_checkpoint_with_other_params_is_ignored(tmp_path, monkeypatch):
     assert meta["resumed_from_time"] is None
 
 
+def test_kick_accelerates_then_the_flow_runs_at_beta(tmp_path):
+    # 1 time unit at 45 degrees, then 25: faster at the end of the kick than the same start
+    # at 25 degrees, and the recorded gravity is that of beta_deg
+    plain = run_edmd(tmp_path / "a.dump", tmp_path / "a.json", **PARAMS)
+    kicked = run_edmd(tmp_path / "b.dump", tmp_path / "b.json",
+                      **{**PARAMS, "kick_angle": 45.0, "kick_time": 1.0})
+    i = plain["timeseries"]["t"].index(1.0)
+    assert kicked["timeseries"]["ux"][i] > plain["timeseries"]["ux"][i] + 0.5 * (
+        np.sin(np.radians(45.0)) - np.sin(np.radians(25.0)))
+    np.testing.assert_allclose(kicked["gravity"], plain["gravity"], rtol=0, atol=1e-15)
+    assert kicked["params"]["kick_angle"] == 45.0
+
+
 def test_invalid_parameters_are_rejected(tmp_path):
     with pytest.raises(ValueError):
         run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "base_layout": "cobbles"})
@@ -131,6 +146,9 @@ def test_invalid_parameters_are_rejected(tmp_path):
         run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "restitution": 1.2})
     with pytest.raises(ValueError):
         run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "frame_interval": 10.0})
+    with pytest.raises(ValueError, match="kick_time"):
+        run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "kick_angle": 30.0,
+                                                    "kick_time": 5.0})
 
 
 def test_chunked_run_is_the_same_trajectory():

@@ -159,6 +159,19 @@ properties:
         description: Duration of the TC model against inelastic collapse (collisions within tc of the last one are elastic) [sqrt(R1/g)].
         default: 1.0e-5
         minimum: 0.0
+      kick_angle:
+        type: [number, "null"]
+        description: >
+          Inclination of a start-up stage before the flow runs at the case's beta_deg [deg]: a bed started
+          at rest can jam at an angle where a flowing bed keeps flowing. null: no kick.
+        default: null
+        minimum: 0.0
+        exclusiveMaximum: 90.0
+      kick_time:
+        type: number
+        description: Duration of the kick, a whole number of frame intervals within equilibration_time [sqrt(R1/g)].
+        default: 0.0
+        minimum: 0.0
       jam_temperature:
         type: number
         description: >
