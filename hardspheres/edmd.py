@@ -770,8 +770,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
              lid_height: float | None, equilibration_time: float, production_time: float,
              frame_interval: float, checkpoint_interval: float, seed: int,
              checkpoint_path=None, progress: bool = True, base_spacing: float = 1.0,
-             base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 1e-3,
-             jam_samples: int = 10, max_collision_rate: float = 1e5,
+             base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 5e-3,
+             jam_samples: int = 10, max_collision_rate: float = 1e4,
              kick_angle: float | None = None, kick_time: float = 0.0) -> dict:
     """Run the inelastic hard-sphere chute and write frames and metadata.
 
@@ -819,7 +819,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         The bed counts as jammed when its temperature about the bed-mean velocity,
         :math:`\\sum_i m_i|\\mathbf v_i-\\mathbf u|^2/(3N)` (which includes the shear of a flowing
         bed), stays below this value [m1 g R1] for ``jam_samples`` consecutive frame intervals
-        (a flowing bed of the default case has ≈ 0.2); 0 disables the check.
+        (measured: ≥ 0.05 in the flowing 600-sphere chutes at 12–13°, below 0.01 about ten
+        time units before a decelerating bed comes to rest); 0 disables the check.
     jam_samples : int
         Consecutive samples below ``jam_temperature`` that stop the run.
     kick_angle : float or None
@@ -831,7 +832,10 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         ``equilibration_time``.
     max_collision_rate : float
         Inelastic-collapse guard: collisions per particle per unit time [√(g/R1)] above which
-        the run stops (checked every 200 N collisions; a dense flowing bed has ~10²–10³).
+        the run stops (checked every 200 N collisions over the whole bed). Measured: 3–15 in
+        the flowing 600-sphere chutes at 12–13°, 500–2000 and rising once a bed comes to rest;
+        a few particles resting on the base while the rest falls onto it (start-up with a
+        low base restitution) pass 10³, hence the default 10⁴.
 
     Returns
     -------

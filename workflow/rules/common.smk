@@ -89,7 +89,6 @@ def edmd_run(name):
         **block,
         "n1": case["n1"] or block["n1"],
         "n2": case["n2"] if case["n2"] is not None else block["n2"],
-        "lid_height": None,
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
         "beta_deg": case["beta_deg"],

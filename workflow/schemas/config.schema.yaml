@@ -99,6 +99,14 @@ properties:
         description: Period of the square cross-section [R1] (30 R1 = 15 large diameters, paper).
         default: 30.0
         minimum: 4.0
+      lid_height:
+        type: [number, "null"]
+        description: >
+          Height of an elastic hard lid above the base [R1], or null for a free surface. Without a lid no
+          steady flow of the size mixtures exists at any angle (they decelerate to rest or run away); a lid
+          bounds the runaway and gives a steady, dilute-topped flow (README).
+        default: null
+        exclusiveMinimum: 2.0
       base_bead_radius:
         type: number
         description: Radius of the fixed base beads [R1] (paper 0.5).
@@ -176,8 +184,9 @@ properties:
         type: number
         description: >
           The run stops with an error when the bed's temperature about its mean velocity (shear included)
-          stays below this for jam_samples frame intervals: the flow has stopped [m1 g R1]; 0 disables.
-        default: 1.0e-3
+          stays below this for jam_samples frame intervals: the flow has stopped [m1 g R1] (flowing beds
+          have 0.05 or more); 0 disables.
+        default: 5.0e-3
         minimum: 0.0
       jam_samples:
         type: integer
@@ -188,8 +197,9 @@ properties:
         type: number
         description: >
           Inelastic-collapse guard: the run stops with an error above this many collisions per particle
-          per unit time [sqrt(g/R1)] (a dense flowing bed has 1e2-1e3).
-        default: 100000.0
+          per unit time [sqrt(g/R1)] (measured: 3-15 in the flowing 600-sphere chutes, 500-2000 and rising
+          once a bed comes to rest, above 1e3 briefly while a bed settles on a low-restitution base).
+        default: 10000.0
         exclusiveMinimum: 0.0
 
   dem:
