@@ -90,6 +90,18 @@ cases:
   edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 12.0, seed: 301, z0: 3.5, agreement_height: 2.0}
   edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 12.0, seed: 302, z0: 3.5, agreement_height: 2.0}
   edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 12.0, seed: 303, z0: 3.5, agreement_height: 2.0}
+  # Inelastic frictionless chute, equal density, different sizes (Figs. 15-17). Without a lid no
+  # steady flow of these mixtures exists at any angle: started at rest they jam, kicked they
+  # decelerate to rest (13 deg) or accelerate without bound (13.25 deg and up; README). A lid
+  # 16 R1 above the base bounds the runaway: after a 50-unit kick at 16 deg the flow at 14 deg is
+  # steady within ~200 time units. Base spacing 1.25 bead diameters, so that the R = 0.5 spheres
+  # cannot drop into the holes of the base (spacing 1.5 passes spheres of radius < 0.56 R1).
+  edmd_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 14.0, seed: 321, z0: 4.0, agreement_height: 2.0,
+              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
+  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 14.0, seed: 322, z0: 4.0, agreement_height: 2.0,
+              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
+  edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 323, z0: 4.0, agreement_height: 2.0,
+              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
   # Frictional chute, LAMMPS DEM, equal sizes (Figs. 9-11). Heights in R1 in the box frame (the
   # base-bead cut plane is at 2 R1); the bed is about 9 diameters (18 R1) deep. Only the runs that
   # the steady-state test accepts at these run lengths are in the default (README): rho = 0.25 and
@@ -107,6 +119,9 @@ figures:
   fig05: {kind: number_density,  paper_figure: 5,  cases: [edmd_rho0.5]}
   fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5]}
   fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75]}
+  fig15: {kind: number_density,  paper_figure: 15, cases: [edmd_R0.7]}
+  fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.5, edmd_R0.7, edmd_R0.9]}
+  fig17: {kind: temperature,     paper_figure: 17, cases: [edmd_R0.7]}
   fig09: {kind: number_density,  paper_figure: 9,  cases: [dem_rho0.5]}
   fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5, dem_rho0.75]}
   fig11: {kind: temperature,     paper_figure: 11, cases: [dem_rho0.5]}
