@@ -168,8 +168,16 @@ def _series_plot(ax, series, column, se_column, theory_values, **kw) -> Axes:
                 label=f"{label}, {name}" if name else None,
             )
     ax.set_xlabel(Z_LABEL)
-    ax.legend(fontsize=7, frameon=False)
+    _legend(ax)
     return ax
+
+
+def _legend(ax) -> None:
+    """A legend inside the axes, or beside them when it has too many entries to fit."""
+    if len(ax.get_legend_handles_labels()[0]) > 6:
+        ax.legend(fontsize=6, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.legend(fontsize=7, frameon=False)
 
 
 def plot_number_ratio(

@@ -103,11 +103,22 @@ cases:
   edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 323, z0: 4.0, agreement_height: 2.0,
               settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
   # Frictional chute, LAMMPS DEM, equal sizes (Figs. 9-11). Heights in R1 in the box frame (the
-  # base-bead cut plane is at 2 R1); the bed is about 9 diameters (18 R1) deep. Only the runs that
-  # the steady-state test accepts at these run lengths are in the default (README): rho = 0.25 and
-  # the size cases (Figs. 19-21) still drift or accelerate after 100 time units.
+  # base-bead cut plane is at 2 R1); the bed is about 9 diameters (18 R1) deep.
   dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   dem_rho0.75: {engine: dem, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 24.0, seed: 403, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
+  # rho = 0.25 is still compacting after 100 time units of flow; after 300 it is steady
+  dem_rho0.25: {engine: dem, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 24.0, seed: 402, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant,
+                settings: {t_flow: 300.0}}
+  # Frictional chute, equal density, different sizes (Figs. 19-21): base beads d/4 (the paper's),
+  # equal solid volume of the two species (N rises as R falls), beta = 24 deg (26 for R = 0.7, as
+  # in the paper), 300 time units of flow before production. R = 0.5 runs in a 7 x 7 d cross-
+  # section (175 + 1400 grains, the same bed depth) to keep the default pipeline under 30 minutes.
+  dem_R0.9: {engine: dem, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 24.0, seed: 501, n1: 500, n2: 686, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
+             settings: {t_flow: 300.0}}
+  dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 500, n2: 1458, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
+             settings: {t_flow: 300.0}}
+  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 175, n2: 1400, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
+             settings: {t_flow: 300.0, lx: 7.0, ly: 7.0}}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
@@ -123,8 +134,11 @@ figures:
   fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.5, edmd_R0.7, edmd_R0.9]}
   fig17: {kind: temperature,     paper_figure: 17, cases: [edmd_R0.7]}
   fig09: {kind: number_density,  paper_figure: 9,  cases: [dem_rho0.5]}
-  fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5, dem_rho0.75]}
+  fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5, dem_rho0.25, dem_rho0.75]}
   fig11: {kind: temperature,     paper_figure: 11, cases: [dem_rho0.5]}
+  fig19: {kind: number_density,  paper_figure: 19, cases: [dem_R0.9]}
+  fig20: {kind: number_ratio,    paper_figure: 20, cases: [dem_R0.5, dem_R0.7, dem_R0.9]}
+  fig21: {kind: volume_fraction, paper_figure: 21, cases: [dem_R0.9]}
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure

@@ -46,6 +46,9 @@ cases:
   rho0.5_T1: {engine: mc, radius_ratio: 1.0, density_ratio: 0.5, temperature: 1.0, seed: 7}
   R0.7_T1:   {engine: mc, radius_ratio: 0.7, density_ratio: 1.0, temperature: 1.0, seed: 8}
   edmd_rho0.5: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5, beta_deg: 12.0, seed: 9, z0: 3.5, agreement_height: 2.0}
+  # a size mixture under a lid, after a kick (per-case settings of the edmd block)
+  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 14.0, seed: 10, z0: 4.0, agreement_height: 2.0,
+              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0}}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
@@ -53,6 +56,7 @@ figures:
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [rho0.5_T1, R0.7_T1]}
   fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5]}
   fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5]}
+  fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.7]}
 
 chute_theory:
   fig08:

@@ -746,8 +746,8 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     if q["kick_time"] > q["equilibration_time"] * (1 + 1e-12):
         raise ValueError("kick_time must not exceed equilibration_time (frames are taken at "
                          "beta_deg only)")
-    if q["kick_angle"] is not None and \
-            abs(q["kick_time"] / q["frame_interval"] - round(q["kick_time"] / q["frame_interval"])) > 1e-9:
+    kicks = q["kick_time"] / q["frame_interval"]
+    if q["kick_angle"] is not None and abs(kicks - round(kicks)) > 1e-9:
         raise ValueError("kick_time must be a whole number of frame intervals")
     q["jam_temperature"] = num("jam_temperature", 0.0, lo_open=False)
     q["jam_samples"] = int(num("jam_samples", 0.0))

@@ -182,6 +182,25 @@ def test_edmd_chute_figures(finished_run, test_config):
     )
 
 
+def test_case_settings_reach_the_simulation(finished_run, test_config):
+    """The lidded, kicked size mixture: its per-case settings override the edmd block in the run
+    (recorded parameters), no particle passes the lid, and small particles sit higher."""
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    sim = json.loads((out / "edmd_R0.7" / "edmd" / "simulation.json").read_text())
+    p = sim["params"]
+    assert (p["lid_height"], p["base_spacing"], p["kick_angle"]) == (16.0, 1.25, 16.0)
+    assert test_config["edmd"]["base_spacing"] == 1.5  # the block itself is unchanged
+    other = json.loads((out / "edmd_rho0.5" / "edmd" / "simulation.json").read_text())
+    assert other["params"]["lid_height"] is None and other["params"]["base_spacing"] == 1.5
+    prof = pd.read_csv(out / "edmd_R0.7" / "profiles.csv")
+    occupied = prof[(prof["count1"] + prof["count2"]) > 0]
+    assert occupied["z_hi"].max() <= 16.0 + 0.5  # nothing above the lid (one bin of slack)
+    table = pd.read_csv(out / "figures" / "fig16.csv")
+    row = table[table["quantity"] == "slope of ln(n1/n2)"].iloc[0]
+    assert row["sim_slope"] + 2 * row["sim_slope_se"] < 0  # ln(n_large/n_small) falls with z
+
+
 def test_nothing_to_do_after_a_run(finished_run):
     work, cfg = finished_run
     proc = snakemake(work, cfg, "-n")
