@@ -92,6 +92,7 @@ __all__ = [
     "chute_system",
     "run_edmd",
     "carnahan_starling_z",
+    "kolafa_z",
     "enskog_collision_rate",
     "haff_temperature",
     "BASE_LAYOUTS",
@@ -135,6 +136,28 @@ def carnahan_starling_z(nu: float) -> float:
     1.0
     """
     return (1.0 + nu + nu * nu - nu ** 3) / (1.0 - nu) ** 3
+
+
+def kolafa_z(nu: float) -> float:
+    """Compressibility factor of hard spheres with Kolafa's correction to Carnahan–Starling.
+
+    .. math:: Z = \frac{1+\nu+\nu^2-\tfrac23\nu^3(1+\nu)}{(1-\nu)^3}
+
+    (Boublík & Nezbeda, Collect. Czech. Chem. Commun. 51, 2301 (1986)); it follows the
+    simulated fluid to about 0.01 % up to freezing, where Carnahan–Starling reads 0.2–0.3 %
+    low at ν = 0.26–0.39 (Kolafa, Labík & Malijevský, PCCP 6, 2335 (2004)).
+
+    Parameters
+    ----------
+    nu : float
+        Solids volume fraction [-].
+
+    Examples
+    --------
+    >>> round(kolafa_z(0.0), 12)
+    1.0
+    """
+    return (1.0 + nu + nu * nu - 2.0 / 3.0 * nu ** 3 * (1.0 + nu)) / (1.0 - nu) ** 3
 
 
 def enskog_collision_rate(n: float, sigma: float, temperature: float, mass: float = 1.0,

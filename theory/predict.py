@@ -320,31 +320,43 @@ def chute_prediction(
         }
     elif temperature_mode == "effective_linear":
         prof = profiles[ok & np.isfinite(profiles["ln_ratio"]).to_numpy()]
-        lin = fit_linear_effective_temperature(
-            prof["z"],
-            prof["ln_ratio"],
-            prof["ln_ratio_se"],
-            z0,
-            n0,
-            radii,
-            masses,
-            beta_deg,
-            closure=closure,
-        )
-        meta["effective_temperature"] = {
-            "a": lin.a,
-            "a_se": lin.a_se,
-            "b": lin.b,
-            "b_se": lin.b_se,
-            "chi2": lin.chi2,
-            "dof": lin.dof,
-            "domain": list(lin.domain),
-            "definition": "T = a + b z fitted by least squares of the theory's ln(n1/n2)",
-        }
-        variants = {
-            "effective T": (lin.profile, True, True),
-            "measured T": (measured, True, True),
-        }
+        try:
+            lin = fit_linear_effective_temperature(
+                prof["z"],
+                prof["ln_ratio"],
+                prof["ln_ratio_se"],
+                z0,
+                n0,
+                radii,
+                masses,
+                beta_deg,
+                closure=closure,
+            )
+        except ValueError as err:
+            # e.g. a bed at nu ~ 0.6 whose segregation only a trial T that packs it beyond
+            # random close packing could reproduce: no linear effective T exists in the fluid
+            # theory. Reported, and the measured-T theory is drawn alone.
+            log.warning("chute theory: no linear effective temperature: %s", err)
+            meta["effective_temperature"] = {
+                "fit_failed": str(err),
+                "definition": "T = a + b z fitted by least squares of the theory's ln(n1/n2)",
+            }
+            variants = {"measured T": (measured, True, True)}
+        else:
+            meta["effective_temperature"] = {
+                "a": lin.a,
+                "a_se": lin.a_se,
+                "b": lin.b,
+                "b_se": lin.b_se,
+                "chi2": lin.chi2,
+                "dof": lin.dof,
+                "domain": list(lin.domain),
+                "definition": "T = a + b z fitted by least squares of the theory's ln(n1/n2)",
+            }
+            variants = {
+                "effective T": (lin.profile, True, True),
+                "measured T": (measured, True, True),
+            }
     else:
         raise ValueError(
             f"temperature_mode must be measured, effective_constant or effective_linear; got "

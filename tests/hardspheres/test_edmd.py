@@ -19,6 +19,7 @@ from hardspheres.edmd import (
     chute_system,
     enskog_collision_rate,
     haff_temperature,
+    kolafa_z,
     make_base,
 )
 
@@ -255,6 +256,19 @@ def test_pressure_vs_carnahan_starling_long(density):
     z, z_se, z_cs, w, w_se, w_e = _eos_run(density, 2000, 8, 400_000, 20, 100_000)
     assert abs(z - z_cs) < 3 * z_se + 0.005 * z_cs, (z, z_se, z_cs)
     assert abs(w - w_e) < 3 * w_se + 0.01 * w_e, (w, w_se, w_e)
+    # the more accurate Kolafa equation of state, within the run's error bar alone (plus
+    # 0.05 % for the O(1/N) shift of a 2000-sphere NVE box)
+    z_k = kolafa_z(math.pi / 6 * density)
+    assert abs(z - z_k) < 3 * z_se + 5e-4 * z_k, (z, z_se, z_k)
+
+
+def test_kolafa_lies_above_carnahan_starling_by_the_known_amount():
+    # Z_K - Z_CS = nu^3 (1 - 2 nu) / (3 (1 - nu)^3): 0.22 % at rho sigma^3 = 0.5, 0.29 % at 0.75
+    for density, rel in ((0.5, 0.0022), (0.75, 0.0029)):
+        nu = math.pi / 6 * density
+        assert kolafa_z(nu) / carnahan_starling_z(nu) - 1 == pytest.approx(rel, abs=1e-4)
+        assert kolafa_z(nu) - carnahan_starling_z(nu) == pytest.approx(
+            nu**3 * (1 - 2 * nu) / (3 * (1 - nu) ** 3), rel=1e-12)
 
 
 @pytest.mark.slow

@@ -112,3 +112,61 @@ def test_boundary_parabola_exact_on_gaussian_log_profile():
     prof = pd.DataFrame({"z": z, "n1": n, "n2": n, "n1_se": 0.01 * n, "n2_se": 0.01 * n})
     n0, _ = boundary_densities(prof, 7.1, 1.5)
     assert n0 == pytest.approx(0.05 * np.exp(-0.03 - 0.0002), rel=1e-10)
+
+
+# --------------------------------------------------------------------------- chute, effective T
+def _chute_table(a: float, b: float, rel_se: float = 0.02):
+    """A profile table that the chute theory itself produces for T = a + b z (R = 0.7, beta 24)."""
+    from theory.equilibrium import chute_profile
+    from theory.fits import LinearTemperature
+
+    z = np.arange(0.25, 14.0, 0.5)
+    radii, masses = [1.0, 0.7], [1.0, 0.343]
+    n = chute_profile(z, 6.0, [0.02, 0.04], radii, masses, LinearTemperature(a, b), beta_deg=24.0)
+    t = a + b * z
+    return pd.DataFrame({
+        "z": z, "n1": n[0], "n2": n[1], "n1_se": rel_se * n[0], "n2_se": rel_se * n[1],
+        "ln_ratio": np.log(n[0] / n[1]), "ln_ratio_se": np.full(z.size, rel_se * np.sqrt(2.0)),
+        "T": t, "T_se": 0.01 * t,
+    }), radii, masses
+
+
+def _predict(tmp_path, prof, radii, masses, mode):
+    from theory.predict import chute_prediction
+
+    prof.to_csv(tmp_path / "p.csv", index=False)
+    main = chute_prediction(
+        tmp_path / "p.csv", tmp_path / "t.csv", tmp_path / "v.csv", tmp_path / "t.json",
+        radii=radii, masses=masses, density_ratio=1.0, beta_deg=24.0, temperature_mode=mode,
+        z0=6.0, z_max=14.0, max_relative_error=0.3, fit_z_min=2.0,
+    )
+    return main, json.loads((tmp_path / "t.json").read_text()), pd.read_csv(tmp_path / "v.csv")
+
+
+def test_effective_linear_temperature_recovers_the_temperature_that_made_the_profile(tmp_path):
+    # the data are the theory's own profile for T = 0.8 + 0.05 z: the fit must find a and b
+    # (up to the layer-mean boundary densities, which differ from n_i(z0) at second order)
+    prof, radii, masses = _chute_table(0.8, 0.05)
+    _, meta, variants = _predict(tmp_path, prof, radii, masses, "effective_linear")
+    eff = meta["effective_temperature"]
+    assert eff["a"] == pytest.approx(0.8, rel=0.03) and eff["b"] == pytest.approx(0.05, rel=0.1)
+    assert set(variants["variant"]) == {"effective T", "measured T"}
+    # T(z) is exactly linear, so the quadratic fit of the measured T is too
+    c = meta["temperature_fit"]["coefficients"]
+    assert c == pytest.approx([0.8, 0.05, 0.0], abs=1e-6)
+
+
+def test_effective_linear_fit_failure_is_reported_not_fatal(tmp_path, monkeypatch):
+    # a bed the fluid theory cannot describe with any linear T (e.g. nu ~ 0.6 with strong
+    # segregation) keeps its measured-T line, and the record says why the fit is missing
+    import theory.predict as predict
+
+    def failing(*args, **kwargs):
+        raise ValueError("fit_linear_effective_temperature: a trial profile failed")
+
+    monkeypatch.setattr(predict, "fit_linear_effective_temperature", failing)
+    prof, radii, masses = _chute_table(0.8, 0.05)
+    main, meta, variants = _predict(tmp_path, prof, radii, masses, "effective_linear")
+    assert "trial profile failed" in meta["effective_temperature"]["fit_failed"]
+    assert set(variants["variant"]) == {"measured T"}
+    assert np.isfinite(main["ln_ratio"]).sum() > 10
