@@ -198,6 +198,23 @@ def figure_number_density(
     return table
 
 
+def _ylim_to_points(ax, profiles: list[pd.DataFrame], max_relative_error: float) -> None:
+    """Scale the y axis to the well-measured simulation points (theory lines that run off
+    steeply, e.g. with the measured DEM temperature, are clipped; their slopes are in the
+    table)."""
+    lo, hi = math.inf, -math.inf
+    for prof in profiles:
+        ok = well_measured(prof, max_relative_error) & np.isfinite(prof["ln_ratio"]).to_numpy()
+        if ok.any():
+            y = prof["ln_ratio"].to_numpy()[ok]
+            se = np.nan_to_num(prof["ln_ratio_se"].to_numpy()[ok]) if "ln_ratio_se" in prof \
+                else 0.0
+            lo, hi = min(lo, float(np.min(y - se))), max(hi, float(np.max(y + se)))
+    if math.isfinite(lo):
+        pad = 0.25 * (hi - lo) + 0.25
+        ax.set_ylim(lo - pad, hi + pad)
+
+
 def figure_number_ratio(
     profiles: list[str],
     theory: list[str],
@@ -228,6 +245,7 @@ def figure_number_ratio(
         ax=ax,
     )
     ax.set_xlim(0.0, z_top)
+    _ylim_to_points(ax, [p for p, _, _ in data], comparison["max_relative_error"])
     ax.set_title(title, fontsize=9)
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
