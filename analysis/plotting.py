@@ -142,7 +142,7 @@ def plot_number_density(
     ax.set_xlabel(Z_LABEL)
     ax.set_ylabel(r"$\bar n_i$")
     ax.set_ylim(bottom=0)
-    ax.legend(fontsize=7, frameon=False)
+    _legend(ax)
     return ax
 
 
@@ -174,7 +174,7 @@ def _series_plot(ax, series, column, se_column, theory_values, **kw) -> Axes:
 
 def _legend(ax) -> None:
     """A legend inside the axes, or beside them when it has too many entries to fit."""
-    if len(ax.get_legend_handles_labels()[0]) > 6:
+    if len(ax.get_legend_handles_labels()[0]) > 4:
         ax.legend(fontsize=6, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     else:
         ax.legend(fontsize=7, frameon=False)
