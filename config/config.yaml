@@ -142,9 +142,11 @@ figures:
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure
-  # diffusion (no m_i g cos(beta) term). The paper uses the fitted T(z) of its EDMD runs (Figs. 6, 17);
-  # until the EDMD engine supplies those, T(z) is a documented stand-in: linear, rising with height
-  # as in the paper's Figs. 6 and 17.
+  # diffusion (no m_i g cos(beta) term). The paper uses the fitted T(z) of its 25-degree EDMD runs
+  # (Figs. 6, 17). No free-surface EDMD flow is steady at 25 degrees (README), so there is no measured
+  # T(z) at the paper's angle: these two figures keep the paper's angle with a documented stand-in
+  # T(z), linear and rising with height as in the paper's Figs. 6 and 17. The same three variants
+  # with the measured T(z) of the simulated chutes are the lines of Figs. 5, 7, 15 and 16.
   fig08:
     paper_figure: 8
     radius_ratio: 1.0
