@@ -237,3 +237,16 @@ def test_changed_settings_do_not_resume_a_stale_run(tmp_path):
     second = run_case(tmp_path, seed=6)
     assert second["resumed"] is False
     assert second["seed"] == 6 and first["seed"] == 5
+
+
+def test_base_diameter_reaches_the_input(tmp_path):
+    # dem.base_diameter: beads of d/2 instead of the equal-size default d; the base plane (the
+    # cut of the settled pile at one bead diameter) drops from 2 R1 to 1 R1
+    rec = run_case(tmp_path, base_diameter=0.5, t_flow=0.5, t_production=0.5)
+    assert rec["settings"]["base_diameter"] == 0.5
+    assert rec["z_origin"] == pytest.approx(1.0)
+    frames = list(read_frames(tmp_path / "frames.dump", length_scale=2.0,
+                              velocity_scale=math.sqrt(2)))
+    base = frames[-1].radius[frames[-1].types == 3]
+    assert base.size > 0 and set(np.round(base, 9)) == {0.5}  # radius d/4 = 0.5 R1
+    assert "diameter_base" in (tmp_path / "run" / "in.chute").read_text()
