@@ -699,8 +699,7 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
     radius = radii_s[species]
     mass = masses_s[species]
     vel = rng.normal(size=(n, 3)) * np.sqrt(initial_temperature / mass)[:, None]
-    beta = math.radians(beta_deg)
-    gravity = np.array([math.sin(beta), 0.0, -math.cos(beta)])
+    gravity = _chute_gravity(beta_deg)
     bed = float(sites[:, 2].max()) + r_max
     z_top = float(lid_height) if lid_height is not None else max(bed + 20.0, 3.0 * bed)
     box = np.array([[0.0, box_width], [0.0, box_width], [z_floor, z_top]])
