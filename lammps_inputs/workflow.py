@@ -262,33 +262,14 @@ def simulate_dem_case(
         "base_diameter": None if base_diameter is None else float(base_diameter),
         "bin_width": float(bin_width),
     }
+    # the same values under the template's names (lengths of the bins in d, not R1)
+    renamed = {"n1": "n_1", "n2": "n_2", "radius_ratio": "size_ratio",
+               "beta_deg": "chute_angle", "base_diameter": "diameter_base"}
+    launch_only = ("mpi_ranks", "omp_threads", "bin_width")
     params = chute_params(
-        seed=int(seed),
         files=files,
-        n_1=int(n1),
-        n_2=int(n2),
-        size_ratio=float(radius_ratio),
-        density_ratio=float(density_ratio),
-        chute_angle=float(beta_deg),
-        kick_angle=float(kick_angle),
-        model=model,
-        k_n=float(k_n),
-        e=float(e),
-        mu=float(mu),
-        kt_ratio=float(kt_ratio),
-        v_ref=v_ref,
-        steps_per_contact=float(steps_per_contact),
-        lx=float(lx),
-        ly=float(ly),
-        diameter_base=None if base_diameter is None else float(base_diameter),
-        t_settle=float(t_settle),
-        t_kick=float(t_kick),
-        t_flow=float(t_flow),
-        t_production=float(t_production),
-        dump_interval=float(dump_interval),
-        sample_interval=float(sample_interval),
-        restart_interval=float(restart_interval),
-        bin_width=float(bin_width) / _LJ_LENGTH,
+        bin_width=settings["bin_width"] / _LJ_LENGTH,
+        **{renamed.get(k, k): v for k, v in settings.items() if k not in launch_only},
     )
     input_path = workdir / "in.chute"
     previous = input_path.read_text() if input_path.exists() else None
