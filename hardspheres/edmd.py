@@ -83,6 +83,7 @@ import numba
 import numpy as np
 
 from analysis.dump import Frame, write_frame
+from granseg.eos import carnahan_starling_contact_value
 from hardspheres import _edmd_kernels as K
 from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
 
@@ -91,7 +92,6 @@ __all__ = [
     "make_base",
     "chute_system",
     "run_edmd",
-    "carnahan_starling_z",
     "kolafa_z",
     "enskog_collision_rate",
     "haff_temperature",
@@ -120,26 +120,8 @@ _STAT_NAMES = ("pair", "bead", "floor", "lid", "cell_crossing", "stale", "tc_ela
 
 
 # --------------------------------------------------------------------------- theory helpers
-def carnahan_starling_z(nu: float) -> float:
-    """Compressibility factor of monodisperse hard spheres (Carnahan & Starling 1969).
-
-    .. math:: Z = \\frac{p}{nT} = \\frac{1+\\nu+\\nu^2-\\nu^3}{(1-\\nu)^3}
-
-    Parameters
-    ----------
-    nu : float
-        Solids volume fraction [-] (theory.md §1, equal-size reduction of BMCSL).
-
-    Examples
-    --------
-    >>> round(carnahan_starling_z(0.0), 12)
-    1.0
-    """
-    return (1.0 + nu + nu * nu - nu ** 3) / (1.0 - nu) ** 3
-
-
 def kolafa_z(nu: float) -> float:
-    """Compressibility factor of hard spheres with Kolafa's correction to Carnahan–Starling.
+    r"""Compressibility factor of hard spheres with Kolafa's correction to Carnahan–Starling.
 
     .. math:: Z = \frac{1+\nu+\nu^2-\tfrac23\nu^3(1+\nu)}{(1-\nu)^3}
 
@@ -184,13 +166,13 @@ def enskog_collision_rate(n: float, sigma: float, temperature: float, mass: floa
 
     Examples
     --------
-    >>> w = enskog_collision_rate(1e-6, 2.0, 1.0)   # dilute: 4 n sigma^2 sqrt(pi T/m)
-    >>> abs(w / (4e-6 * 4.0 * math.sqrt(math.pi)) - 1.0) < 1e-5
+    >>> w = enskog_collision_rate(1e-8, 2.0, 1.0)   # dilute: 4 n sigma^2 sqrt(pi T/m)
+    >>> abs(w / (4e-8 * 4.0 * math.sqrt(math.pi)) - 1.0) < 1e-6
     True
     """
     if nu is None:
         nu = math.pi / 6.0 * n * sigma ** 3
-    g = (1.0 - 0.5 * nu) / (1.0 - nu) ** 3
+    g = carnahan_starling_contact_value(nu)
     return 4.0 * n * sigma ** 2 * g * math.sqrt(math.pi * temperature / mass)
 
 

@@ -36,7 +36,7 @@ def mean_volume_fraction(
     Examples
     --------
     >>> round(mean_volume_fraction(300, 300, 1.0, 50.0, 150.0), 5)
-    0.00670
+    0.0067
     """
     volume = 4.0 * math.pi / 3.0 * (n1 + n2 * radius_ratio**3)
     return volume / (box_width**2 * height)

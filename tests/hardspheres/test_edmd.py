@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from granseg.eos import carnahan_starling_z
 from hardspheres import _edmd_kernels as K
 from hardspheres.edmd import (
     EDMDSystem,
-    carnahan_starling_z,
     chute_system,
     enskog_collision_rate,
     haff_temperature,
