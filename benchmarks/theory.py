@@ -1,4 +1,4 @@
-"""Benchmark: wall time of one equilibrium-profile solve (issue 3 target: <= 20 ms).
+"""Benchmark: wall time of one equilibrium-profile solve (target: <= 20 ms).
 
 Prints one line per measurement, ``<name>: <value> ms`` (the median of repeated solves, after
 one warm-up solve that loads the compiled kernels). Cases:
@@ -7,8 +7,9 @@ one warm-up solve that loads the compiled kernels). Cases:
   81 heights on [0, 40], z0 = 3 (a Fig. 12 style MC comparison);
 * ``chute_profile_R0.7``: Eqs. 27-30 with a quadratic T(z), beta = 25 deg, same state (Fig. 15-18);
 * ``chute_profile_R1_rho0.5``: equal sizes, rho = 0.5 (Fig. 5-8);
-* ``chute_profile_R0.7_reference_transport``: as the second, with B_i from the NumPy
-  ``theory.transport.transport_coefficients`` instead of the compiled copy (for comparison);
+* ``chute_profile_R0.7_reference_transport``: as the second, with B_i through the NumPy API
+  ``theory.transport.transport_coefficients`` (the same kernel, called from Python at every
+  right-hand-side evaluation) instead of inside the compiled right-hand side;
 * ``fit_linear_effective_temperature_R0.9``: one Fig. 20 style fit (16 points), in ms.
 
 Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/theory.py``.

@@ -79,7 +79,7 @@ def carnahan_starling_contact_value(nu: _F) -> _F:
     Examples
     --------
     >>> nu = 0.3
-    >>> round(1.0 + 4.0 * nu * carnahan_starling_contact_value(nu) - carnahan_starling_z(nu), 12)
-    0.0
+    >>> abs(1.0 + 4.0 * nu * carnahan_starling_contact_value(nu) - carnahan_starling_z(nu)) < 1e-14
+    True
     """
     return (2.0 - nu) / (2.0 * (1.0 - nu) ** 3)

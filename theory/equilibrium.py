@@ -34,10 +34,10 @@ from collections.abc import Callable
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from theory import _kernels as K
 from theory import thermo
 
 log = logging.getLogger(__name__)
@@ -93,187 +93,6 @@ class ProfileError(ValueError):
         self.nu = float(nu)
 
 
-# ---------------------------------------------------------------------------------------------
-# compiled right-hand side: thermo.chemical_potential_jacobian for one state, as scalars
-# ---------------------------------------------------------------------------------------------
-_FOUR_PI_3 = 4.0 * math.pi / 3.0
-_NQ = 48
-_QC = np.array([k + 2.0 - 1.0 / (k + 2.0) for k in range(_NQ)])
-
-
-@njit(cache=True)
-def _q_derivs(x: float) -> tuple[float, float, float]:  # pragma: no cover - compiled
-    """q, q', q'' of theory.thermo (series below x = 0.2, closed form above)."""
-    if x < 0.2:
-        q = 0.0
-        q1 = 0.0
-        q2 = 0.0
-        for k in range(_NQ - 1, -1, -1):
-            q = q * x + _QC[k]
-        for k in range(_NQ - 1, 0, -1):
-            q1 = q1 * x + k * _QC[k]
-        for k in range(_NQ - 1, 1, -1):
-            q2 = q2 * x + k * (k - 1) * _QC[k]
-        return q, q1, q2
-    lg = math.log1p(-x)
-    w = 1.0 - x
-    q = lg / x**2 + 1.0 / (x * w**2)
-    q1 = -2.0 * lg / x**3 - 1.0 / (x**2 * w) - 1.0 / (x**2 * w**2) + 2.0 / (x * w**3)
-    q2 = (
-        6.0 * lg / x**4
-        + 4.0 / (x**3 * w)
-        - 1.0 / (x**2 * w**2)
-        + 2.0 / (x**3 * w**2)
-        - 4.0 / (x**2 * w**3)
-        + 6.0 / (x * w**4)
-    )
-    return q, q1, q2
-
-
-@njit(cache=True)
-def _log_jacobian(
-    n1: float, n2: float, r1: float, r2: float
-) -> tuple[float, float, float, float, float]:  # pragma: no cover - compiled
-    """A_ik = (mu_ik / T) n_k of theory.thermo and nu, for one state."""
-    x0 = _FOUR_PI_3 * (n1 + n2)
-    x1 = _FOUR_PI_3 * (n1 * r1 + n2 * r2)
-    x2 = _FOUR_PI_3 * (n1 * r1**2 + n2 * r2**2)
-    x = _FOUR_PI_3 * (n1 * r1**3 + n2 * r2**3)
-    if not x < 1.0:
-        return math.nan, math.nan, math.nan, math.nan, x
-    w = 1.0 - x
-    q, q1, q2 = _q_derivs(x)
-    p03 = 1.0 / w
-    p12 = 3.0 / w
-    p13 = 3.0 * x2 / w**2
-    p22 = 6.0 * x2 * q
-    p23 = 3.0 * x1 / w**2 + 3.0 * x2**2 * q1
-    p33 = x0 / w**2 + 6.0 * x1 * x2 / w**3 + x2**3 * q2
-
-    def quad(a: float, b: float) -> float:
-        # sum_pq a^p b^q Phi_pq
-        return (
-            p03 * (b**3 + a**3)
-            + p12 * (a * b**2 + a**2 * b)
-            + p13 * (a * b**3 + a**3 * b)
-            + p22 * a**2 * b**2
-            + p23 * (a**2 * b**3 + a**3 * b**2)
-            + p33 * a**3 * b**3
-        )
-
-    j11 = _FOUR_PI_3 * quad(r1, r1)
-    j12 = _FOUR_PI_3 * quad(r1, r2)
-    j22 = _FOUR_PI_3 * quad(r2, r2)
-    return 1.0 + j11 * n1, j12 * n2, j12 * n1, 1.0 + j22 * n2, x
-
-
-@njit(cache=True)
-def _dlogn_dz(
-    y1: float, y2: float, r1: float, r2: float, h1: float, h2: float
-) -> tuple[float, float, float]:  # pragma: no cover - compiled
-    """Solve sum_k A_ik dy_k/dz = -h_i for dy/dz (Cramer's rule, Eqs. 29-30); also nu."""
-    a11, a12, a21, a22, nu = _log_jacobian(math.exp(y1), math.exp(y2), r1, r2)
-    det = a11 * a22 - a12 * a21
-    return (h2 * a12 - h1 * a22) / det, (h1 * a21 - h2 * a11) / det, nu
-
-
-def _bracket_constants(m1: float, m2: float) -> NDArray[np.float64]:
-    """Pair brackets of theory.md §3.5 at T = 1: (b(1,2) x 8, b(2,1) x 8, b11L(1), b11L(2))."""
-    c = math.sqrt(2.0 * math.pi)
-    out = []
-    for mi, mj in ((m1, m2), (m2, m1)):
-        m0 = mi + mj
-        out += [
-            -(8.0 / 3.0) * c * math.sqrt(mj / (mi * m0)),  # b00s
-            (8.0 / 3.0) * c * math.sqrt(mi / (mj * m0)),  # b00c
-            -(4.0 / 3.0) * c * mj**1.5 * mi**-0.5 * m0**-1.5,  # b01s
-            (4.0 / 3.0) * c * mi**1.5 * mj**-0.5 * m0**-1.5,  # b01c
-            -(4.0 / 3.0) * c * mj**1.5 * mi**-1.5 * m0**-1.5,  # b10s
-            (4.0 / 3.0) * c * mj**0.5 * mi**-0.5 * m0**-1.5,  # b10c
-            -(2.0 / 3.0) * c * mj**0.5 * (30 * mi**2 + 16 * mi * mj + 13 * mj**2)
-            * mi**-1.5 * m0**-2.5,  # b11s
-            18.0 * c * math.sqrt(mi * mj) * m0**-2.5,  # b11c
-        ]  # fmt: skip
-    out += [-(16.0 / 3.0) * math.sqrt(math.pi) * m**-1.5 for m in (m1, m2)]  # like pairs
-    return np.array(out)
-
-
-@njit(cache=True)
-def _temperature_coefficients(
-    n1: float, n2: float, r1: float, r2: float, m1: float, m2: float, b: NDArray, enskog: bool
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    """B_i = (n/n_i)(A_i + s_i k_T) for one state (theory.md §3.3, 3.5, 3.6).
-
-    A compiled copy of ``theory.transport.transport_coefficients(...).B`` for the ODE
-    right-hand side (the NumPy version costs ~0.2 ms a call); the tests hold the two equal.
-    k_T = alpha_1^T / alpha_1^D by Cramer's rule on the 3x3 system L y = r (det L cancels).
-    """
-    x2 = _FOUR_PI_3 * (n1 * r1**2 + n2 * r2**2)
-    w = 1.0 - _FOUR_PI_3 * (n1 * r1**3 + n2 * r2**3)
-    red11, red12, red22 = 0.5 * r1, r1 * r2 / (r1 + r2), 0.5 * r2
-    g11 = 1.0 / w + 3.0 * red11 * x2 / w**2 + 2.0 * red11**2 * x2**2 / w**3
-    g12 = 1.0 / w + 3.0 * red12 * x2 / w**2 + 2.0 * red12**2 * x2**2 / w**3
-    g22 = 1.0 / w + 3.0 * red22 * x2 / w**2 + 2.0 * red22**2 * x2**2 / w**3
-    s11, s12, s22 = 8.0 * r1**3, (r1 + r2) ** 3, 8.0 * r2**3  # R_ik^3
-    M12, M21 = m1 / (m1 + m2), m2 / (m1 + m2)  # M_ik = m_i / (m_i + m_k); M_ii = 1/2
-    ntot = n1 + n2
-    # B_i = n A_i / n_i = 1 + (4 pi / 3) sum_k n_k R_ik^3 g_ik M_ik    (Eq. 28)
-    B1 = 1.0 + _FOUR_PI_3 * (n1 * s11 * g11 * 0.5 + n2 * s12 * g12 * M12)
-    B2 = 1.0 + _FOUR_PI_3 * (n1 * s12 * g12 * M21 + n2 * s22 * g22 * 0.5)
-    if not enskog:
-        return B1, B2
-    e12 = (r1 + r2) ** 2 * n1 * n2 * g12
-    e11 = 4.0 * r1**2 * n1 * n1 * g11
-    e22 = 4.0 * r2**2 * n2 * n2 * g22
-    L01 = e12 * b[2]
-    L02 = e12 * b[3]
-    L11 = e12 * b[6] + e11 * b[16]
-    L12 = e12 * b[7]
-    L21 = e12 * b[15]
-    L22 = e12 * b[14] + e22 * b[17]
-    # the alpha-column (L00, L10, L20) cancels in k_T = alpha_1^T / alpha_1^D
-    K1 = 1.0 + (8.0 * math.pi / 5.0) * (n1 * s11 * g11 * 0.25 + n2 * s12 * g12 * M12 * M21)
-    K2 = 1.0 + (8.0 * math.pi / 5.0) * (n1 * s12 * g12 * M21 * M12 + n2 * s22 * g22 * 0.25)
-    t1 = 2.5 * n1 / m1 * K1
-    t2 = 2.5 * n2 / m2 * K2
-    num = -t1 * (L01 * L22 - L02 * L21) + t2 * (L01 * L12 - L02 * L11)
-    kT = num / (ntot * (L11 * L22 - L12 * L21))
-    return B1 + ntot * kT / n1, B2 - ntot * kT / n2
-
-
-@njit(cache=True)
-def _chute_rhs_polynomial(
-    z: float,
-    y: NDArray,
-    coef: NDArray,
-    r1: float,
-    r2: float,
-    m1: float,
-    m2: float,
-    b: NDArray,
-    enskog: bool,
-    g1: float,
-    g2: float,
-    tdiff: bool,
-) -> NDArray:  # pragma: no cover - compiled
-    """Right-hand side of Eq. 27 in ln n for T(z) = sum_k coef[k] z^k, all compiled."""
-    T = 0.0
-    dT = 0.0
-    for k in range(coef.size - 1, -1, -1):
-        dT = dT * z + T
-        T = T * z + coef[k]
-    h1, h2 = g1, g2
-    if tdiff and dT != 0.0:
-        b1, b2 = _temperature_coefficients(
-            math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, enskog
-        )
-        h1 += b1 * dT
-        h2 += b2 * dT
-    out = np.empty(2)
-    out[0], out[1], _ = _dlogn_dz(y[0], y[1], r1, r2, h1 / T, h2 / T)
-    return out
-
-
 def equilibrium_rhs(n: ArrayLike, radii: ArrayLike, T: float, H: ArrayLike) -> NDArray[np.float64]:
     r"""Density gradients of the equilibrium ODE at one state (Eqs. 11, 27, 29-30).
 
@@ -315,7 +134,7 @@ def equilibrium_rhs(n: ArrayLike, radii: ArrayLike, T: float, H: ArrayLike) -> N
     if np.any(n <= 0.0):
         raise ValueError(f"equilibrium_rhs needs positive densities; got n = {n.tolist()}")
     H = np.asarray(H, dtype=float)
-    d1, d2, nu = _dlogn_dz(math.log(n[0]), math.log(n[1]), radii[0], radii[1], H[0] / T, H[1] / T)
+    d1, d2, nu = K.dlogn_dz(math.log(n[0]), math.log(n[1]), radii[0], radii[1], H[0] / T, H[1] / T)
     if not nu < 1.0:
         raise ValueError(f"volume fraction nu = {nu:.6g} >= 1 at n = {n.tolist()}")
     return n * np.array([d1, d2])
@@ -363,7 +182,7 @@ def _integrate(
     r3 = radii**3
 
     def close_packing(_z: float, y: NDArray[np.float64]) -> float:
-        return _FOUR_PI_3 * float(np.exp(y) @ r3) - nu_max
+        return K.FOUR_PI_3 * float(np.exp(y) @ r3) - nu_max
 
     close_packing.terminal = True  # type: ignore[attr-defined]
     close_packing.direction = 1.0  # type: ignore[attr-defined]
@@ -410,7 +229,7 @@ def _integrate(
         if not sol.success or ts.size != zs.size or not np.all(np.isfinite(ys)):
             zl = float(ts[-1]) if ts.size else z0
             nl = np.exp(ys.reshape(2, -1)[:, -1]) if ys.size else n0
-            nul = _FOUR_PI_3 * float(nl @ r3)
+            nul = K.FOUR_PI_3 * float(nl @ r3)
             raise ProfileError(
                 f"{name}: solve_ivp failed integrating {where} from z0 = {z0:g} "
                 f"({sol.message}); last state z = {zl:.6g}, n1 = {nl[0]:.6g}, "
@@ -511,7 +330,7 @@ def isothermal_profile(
     h1, h2 = float(masses[0]) / T, float(masses[1]) / T
 
     def rhs(_z: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-        d1, d2, _ = _dlogn_dz(y[0], y[1], r1, r2, h1, h2)
+        d1, d2, _ = K.dlogn_dz(y[0], y[1], r1, r2, h1, h2)
         return np.array([d1, d2])
 
     return _integrate(rhs, z, z0, n0, radii, nu_max, name, rtol, atol)
@@ -603,9 +422,11 @@ def chute_profile(
         (default, theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`).
     transport : callable, optional
         ``transport(n, radii, masses, T, closure) -> object with attribute B`` (shape (2,)).
-        Default None: a compiled copy of :func:`theory.transport.transport_coefficients` (held
-        equal to it by the tests; ~100x faster per call). Pass
-        ``theory.transport.transport_coefficients`` itself, or another model of B_i, to use it.
+        Default None: the compiled kernel that
+        :func:`theory.transport.transport_coefficients` itself calls for ``B``, evaluated
+        inside the compiled right-hand side. Pass another model of B_i (or
+        ``theory.transport.transport_coefficients``, the same numbers through the NumPy API,
+        about 20x slower) to use it.
     nu_max : float, optional
         Volume fraction at which the solve stops with :class:`ProfileError`.
     rtol, atol : float, optional
@@ -650,7 +471,7 @@ def chute_profile(
     if closure not in ("enskog", "none"):
         raise ValueError(f"{name}: closure must be 'enskog' or 'none'; got {closure!r}")
     m1, m2 = float(masses[0]), float(masses[1])
-    consts = _bracket_constants(m1, m2)
+    consts = K.bracket_constants(m1, m2)
     enskog = closure == "enskog"
 
     coef = getattr(temp, "coefficients", None)  # polynomial profiles (theory.fits)
@@ -660,7 +481,7 @@ def chute_profile(
         coef_a = np.asarray(coef, dtype=float)
 
         def rhs_compiled(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
-            return _chute_rhs_polynomial(
+            return K.chute_rhs_polynomial(
                 zz, y, coef_a, r1, r2, m1, m2, consts, enskog, g1, g2, temperature_diffusion
             )
 
@@ -674,14 +495,14 @@ def chute_profile(
         h1, h2 = g1, g2
         if temperature_diffusion and dT != 0.0:
             if transport is None:
-                b1, b2 = _temperature_coefficients(
+                b1, b2 = K.temperature_coefficients(
                     math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, consts, enskog
                 )
             else:
                 b1, b2 = (float(v) for v in transport(np.exp(y), radii, masses, T, closure).B)
             h1 += b1 * dT
             h2 += b2 * dT
-        d1, d2, _ = _dlogn_dz(y[0], y[1], r1, r2, h1 / T, h2 / T)
+        d1, d2, _ = K.dlogn_dz(y[0], y[1], r1, r2, h1 / T, h2 / T)
         return np.array([d1, d2])
 
     return _integrate(rhs, z, z0, n0, radii, nu_max, name, rtol, atol)

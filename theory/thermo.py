@@ -30,6 +30,10 @@ Written this way every derivative is exact and finite as :math:`\nu \to 0`:
 :math:`q, q', q''` are evaluated in closed form for :math:`x \ge 0.2` and from their power series
 (48 terms, truncation error below 1e-25) below, where the closed forms lose digits to cancellation.
 
+The equations are computed by the compiled kernels of :mod:`theory._kernels` (one state at a
+time; the equilibrium ODE calls the same kernels); the functions here validate the input,
+broadcast over the leading axes and assemble the arrays.
+
 References
 ----------
 .. [KMO] D. V. Khakhar, J. J. McCarthy, J. M. Ottino, "Mixing and segregation of granular
@@ -46,6 +50,9 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from granseg.eos import carnahan_starling_contact_value, carnahan_starling_z
+from theory import _kernels as K
 
 __all__ = [
     "moments",
@@ -70,15 +77,6 @@ __all__ = [
 ]
 
 _FOUR_PI_3 = 4.0 * np.pi / 3.0
-
-# Power series of q(x) = ln(1-x)/x^2 + 1/(x(1-x)^2) = sum_k c_k x^k, c_k = k + 2 - 1/(k + 2).
-_N_SERIES = 48
-_K = np.arange(_N_SERIES, dtype=float)
-_Q_COEF = _K + 2.0 - 1.0 / (_K + 2.0)
-_Q1_COEF = (_K[1:] * _Q_COEF[1:]).copy()  # coefficients of q'(x)
-_Q2_COEF = (_K[2:] * (_K[2:] - 1.0) * _Q_COEF[2:]).copy()  # coefficients of q''(x)
-_X_SERIES = 0.2  # below this x the series is used (0.2**46 * 48**3 ~ 1e-27)
-
 
 # ---------------------------------------------------------------------------------------------
 # input handling
@@ -114,41 +112,23 @@ def _check_packing(nu: NDArray[np.float64], n: NDArray[np.float64]) -> None:
         )
 
 
+def _flat(n: NDArray[np.float64]) -> NDArray[np.float64]:
+    """States (..., 2) as the C-contiguous (N, 2) float64 array the kernels take."""
+    return np.ascontiguousarray(n.reshape(-1, 2), dtype=np.float64)
+
+
+def _symmetric(v: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(..., 3) values for (11, 12, 22) as a symmetric (..., 2, 2) array."""
+    out = np.empty(v.shape[:-1] + (2, 2))
+    out[..., 0, 0] = v[..., 0]
+    out[..., 0, 1] = out[..., 1, 0] = v[..., 1]
+    out[..., 1, 1] = v[..., 2]
+    return out
+
+
 def _moments(n: NDArray[np.float64], radii: NDArray[np.float64]) -> NDArray[np.float64]:
-    powers = radii[None, :] ** np.arange(4)[:, None]  # (4, 2): R_i^p
-    return _FOUR_PI_3 * np.einsum("...i,pi->...p", n, powers)
-
-
-def _q_derivatives(
-    x: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """q(x), q'(x), q''(x) of the module docstring, accurate for 0 <= x < 1."""
-    x = np.asarray(x, dtype=float)
-    q = np.empty_like(x)
-    q1 = np.empty_like(x)
-    q2 = np.empty_like(x)
-    small = x < _X_SERIES
-    if np.any(small):
-        xs = x[small]
-        q[small] = np.polynomial.polynomial.polyval(xs, _Q_COEF)
-        q1[small] = np.polynomial.polynomial.polyval(xs, _Q1_COEF)
-        q2[small] = np.polynomial.polynomial.polyval(xs, _Q2_COEF)
-    big = ~small
-    if np.any(big):
-        xb = x[big]
-        lg = np.log1p(-xb)
-        w = 1.0 - xb
-        q[big] = lg / xb**2 + 1.0 / (xb * w**2)
-        q1[big] = -2.0 * lg / xb**3 - 1.0 / (xb**2 * w) - 1.0 / (xb**2 * w**2) + 2.0 / (xb * w**3)
-        q2[big] = (
-            6.0 * lg / xb**4
-            + 4.0 / (xb**3 * w)
-            - 1.0 / (xb**2 * w**2)
-            + 2.0 / (xb**3 * w**2)
-            - 4.0 / (xb**2 * w**3)
-            + 6.0 / (xb * w**4)
-        )
-    return q, q1, q2
+    xi = K.moments_many(_flat(n), float(radii[0]), float(radii[1]))
+    return xi.reshape(n.shape[:-1] + (4,))
 
 
 # ---------------------------------------------------------------------------------------------
@@ -246,14 +226,9 @@ def contact_values(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:
     KMO Eq. 7; Mansoori et al. (1971); theory.md §1.2.
     """
     n, radii = _as_state(n, radii)
-    xi = _moments(n, radii)
-    nu = xi[..., 3]
-    _check_packing(nu, n)
-    w = 1.0 - nu
-    red = np.outer(radii, radii) / np.add.outer(radii, radii)  # R_i R_k / (R_i + R_k)
-    xi2 = xi[..., 2][..., None, None]
-    w_ = w[..., None, None]
-    return 1.0 / w_ + 3.0 * red * xi2 / w_**2 + 2.0 * red**2 * xi2**2 / w_**3
+    _check_packing(_moments(n, radii)[..., 3], n)
+    g = K.contact_values_many(_flat(n), float(radii[0]), float(radii[1]))
+    return _symmetric(g.reshape(n.shape[:-1] + (3,)))
 
 
 def pressure(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
@@ -335,37 +310,6 @@ def pressure_bmcsl(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.f
     return np.asarray(T, dtype=float) * core / _FOUR_PI_3
 
 
-def _phi_first(xi: NDArray[np.float64]) -> NDArray[np.float64]:
-    """First derivatives Phi_p = dPhi/dxi_p, shape (..., 4)."""
-    x0, x1, x2, x = (xi[..., p] for p in range(4))
-    w = 1.0 - x
-    q, q1, _ = _q_derivatives(x)
-    return np.stack(
-        [
-            -np.log1p(-x),
-            3.0 * x2 / w,
-            3.0 * x1 / w + 3.0 * x2**2 * q,
-            x0 / w + 3.0 * x1 * x2 / w**2 + x2**3 * q1,
-        ],
-        axis=-1,
-    )
-
-
-def _phi_second(xi: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Second derivatives Phi_pq = d2Phi/dxi_p dxi_q, shape (..., 4, 4), symmetric."""
-    x0, x1, x2, x = (xi[..., p] for p in range(4))
-    w = 1.0 - x
-    q, q1, q2 = _q_derivatives(x)
-    h = np.zeros(xi.shape[:-1] + (4, 4))
-    h[..., 0, 3] = h[..., 3, 0] = 1.0 / w
-    h[..., 1, 2] = h[..., 2, 1] = 3.0 / w
-    h[..., 1, 3] = h[..., 3, 1] = 3.0 * x2 / w**2
-    h[..., 2, 2] = 6.0 * x2 * q
-    h[..., 2, 3] = h[..., 3, 2] = 3.0 * x1 / w**2 + 3.0 * x2**2 * q1
-    h[..., 3, 3] = x0 / w**2 + 6.0 * x1 * x2 / w**3 + x2**3 * q2
-    return h
-
-
 def excess_chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
     r"""Excess chemical potentials :math:`\mu_i^E = \mu_i - T\ln n_i` (BMCSL, theory.md §1.4, §5).
 
@@ -396,12 +340,9 @@ def excess_chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> 
     0.0
     """
     n, radii = _as_state(n, radii)
-    xi = _moments(n, radii)
-    _check_packing(xi[..., 3], n)
-    phi = _phi_first(xi)  # (..., 4)
-    powers = radii[:, None] ** np.arange(4)[None, :]  # (2, 4): R_i^p
-    T = np.asarray(T, dtype=float)[..., None]
-    return T * np.einsum("ip,...p->...i", powers, phi)
+    _check_packing(_moments(n, radii)[..., 3], n)
+    mu = K.excess_mu_many(_flat(n), float(radii[0]), float(radii[1])).reshape(n.shape)
+    return np.asarray(T, dtype=float)[..., None] * mu
 
 
 def chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
@@ -555,11 +496,9 @@ def chemical_potential_jacobian(
     KMO Eqs. 9, 11, 27; theory.md §1.4.
     """
     n, radii = _as_state(n, radii)
-    xi = _moments(n, radii)
-    _check_packing(xi[..., 3], n)
-    h = _phi_second(xi)  # (..., 4, 4)
-    powers = radii[:, None] ** np.arange(4)[None, :]  # (2, 4)
-    ex = _FOUR_PI_3 * np.einsum("ip,...pq,kq->...ik", powers, h, powers)
+    _check_packing(_moments(n, radii)[..., 3], n)
+    ex = K.jacobian_excess_many(_flat(n), float(radii[0]), float(radii[1]))
+    ex = _symmetric(ex.reshape(n.shape[:-1] + (3,)))
     with np.errstate(divide="ignore"):
         inv = 1.0 / n
     ideal = inv[..., :, None] * np.eye(2)
@@ -681,7 +620,7 @@ def compressibility_carnahan_starling(nu: ArrayLike) -> NDArray[np.float64]:
     """
     nu = np.asarray(nu, dtype=float)
     _check_nu_scalar(nu)
-    return (1.0 + nu + nu**2 - nu**3) / (1.0 - nu) ** 3
+    return carnahan_starling_z(nu)
 
 
 def pressure_carnahan_starling(n_total: ArrayLike, R: float, T: ArrayLike) -> NDArray[np.float64]:
@@ -731,7 +670,7 @@ def contact_value_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
     """
     nu = np.asarray(nu, dtype=float)
     _check_nu_scalar(nu)
-    return (2.0 - nu) / (2.0 * (1.0 - nu) ** 3)
+    return carnahan_starling_contact_value(nu)
 
 
 def free_energy_function_equal_size(nu: ArrayLike) -> NDArray[np.float64]:

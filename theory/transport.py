@@ -50,6 +50,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from theory import _kernels as K
 from theory import thermo
 
 __all__ = [
@@ -70,9 +71,6 @@ __all__ = [
 
 #: Thermal-diffusion closures accepted by :func:`transport_coefficients`.
 CLOSURES = ("enskog", "none")
-
-_C = np.sqrt(2.0 * np.pi)  # c = sqrt(2 pi) of the bracket list, theory.md §3.5
-_SIGN = np.array([1.0, -1.0])  # s_i of theory.md §3.6
 
 
 # ---------------------------------------------------------------------------------------------
@@ -123,103 +121,68 @@ def _check_order(order: int) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# private kernels (validated float arrays in, T = 1 unless stated)
+# calls into the compiled kernels (validated float arrays in, T = 1 unless stated)
 # ---------------------------------------------------------------------------------------------
 @lru_cache(maxsize=128)
 def _pair_brackets(mi: float, mj: float) -> dict[str, float]:
-    """Unlike-pair brackets of theory.md §3.5 for the ordered pair (i, j), at T = 1 (cached:
-    they depend on the masses only; callers must not modify the returned dict)."""
-    m0 = mi + mj
-    return {
-        "b00s": -(8.0 / 3.0) * _C * np.sqrt(mj / (mi * m0)),
-        "b00c": (8.0 / 3.0) * _C * np.sqrt(mi / (mj * m0)),
-        "b01s": -(4.0 / 3.0) * _C * mj**1.5 * mi**-0.5 * m0**-1.5,
-        "b01c": (4.0 / 3.0) * _C * mi**1.5 * mj**-0.5 * m0**-1.5,
-        "b10s": -(4.0 / 3.0) * _C * mj**1.5 * mi**-1.5 * m0**-1.5,
-        "b10c": (4.0 / 3.0) * _C * mj**0.5 * mi**-0.5 * m0**-1.5,
-        "b11s": -(2.0 / 3.0)
-        * _C
-        * mj**0.5
-        * (30.0 * mi**2 + 16.0 * mi * mj + 13.0 * mj**2)
-        * mi**-1.5
-        * m0**-2.5,
-        "b11c": 18.0 * _C * np.sqrt(mi * mj) * m0**-2.5,
-    }
+    """Unlike-pair brackets of docs/theory.md §3.5 for the ordered pair (i, j), at T = 1, by
+    name (cached: they depend on the masses only; callers must not modify the returned dict)."""
+    return dict(zip(K.PAIR_BRACKETS, K.pair_brackets(mi, mj).tolist(), strict=True))
 
 
-def _brackets_unit_T(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """The 3x3 matrix L of theory.md §3.5 at T = 1; columns (alpha_1, beta_1, beta_2)."""
+@lru_cache(maxsize=128)
+def _bracket_constants(m1: float, m2: float) -> NDArray[np.float64]:
+    """All brackets of the kernels for the masses (m1, m2) (read-only, cached)."""
+    b = K.bracket_constants(m1, m2)
+    b.flags.writeable = False
+    return b
+
+
+def _checked_packing(n: NDArray[np.float64], radii: NDArray[np.float64]) -> None:
+    """Refuse states at or beyond nu = 1 (the message of :mod:`theory.thermo`)."""
+    thermo._check_packing(thermo.volume_fraction(n, radii), n)
+
+
+def _sonine_unit_T(
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], ...]:
+    """L (..., 3, 3), r_T, r_D, y^T, y^D (..., 3) and k_T (...) at T = 1 (docs/theory.md §3.5)."""
     m1, m2 = float(masses[0]), float(masses[1])
-    r = np.add.outer(radii, radii)  # R_ik = R_i + R_k
-    n1, n2 = n[..., 0], n[..., 1]
-    e12 = r[0, 1] ** 2 * n1 * n2 * g[..., 0, 1]
-    e11 = r[0, 0] ** 2 * n1 * n1 * g[..., 0, 0]
-    e22 = r[1, 1] ** 2 * n2 * n2 * g[..., 1, 1]
-    b12 = _pair_brackets(m1, m2)
-    b21 = _pair_brackets(m2, m1)
-    b11L = -(16.0 / 3.0) * np.sqrt(np.pi) * m1**-1.5  # like pairs, species 1
-    b22L = -(16.0 / 3.0) * np.sqrt(np.pi) * m2**-1.5  # like pairs, species 2
-    x = n1 / n2  # alpha_2 = -(n1/n2) alpha_1 (mass-average constraint)
-    L = np.empty(n.shape[:-1] + (3, 3))
-    # alpha-row (momentum balance of species 1)
-    L[..., 0, 0] = e12 * (b12["b00s"] - x * b12["b00c"])
-    L[..., 0, 1] = e12 * b12["b01s"]
-    L[..., 0, 2] = e12 * b12["b01c"]
-    # beta-row of species 1
-    L[..., 1, 0] = e12 * (b12["b10s"] - x * b12["b10c"])
-    L[..., 1, 1] = e12 * b12["b11s"] + e11 * b11L
-    L[..., 1, 2] = e12 * b12["b11c"]
-    # beta-row of species 2
-    L[..., 2, 0] = e12 * (b21["b10c"] - x * b21["b10s"])
-    L[..., 2, 1] = e12 * b21["b11c"]
-    L[..., 2, 2] = e12 * b21["b11s"] + e22 * b22L
-    return L
+    out = K.sonine_many(
+        thermo._flat(n), float(radii[0]), float(radii[1]), m1, m2, _bracket_constants(m1, m2)
+    )
+    lead = n.shape[:-1]
+    L, rT, rD, yT, yD, kT = out
+    return (
+        L.reshape(lead + (3, 3)),
+        rT.reshape(lead + (3,)),
+        rD.reshape(lead + (3,)),
+        yT.reshape(lead + (3,)),
+        yD.reshape(lead + (3,)),
+        kT.reshape(lead),
+    )
 
 
-def _heat_flux_factors(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
+def _a_i(
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """K_i = 1 + (8 pi/5) sum_j n_j R_ij^3 g_ij M_ij M_ji, shape (..., 2) (theory.md §3.5)."""
-    r3 = np.add.outer(radii, radii) ** 3
-    mm = masses[:, None] / np.add.outer(masses, masses)  # M_ij = m_i/(m_i + m_j)
-    w = r3 * mm * mm.T  # (2, 2), symmetric
-    return 1.0 + (8.0 * np.pi / 5.0) * np.einsum("ij,...ij,...j->...i", w, g, n)
+    """A_i (..., 2) of KMO Eq. 28 (docs/theory.md §3.3)."""
+    b0 = K.force_coefficients_many(
+        thermo._flat(n), float(radii[0]), float(radii[1]), float(masses[0]), float(masses[1])
+    )
+    return (n / n.sum(axis=-1)[..., None]) * b0.reshape(n.shape)
 
 
-def _rhs_unit_T(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Right-hand sides r_T (per unit grad ln T) and r_D (per unit d_1) at T = 1."""
-    K = _heat_flux_factors(n, radii, masses, g)
-    r_T = np.zeros(n.shape[:-1] + (3,))
-    r_T[..., 1:] = 2.5 * (n / masses) * K
-    r_D = np.zeros(n.shape[:-1] + (3,))
-    r_D[..., 0] = n.sum(axis=-1)
-    return r_T, r_D
-
-
-def _solutions_unit_T(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(y^T, y^D) at T = 1, each (..., 3) = (alpha_1, beta_1, beta_2)."""
-    L = _brackets_unit_T(n, radii, masses, g)
-    r_T, r_D = _rhs_unit_T(n, radii, masses, g)
-    y = np.linalg.solve(L, np.stack([r_T, r_D], axis=-1))  # (..., 3, 2), batched
-    return y[..., 0], y[..., 1]
+def _b_i(
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64], enskog: bool
+) -> NDArray[np.float64]:
+    """B_i (..., 2) of KMO Eq. 27 (docs/theory.md §3.6), the kernel the equilibrium ODE uses."""
+    m1, m2 = float(masses[0]), float(masses[1])
+    consts = _bracket_constants(m1, m2)
+    b = K.temperature_coefficients_many(
+        thermo._flat(n), float(radii[0]), float(radii[1]), m1, m2, consts, enskog
+    )
+    return b.reshape(n.shape)
 
 
 def _d12_first(
@@ -262,19 +225,6 @@ def _t0_from_d12(
     ntot = n.sum(axis=-1)[..., None]
     rho = (n @ masses)[..., None]
     return np.sqrt(2.0 * masses / T[..., None]) * ntot * masses[::-1] * d12[..., None] / (rho * n)
-
-
-def _a_i(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    r3 = np.add.outer(radii, radii) ** 3
-    mm = masses[:, None] / np.add.outer(masses, masses)  # M_ik = m_i/(m_i + m_k)
-    ntot = n.sum(axis=-1)[..., None]
-    coll = (4.0 * np.pi / 3.0) * np.einsum("ik,...ik,...k->...i", r3 * mm, g, n)
-    return (n / ntot) * (1.0 + coll)
 
 
 def _alpha12(
@@ -353,10 +303,10 @@ def binary_diffusivity(
     """
     _check_order(order)
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
     if order == 1:
-        return _d12_first(n, radii, masses, T, g)
-    _, yD = _solutions_unit_T(n, radii, masses, g)
+        return _d12_first(n, radii, masses, T, thermo.contact_values(n, radii))
+    _checked_packing(n, radii)
+    yD = _sonine_unit_T(n, radii, masses)[4]
     return _d12_second(n, masses, T, yD)
 
 
@@ -413,8 +363,8 @@ def sonine_brackets(
     Chapman & Cowling (1970) §§8.5, 9.8; López de Haro, Cohen & Kincaid (1983); theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    return T[..., None, None] ** 1.5 * _brackets_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    return T[..., None, None] ** 1.5 * _sonine_unit_T(n, radii, masses)[0]
 
 
 def sonine_right_hand_sides(
@@ -460,8 +410,8 @@ def sonine_right_hand_sides(
     Chapman & Cowling (1970) §16.3-16.5; theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    r_T, r_D = _rhs_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    _, r_T, r_D, _, _, _ = _sonine_unit_T(n, radii, masses)
     return T[..., None] * r_T, T[..., None] * r_D
 
 
@@ -504,8 +454,8 @@ def sonine_solutions(
     theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, yD = _solutions_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    _, _, _, yT, yD, _ = _sonine_unit_T(n, radii, masses)
     s = 1.0 / np.sqrt(T)[..., None]
     return s * yT, s * yD
 
@@ -552,9 +502,8 @@ def thermal_diffusion_ratio(
     Chapman & Cowling (1970) §9.8, Eq. 9.81,1-9.82; theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, yD = _solutions_unit_T(n, radii, masses, g)
-    return yT[..., 0] / yD[..., 0]
+    _checked_packing(n, radii)
+    return _sonine_unit_T(n, radii, masses)[5]
 
 
 def thermal_diffusion_coefficients(
@@ -598,8 +547,8 @@ def thermal_diffusion_coefficients(
     KMO Eq. 24; Jenkins & Mancini (1989); theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, _ = _solutions_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    yT = _sonine_unit_T(n, radii, masses)[3]
     alpha = np.stack([yT[..., 0], -(n[..., 0] / n[..., 1]) * yT[..., 0]], axis=-1)
     return -np.sqrt(2.0 / masses) * alpha  # (2T/m_i)^(1/2) alpha_i^T(T), alpha^T ~ T^(-1/2)
 
@@ -649,12 +598,11 @@ def diffusion_time_coefficients(
     """
     _check_order(order)
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
     if order == 1:
-        d12 = _d12_first(n, radii, masses, T, g)
+        d12 = _d12_first(n, radii, masses, T, thermo.contact_values(n, radii))
     else:
-        _, yD = _solutions_unit_T(n, radii, masses, g)
-        d12 = _d12_second(n, masses, T, yD)
+        _checked_packing(n, radii)
+        d12 = _d12_second(n, masses, T, _sonine_unit_T(n, radii, masses)[4])
     return _t0_from_d12(n, masses, T, d12)
 
 
@@ -699,8 +647,8 @@ def temperature_force_coefficients(
     KMO Eq. 28; López de Haro, Cohen & Kincaid (1983); theory.md §3.3.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    return _a_i(n, radii, masses, g)
+    _checked_packing(n, radii)
+    return _a_i(n, radii, masses)
 
 
 def temperature_gradient_coefficients(
@@ -879,18 +827,16 @@ def transport_coefficients(
     """
     _check_closure(closure)
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, yD = _solutions_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    _, _, _, yT, yD, kT = _sonine_unit_T(n, radii, masses)
     d12 = _d12_second(n, masses, T, yD)
     t0 = _t0_from_d12(n, masses, T, d12)
-    A = _a_i(n, radii, masses, g)
-    ntot = n.sum(axis=-1)
+    A = _a_i(n, radii, masses)
     if closure == "enskog":
-        kT = yT[..., 0] / yD[..., 0]
         alpha = np.stack([yT[..., 0], -(n[..., 0] / n[..., 1]) * yT[..., 0]], axis=-1)
         a0 = -np.sqrt(2.0 / masses) * alpha
     else:
         kT = np.zeros(n.shape[:-1])
         a0 = np.zeros(n.shape)
-    B = (ntot[..., None] / n) * (A + _SIGN * kT[..., None])
+    B = _b_i(n, radii, masses, closure == "enskog")
     return TransportCoefficients(D12=d12, t0=t0, a0=a0, kT=kT, A=A, B=B, closure=closure)

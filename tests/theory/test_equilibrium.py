@@ -9,10 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from theory import _kernels as K
 from theory import equilibrium as eq
 from theory import thermo
 from theory.fits import ConstantTemperature, LinearTemperature, PolynomialTemperature
-from theory.transport import transport_coefficients
+from theory.transport import (
+    sonine_brackets,
+    sonine_right_hand_sides,
+    transport_coefficients,
+)
 
 FOUR_PI_3 = 4.0 * np.pi / 3.0
 
@@ -137,18 +142,27 @@ def test_invalid_inputs():
 # chute ODE (Eqs. 27-30)
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("closure", ["enskog", "none"])
-def test_compiled_B_matches_transport_module(closure):
-    # the ODE uses a compiled copy of transport_coefficients(...).B; random states with both
-    # species present (x1 in [0.02, 0.98]) must agree to round-off (1e-12)
+def test_compiled_B_matches_both_forms_of_eq_27(closure):
+    # docs/theory.md §3.6: B_i = n A_i/n_i + a_i0/(n_i t_i0) = (n/n_i)(A_i + s_i k_T). The ODE's
+    # kernel is compared with the first form, built from A_i, a_i0, t_i0 of the public API,
+    # and with the second, with k_T = alpha_1^T/alpha_1^D from a LAPACK solve of the Sonine
+    # system (independent of the kernel's Cramer's rule); random states with both species
+    # present (x1 in [0.02, 0.98]); round-off of a 3x3 solve, 1e-12
     rng = np.random.default_rng(7)
     for _ in range(60):
         R, mbar = rng.uniform(0.3, 1.0), rng.uniform(0.05, 1.5)
         n = state_from_nu(rng.uniform(1e-3, 0.6), R, rng.uniform(0.02, 0.98))
-        ref = transport_coefficients(n, [1.0, R], [1.0, mbar], 1.0, closure=closure).B
-        b = eq._temperature_coefficients(
-            n[0], n[1], 1.0, R, 1.0, mbar, eq._bracket_constants(1.0, mbar), closure == "enskog"
+        radii, masses = [1.0, R], [1.0, mbar]
+        b = K.temperature_coefficients(
+            n[0], n[1], 1.0, R, 1.0, mbar, K.bracket_constants(1.0, mbar), closure == "enskog"
         )
-        np.testing.assert_allclose(b, ref, rtol=1e-12)
+        tc = transport_coefficients(n, radii, masses, 1.0, closure=closure)
+        np.testing.assert_allclose(b, n.sum() * tc.A / n + tc.a0 / (n * tc.t0), rtol=1e-12)
+        L = sonine_brackets(n, radii, masses, 1.0)
+        r_T, r_D = sonine_right_hand_sides(n, radii, masses, 1.0)
+        kT = np.linalg.solve(L, r_T)[0] / np.linalg.solve(L, r_D)[0]
+        kT = kT if closure == "enskog" else 0.0
+        np.testing.assert_allclose(b, n.sum() / n * (tc.A + np.array([1, -1]) * kT), rtol=1e-12)
 
 
 def test_compiled_B_reference_values_theory_md_3_7():
@@ -160,9 +174,7 @@ def test_compiled_B_reference_values_theory_md_3_7():
         (0.5, 0.125, 0.4, (10.5155, 1.34554)),
     ]:
         n = state_from_nu(nu, R)
-        b = eq._temperature_coefficients(
-            n[0], n[1], 1.0, R, 1.0, m, eq._bracket_constants(1, m), True
-        )
+        b = K.temperature_coefficients(n[0], n[1], 1.0, R, 1.0, m, K.bracket_constants(1, m), True)
         np.testing.assert_allclose(b, B, rtol=1e-5)
 
 

@@ -134,8 +134,11 @@ def test_mixed_order_trap_gives_105_over_116():
     d2 = tr.binary_diffusivity(n, [1.0, 1.0], masses, T, order=2)
     iso = x1 * (1.0 - x1) * (masses[0] - masses[1]) / masses.sum()
     np.testing.assert_allclose(pref * dv / d1, (105.0 / 116.0) * iso, rtol=1e-6)  # as above
+    # same algebra, two routes (alpha_1^T from the full 3x3 solve; k_T from the ratio in which
+    # det L cancels): round-off only, but k_T is proportional to m1 - m2 = 1e-6 here, so the
+    # 1e-16 round-off of the O(1) brackets reaches ~1e-10 of k_T
     np.testing.assert_allclose(pref * dv / d2, tr.thermal_diffusion_ratio(n, [1, 1], masses, T),
-                               rtol=1e-12)  # same algebra, two routes: round-off only
+                               rtol=1e-9)
 
 
 @SETTINGS
@@ -183,6 +186,28 @@ def test_pair_brackets_onsager_symmetry_and_momentum_conservation(mi, mj):
     np.testing.assert_allclose(M, M.T, rtol=1e-13, atol=1e-15 * np.abs(M).max())
     np.testing.assert_allclose(mi * rows["alpha_i"] + mj * rows["alpha_j"], 0.0,
                                atol=1e-14 * np.abs(M).max() * max(mi, mj))
+
+
+@SETTINGS
+@given(physical_states(nu_max=0.6))
+def test_sonine_solutions_match_a_lapack_solve(state):
+    # The kernels solve L y = r by Cramer's rule; numpy.linalg.solve (LU with pivoting) of the
+    # same L and r is the independent reference. cond(L) stays below ~1e3 over this range, so
+    # both agree to ~1e-13; 1e-11 leaves a margin. alpha_1^T and k_T vanish for identical
+    # species and are proportional to the mass difference near it, so they are compared on the
+    # scale of the other unknowns (1e-12 of max |y|) and of k_T ~ 0.1 (1e-13) there.
+    # k_T is the same-order ratio alpha_1^T / alpha_1^D (§3.5).
+    n, radii, masses, T = state
+    L = tr.sonine_brackets(n, radii, masses, T)
+    r_T, r_D = tr.sonine_right_hand_sides(n, radii, masses, T)
+    ref = np.linalg.solve(L, np.stack([r_T, r_D], axis=-1))
+    y_T, y_D = tr.sonine_solutions(n, radii, masses, T)
+    for y, r in ((y_T, ref[:, 0]), (y_D, ref[:, 1])):
+        np.testing.assert_allclose(y, r, rtol=1e-11, atol=1e-12 * np.abs(r).max())
+    np.testing.assert_allclose(
+        tr.thermal_diffusion_ratio(n, radii, masses, T), ref[0, 0] / ref[0, 1], rtol=1e-11,
+        atol=1e-13,
+    )
 
 
 @SETTINGS
