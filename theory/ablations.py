@@ -1,6 +1,6 @@
 r"""Chute-flow theory with pressure and temperature diffusion switched on and off (Figs. 8, 18).
 
-The chute equilibrium of Eq. 27 (theory.md §3.6),
+The chute equilibrium of Eq. 27 (docs/theory.md §3.6),
 
 .. math:: 0 = m_i g\cos\beta + B_i\,\frac{dT}{dz} + \sum_k \mu_{ik}\,\frac{dn_k}{dz},
 
@@ -8,7 +8,7 @@ is solved for a given temperature profile in three variants: the full theory, *n
 diffusion* (B_i = 0) and *no pressure diffusion* (the m_i g cos β term dropped). The paper's
 Figs. 8 and 18 compare them to show which mechanism drives the segregation. For equal sizes the
 paper states that temperature diffusion "has no effect"; this module also tabulates the quantity
-that decides it, B_1 − B_2 (theory.md §10 item 1).
+that decides it, B_1 − B_2 (docs/theory.md §10 item 1).
 """
 
 from __future__ import annotations
@@ -191,7 +191,7 @@ def equal_size_temperature_diffusion(
 ) -> pd.DataFrame:
     r"""The coefficient that decides whether T-diffusion acts on equal-size mixtures.
 
-    For equal sizes Eq. 27 gives (theory.md §3.6)
+    For equal sizes Eq. 27 gives (docs/theory.md §3.6)
 
     .. math::
         \frac{d\ln(n_1/n_2)}{d\bar z}
@@ -295,7 +295,7 @@ def solve_chute_theory(
     table = chute_ablations(z, z0, n0, radii, masses, temperature, beta_deg, closure)
     atomic_write_text(out_csv, table.to_csv(index=False))
     meta = {
-        "model": "chute equilibrium, Eq. 27 (theory.md §3.6), revised-Enskog first Sonine",
+        "model": "chute equilibrium, Eq. 27 (docs/theory.md §3.6), revised-Enskog first Sonine",
         "radii": radii,
         "masses": masses,
         "beta_deg": beta_deg,

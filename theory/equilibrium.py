@@ -2,8 +2,8 @@ r"""Equilibrium (zero diffusion flux) number-density profiles of a binary mixtur
 
 Two problems, one integrator:
 
-* the isothermal elastic case (Eq. 11, theory.md §2), :func:`isothermal_profile`;
-* the chute case with a given temperature profile T(z) (Eqs. 27-30, theory.md §3.6),
+* the isothermal elastic case (Eq. 11, docs/theory.md §2), :func:`isothermal_profile`;
+* the chute case with a given temperature profile T(z) (Eqs. 27-30, docs/theory.md §3.6),
   :func:`chute_profile`, with the ablations of Figs. 7, 8, 16 and 18.
 
 Both are initial-value problems: :math:`n_i(z_0) = n_{i0}` (Eq. 12) at a height :math:`z_0` a few
@@ -18,7 +18,7 @@ diameters above the floor, integrated up and down from there. The state vector i
     H_i = m_i \cos\beta + B_i \frac{dT}{dz},
 
 which is solved for :math:`d\ln n_k/dz` by Cramer's rule (Eqs. 29-30). All quantities are
-dimensionless (R1 = m1 = g = 1, theory.md §0).
+dimensionless (R1 = m1 = g = 1, docs/theory.md §0).
 
 References
 ----------
@@ -266,7 +266,7 @@ def isothermal_profile(
     rtol: float = _RTOL,
     atol: float = _ATOL,
 ) -> NDArray[np.float64]:
-    r"""Isothermal equilibrium profiles of elastic spheres in gravity (Eq. 11, theory.md §2).
+    r"""Isothermal equilibrium profiles of elastic spheres in gravity (Eq. 11, docs/theory.md §2).
 
     .. math::
 
@@ -318,7 +318,7 @@ def isothermal_profile(
 
     References
     ----------
-    KMO Eqs. 10-12; theory.md §2.
+    KMO Eqs. 10-12; docs/theory.md §2.
     """
     name = "isothermal_profile"
     z, z0, n0, radii, masses, nu0 = _validate_common(z, z0, n0, radii, masses, name)
@@ -382,7 +382,7 @@ def chute_profile(
     rtol: float = _RTOL,
     atol: float = _ATOL,
 ) -> NDArray[np.float64]:
-    r"""Equilibrium profiles in chute flow with a temperature profile (Eqs. 27-30, theory.md §3.6).
+    r"""Equilibrium profiles in chute flow for a given T(z) (Eqs. 27-30, docs/theory.md §3.6).
 
     .. math::
 
@@ -419,7 +419,7 @@ def chute_profile(
         Keep the :math:`m_i\cos\beta` term (default True).
     closure : {"enskog", "none"}, optional
         Thermal-diffusion closure of ``theory.transport.transport_coefficients``: "enskog"
-        (default, theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`).
+        (default, docs/theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`).
     transport : callable, optional
         ``transport(n, radii, masses, T, closure) -> object with attribute B`` (shape (2,)).
         Default None: the compiled kernel that
@@ -455,7 +455,7 @@ def chute_profile(
 
     References
     ----------
-    KMO Eqs. 23a, 24-30; theory.md §3.2-3.6.
+    KMO Eqs. 23a, 24-30; docs/theory.md §3.2-3.6.
     """
     name = "chute_profile"
     z, z0, n0, radii, masses, nu0 = _validate_common(z, z0, n0, radii, masses, name)
@@ -516,7 +516,7 @@ def number_ratio_line(
     T: float,
     cos_beta: float = 1.0,
 ) -> NDArray[np.float64]:
-    r"""Analytic number-ratio line :math:`\ln(n_1/n_2)` (Eqs. 16, 21-22, theory.md §2).
+    r"""Analytic number-ratio line :math:`\ln(n_1/n_2)` (Eqs. 16, 21-22, docs/theory.md §2).
 
     .. math::
 

@@ -1,7 +1,7 @@
 r"""Temperature inputs of the chute theory: fitted and effective granular temperatures.
 
 The chute equilibrium (Eq. 27, :func:`theory.equilibrium.chute_profile`) needs T(z) as an input
-(theory.md §3.1). Three kinds are offered (issue 3, "Temperature inputs"):
+(docs/theory.md §3.1). Three kinds are offered:
 
 * :func:`fit_temperature_polynomial`: a second-order (or other) polynomial fitted to the
   simulated :math:`\bar T(\bar z)` with its covariance (Figs. 5-8, 11, 15-18);
@@ -17,7 +17,7 @@ domain. The temperature profiles (:class:`ConstantTemperature`, :class:`LinearTe
 :class:`PolynomialTemperature`) implement :class:`theory.equilibrium.TemperatureProfile`:
 calling one with heights returns ``(T, dT/dz)``.
 
-Units: heights in :math:`R_1`, temperatures :math:`\bar T = T/(m_1 g R_1)` (theory.md §0).
+Units: heights in :math:`R_1`, temperatures :math:`\bar T = T/(m_1 g R_1)` (docs/theory.md §0).
 
 References
 ----------
@@ -194,7 +194,7 @@ def fit_temperature_polynomial(
     with :math:`V_{jk} = z_j^k`. With standard errors ``T_se`` the weights are
     :math:`w_j = 1/\sigma_j^2` and :math:`s^2 = 1` (the errors are taken as absolute); without
     them :math:`w_j = 1` and :math:`s^2 = \chi^2/(N-d-1)`, the residual variance. The paper fits a
-    quadratic (Figs. 6, 11, 17; theory.md §3.1).
+    quadratic (Figs. 6, 11, 17; docs/theory.md §3.1).
 
     Parameters
     ----------
@@ -383,11 +383,11 @@ def effective_temperature_from_slope(
         \sigma_{T} = \bar T_{eff}\,\frac{\sigma_M}{|M_{fit}|} \ \text{(first order)},
 
     from the equal-size line of Eq. 21 with the gravity component :math:`g\cos\beta` normal to
-    the chute base (theory.md §3.6: :math:`d\ln(n_1/n_2)/d\bar z = -(1-\bar m)\cos\beta/\bar T`
+    the chute base (docs/theory.md §3.6: :math:`d\ln(n_1/n_2)/d\bar z = -(1-\bar m)\cos\beta/\bar T`
     at dT/dz = 0, and :math:`\bar m = \bar\rho` for equal sizes). **cos β is included by
     default** because the ODE that this T feeds (Eq. 27) has :math:`m_i g\cos\beta`; a T fitted
     without it and then used in Eq. 27 would not reproduce the measured slope. The paper's text
-    writes :math:`M = -(1-\rho)/T` without cos β (theory.md §7, Fig. 10, [U]);
+    writes :math:`M = -(1-\rho)/T` without cos β (docs/theory.md §7, Fig. 10, [U]);
     ``include_cos_beta=False`` gives that convention (larger by :math:`1/\cos\beta`, 1.095 at
     24°) for comparison with the paper's numbers.
 

@@ -1,6 +1,6 @@
 r"""Diffusion fluxes of a binary granular mixture and the flux-reversal criterion.
 
-theory.md §4-5 (KMO Sec. III.C, Eqs. 31-53 and 59-62). The mass flux of species 1 in the
+docs/theory.md §4-5 (KMO Sec. III.C, Eqs. 31-53 and 59-62). The mass flux of species 1 in the
 mass-averaged frame, :math:`j_1 = \rho_1 v_1 = -j_2`, is
 
 .. math::
@@ -94,7 +94,7 @@ def _prefactor(n: NDArray[np.float64], masses: NDArray[np.float64], d12: NDArray
 
 
 def _thermo_sums(n, radii, T):
-    """mu_ik, p, Lambda = sum_ik n_i n_k mu_ik, S_1 = sum_k n_k mu_1k and n_f (theory.md §4)."""
+    """mu_ik, p, Lambda = sum_ik n_i n_k mu_ik, S_1 = sum_k n_k mu_1k, n_f (docs/theory.md §4)."""
     jac = thermo.chemical_potential_jacobian(n, radii, T)
     p = thermo.pressure(n, radii, T)
     lam = np.einsum("...i,...ik,...k->...", n, jac, n)
@@ -110,7 +110,7 @@ def _thermo_sums(n, radii, T):
 def pressure_gradient(
     n: ArrayLike, radii: ArrayLike, T: ArrayLike, grad_n: ArrayLike, grad_T: ArrayLike = 0.0
 ) -> NDArray[np.float64]:
-    r"""Pressure gradient implied by the equation of state (theory.md §1.4, §4).
+    r"""Pressure gradient implied by the equation of state (docs/theory.md §1.4, §4).
 
     .. math::
 
@@ -145,7 +145,7 @@ def pressure_gradient(
 
     References
     ----------
-    KMO Eq. 6; theory.md §1.4 (b).
+    KMO Eq. 6; docs/theory.md §1.4 (b).
     """
     n, T = _state_nT(n, T)
     gn = _grad_n(grad_n, n.shape)
@@ -163,7 +163,7 @@ def number_density_gradients(
     grad_T: ArrayLike = 0.0,
     grad_f: ArrayLike = 0.0,
 ) -> NDArray[np.float64]:
-    r"""Number-density gradients from :math:`(\nabla p, \nabla T, \nabla f)` (theory.md §4).
+    r"""Number-density gradients from :math:`(\nabla p, \nabla T, \nabla f)` (docs/theory.md §4).
 
     .. math::
 
@@ -198,7 +198,7 @@ def number_density_gradients(
 
     References
     ----------
-    KMO Eq. 33; theory.md §4.
+    KMO Eq. 33; docs/theory.md §4.
     """
     n, T = _state_nT(n, T)
     shape = n.shape[:-1]
@@ -223,7 +223,7 @@ def diffusion_force(
     grad_n: ArrayLike,
     grad_T: ArrayLike = 0.0,
 ) -> NDArray[np.float64]:
-    r"""Diffusion forces :math:`d_i` of Eq. 25 (theory.md §3.2, §4).
+    r"""Diffusion forces :math:`d_i` of Eq. 25 (docs/theory.md §3.2, §4).
 
     .. math::
 
@@ -262,7 +262,7 @@ def diffusion_force(
 
     References
     ----------
-    KMO Eq. 25; Jenkins & Mancini (1989); theory.md §3.2.
+    KMO Eq. 25; Jenkins & Mancini (1989); docs/theory.md §3.2.
     """
     n, radii, masses, T = _state(n, radii, masses, T)
     gn = _grad_n(grad_n, n.shape)
@@ -289,7 +289,7 @@ def mass_flux(
     grad_T: ArrayLike = 0.0,
     closure: str = "enskog",
 ) -> NDArray[np.float64]:
-    r"""Mass flux :math:`j_1 = \rho_1v_1` in the mass-averaged frame (theory.md §4).
+    r"""Mass flux :math:`j_1 = \rho_1v_1` in the mass-averaged frame (docs/theory.md §4).
 
     .. math::
 
@@ -333,7 +333,7 @@ def mass_flux(
 
     References
     ----------
-    KMO Eqs. 24-25; Hirschfelder, Curtiss & Bird (1954) §7.4; theory.md §4.
+    KMO Eqs. 24-25; Hirschfelder, Curtiss & Bird (1954) §7.4; docs/theory.md §4.
     """
     n, radii, masses, T = _state(n, radii, masses, T)
     gT = _scalar_grad(grad_T, n.shape[:-1], "grad_T")
@@ -355,7 +355,7 @@ def flux_components(
     grad_f: ArrayLike = 0.0,
     closure: str = "enskog",
 ) -> _Fluxes:
-    r"""Pressure, temperature and ordinary diffusion fluxes, general form (theory.md §4).
+    r"""Pressure, temperature and ordinary diffusion fluxes, general form (docs/theory.md §4).
 
     With :math:`\Lambda = \sum_{ik}n_in_k\mu_{ik}`, :math:`S_1 = \sum_k n_k\mu_{1k}`,
     :math:`n_f = -n^2\sum_i n_i(\mu_{i1}-\mu_{i2})/\Lambda` and
@@ -397,7 +397,7 @@ def flux_components(
 
     References
     ----------
-    KMO Eqs. 31-46 ("recast ... in terms of p, T and f"); theory.md §4.
+    KMO Eqs. 31-46 ("recast ... in terms of p, T and f"); docs/theory.md §4.
     """
     n, radii, masses, T = _state(n, radii, masses, T)
     shape = n.shape[:-1]
@@ -426,7 +426,7 @@ def flux_components_ideal(
     grad_f: ArrayLike = 0.0,
     closure: str = "enskog",
 ) -> _Fluxes:
-    r"""Ideal-gas (dilute) forms of the three fluxes (Eqs. 47-49; theory.md §4).
+    r"""Ideal-gas (dilute) forms of the three fluxes (Eqs. 47-49; docs/theory.md §4).
 
     The Hirschfelder-Curtiss-Bird forms, with :math:`p = nT`:
 
@@ -467,7 +467,7 @@ def flux_components_ideal(
 
     References
     ----------
-    KMO Eqs. 47-49; Hirschfelder, Curtiss & Bird (1954) Eq. 7.4-1; theory.md §4.
+    KMO Eqs. 47-49; Hirschfelder, Curtiss & Bird (1954) Eq. 7.4-1; docs/theory.md §4.
     """
     n, radii, masses, T = _state(n, radii, masses, T)
     shape = n.shape[:-1]
@@ -494,7 +494,7 @@ def flux_components_equal_size(
     grad_f: ArrayLike = 0.0,
     closure: str = "enskog",
 ) -> _Fluxes:
-    r"""Equal-size forms of the three fluxes (Eqs. 50-53; theory.md §4).
+    r"""Equal-size forms of the three fluxes (Eqs. 50-53; docs/theory.md §4).
 
     For :math:`R_1 = R_2`, :math:`n_1S_1/\Lambda = f` and :math:`n_f = 0` at any :math:`\nu`, so
 
@@ -541,7 +541,7 @@ def flux_components_equal_size(
 
     References
     ----------
-    KMO Eqs. 50-53; theory.md §4.
+    KMO Eqs. 50-53; docs/theory.md §4.
     """
     n, radii, masses, T = _state(n, radii, masses, T)
     if radii[0] != radii[1]:
@@ -563,7 +563,7 @@ def flux_components_equal_size(
 
 
 # ---------------------------------------------------------------------------------------------
-# flux reversal (theory.md §5)
+# flux reversal (docs/theory.md §5)
 # ---------------------------------------------------------------------------------------------
 def _excess_derivatives(
     n1: ArrayLike,
@@ -609,7 +609,7 @@ def flux_reversal_bracket(
 ) -> NDArray[np.float64]:
     r"""The bracket of Eq. 59: sign of the pressure-diffusion flux as :math:`n_2 \to 0`.
 
-    Expanding :math:`j_1^p` to first order in :math:`n_2` (theory.md §5),
+    Expanding :math:`j_1^p` to first order in :math:`n_2` (docs/theory.md §5),
 
     .. math::
 
@@ -656,7 +656,7 @@ def flux_reversal_bracket(
 
     References
     ----------
-    KMO Eqs. 59-60; theory.md §5.
+    KMO Eqs. 59-60; docs/theory.md §5.
     """
     masses = np.asarray(masses, dtype=float)
     n1, T, d1, d2 = _excess_derivatives(n1, radii, T, excess_chemical_potentials, n2, rel_step)
@@ -673,7 +673,7 @@ def flux_reversal_criterion(
     n2: ArrayLike = 0.0,
     rel_step: float = 1e-5,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Left and right sides of the flux-reversal condition, Eq. 61 (theory.md §5).
+    r"""Left and right sides of the flux-reversal condition, Eq. 61 (docs/theory.md §5).
 
     .. math::
 
@@ -702,7 +702,7 @@ def flux_reversal_criterion(
 
     References
     ----------
-    KMO Eqs. 60-62; theory.md §5.
+    KMO Eqs. 60-62; docs/theory.md §5.
     """
     masses = np.asarray(masses, dtype=float)
     n1, T, d1, d2 = _excess_derivatives(n1, radii, T, excess_chemical_potentials, n2, rel_step)
@@ -720,7 +720,7 @@ def predicts_flux_reversal(
     n2: ArrayLike = 0.0,
     rel_step: float = 1e-5,
 ) -> NDArray[np.bool_]:
-    r"""Whether Eq. 61 predicts reversal of the pressure-diffusion flux (theory.md §5).
+    r"""Whether Eq. 61 predicts reversal of the pressure-diffusion flux (docs/theory.md §5).
 
     .. math::
 
@@ -747,7 +747,7 @@ def predicts_flux_reversal(
 
     References
     ----------
-    KMO Eq. 61; theory.md §5.
+    KMO Eq. 61; docs/theory.md §5.
     """
     lhs, rhs = flux_reversal_criterion(
         n1, radii, masses, T, excess_chemical_potentials, n2, rel_step

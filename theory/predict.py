@@ -276,7 +276,7 @@ def chute_prediction(
     if tfit.profile.minimum_on(float(z[0]), float(z[-1]))[0] <= 0:
         z = z[(z >= tfit.domain[0]) & (z <= tfit.domain[1])]
     meta = {
-        "model": "chute equilibrium, Eq. 27 (theory.md §3.6), revised-Enskog first Sonine",
+        "model": "chute equilibrium, Eq. 27 (docs/theory.md §3.6), revised-Enskog first Sonine",
         "temperature_mode": temperature_mode,
         "closure": closure,
         "beta_deg": beta_deg,

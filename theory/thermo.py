@@ -1,6 +1,6 @@
 r"""Binary hard-sphere thermodynamics: BMCSL contact values, pressure, chemical potentials.
 
-Everything is in the dimensionless units of the project (theory.md §0): lengths in the large
+Everything is in the dimensionless units of the project (docs/theory.md §0): lengths in the large
 radius :math:`R_1`, masses in :math:`m_1`, energies (and the granular temperature) in
 :math:`m_1 g R_1`, so number densities are :math:`\bar n_i = n_i R_1^3` and the pressure is
 :math:`\bar p = p R_1^2/(m_1 g)`. The formulas hold in any consistent units.
@@ -9,7 +9,7 @@ Shapes: number densities ``n`` have shape ``(..., 2)`` (species on the last axis
 large/heavy); ``radii`` has shape ``(2,)``; ``T`` is a scalar or broadcasts against the leading
 axes ``...``. Every function is vectorised over the leading axes.
 
-The free-energy route of theory.md §1.4 is used for the chemical potentials and their
+The free-energy route of docs/theory.md §1.4 is used for the chemical potentials and their
 derivatives. With the moments :math:`\xi_p = (4\pi/3)\sum_i n_i R_i^p` and
 :math:`x \equiv \xi_3 = \nu`, the BMCSL excess free-energy density is
 :math:`f^{ex}/T = (3/4\pi)\,\Phi` with
@@ -135,7 +135,7 @@ def _moments(n: NDArray[np.float64], radii: NDArray[np.float64]) -> NDArray[np.f
 # BMCSL mixture
 # ---------------------------------------------------------------------------------------------
 def moments(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:
-    r"""Moments :math:`\xi_0 \ldots \xi_3` of the size distribution (theory.md §0).
+    r"""Moments :math:`\xi_0 \ldots \xi_3` of the size distribution (docs/theory.md §0).
 
     .. math::
 
@@ -165,7 +165,7 @@ def moments(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:
 
 
 def volume_fraction(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:
-    r"""Solids volume fraction :math:`\nu = \xi_3 = (4\pi/3)\sum_i n_i R_i^3` (theory.md §0).
+    r"""Solids volume fraction :math:`\nu = \xi_3 = (4\pi/3)\sum_i n_i R_i^3` (docs/theory.md §0).
 
     Parameters
     ----------
@@ -195,7 +195,7 @@ def contact_values(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:
         g_{ik} = \frac{1}{1-\nu} + \frac{3 R_iR_k}{R_i+R_k}\frac{\xi_2}{(1-\nu)^2}
                  + 2\left(\frac{R_iR_k}{R_i+R_k}\right)^2 \frac{\xi_2^2}{(1-\nu)^3} .
 
-    The last denominator is :math:`(1-\nu)^3` (theory.md §1.2: the paper's text shows a square,
+    The last denominator is :math:`(1-\nu)^3` (docs/theory.md §1.2: the paper's text shows a square,
     which contradicts its own equal-size value).
 
     Parameters
@@ -223,7 +223,7 @@ def contact_values(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:
 
     References
     ----------
-    KMO Eq. 7; Mansoori et al. (1971); theory.md §1.2.
+    KMO Eq. 7; Mansoori et al. (1971); docs/theory.md §1.2.
     """
     n, radii = _as_state(n, radii)
     _check_packing(_moments(n, radii)[..., 3], n)
@@ -262,7 +262,7 @@ def pressure(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.float64
 
     References
     ----------
-    KMO Eq. 6; theory.md §1.1.
+    KMO Eq. 6; docs/theory.md §1.1.
     """
     n, radii = _as_state(n, radii)
     g = contact_values(n, radii)
@@ -311,7 +311,7 @@ def pressure_bmcsl(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.f
 
 
 def excess_chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
-    r"""Excess chemical potentials :math:`\mu_i^E = \mu_i - T\ln n_i` (BMCSL, theory.md §1.4, §5).
+    r"""Excess chemical potentials :math:`\mu_i^E = \mu_i - T\ln n_i` (docs/theory.md §1.4, §5).
 
     .. math::
 
@@ -346,7 +346,7 @@ def excess_chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> 
 
 
 def chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
-    r"""BMCSL chemical potentials per particle (Eq. 9 via the free energy, theory.md §1.3-1.4).
+    r"""BMCSL chemical potentials per particle (Eq. 9 via the free energy, docs/theory.md §1.3-1.4).
 
     .. math::
 
@@ -379,7 +379,7 @@ def chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray
 
     References
     ----------
-    KMO Eq. 9; theory.md §1.3-1.4.
+    KMO Eq. 9; docs/theory.md §1.3-1.4.
     """
     n, radii = _as_state(n, radii)
     with np.errstate(divide="ignore"):
@@ -390,7 +390,7 @@ def chemical_potentials(n: ArrayLike, radii: ArrayLike, T: ArrayLike) -> NDArray
 def chemical_potentials_reed_gubbins(
     n: ArrayLike, radii: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Chemical potentials in the Reed-Gubbins form printed as Eq. 9 (theory.md §1.3).
+    r"""Chemical potentials in the Reed-Gubbins form printed as Eq. 9 (docs/theory.md §1.3).
 
     .. math::
 
@@ -459,7 +459,7 @@ def chemical_potentials_reed_gubbins(
 def chemical_potential_jacobian(
     n: ArrayLike, radii: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Analytic derivatives :math:`\mu_{ik} = (\partial\mu_i/\partial n_k)_T` (theory.md §1.4).
+    r"""Derivatives :math:`\mu_{ik} = (\partial\mu_i/\partial n_k)_T` (docs/theory.md §1.4).
 
     .. math::
 
@@ -493,7 +493,7 @@ def chemical_potential_jacobian(
 
     References
     ----------
-    KMO Eqs. 9, 11, 27; theory.md §1.4.
+    KMO Eqs. 9, 11, 27; docs/theory.md §1.4.
     """
     n, radii = _as_state(n, radii)
     _check_packing(_moments(n, radii)[..., 3], n)
@@ -508,10 +508,10 @@ def chemical_potential_jacobian(
 
 
 # ---------------------------------------------------------------------------------------------
-# ideal gas (Eq. 13, theory.md §1.6)
+# ideal gas (Eq. 13, docs/theory.md §1.6)
 # ---------------------------------------------------------------------------------------------
 def pressure_ideal(n: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
-    r"""Ideal-gas pressure :math:`p = nT`, :math:`n = n_1 + n_2` (Eq. 13, theory.md §1.6).
+    r"""Ideal-gas pressure :math:`p = nT`, :math:`n = n_1 + n_2` (Eq. 13, docs/theory.md §1.6).
 
     Parameters
     ----------
@@ -535,7 +535,7 @@ def pressure_ideal(n: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
 
 
 def chemical_potentials_ideal(n: ArrayLike, T: ArrayLike) -> NDArray[np.float64]:
-    r"""Ideal-gas chemical potentials :math:`\mu_i = T\ln n_i` (Eq. 13, theory.md §1.6).
+    r"""Ideal-gas chemical potentials :math:`\mu_i = T\ln n_i` (Eq. 13, docs/theory.md §1.6).
 
     Parameters
     ----------
@@ -587,7 +587,7 @@ def chemical_potential_jacobian_ideal(n: ArrayLike, T: ArrayLike) -> NDArray[np.
 
 
 # ---------------------------------------------------------------------------------------------
-# equal sizes (Eqs. 17-18, theory.md §1.5)
+# equal sizes (Eqs. 17-18, docs/theory.md §1.5)
 # ---------------------------------------------------------------------------------------------
 def _check_nu_scalar(nu: NDArray[np.float64]) -> None:
     if np.any(nu < 0.0):
@@ -597,7 +597,7 @@ def _check_nu_scalar(nu: NDArray[np.float64]) -> None:
 
 
 def compressibility_carnahan_starling(nu: ArrayLike) -> NDArray[np.float64]:
-    r"""Carnahan-Starling compressibility factor :math:`Z = p/(nT)` (Eq. 18, theory.md §1.5).
+    r"""Carnahan-Starling compressibility factor :math:`Z = p/(nT)` (Eq. 18, docs/theory.md §1.5).
 
     .. math::
 
@@ -651,7 +651,7 @@ def pressure_carnahan_starling(n_total: ArrayLike, R: float, T: ArrayLike) -> ND
 
 
 def contact_value_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
-    r"""Equal-size contact value :math:`g = (2-\nu)/[2(1-\nu)^3]` (after Eq. 18, theory.md §1.5).
+    r"""Equal-size contact value :math:`g = (2-\nu)/[2(1-\nu)^3]` (Eq. 18, docs/theory.md §1.5).
 
     Parameters
     ----------
@@ -674,7 +674,7 @@ def contact_value_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
 
 
 def free_energy_function_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
-    r"""The function :math:`F(\nu) = (7\nu - 3\nu^2 - \nu^3)/(1-\nu)^2` of Eq. 17 (theory.md §1.5).
+    r"""Function :math:`F(\nu) = (7\nu - 3\nu^2 - \nu^3)/(1-\nu)^2` (Eq. 17, docs/theory.md §1.5).
 
     Parameters
     ----------
@@ -697,7 +697,7 @@ def free_energy_function_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
 
 
 def excess_chemical_potential_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
-    r"""Carnahan-Starling excess chemical potential :math:`\mu^{ex}/T` (theory.md §1.5).
+    r"""Carnahan-Starling excess chemical potential :math:`\mu^{ex}/T` (docs/theory.md §1.5).
 
     .. math::
 
@@ -724,7 +724,7 @@ def excess_chemical_potential_equal_size(nu: ArrayLike) -> NDArray[np.float64]:
 
 
 def chemical_potentials_equal_size(n: ArrayLike, R: float, T: ArrayLike) -> NDArray[np.float64]:
-    r"""Equal-size chemical potentials (Eq. 17, theory.md §1.5).
+    r"""Equal-size chemical potentials (Eq. 17, docs/theory.md §1.5).
 
     .. math::
 
@@ -765,7 +765,7 @@ def chemical_potentials_equal_size(n: ArrayLike, R: float, T: ArrayLike) -> NDAr
 
 
 def jacobian_offset_equal_size(n_total: ArrayLike, R: float, T: ArrayLike) -> NDArray[np.float64]:
-    r"""The equal-size function G with :math:`\mu_{ik} = T\delta_{ik}/n_i + G` (theory.md §1.5).
+    r"""Equal-size G of :math:`\mu_{ik} = T\delta_{ik}/n_i + G` (docs/theory.md §1.5).
 
     .. math::
 

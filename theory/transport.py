@@ -1,12 +1,12 @@
 r"""Revised-Enskog first-Sonine transport coefficients of a binary hard-sphere mixture.
 
-The quantities of theory.md §3.2-3.7 that enter the chute equilibrium (Eqs. 24-30) and the
+The quantities of docs/theory.md §3.2-3.7 that enter the chute equilibrium (Eqs. 24-30) and the
 diffusion fluxes (§4): the binary diffusivity :math:`D_{12}`, the diffusion time coefficients
 :math:`t_{i0}`, the thermal-diffusion ratio :math:`k_T` and coefficients :math:`a_{i0}`, the
 diffusion-force temperature coefficients :math:`A_i` (Eq. 28) and the coefficients
 :math:`B_i` of the equilibrium ODE (Eq. 27).
 
-Units are the project's dimensionless ones (theory.md §0: :math:`R_1 = m_1 = g = 1`), but every
+Units are the project's dimensionless ones (docs/theory.md §0: :math:`R_1 = m_1 = g = 1`), but every
 formula holds in any consistent units. Shapes: number densities ``n`` have shape ``(..., 2)``
 (species on the last axis; species 1 = large/heavy), ``radii`` and ``masses`` have shape
 ``(2,)``, ``T`` is a scalar or broadcasts against the leading axes ``...``. Every function is
@@ -19,8 +19,8 @@ Jacobian) comes from :mod:`theory.thermo` (BMCSL); contact distances are sums of
 
 The thermal-diffusion closure is the standard Chapman-Cowling first approximation
 (:math:`S^{(0)}` and :math:`S^{(1)}` Sonine terms), extended to the revised Enskog theory with
-:math:`\chi_{ij} = g_{ij}` (theory.md §3.5). It replaces the Arnarson & Willits (1998)
-expressions, which were not available (theory.md §10 item 1). :math:`k_T` is the ratio of the
+:math:`\chi_{ij} = g_{ij}` (docs/theory.md §3.5). It replaces the Arnarson & Willits (1998)
+expressions, which were not available (docs/theory.md §10 item 1). :math:`k_T` is the ratio of the
 thermal and diffusion problems solved with the same 3x3 collision matrix (Chapman-Cowling's
 :math:`[k_T]_1`); its dilute isotopic limit is :math:`(105/118)\,x_1x_2(m_1-m_2)/(m_1+m_2)`.
 
@@ -246,7 +246,7 @@ def _alpha12(
 def binary_diffusivity(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, order: int = 2
 ) -> NDArray[np.float64]:
-    r"""Revised-Enskog binary diffusivity :math:`D_{12}` (theory.md §3.4-3.5).
+    r"""Revised-Enskog binary diffusivity :math:`D_{12}` (docs/theory.md §3.4-3.5).
 
     ``order=1`` is the one-term (Chapman-Cowling :math:`[D_{12}]_1`) closed form divided by
     the contact value,
@@ -299,7 +299,7 @@ def binary_diffusivity(
 
     References
     ----------
-    Chapman & Cowling (1970) §9.81, §16.3; theory.md §3.4 (closed form), §3.5 ([D12]_2).
+    Chapman & Cowling (1970) §9.81, §16.3; docs/theory.md §3.4 (closed form), §3.5 ([D12]_2).
     """
     _check_order(order)
     n, radii, masses, T = _as_state(n, radii, masses, T)
@@ -313,7 +313,7 @@ def binary_diffusivity(
 def sonine_brackets(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""The 3x3 first-Sonine collision matrix :math:`\mathsf L` of theory.md §3.5.
+    r"""The 3x3 first-Sonine collision matrix :math:`\mathsf L` of docs/theory.md §3.5.
 
     Trial functions :math:`\Phi_i = \mathbf V\cdot[\alpha_i + \beta_i(W_i^2 - 5/2)]`,
     :math:`W_i^2 = m_iV^2/(2T)`, :math:`v_i = (T/m_i)\alpha_i`, unknowns
@@ -360,7 +360,7 @@ def sonine_brackets(
 
     References
     ----------
-    Chapman & Cowling (1970) §§8.5, 9.8; López de Haro, Cohen & Kincaid (1983); theory.md §3.5.
+    Chapman & Cowling (1970) §§8.5, 9.8; López de Haro, Cohen & Kincaid (1983); docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
@@ -370,7 +370,7 @@ def sonine_brackets(
 def sonine_right_hand_sides(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Right-hand sides of the thermal and diffusion problems (theory.md §3.5).
+    r"""Right-hand sides of the thermal and diffusion problems (docs/theory.md §3.5).
 
     .. math::
 
@@ -407,7 +407,7 @@ def sonine_right_hand_sides(
 
     References
     ----------
-    Chapman & Cowling (1970) §16.3-16.5; theory.md §3.5.
+    Chapman & Cowling (1970) §16.3-16.5; docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
@@ -418,7 +418,7 @@ def sonine_right_hand_sides(
 def sonine_solutions(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Solutions :math:`y^T` and :math:`y^D` of :math:`\mathsf L y = r` (theory.md §3.5).
+    r"""Solutions :math:`y^T` and :math:`y^D` of :math:`\mathsf L y = r` (docs/theory.md §3.5).
 
     .. math::
 
@@ -451,7 +451,7 @@ def sonine_solutions(
 
     References
     ----------
-    theory.md §3.5.
+    docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
@@ -463,7 +463,7 @@ def sonine_solutions(
 def thermal_diffusion_ratio(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Thermal-diffusion ratio :math:`k_T` (first approximation, RET; theory.md §3.5).
+    r"""Thermal-diffusion ratio :math:`k_T` (first approximation, RET; docs/theory.md §3.5).
 
     Defined by :math:`v_1 - v_2 = -(n^2/(n_1n_2))D_{12}(d_1 + k_T\nabla\ln T)` and computed as
     the same-order ratio (Chapman-Cowling's :math:`[k_T]_1`)
@@ -499,7 +499,7 @@ def thermal_diffusion_ratio(
 
     References
     ----------
-    Chapman & Cowling (1970) §9.8, Eq. 9.81,1-9.82; theory.md §3.5.
+    Chapman & Cowling (1970) §9.8, Eq. 9.81,1-9.82; docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
@@ -509,7 +509,7 @@ def thermal_diffusion_ratio(
 def thermal_diffusion_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Thermal-diffusion coefficients :math:`a_{i0}` of Eq. 24 (theory.md §3.5).
+    r"""Thermal-diffusion coefficients :math:`a_{i0}` of Eq. 24 (docs/theory.md §3.5).
 
     .. math::
 
@@ -544,7 +544,7 @@ def thermal_diffusion_coefficients(
 
     References
     ----------
-    KMO Eq. 24; Jenkins & Mancini (1989); theory.md §3.5.
+    KMO Eq. 24; Jenkins & Mancini (1989); docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
@@ -556,7 +556,7 @@ def thermal_diffusion_coefficients(
 def diffusion_time_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, order: int = 2
 ) -> NDArray[np.float64]:
-    r"""Diffusion coefficients :math:`t_{i0}` of Eqs. 8 and 24 (theory.md §3.4).
+    r"""Diffusion coefficients :math:`t_{i0}` of Eqs. 8 and 24 (docs/theory.md §3.4).
 
     .. math::
 
@@ -564,7 +564,7 @@ def diffusion_time_coefficients(
         \qquad k \ne i ,
 
     with :math:`D_{12} = [D_{12}]_2` by default (``order=2``, consistent with :math:`k_T`,
-    theory.md §3.4). With ``order=1`` it is the closed form
+    docs/theory.md §3.4). With ``order=1`` it is the closed form
     :math:`t_{i0} = 3[m_k(m_i+m_k)]^{1/2}/(8\sqrt\pi\,\rho n_iR_{ik}^2g_{ik})`.
     Independent of :math:`T`; dimension of a length to the fourth.
 
@@ -594,7 +594,7 @@ def diffusion_time_coefficients(
 
     References
     ----------
-    KMO Eq. 8; Jenkins & Mancini (1989); theory.md §3.4.
+    KMO Eq. 8; Jenkins & Mancini (1989); docs/theory.md §3.4.
     """
     _check_order(order)
     n, radii, masses, T = _as_state(n, radii, masses, T)
@@ -609,7 +609,7 @@ def diffusion_time_coefficients(
 def temperature_force_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Temperature coefficients :math:`A_i` of the diffusion force (Eq. 28; theory.md §3.3).
+    r"""Temperature coefficients :math:`A_i` of the diffusion force (Eq. 28; docs/theory.md §3.3).
 
     .. math::
 
@@ -644,7 +644,7 @@ def temperature_force_coefficients(
 
     References
     ----------
-    KMO Eq. 28; López de Haro, Cohen & Kincaid (1983); theory.md §3.3.
+    KMO Eq. 28; López de Haro, Cohen & Kincaid (1983); docs/theory.md §3.3.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
@@ -654,7 +654,7 @@ def temperature_force_coefficients(
 def temperature_gradient_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, closure: str = "enskog"
 ) -> NDArray[np.float64]:
-    r"""Coefficients :math:`B_i` of :math:`dT/dz` in the equilibrium ODE (Eq. 27; theory.md §3.6).
+    r"""Coefficients :math:`B_i` of :math:`dT/dz` in Eq. 27 (docs/theory.md §3.6).
 
     .. math::
 
@@ -690,7 +690,7 @@ def temperature_gradient_coefficients(
 
     References
     ----------
-    KMO Eqs. 27, 29-30; theory.md §3.6.
+    KMO Eqs. 27, 29-30; docs/theory.md §3.6.
     """
     return transport_coefficients(n, radii, masses, T, closure=closure).B
 
@@ -698,7 +698,7 @@ def temperature_gradient_coefficients(
 def zero_gravity_alpha12(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, closure: str = "enskog"
 ) -> NDArray[np.float64]:
-    r"""Zero-gravity thermal-diffusion factor :math:`\alpha_{12}` (theory.md §3.7).
+    r"""Zero-gravity thermal-diffusion factor :math:`\alpha_{12}` (docs/theory.md §3.7).
 
     :math:`\alpha_{12} \equiv -d\ln(n_1/n_2)/d\ln T` at zero flux from the two Eq. 27
     equations without gravity:
@@ -737,7 +737,7 @@ def zero_gravity_alpha12(
 
     References
     ----------
-    KMO Eq. 27; theory.md §3.7.
+    KMO Eq. 27; docs/theory.md §3.7.
     """
     tc = transport_coefficients(n, radii, masses, T, closure=closure)
     n, radii, masses, T = _as_state(n, radii, masses, T)
@@ -747,7 +747,7 @@ def zero_gravity_alpha12(
 
 @dataclass(frozen=True)
 class TransportCoefficients:
-    r"""First-Sonine revised-Enskog coefficients at a set of states (theory.md §3).
+    r"""First-Sonine revised-Enskog coefficients at a set of states (docs/theory.md §3).
 
     Attributes
     ----------
@@ -779,7 +779,7 @@ class TransportCoefficients:
 def transport_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, closure: str = "enskog"
 ) -> TransportCoefficients:
-    r"""All first-Sonine transport coefficients of theory.md §3 at once.
+    r"""All first-Sonine transport coefficients of docs/theory.md §3 at once.
 
     One contact-value evaluation and one batched 3x3 solve give
 
@@ -802,7 +802,7 @@ def transport_coefficients(
         Granular temperature [-], broadcastable to ``n.shape[:-1]``.
     closure : {"enskog", "none"}
         Thermal-diffusion closure. ``"enskog"`` (default): the first-approximation RET closure
-        of theory.md §3.5. ``"none"``: :math:`a_{i0} = 0` and :math:`k_T = 0`, the lowest-order
+        of docs/theory.md §3.5. ``"none"``: :math:`a_{i0} = 0` and :math:`k_T = 0`, the lowest-order
         Jenkins-Mancini truncation, so :math:`B_i = nA_i/n_i`. ``D12`` and ``t0`` are
         :math:`[D_{12}]_2`-based in both cases, so only thermal diffusion is switched off.
 
@@ -823,7 +823,7 @@ def transport_coefficients(
 
     References
     ----------
-    KMO Eqs. 24-30; Jenkins & Mancini (1989); theory.md §3.2-3.6.
+    KMO Eqs. 24-30; Jenkins & Mancini (1989); docs/theory.md §3.2-3.6.
     """
     _check_closure(closure)
     n, radii, masses, T = _as_state(n, radii, masses, T)

@@ -179,7 +179,7 @@ def test_compiled_B_reference_values_theory_md_3_7():
 
 
 def test_isothermal_chute_equals_isothermal_profile():
-    # issue 3: dT/dz = 0 and beta = 0 is the foundation's problem; the same numbers to 1e-8
+    # dT/dz = 0 and beta = 0 is the isothermal problem of Eq. 11; the same numbers to 1e-8
     radii, masses, z0 = [1.0, 0.7], [1.0, 0.343], 3.0
     n0 = state_from_nu(0.4, 0.7)
     z = np.linspace(0.0, 30.0, 31)

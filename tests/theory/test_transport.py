@@ -62,8 +62,8 @@ def quoted_rtol(text: str) -> float:
 
 @pytest.mark.parametrize("case", TABLE.values(), ids=TABLE.keys())
 def test_reference_table(case):
-    # theory.md §3.7: every value is quoted to 6 significant digits, so 1e-5 relative is the
-    # issue's tolerance and exceeds the rounding error (at most 5e-6 relative).
+    # theory.md §3.7: every value is quoted to 6 significant digits, so a 1e-5 relative
+    # tolerance exceeds the rounding of the quoted digits (at most 5e-6 relative).
     n = state_from_nu(case["nu"], case["R"], 0.5)
     radii, masses = np.array([1.0, case["R"]]), np.array([1.0, case["m"]])
     tc = tr.transport_coefficients(n, radii, masses, 1.0)
@@ -90,7 +90,7 @@ DILUTE = 1e-9  # nu ~ 1e-8: finite-density corrections are O(nu), far below the 
 def test_dilute_reference_values():
     # theory.md §3.5 checks: dilute, equal sizes, m = 0.5, x1 = 0.5: k_T = 0.0690109 and
     # alpha_12 = k_T/(x1 x2) = 0.2760437; R = 0.7, m = 0.343: k_T = 0.109328 (7 and 6 digits
-    # quoted; 1e-5 relative is the tolerance).
+    # quoted; 1e-5 relative covers the quoted digits).
     n = np.array([DILUTE, DILUTE])
     np.testing.assert_allclose(tr.thermal_diffusion_ratio(n, [1.0, 1.0], [1.0, 0.5], 1.0),
                                0.0690109, rtol=1e-5)
