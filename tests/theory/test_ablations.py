@@ -27,7 +27,7 @@ def test_densities_from_volume_fraction():
 
 
 def test_equal_size_temperature_diffusion_numbers():
-    # theory.md §10 item 1 and §3.7 row 1: B1 - B2 = 0.276 at nu -> 0 and 1.732467 at nu = 0.3
+    # docs/theory.md §10 item 1 and §3.7 row 1: B1 - B2 = 0.276 at nu -> 0 and 1.732467 at nu = 0.3
     table = equal_size_temperature_diffusion(0.5, (1e-9, 0.3))
     assert table["B1_minus_B2"].iloc[0] == pytest.approx(0.2760437, rel=1e-5)
     assert table["B1_minus_B2"].iloc[1] == pytest.approx(1.732467, rel=1e-5)
@@ -46,7 +46,7 @@ def _local_slope(z, y, k):
 
 
 def test_each_ablation_obeys_its_equal_size_ratio_equation():
-    # theory.md §3.6, equal sizes:
+    # docs/theory.md §3.6, equal sizes:
     # d ln(n1/n2)/dz = -[(1 - m) cos(beta) * P + (B1 - B2) dT/dz * Q] / T,
     # with P = 0 without pressure diffusion and Q = 0 without temperature diffusion
     m2, beta = 0.5, 25.0

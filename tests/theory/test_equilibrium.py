@@ -1,4 +1,4 @@
-"""Tests of theory.equilibrium: Eq. 11 and the chute ODE of Eqs. 27-30 (theory.md §2, §3.6)."""
+"""Tests of theory.equilibrium: Eq. 11 and the chute ODE of Eqs. 27-30 (docs/theory.md §2, §3.6)."""
 
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def state_from_nu(nu: float, R: float, x1: float = 0.5) -> np.ndarray:
 @pytest.mark.parametrize("rho, T", [(0.5, 1.0), (0.25, 2.0), (0.8, 0.5)])
 def test_equal_size_slope_is_exact_at_high_density(rho, T):
     # seed Eq. 21: for equal sizes ln(n1/n2) is a straight line of slope -(1 - rho)/T at any nu
-    # (theory.md §2 [V]: -0.5000 at rho = 0.5, T = 1, nu ~ 0.42). The ODE is solved to
+    # (docs/theory.md §2 [V]: -0.5000 at rho = 0.5, T = 1, nu ~ 0.42). The ODE is solved to
     # rtol 1e-10, so the slope is exact to ~1e-9.
     z0 = 4.0
     n0 = state_from_nu(0.42, 1.0)
@@ -166,7 +166,7 @@ def test_compiled_B_matches_both_forms_of_eq_27(closure):
 
 
 def test_compiled_B_reference_values_theory_md_3_7():
-    # theory.md §3.7: B_1, B_2 = 4.83999, 3.10753 (R = 1, m = 0.5, nu = 0.3); 3.34340, 1.32600
+    # docs/theory.md §3.7: B_1, B_2 = 4.83999, 3.10753 (R = 1, m = 0.5, nu = 0.3); 3.34340, 1.32600
     # (R = 0.7, nu = 0.2); 10.5155, 1.34554 (R = 0.5, nu = 0.4); printed to 6 digits (5e-6 rel)
     for R, m, nu, B in [
         (1.0, 0.5, 0.3, (4.83999, 3.10753)),
@@ -208,7 +208,7 @@ def _solve_with_fd(radii, masses, temperature, beta, z0, n0, zc, h=1e-3, **kw):
     ],
 )
 def test_momentum_balance_with_temperature_gradient(R, mbar, temperature):
-    # theory.md §3.6 [V]: sum_i n_i (Eq. 27)_i reproduces Eq. 23a, dp/dz = -rho g cos beta,
+    # docs/theory.md §3.6 [V]: sum_i n_i (Eq. 27)_i reproduces Eq. 23a, dp/dz = -rho g cos beta,
     # because sum_i A_i = p/(nT) and sum_i a_i0/t_i0 = 0. p from thermo.pressure at the local
     # T(z), differentiated by central differences (h = 1e-3: truncation ~1e-7, ODE noise
     # ~1e-10/h): 1e-6 relative.
@@ -225,7 +225,7 @@ def test_momentum_balance_with_temperature_gradient(R, mbar, temperature):
 
 @pytest.mark.parametrize("pressure_diffusion", [True, False])
 def test_equal_size_number_ratio_equation(pressure_diffusion):
-    # theory.md §3.6: equal sizes, d ln(n1/n2)/dz = -[(1 - m) cos beta + (B1 - B2) dT/dz]/T,
+    # docs/theory.md §3.6: equal sizes, d ln(n1/n2)/dz = -[(1 - m) cos beta + (B1 - B2) dT/dz]/T,
     # with B_i from theory.transport at the solved local state (an independent route to B);
     # without pressure diffusion the (1 - m) cos beta term is absent. FD tolerance as above.
     radii, masses, beta, z0 = np.array([1.0, 1.0]), np.array([1.0, 0.5]), 25.0, 2.0
@@ -241,7 +241,7 @@ def test_equal_size_number_ratio_equation(pressure_diffusion):
     grav = (1.0 - masses[1]) * math.cos(math.radians(beta)) if pressure_diffusion else 0.0
     expected = -(grav + (B[:, 0] - B[:, 1]) * dT) / T
     np.testing.assert_allclose(dlnr, expected, rtol=1e-6)
-    # temperature diffusion is not zero for equal sizes here (theory.md §10 item 1): B1 != B2
+    # temperature diffusion is not zero for equal sizes here (docs/theory.md §10 item 1): B1 != B2
     assert np.all(B[:, 0] - B[:, 1] > 0.1)
 
 

@@ -93,7 +93,7 @@ def test_polynomial_fit_refuses_nonpositive_temperature():
 def test_effective_temperature_from_theory_slope():
     # equal sizes at constant T (Eq. 27 with dT/dz = 0): the solved ln(n1/n2) has slope
     # -(1 - rho) cos beta / T exactly; fitting it and inverting must return T (to 1e-8, the
-    # ODE tolerance), and only with cos beta included (theory.md §7 Fig. 10 [U])
+    # ODE tolerance), and only with cos beta included (docs/theory.md §7 Fig. 10 [U])
     rho, beta, T = 0.5, 24.0, 0.07
     n0 = state_from_nu(0.35, 1.0)
     z = np.linspace(2.0, 6.0, 9)

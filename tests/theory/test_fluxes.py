@@ -1,4 +1,4 @@
-"""Tests of theory.fluxes: diffusion fluxes (theory.md §4) and flux reversal (theory.md §5)."""
+"""Tests of theory.fluxes: diffusion fluxes and flux reversal (docs/theory.md §4, §5)."""
 
 from __future__ import annotations
 
@@ -79,7 +79,8 @@ def flux_scale(n, radii, masses, T, grad_p, grad_T, grad_f):
 @settings(max_examples=80, deadline=None)
 @given(states_and_gradients())
 def test_decomposition_sums_to_direct_flux(sg):
-    # theory.md §4 (and §9: "the (p, T, f) flux decomposition equals the direct d_1, rel 2e-9").
+    # docs/theory.md §4 (and §9: the (p, T, f) flux decomposition equals the direct d_1,
+    # rel 2e-9).
     # Gradients (grad_p, grad_f) come from an independent route: a finite difference of the
     # pressure (error ~1e-10 relative for h = 1e-5) and grad f = (n2 grad n1 - n1 grad n2)/n^2.
     # Terms cancel (a state near equilibrium, or identical species), so the tolerance is 1e-8
@@ -100,7 +101,8 @@ def test_decomposition_sums_to_direct_flux(sg):
 @SETTINGS
 @given(states_and_gradients())
 def test_gradient_conversions_round_trip(sg):
-    # (grad n_i, grad T) -> (grad p, grad f) -> grad n_i is the identity (theory.md §4, Eq. 33);
+    # (grad n_i, grad T) -> (grad p, grad f) -> grad n_i is the identity
+    # (docs/theory.md §4, Eq. 33);
     # grad p is checked against the finite difference of the pressure (FD error ~1e-10 of the
     # separate density and temperature terms, which can cancel: tolerance 1e-9 of their sum).
     n, radii, masses, T, grad_n, grad_T = sg
@@ -117,7 +119,7 @@ def test_gradient_conversions_round_trip(sg):
 @SETTINGS
 @given(states_and_gradients())
 def test_diffusion_forces_sum_to_zero(sg):
-    # theory.md §3.3: d_1 + d_2 = 0 through Gibbs-Duhem and A1 + A2 = p/(nT). Round-off
+    # docs/theory.md §3.3: d_1 + d_2 = 0 through Gibbs-Duhem and A1 + A2 = p/(nT). Round-off
     # (1e-12) relative to the largest magnitude of the separate terms of Eq. 25.
     n, radii, masses, T, grad_n, grad_T = sg
     d = fx.diffusion_force(n, radii, masses, T, grad_n, grad_T)
@@ -136,9 +138,10 @@ def test_diffusion_forces_sum_to_zero(sg):
 @SETTINGS
 @given(states_and_gradients())
 def test_mass_flux_definition(sg):
-    # j_1 = -(n^2 m1 m2/rho) D12 [d_1 + k_T grad ln T] with D12 = [D12]_2 (theory.md §4); the
+    # j_1 = -(n^2 m1 m2/rho) D12 [d_1 + k_T grad ln T] with D12 = [D12]_2 (docs/theory.md §4); the
     # species-1 diffusion velocity is v_1 = j_1/rho_1 and v_1 - v_2 follows from rho_1 v_1 +
-    # rho_2 v_2 = 0: check v_1 - v_2 = -(n^2/(n1 n2)) D12 (d_1 + k_T grad ln T) (theory.md §3.5).
+    # rho_2 v_2 = 0: check v_1 - v_2 = -(n^2/(n1 n2)) D12 (d_1 + k_T grad ln T)
+    # (docs/theory.md §3.5).
     n, radii, masses, T, grad_n, grad_T = sg
     j1 = fx.mass_flux(n, radii, masses, T, grad_n, grad_T)
     rho_i = n * masses
@@ -213,7 +216,7 @@ def test_equal_size_forms_refuse_unequal_radii():
 
 
 # ---------------------------------------------------------------------------------------------
-# directions of the fluxes (paper Sec. III.C; theory.md §4)
+# directions of the fluxes (paper Sec. III.C; docs/theory.md §4)
 # ---------------------------------------------------------------------------------------------
 @SETTINGS
 @given(st.floats(0.3, 1.0), st.floats(0.05, 0.99), st.floats(0.02, 0.98))
@@ -239,7 +242,7 @@ def test_heavier_to_high_pressure_equal_sizes(nu, m, x1):
 @given(st.floats(1e-6, 0.6), st.floats(0.3, 0.99), st.floats(0.02, 0.98))
 def test_larger_to_high_pressure_equal_density(nu, R, x1):
     # Equal material density (m2 = R^3) with BMCSL: no pressure-flux reversal at any
-    # composition for nu <= 0.6 (theory.md §5 states it for n2 -> 0; a grid scan at finite x1
+    # composition for nu <= 0.6 (docs/theory.md §5 states it for n2 -> 0; a grid scan at finite x1
     # found the bracket n1 S1/Lambda - rho1/rho negative everywhere, minimum |.| ~ 5e-5).
     n = state_from_nu(nu, R, x1)
     jp, _, _ = fx.flux_components(n, [1.0, R], [1.0, R**3], 1.0, 1.0)
@@ -251,7 +254,7 @@ def test_larger_to_high_pressure_equal_density(nu, R, x1):
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("R", [0.5, 0.7, 0.9])
 def test_no_isothermal_flux_reversal_with_bmcsl(R):
-    # theory.md §5: with BMCSL mu^E the left side of Eq. 61 is negative for all nu <= 0.6 and
+    # docs/theory.md §5: with BMCSL mu^E the left side of Eq. 61 is negative for all nu <= 0.6 and
     # R = 0.5, 0.7, 0.9 (equal material density), so the theory never predicts reversal
     # ("the theory does not show a reversal", KMO Sec. IV.B).
     nu = np.linspace(1e-4, 0.6, 61)
@@ -271,7 +274,7 @@ def test_no_isothermal_flux_reversal_with_bmcsl(R):
 @pytest.mark.parametrize("nu", [0.05, 0.3, 0.55])
 def test_bracket_derivatives_match_analytic_jacobian(R, nu):
     # The central differences of mu^E in n1 equal the analytic Jacobian's excess part
-    # mu_i1 - T delta_i1/n1 (theory.md §1.4; Maxwell: d mu_2^E/dn1 = d mu_1^E/dn2). Central
+    # mu_i1 - T delta_i1/n1 (docs/theory.md §1.4; Maxwell: d mu_2^E/dn1 = d mu_1^E/dn2). Central
     # difference with rel. step 1e-5: truncation ~1e-10, round-off ~1e-11 relative; 1e-7 allowed.
     n1 = nu / FOUR_PI_3
     n2 = 1e-9  # the analytic Jacobian needs n2 > 0 for its 1/n2 diagonal
@@ -286,7 +289,8 @@ def test_bracket_derivatives_match_analytic_jacobian(R, nu):
 @pytest.mark.parametrize("R", [0.5, 0.7, 0.9])
 @pytest.mark.parametrize("nu", [0.1, 0.4])
 def test_bracket_is_small_n2_limit_of_pressure_flux(R, nu):
-    # theory.md §5: j_1^p -> [n rho2 D12/(rho n1 (dp/dn1)_T)] {bracket} grad p to first order in
+    # docs/theory.md §5: j_1^p -> [n rho2 D12/(rho n1 (dp/dn1)_T)] {bracket} grad p to first
+    # order in
     # n2. With n2/n1 = 1e-6 the neglected terms are O(n2/n1): 1e-5 relative.
     n1 = nu / FOUR_PI_3
     n = np.array([n1, 1e-6 * n1])

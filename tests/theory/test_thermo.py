@@ -1,4 +1,4 @@
-"""Tests of theory.thermo: BMCSL identities, limits and the reference values of theory.md §3.7."""
+"""Tests of theory.thermo: BMCSL identities, limits and reference values (docs/theory.md §3.7)."""
 
 from __future__ import annotations
 
@@ -29,7 +29,8 @@ PROP = settings(max_examples=80, deadline=None)
 
 
 # ---------------------------------------------------------------------------------------------
-# theory.md §3.7 reference values (T = 1, n1 = n2). They are printed with 5-6 significant digits
+# docs/theory.md §3.7 reference values (T = 1, n1 = n2). They are printed with 5-6 significant
+# digits
 # (1e-5 relative or better); a computed value must round to the printed one, i.e. lie within
 # half a unit of its last printed digit.
 # ---------------------------------------------------------------------------------------------
@@ -79,7 +80,7 @@ def test_reference_values_theory_md_3_7(row):
 @PROP
 @given(states)
 def test_pressure_eq6_equals_bmcsl_moment_form(s):
-    # Eq. 6 with the Eq. 7 contact values is the BMCSL equation of state (theory.md §1.2, [V]);
+    # Eq. 6 with the Eq. 7 contact values is the BMCSL equation of state (docs/theory.md §1.2, [V]);
     # two different algebraic routes, so agreement to round-off (1e-12) tests both
     nu, R, x1, T = s
     n, radii = state_from_nu(nu, R, x1), np.array([1.0, R])
@@ -89,7 +90,7 @@ def test_pressure_eq6_equals_bmcsl_moment_form(s):
 @PROP
 @given(states)
 def test_free_energy_mu_equals_reed_gubbins_eq9(s):
-    # theory.md §1.3 [V]: Eq. 9 equals the free-energy derivative; the Reed-Gubbins brackets
+    # docs/theory.md §1.3 [V]: Eq. 9 equals the free-energy derivative; the Reed-Gubbins brackets
     # cancel to O(nu^3)/nu^2, costing ~eps/nu^2 of relative accuracy, hence 1e-8 absolute
     nu, R, x1, T = s
     n, radii = state_from_nu(nu, R, x1), np.array([1.0, R])
@@ -114,7 +115,8 @@ def _fd_mu_jacobian(n, radii, T, rel=1e-6):
 @PROP
 @given(states)
 def test_jacobian_matches_central_differences(s):
-    # analytic Phi_pq against central differences of mu_i (theory.md §1.4: relative step 1e-6 is
+    # analytic Phi_pq against central differences of mu_i (docs/theory.md §1.4: relative step
+    # 1e-6 is
     # good to ~1e-8); tolerance 1e-6 of the largest element
     nu, R, x1, T = s
     n, radii = state_from_nu(nu, R, x1), np.array([1.0, R])
@@ -155,7 +157,8 @@ def test_gibbs_duhem(s):
 @PROP
 @given(st.floats(1e-3, 0.6), st.floats(0.02, 0.98), st.floats(0.05, 20.0), st.floats(0.3, 2.0))
 def test_equal_size_reduces_to_carnahan_starling(nu, x1, T, R):
-    # theory.md §1.5: for R1 = R2 BMCSL is exactly Carnahan-Starling (rtol 1e-12: round-off only)
+    # docs/theory.md §1.5: for R1 = R2 BMCSL is exactly Carnahan-Starling (rtol 1e-12:
+    # round-off only)
     n, radii = state_from_nu(nu, 1.0, x1) / R**3, np.array([R, R])
     ntot = n.sum()
     assert float(thermo.volume_fraction(n, radii)) == pytest.approx(nu, rel=1e-12)
@@ -182,7 +185,7 @@ def test_equal_size_reduces_to_carnahan_starling(nu, x1, T, R):
 @PROP
 @given(st.floats(1e-3, 0.6), st.floats(0.02, 0.98), st.floats(0.05, 20.0), st.floats(0.3, 2.0))
 def test_equal_size_jacobian_offset_G(nu, x1, T, R):
-    # (d) equal sizes: mu_ik - T delta_ik / n_i is the same G for every (i, k) (theory.md §1.5)
+    # (d) equal sizes: mu_ik - T delta_ik / n_i is the same G for every (i, k) (docs/theory.md §1.5)
     n, radii = state_from_nu(nu, 1.0, x1) / R**3, np.array([R, R])
     J = thermo.chemical_potential_jacobian(n, radii, T)
     off = J - T * np.diag(1.0 / n)

@@ -1,4 +1,4 @@
-"""Tests of theory.transport: revised-Enskog first-Sonine coefficients (theory.md §3.2-3.7)."""
+"""Tests of theory.transport: revised-Enskog first-Sonine coefficients (docs/theory.md §3.2-3.7)."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def physical_states(draw, nu_max: float = 0.5):
 
 
 # ---------------------------------------------------------------------------------------------
-# reference values (theory.md §3.5 end, §3.7 table and "Further values")
+# reference values (docs/theory.md §3.5 end, §3.7 table and "Further values")
 # ---------------------------------------------------------------------------------------------
 # States of the §3.7 table: T = 1, n1 = n2, defined by nu exactly (the table's n_i are rounded).
 TABLE = {
@@ -62,7 +62,7 @@ def quoted_rtol(text: str) -> float:
 
 @pytest.mark.parametrize("case", TABLE.values(), ids=TABLE.keys())
 def test_reference_table(case):
-    # theory.md §3.7: every value is quoted to 6 significant digits, so a 1e-5 relative
+    # docs/theory.md §3.7: every value is quoted to 6 significant digits, so a 1e-5 relative
     # tolerance exceeds the rounding of the quoted digits (at most 5e-6 relative).
     n = state_from_nu(case["nu"], case["R"], 0.5)
     radii, masses = np.array([1.0, case["R"]]), np.array([1.0, case["m"]])
@@ -88,7 +88,7 @@ DILUTE = 1e-9  # nu ~ 1e-8: finite-density corrections are O(nu), far below the 
 
 
 def test_dilute_reference_values():
-    # theory.md §3.5 checks: dilute, equal sizes, m = 0.5, x1 = 0.5: k_T = 0.0690109 and
+    # docs/theory.md §3.5 checks: dilute, equal sizes, m = 0.5, x1 = 0.5: k_T = 0.0690109 and
     # alpha_12 = k_T/(x1 x2) = 0.2760437; R = 0.7, m = 0.343: k_T = 0.109328 (7 and 6 digits
     # quoted; 1e-5 relative covers the quoted digits).
     n = np.array([DILUTE, DILUTE])
@@ -119,7 +119,7 @@ def test_isotopic_dilute_limit(x1, masses):
 
 
 def test_mixed_order_trap_gives_105_over_116():
-    # theory.md §3.5 trap: dividing the three-term thermal solution by the one-term [D12]_1
+    # docs/theory.md §3.5 trap: dividing the three-term thermal solution by the one-term [D12]_1
     # gives the isotopic 105/116 instead of 105/118; with [D12]_2 it gives exactly k_T.
     x1, masses = 0.4, np.array([1.0, 1.0 - 1e-6])
     n = DILUTE * np.array([x1, 1.0 - x1])
@@ -145,8 +145,8 @@ def test_mixed_order_trap_gives_105_over_116():
 @given(physical_states())
 def test_first_diffusivity_is_chapman_cowling_closed_form(state):
     # Chapman & Cowling rigid spheres: [D12]_1 = 3/(8 n sigma12^2) (kT/(2 pi mu12))^(1/2),
-    # mu12 = m1m2/(m1+m2), sigma12 = R1 + R2; RET divides by g12 (theory.md §3.4). The bracket
-    # route alpha_1^D -> nT/L_11 must give the same (theory.md §3.5). Round-off only: 1e-12.
+    # mu12 = m1m2/(m1+m2), sigma12 = R1 + R2; RET divides by g12 (docs/theory.md §3.4). The bracket
+    # route alpha_1^D -> nT/L_11 must give the same (docs/theory.md §3.5). Round-off only: 1e-12.
     n, radii, masses, T = state
     g12 = thermo.contact_values(n, radii)[1, 0]
     mu12 = masses.prod() / masses.sum()
@@ -158,7 +158,7 @@ def test_first_diffusivity_is_chapman_cowling_closed_form(state):
     rho = n @ masses
     bracket_route = -(n[0] * T * rho / (n.sum() ** 2 * masses.prod())) * alpha_d
     np.testing.assert_allclose(bracket_route, cc, rtol=1e-12)
-    # the closed form of t_i0 (theory.md §3.4) with order=1
+    # the closed form of t_i0 (docs/theory.md §3.4) with order=1
     t0 = tr.diffusion_time_coefficients(n, radii, masses, T, order=1)
     t0_closed = 3.0 * np.sqrt(masses[::-1] * masses.sum()) / (
         8.0 * np.sqrt(np.pi) * rho * n * radii.sum() ** 2 * g12
@@ -169,7 +169,7 @@ def test_first_diffusivity_is_chapman_cowling_closed_form(state):
 @SETTINGS
 @given(st.floats(0.05, 20.0), st.floats(0.05, 20.0))
 def test_pair_brackets_onsager_symmetry_and_momentum_conservation(mi, mj):
-    # theory.md §3.5 checks on the bracket table itself (the private _pair_brackets):
+    # docs/theory.md §3.5 checks on the bracket table itself (the private _pair_brackets):
     # (i) the 4x4 collision matrix over (alpha_i, alpha_j, beta_i, beta_j) is symmetric when the
     #     momentum rows are divided by their test-function mass m (Onsager reciprocity);
     # (ii) momentum is conserved in unlike collisions: the alpha-rows of i and j add to zero.
@@ -214,7 +214,7 @@ def test_sonine_solutions_match_a_lapack_solve(state):
 @given(physical_states())
 def test_second_diffusivity_not_below_first(state):
     # Successive Sonine approximations to D12 increase (Chapman & Cowling §9.81, variational
-    # principle); theory.md quotes 1.02-1.06 for the §3.7 states. Ratio bounded by 1.2 here.
+    # principle); docs/theory.md quotes 1.02-1.06 for the §3.7 states. Ratio bounded by 1.2 here.
     n, radii, masses, T = state
     ratio = tr.binary_diffusivity(n, radii, masses, T) / tr.binary_diffusivity(
         n, radii, masses, T, order=1
@@ -228,7 +228,7 @@ def test_second_diffusivity_not_below_first(state):
 @SETTINGS
 @given(physical_states())
 def test_sum_of_A_is_compressibility(state):
-    # theory.md §3.3: A1 + A2 = p/(nT) (needed for sum_i d_i = 0). Round-off only.
+    # docs/theory.md §3.3: A1 + A2 = p/(nT) (needed for sum_i d_i = 0). Round-off only.
     n, radii, masses, T = state
     A = tr.temperature_force_coefficients(n, radii, masses, T)
     np.testing.assert_allclose(A.sum(), thermo.pressure(n, radii, T) / (n.sum() * T), rtol=1e-12)
@@ -237,9 +237,10 @@ def test_sum_of_A_is_compressibility(state):
 @SETTINGS
 @given(physical_states())
 def test_thermal_coefficients_consistent_with_kT(state):
-    # theory.md §3.5: a_i0 (from alpha^T) = +/- n k_T t_i0 with t_i0 from [D12]_2, and the
+    # docs/theory.md §3.5: a_i0 (from alpha^T) = +/- n k_T t_i0 with t_i0 from [D12]_2, and the
     # mass-average constraint n1 sqrt(m1) a10 + n2 sqrt(m2) a20 = 0, i.e. sum_i a_i0/t_i0 = 0.
-    # theory.md §3.6: B_i = n A_i/n_i + a_i0/(n_i t_i0). Two independent routes: round-off only.
+    # docs/theory.md §3.6: B_i = n A_i/n_i + a_i0/(n_i t_i0). Two independent routes: round-off
+    # only.
     n, radii, masses, T = state
     tc = tr.transport_coefficients(n, radii, masses, T)
     ntot = n.sum()
@@ -262,7 +263,7 @@ def test_thermal_coefficients_consistent_with_kT(state):
 @given(physical_states())
 def test_temperature_scaling(state):
     # Hard spheres have no energy scale: k_T, t_i0, a_i0, A_i, B_i and alpha_12 are
-    # T-independent and D12 ~ T^(1/2) (theory.md §3.4 closed form). Round-off only.
+    # T-independent and D12 ~ T^(1/2) (docs/theory.md §3.4 closed form). Round-off only.
     n, radii, masses, T = state
     a = tr.transport_coefficients(n, radii, masses, T)
     b = tr.transport_coefficients(n, radii, masses, 3.7 * T)
@@ -281,7 +282,7 @@ def test_temperature_scaling(state):
 @SETTINGS
 @given(st.floats(1e-6, 0.5), st.floats(0.02, 0.98), st.floats(0.3, 1.0), st.floats(0.1, 10.0))
 def test_identical_species_have_no_thermal_diffusion(nu, x1, R, T):
-    # theory.md §3.5: identical species (same radius and mass) give k_T = 0 (1e-18 there);
+    # docs/theory.md §3.5: identical species (same radius and mass) give k_T = 0 (1e-18 there);
     # then a_i0 = 0, B1 = B2 = p/(nT) and alpha_12 = 0. The species labels are arbitrary, so
     # any residue is round-off; abs tolerance 1e-13 on O(1) quantities.
     n = state_from_nu(nu, 1.0, x1)
@@ -297,7 +298,7 @@ def test_identical_species_have_no_thermal_diffusion(nu, x1, R, T):
 @SETTINGS
 @given(st.floats(0.05, 0.99), st.floats(1e-6, 0.6), st.floats(0.02, 0.98))
 def test_heavier_goes_cold_equal_sizes(m, nu, x1):
-    # theory.md §3.5: the heavier species goes to the cold side (k_T > 0 when m1 > m2). For
+    # docs/theory.md §3.5: the heavier species goes to the cold side (k_T > 0 when m1 > m2). For
     # equal sizes this holds at every nu <= 0.6 (scanned: min k_T ~ 9e-5 at m -> 1, nu -> 0).
     n = state_from_nu(nu, 1.0, x1)
     assert tr.thermal_diffusion_ratio(n, [1.0, 1.0], [1.0, m], 1.0) > 0.0
@@ -307,7 +308,7 @@ def test_heavier_goes_cold_equal_sizes(m, nu, x1):
 @given(st.floats(0.3, 0.99), st.floats(1e-6, 0.6), st.floats(0.02, 0.98))
 def test_heavier_goes_cold_equal_density(R, nu, x1):
     # Equal material density (m2 = R^3), the paper's size-segregation cases: k_T > 0 for all
-    # nu <= 0.6 (theory.md §3.5 sign statement).
+    # nu <= 0.6 (docs/theory.md §3.5 sign statement).
     n = state_from_nu(nu, R, x1)
     assert tr.thermal_diffusion_ratio(n, [1.0, R], [1.0, R**3], 1.0) > 0.0
 
@@ -323,7 +324,7 @@ def test_heavier_goes_cold_dilute(R, m, x1):
 @SETTINGS
 @given(st.floats(0.3, 0.99), st.floats(0.02, 0.98))
 def test_equal_masses_larger_goes_cold_dilute(R, x1):
-    # theory.md §3.5 / Chapman & Cowling §8.5: for equal masses the larger species goes to the
+    # docs/theory.md §3.5 / Chapman & Cowling §8.5: for equal masses the larger species goes to the
     # cold side (k_T > 0). Dilute statement: in this RET closure k_T changes sign for equal
     # masses at nu ~ 0.29-0.53 (depending on R and x1), which is reported, not tested.
     n = state_from_nu(1e-6, R, x1)
@@ -333,7 +334,7 @@ def test_equal_masses_larger_goes_cold_dilute(R, x1):
 @SETTINGS
 @given(st.floats(1e-6, 0.5), st.floats(0.02, 0.98), st.floats(0.05, 0.99))
 def test_alpha12_equal_sizes_is_B1_minus_B2(nu, x1, m):
-    # theory.md §3.7: alpha_12 reduces to B1 - B2 for equal sizes (mu_ik - T delta_ik/n_i is
+    # docs/theory.md §3.7: alpha_12 reduces to B1 - B2 for equal sizes (mu_ik - T delta_ik/n_i is
     # the same for all (i,k), §1.4 d). The Jacobian is evaluated analytically: 1e-9 relative.
     n = state_from_nu(nu, 1.0, x1)
     B = tr.temperature_gradient_coefficients(n, [1.0, 1.0], [1.0, m], 1.0)
@@ -344,7 +345,7 @@ def test_alpha12_equal_sizes_is_B1_minus_B2(nu, x1, m):
 @SETTINGS
 @given(st.floats(0.3, 1.0), st.floats(0.05, 1.0), st.floats(0.02, 0.98))
 def test_alpha12_dilute_is_kT_over_x1x2(R, m, x1):
-    # theory.md §3.7: alpha_12 -> k_T/(x1 x2) for a dilute gas; corrections O(nu) ~ 1e-8.
+    # docs/theory.md §3.7: alpha_12 -> k_T/(x1 x2) for a dilute gas; corrections O(nu) ~ 1e-8.
     n = state_from_nu(1e-8, R, x1)
     kT = tr.thermal_diffusion_ratio(n, [1.0, R], [1.0, m], 1.0)
     np.testing.assert_allclose(tr.zero_gravity_alpha12(n, [1.0, R], [1.0, m], 1.0),
