@@ -39,6 +39,7 @@ from scipy.integrate import solve_ivp
 
 from theory import _kernels as K
 from theory import thermo
+from theory.transport import CLOSURES
 
 log = logging.getLogger(__name__)
 
@@ -468,8 +469,8 @@ def chute_profile(
     g1 = float(masses[0]) * cosb if pressure_diffusion else 0.0
     g2 = float(masses[1]) * cosb if pressure_diffusion else 0.0
 
-    if closure not in ("enskog", "none"):
-        raise ValueError(f"{name}: closure must be 'enskog' or 'none'; got {closure!r}")
+    if closure not in CLOSURES:
+        raise ValueError(f"{name}: closure must be one of {CLOSURES}; got {closure!r}")
     m1, m2 = float(masses[0]), float(masses[1])
     consts = K.bracket_constants(m1, m2)
     enskog = closure == "enskog"
