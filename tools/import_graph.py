@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import ast
+import os
 import sys
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
@@ -199,7 +200,7 @@ def forbidden_edges(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]]:
 def _report(root: Path) -> tuple[str, bool]:
     imports = collect_imports(root)
     graph = package_graph(imports)
-    lines = [f"package import graph of {root}:"]
+    lines = [f"package import graph of {os.path.relpath(root)}:"]
     if not graph:
         lines.append("  (no imports between packages)")
     for (a, b), imps in graph.items():
