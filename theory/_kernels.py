@@ -337,9 +337,7 @@ def chute_rhs_polynomial(
         T = T * z + coef[k]
     h1, h2 = g1, g2
     if tdiff and dT != 0.0:
-        b1, b2 = temperature_coefficients(
-            math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, enskog
-        )
+        b1, b2 = temperature_coefficients(math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, enskog)
         h1 += b1 * dT
         h2 += b2 * dT
     out = np.empty(2)
@@ -428,7 +426,5 @@ def temperature_coefficients_many(
     """(N, 2): B_i per state (:func:`temperature_coefficients`)."""
     out = np.empty((n.shape[0], 2))
     for s in range(n.shape[0]):
-        out[s, 0], out[s, 1] = temperature_coefficients(
-            n[s, 0], n[s, 1], r1, r2, m1, m2, b, enskog
-        )
+        out[s, 0], out[s, 1] = temperature_coefficients(n[s, 0], n[s, 1], r1, r2, m1, m2, b, enskog)
     return out

@@ -50,8 +50,9 @@ __all__ = [
     "predicts_flux_reversal",
 ]
 
-ExcessChemicalPotentials = Callable[[NDArray[np.float64], NDArray[np.float64], ArrayLike],
-                                    NDArray[np.float64]]
+ExcessChemicalPotentials = Callable[
+    [NDArray[np.float64], NDArray[np.float64], ArrayLike], NDArray[np.float64]
+]
 
 _Fluxes = tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]
 
@@ -574,8 +575,10 @@ def _excess_derivatives(
     rel_step: float,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """n1, T and the central differences d mu_i^E/d n1 at (n1, n2), each (...,) / (..., 2)."""
-    mu_e = thermo.excess_chemical_potentials if excess_chemical_potentials is None else (
-        excess_chemical_potentials
+    mu_e = (
+        thermo.excess_chemical_potentials
+        if excess_chemical_potentials is None
+        else (excess_chemical_potentials)
     )
     n1 = np.asarray(n1, dtype=float)
     n2 = np.broadcast_to(np.asarray(n2, dtype=float), n1.shape)

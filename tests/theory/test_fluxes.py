@@ -109,8 +109,12 @@ def test_gradient_conversions_round_trip(sg):
     grad_p = fx.pressure_gradient(n, radii, T, grad_n, grad_T)
     dp_dn = n @ thermo.chemical_potential_jacobian(n, radii, T)
     terms = np.abs(dp_dn * grad_n).sum() + abs(thermo.pressure(n, radii, T) * grad_T / T)
-    np.testing.assert_allclose(grad_p, fd_pressure_gradient(n, radii, T, grad_n, grad_T),
-                               rtol=1e-8, atol=1e-9 * terms + 1e-300)
+    np.testing.assert_allclose(
+        grad_p,
+        fd_pressure_gradient(n, radii, T, grad_n, grad_T),
+        rtol=1e-8,
+        atol=1e-9 * terms + 1e-300,
+    )
     grad_f = (n[1] * grad_n[0] - n[0] * grad_n[1]) / n.sum() ** 2
     back = fx.number_density_gradients(n, radii, T, grad_p, grad_T, grad_f)
     np.testing.assert_allclose(back, grad_n, rtol=1e-9, atol=1e-11 * n.max())
@@ -127,11 +131,13 @@ def test_diffusion_forces_sum_to_zero(sg):
     A = tr.temperature_force_coefficients(n, radii, masses, T)
     grad_p = fx.pressure_gradient(n, radii, T, grad_n, grad_T)
     ntot, rho = n.sum(), n @ masses
-    terms = np.concatenate([
-        np.abs(n * masses / (ntot * rho * T) * grad_p),
-        np.abs((n / (ntot * T))[:, None] * jac * grad_n[None, :]).ravel(),
-        np.abs(A * grad_T / T),
-    ])
+    terms = np.concatenate(
+        [
+            np.abs(n * masses / (ntot * rho * T) * grad_p),
+            np.abs((n / (ntot * T))[:, None] * jac * grad_n[None, :]).ravel(),
+            np.abs(A * grad_T / T),
+        ]
+    )
     assert abs(d[0] + d[1]) <= 1e-12 * (terms.max() + 1e-300)
 
 
@@ -156,8 +162,13 @@ def test_mass_flux_definition(sg):
 # ideal-gas and equal-size limits (Eqs. 47-53)
 # ---------------------------------------------------------------------------------------------
 @SETTINGS
-@given(st.floats(0.3, 1.0), st.floats(0.05, 1.0), st.floats(0.02, 0.98), st.floats(0.1, 10.0),
-       st.lists(REL_GRADIENT, min_size=3, max_size=3))
+@given(
+    st.floats(0.3, 1.0),
+    st.floats(0.05, 1.0),
+    st.floats(0.02, 0.98),
+    st.floats(0.1, 10.0),
+    st.lists(REL_GRADIENT, min_size=3, max_size=3),
+)
 def test_ideal_limit(R, m, x1, T, g):
     # Eqs. 47-49: the general forms tend to the Hirschfelder-Curtiss-Bird ideal forms as nu -> 0.
     # The differences are first order in nu; a scan over R, m, x1 measured them at <= 45 nu
@@ -189,8 +200,14 @@ def test_ideal_limit_is_first_order_in_nu():
 
 
 @SETTINGS
-@given(st.floats(1e-6, 0.6), st.floats(0.05, 1.0), st.floats(0.02, 0.98), st.floats(0.1, 10.0),
-       st.floats(0.3, 1.0), st.lists(REL_GRADIENT, min_size=3, max_size=3))
+@given(
+    st.floats(1e-6, 0.6),
+    st.floats(0.05, 1.0),
+    st.floats(0.02, 0.98),
+    st.floats(0.1, 10.0),
+    st.floats(0.3, 1.0),
+    st.lists(REL_GRADIENT, min_size=3, max_size=3),
+)
 def test_equal_size_forms_exact(nu, m, x1, T, R, g):
     # Eqs. 50-53: for equal sizes n1 S1/Lambda = f and n_f = 0 at any nu, so the general forms
     # equal the equal-size forms exactly (round-off of the analytic Jacobian: 1e-10 relative,
@@ -206,8 +223,9 @@ def test_equal_size_forms_exact(nu, m, x1, T, R, g):
         np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12 * scale)
     # Eq. 53 verbatim: j_1^f = -(D12 m1 m2 n^2/rho) grad f, with D12 = [D12]_2
     D12 = tr.binary_diffusivity(n, radii, masses, T)
-    np.testing.assert_allclose(equal[2], -D12 * masses.prod() * n.sum() ** 2 / (n @ masses) * g[2],
-                               rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(
+        equal[2], -D12 * masses.prod() * n.sum() ** 2 / (n @ masses) * g[2], rtol=1e-12, atol=1e-300
+    )
 
 
 def test_equal_size_forms_refuse_unequal_radii():
@@ -297,8 +315,10 @@ def test_bracket_is_small_n2_limit_of_pressure_flux(R, nu):
     radii, masses = np.array([1.0, R]), np.array([1.0, R**3])
     jp, _, _ = fx.flux_components(n, radii, masses, 1.0, 1.0)
     D12 = tr.binary_diffusivity(n, radii, masses, 1.0)
-    dp_dn1 = (thermo.pressure([n1 * (1 + 1e-6), 0.0], radii, 1.0)
-              - thermo.pressure([n1 * (1 - 1e-6), 0.0], radii, 1.0)) / (2e-6 * n1)
+    dp_dn1 = (
+        thermo.pressure([n1 * (1 + 1e-6), 0.0], radii, 1.0)
+        - thermo.pressure([n1 * (1 - 1e-6), 0.0], radii, 1.0)
+    ) / (2e-6 * n1)
     rho, rho2 = n @ masses, n[1] * masses[1]
     pref = n.sum() * rho2 * D12 / (rho * n1 * dp_dn1)
     expected = pref * fx.flux_reversal_bracket(n1, radii, masses)
@@ -320,9 +340,14 @@ def test_criterion_with_supplied_excess_chemical_potentials():
     np.testing.assert_allclose(lhs, mbar * 50.0 * n1, rtol=1e-8)
     np.testing.assert_allclose(
         fx.flux_reversal_bracket(n1, [1.0, 0.7], masses, 2.0, mu_excess),
-        1.0 - mbar - mbar * 50.0 * n1, rtol=1e-8)
+        1.0 - mbar - mbar * 50.0 * n1,
+        rtol=1e-8,
+    )
     assert fx.predicts_flux_reversal(n1, [1.0, 0.7], masses, 2.0, mu_excess).tolist() == [
-        False, False, True]
+        False,
+        False,
+        True,
+    ]
 
 
 def test_bracket_is_temperature_independent_and_dilute_limit():
@@ -342,9 +367,12 @@ def test_batch_equals_loop():
     # A (2, 3) batch of states, temperatures and gradients equals the per-state loop.
     rng = np.random.default_rng(3)
     radii, masses = np.array([1.0, 0.7]), np.array([1.0, 0.343])
-    n = np.stack([state_from_nu(a, 0.7, b)
-                  for a, b in zip(rng.uniform(0.01, 0.5, 6), rng.uniform(0.1, 0.9, 6),
-                                  strict=True)]).reshape(2, 3, 2)
+    n = np.stack(
+        [
+            state_from_nu(a, 0.7, b)
+            for a, b in zip(rng.uniform(0.01, 0.5, 6), rng.uniform(0.1, 0.9, 6), strict=True)
+        ]
+    ).reshape(2, 3, 2)
     T = rng.uniform(0.5, 2.0, (2, 3))
     grad_n = rng.uniform(-1, 1, (2, 3, 2)) * n
     grad_T = rng.uniform(-1, 1, (2, 3))
@@ -355,14 +383,20 @@ def test_batch_equals_loop():
     ideal = fx.flux_components_ideal(n, radii, masses, T, gp, grad_T, gf)
     for idx in np.ndindex(2, 3):
         np.testing.assert_allclose(
-            j[idx], fx.mass_flux(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
-            rtol=1e-13)
+            j[idx],
+            fx.mass_flux(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
+            rtol=1e-13,
+        )
         np.testing.assert_allclose(
-            d[idx], fx.diffusion_force(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
-            rtol=1e-13, atol=1e-16)
+            d[idx],
+            fx.diffusion_force(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
+            rtol=1e-13,
+            atol=1e-16,
+        )
         one = fx.flux_components(n[idx], radii, masses, T[idx], gp[idx], grad_T[idx], gf[idx])
-        onei = fx.flux_components_ideal(n[idx], radii, masses, T[idx], gp[idx], grad_T[idx],
-                                        gf[idx])
+        onei = fx.flux_components_ideal(
+            n[idx], radii, masses, T[idx], gp[idx], grad_T[idx], gf[idx]
+        )
         for a, b in zip(comps + ideal, one + onei, strict=True):
             np.testing.assert_allclose(a[idx], b, rtol=1e-13)
 

@@ -37,19 +37,40 @@ def physical_states(draw, nu_max: float = 0.5):
 # States of the §3.7 table: T = 1, n1 = n2, defined by nu exactly (the table's n_i are rounded).
 TABLE = {
     "R1_m0.5": dict(
-        R=1.0, m=0.5, nu=0.30,
-        D1=0.364993, D2=0.373707, kT=0.185303, A=(2.23469, 1.73907), B=(4.83999, 3.10753),
-        alpha12=1.732467, t0=("9.8390", "13.9145"),
+        R=1.0,
+        m=0.5,
+        nu=0.30,
+        D1=0.364993,
+        D2=0.373707,
+        kT=0.185303,
+        A=(2.23469, 1.73907),
+        B=(4.83999, 3.10753),
+        alpha12=1.732467,
+        t0=("9.8390", "13.9145"),
     ),
     "R0.7_m0.343": dict(
-        R=0.7, m=0.343, nu=0.20,
-        D1=0.842009, D2=0.871368, kT=0.164148, A=(1.50755, 0.82715), B=(3.34340, 1.32600),
-        alpha12=0.841661, t0=("17.7051", "30.2310"),
+        R=0.7,
+        m=0.343,
+        nu=0.20,
+        D1=0.842009,
+        D2=0.871368,
+        kT=0.164148,
+        A=(1.50755, 0.82715),
+        B=(3.34340, 1.32600),
+        alpha12=0.841661,
+        t0=("17.7051", "30.2310"),
     ),
     "R0.5_m0.125": dict(
-        R=0.5, m=0.125, nu=0.40,
-        D1=0.378482, D2=0.400238, kT=0.274806, A=(4.98292, 0.94758), B=(10.5155, 1.34554),
-        alpha12=1.917088, t0=("1.4818", "4.1913"),
+        R=0.5,
+        m=0.125,
+        nu=0.40,
+        D1=0.378482,
+        D2=0.400238,
+        kT=0.274806,
+        A=(4.98292, 0.94758),
+        B=(10.5155, 1.34554),
+        alpha12=1.917088,
+        t0=("1.4818", "4.1913"),
     ),
 }
 
@@ -68,16 +89,19 @@ def test_reference_table(case):
     radii, masses = np.array([1.0, case["R"]]), np.array([1.0, case["m"]])
     tc = tr.transport_coefficients(n, radii, masses, 1.0)
     rtol = 1e-5
-    np.testing.assert_allclose(tr.binary_diffusivity(n, radii, masses, 1.0, order=1),
-                               case["D1"], rtol=rtol)
-    np.testing.assert_allclose(tr.binary_diffusivity(n, radii, masses, 1.0, order=2),
-                               case["D2"], rtol=rtol)
+    np.testing.assert_allclose(
+        tr.binary_diffusivity(n, radii, masses, 1.0, order=1), case["D1"], rtol=rtol
+    )
+    np.testing.assert_allclose(
+        tr.binary_diffusivity(n, radii, masses, 1.0, order=2), case["D2"], rtol=rtol
+    )
     np.testing.assert_allclose(tc.D12, case["D2"], rtol=rtol)
     np.testing.assert_allclose(tc.kT, case["kT"], rtol=rtol)
     np.testing.assert_allclose(tc.A, case["A"], rtol=rtol)
     np.testing.assert_allclose(tc.B, case["B"], rtol=rtol)
-    np.testing.assert_allclose(tr.zero_gravity_alpha12(n, radii, masses, 1.0), case["alpha12"],
-                               rtol=rtol)
+    np.testing.assert_allclose(
+        tr.zero_gravity_alpha12(n, radii, masses, 1.0), case["alpha12"], rtol=rtol
+    )
     # "Further values": t_i0 from [D12]_2, quoted to 4 decimals (1.4818 carries only 3e-5
     # relative precision, so its tolerance is half its last digit).
     for i, text in enumerate(case["t0"]):
@@ -92,20 +116,24 @@ def test_dilute_reference_values():
     # alpha_12 = k_T/(x1 x2) = 0.2760437; R = 0.7, m = 0.343: k_T = 0.109328 (7 and 6 digits
     # quoted; 1e-5 relative covers the quoted digits).
     n = np.array([DILUTE, DILUTE])
-    np.testing.assert_allclose(tr.thermal_diffusion_ratio(n, [1.0, 1.0], [1.0, 0.5], 1.0),
-                               0.0690109, rtol=1e-5)
-    np.testing.assert_allclose(tr.zero_gravity_alpha12(n, [1.0, 1.0], [1.0, 0.5], 1.0),
-                               0.2760437, rtol=1e-5)
-    np.testing.assert_allclose(tr.thermal_diffusion_ratio(n, [1.0, 0.7], [1.0, 0.343], 1.0),
-                               0.109328, rtol=1e-5)
+    np.testing.assert_allclose(
+        tr.thermal_diffusion_ratio(n, [1.0, 1.0], [1.0, 0.5], 1.0), 0.0690109, rtol=1e-5
+    )
+    np.testing.assert_allclose(
+        tr.zero_gravity_alpha12(n, [1.0, 1.0], [1.0, 0.5], 1.0), 0.2760437, rtol=1e-5
+    )
+    np.testing.assert_allclose(
+        tr.thermal_diffusion_ratio(n, [1.0, 0.7], [1.0, 0.343], 1.0), 0.109328, rtol=1e-5
+    )
 
 
 # ---------------------------------------------------------------------------------------------
 # Chapman-Cowling limits
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("x1", [0.05, 0.3, 0.5, 0.8, 0.97])
-@pytest.mark.parametrize("masses", [(1.0, 1.0 - 1e-6), (1.0, 1.0 - 2e-7), (3.0, 3.0 - 3e-6),
-                                    (1.0, 1.0 + 1e-6)])
+@pytest.mark.parametrize(
+    "masses", [(1.0, 1.0 - 1e-6), (1.0, 1.0 - 2e-7), (3.0, 3.0 - 3e-6), (1.0, 1.0 + 1e-6)]
+)
 def test_isotopic_dilute_limit(x1, masses):
     # Chapman & Cowling first approximation for rigid spheres (A* = B* = C* = 1):
     # k_T/(x1 x2) = (105/118)(m1 - m2)/(m1 + m2) as (m1 - m2) -> 0 and nu -> 0. The formula is
@@ -137,8 +165,9 @@ def test_mixed_order_trap_gives_105_over_116():
     # same algebra, two routes (alpha_1^T from the full 3x3 solve; k_T from the ratio in which
     # det L cancels): round-off only, but k_T is proportional to m1 - m2 = 1e-6 here, so the
     # 1e-16 round-off of the O(1) brackets reaches ~1e-10 of k_T
-    np.testing.assert_allclose(pref * dv / d2, tr.thermal_diffusion_ratio(n, [1, 1], masses, T),
-                               rtol=1e-9)
+    np.testing.assert_allclose(
+        pref * dv / d2, tr.thermal_diffusion_ratio(n, [1, 1], masses, T), rtol=1e-9
+    )
 
 
 @SETTINGS
@@ -160,8 +189,10 @@ def test_first_diffusivity_is_chapman_cowling_closed_form(state):
     np.testing.assert_allclose(bracket_route, cc, rtol=1e-12)
     # the closed form of t_i0 (docs/theory.md §3.4) with order=1
     t0 = tr.diffusion_time_coefficients(n, radii, masses, T, order=1)
-    t0_closed = 3.0 * np.sqrt(masses[::-1] * masses.sum()) / (
-        8.0 * np.sqrt(np.pi) * rho * n * radii.sum() ** 2 * g12
+    t0_closed = (
+        3.0
+        * np.sqrt(masses[::-1] * masses.sum())
+        / (8.0 * np.sqrt(np.pi) * rho * n * radii.sum() ** 2 * g12)
     )
     np.testing.assert_allclose(t0, t0_closed, rtol=1e-12)
 
@@ -184,8 +215,9 @@ def test_pair_brackets_onsager_symmetry_and_momentum_conservation(mi, mj):
     }
     M = np.stack(list(rows.values()))
     np.testing.assert_allclose(M, M.T, rtol=1e-13, atol=1e-15 * np.abs(M).max())
-    np.testing.assert_allclose(mi * rows["alpha_i"] + mj * rows["alpha_j"], 0.0,
-                               atol=1e-14 * np.abs(M).max() * max(mi, mj))
+    np.testing.assert_allclose(
+        mi * rows["alpha_i"] + mj * rows["alpha_j"], 0.0, atol=1e-14 * np.abs(M).max() * max(mi, mj)
+    )
 
 
 @SETTINGS
@@ -205,7 +237,9 @@ def test_sonine_solutions_match_a_lapack_solve(state):
     for y, r in ((y_T, ref[:, 0]), (y_D, ref[:, 1])):
         np.testing.assert_allclose(y, r, rtol=1e-11, atol=1e-12 * np.abs(r).max())
     np.testing.assert_allclose(
-        tr.thermal_diffusion_ratio(n, radii, masses, T), ref[0, 0] / ref[0, 1], rtol=1e-11,
+        tr.thermal_diffusion_ratio(n, radii, masses, T),
+        ref[0, 0] / ref[0, 1],
+        rtol=1e-11,
         atol=1e-13,
     )
 
@@ -244,19 +278,26 @@ def test_thermal_coefficients_consistent_with_kT(state):
     n, radii, masses, T = state
     tc = tr.transport_coefficients(n, radii, masses, T)
     ntot = n.sum()
-    np.testing.assert_allclose(tc.a0, np.array([1.0, -1.0]) * ntot * tc.kT * tc.t0,
-                               rtol=1e-9, atol=1e-14 * np.abs(ntot * tc.t0).max())
+    np.testing.assert_allclose(
+        tc.a0,
+        np.array([1.0, -1.0]) * ntot * tc.kT * tc.t0,
+        rtol=1e-9,
+        atol=1e-14 * np.abs(ntot * tc.t0).max(),
+    )
     scale = np.abs(tc.a0 / tc.t0).max() + 1e-300
     assert abs((tc.a0 / tc.t0).sum()) <= 1e-10 * scale
     assert abs(n @ (np.sqrt(masses) * tc.a0)) <= 1e-10 * np.abs(n * np.sqrt(masses) * tc.a0).max()
     np.testing.assert_allclose(tc.B, ntot * tc.A / n + tc.a0 / (n * tc.t0), rtol=1e-10)
     # the single-quantity functions agree with the gathered object
-    np.testing.assert_allclose(tr.thermal_diffusion_coefficients(n, radii, masses, T), tc.a0,
-                               rtol=1e-14, atol=1e-300)
-    np.testing.assert_allclose(tr.diffusion_time_coefficients(n, radii, masses, T), tc.t0,
-                               rtol=1e-14)
-    np.testing.assert_allclose(tr.temperature_gradient_coefficients(n, radii, masses, T), tc.B,
-                               rtol=1e-14)
+    np.testing.assert_allclose(
+        tr.thermal_diffusion_coefficients(n, radii, masses, T), tc.a0, rtol=1e-14, atol=1e-300
+    )
+    np.testing.assert_allclose(
+        tr.diffusion_time_coefficients(n, radii, masses, T), tc.t0, rtol=1e-14
+    )
+    np.testing.assert_allclose(
+        tr.temperature_gradient_coefficients(n, radii, masses, T), tc.B, rtol=1e-14
+    )
 
 
 @SETTINGS
@@ -274,9 +315,12 @@ def test_temperature_scaling(state):
     np.testing.assert_allclose(b.kT, a.kT, rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(b.a0, a.a0, rtol=1e-12, atol=1e-12 * np.abs(n.sum() * a.t0).max())
     np.testing.assert_allclose(b.D12, np.sqrt(3.7) * a.D12, rtol=1e-12)
-    np.testing.assert_allclose(tr.zero_gravity_alpha12(n, radii, masses, 3.7 * T),
-                               tr.zero_gravity_alpha12(n, radii, masses, T), rtol=1e-10,
-                               atol=1e-12)  # alpha_12 = O(1), and 0 for identical species
+    np.testing.assert_allclose(
+        tr.zero_gravity_alpha12(n, radii, masses, 3.7 * T),
+        tr.zero_gravity_alpha12(n, radii, masses, T),
+        rtol=1e-10,
+        atol=1e-12,
+    )  # alpha_12 = O(1), and 0 for identical species
 
 
 @SETTINGS
@@ -338,8 +382,9 @@ def test_alpha12_equal_sizes_is_B1_minus_B2(nu, x1, m):
     # the same for all (i,k), §1.4 d). The Jacobian is evaluated analytically: 1e-9 relative.
     n = state_from_nu(nu, 1.0, x1)
     B = tr.temperature_gradient_coefficients(n, [1.0, 1.0], [1.0, m], 1.0)
-    np.testing.assert_allclose(tr.zero_gravity_alpha12(n, [1.0, 1.0], [1.0, m], 1.0),
-                               B[0] - B[1], rtol=1e-9)
+    np.testing.assert_allclose(
+        tr.zero_gravity_alpha12(n, [1.0, 1.0], [1.0, m], 1.0), B[0] - B[1], rtol=1e-9
+    )
 
 
 @SETTINGS
@@ -348,8 +393,12 @@ def test_alpha12_dilute_is_kT_over_x1x2(R, m, x1):
     # docs/theory.md §3.7: alpha_12 -> k_T/(x1 x2) for a dilute gas; corrections O(nu) ~ 1e-8.
     n = state_from_nu(1e-8, R, x1)
     kT = tr.thermal_diffusion_ratio(n, [1.0, R], [1.0, m], 1.0)
-    np.testing.assert_allclose(tr.zero_gravity_alpha12(n, [1.0, R], [1.0, m], 1.0),
-                               kT / (x1 * (1.0 - x1)), rtol=1e-6, atol=1e-12)
+    np.testing.assert_allclose(
+        tr.zero_gravity_alpha12(n, [1.0, R], [1.0, m], 1.0),
+        kT / (x1 * (1.0 - x1)),
+        rtol=1e-6,
+        atol=1e-12,
+    )
 
 
 # ---------------------------------------------------------------------------------------------
@@ -395,11 +444,15 @@ def test_batch_equals_loop():
         for name in ("D12", "t0", "a0", "kT", "A", "B"):
             np.testing.assert_allclose(getattr(batch, name)[idx], getattr(one, name), rtol=1e-13)
         for k, f in funcs.items():
-            np.testing.assert_allclose(batched[k][idx], f(n[idx], radii, masses, T[idx]),
-                                       rtol=1e-13)
+            np.testing.assert_allclose(
+                batched[k][idx], f(n[idx], radii, masses, T[idx]), rtol=1e-13
+            )
     # a scalar T broadcasts over the batch
-    np.testing.assert_allclose(tr.binary_diffusivity(n, radii, masses, 2.0)[1, 2],
-                               tr.binary_diffusivity(n[1, 2], radii, masses, 2.0), rtol=1e-13)
+    np.testing.assert_allclose(
+        tr.binary_diffusivity(n, radii, masses, 2.0)[1, 2],
+        tr.binary_diffusivity(n[1, 2], radii, masses, 2.0),
+        rtol=1e-13,
+    )
 
 
 def test_result_is_frozen():
