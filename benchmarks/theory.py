@@ -9,7 +9,10 @@ one warm-up solve that loads the compiled kernels). Cases:
 * ``chute_profile_R1_rho0.5``: equal sizes, rho = 0.5 (Fig. 5-8);
 * ``chute_profile_R0.7_reference_transport``: as the second, with B_i from the NumPy
   ``theory.transport.transport_coefficients`` instead of the compiled copy (for comparison);
-* ``fit_linear_effective_temperature_R0.9``: one Fig. 20 style fit (16 points), in ms.
+* ``fit_linear_effective_temperature_R0.9``: one Fig. 20 style fit (16 points), in ms;
+* ``transient_solve_R0.7_chute``: one transient segregation solve (theory.transient), R = 0.7,
+  quadratic T(z), beta = 25 deg, 40 cells on [0, 10], from a mixed start to t = 300 (about 25
+  relaxation times), in s.
 
 Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/theory.py``.
 """
@@ -96,6 +99,18 @@ def main() -> None:
         )
 
     print(f"fit_linear_effective_temperature_R0.9: {median_ms(fit, 3):.1f} ms", flush=True)
+
+    from theory import transient  # noqa: PLC0415
+
+    grid = transient.uniform_grid(0.0, 10.0, 40)
+
+    def solve() -> None:
+        transient.segregation_transient(
+            grid, np.full((2, 40), 0.04), radii, masses, fits.PolynomialTemperature((2.0, -0.08)),
+            beta_deg=25.0, t_end=300.0, t_eval=[0.0, 300.0],
+        )
+
+    print(f"transient_solve_R0.7_chute: {median_ms(solve, 1) / 1e3:.2f} s", flush=True)
 
 
 if __name__ == "__main__":
