@@ -1,0 +1,280 @@
+r"""Segregation dynamics of simulated chutes against the transient theory (theory.transient).
+
+The measured quantity is the gap between the species' mean heights,
+:math:`g(t) = \bar z_1(t) - \bar z_2(t)`, from the mixed start :math:`t = 0`. The prediction
+evolves the same mixed start with :func:`theory.transient.prescribed_bed_transient`: the bed's
+measured volume fraction :math:`\nu(z)` (centre densities of the steady profile) is held, the
+temperature is the quadratic fit of the measured :math:`\bar T(\bar z)`, and the composition
+moves with the revised-Enskog fluxes (:math:`D_{12} = [D_{12}]_2`, :math:`k_T`, :math:`B_i`;
+theory.md §3.4-3.6, §4). Both series are fitted with
+:math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}`
+(:func:`theory.transient.fit_relaxation_time`);
+the ratio :math:`\tau_{pred}/\tau_{meas}` says by what factor the Enskog :math:`D_{12}`
+under-predicts (ratio > 1: the theory is too slow) or over-predicts (< 1) the mixing rate.
+The slowest eigenmode of the linearised prescribed-bed operator gives a second
+:math:`\tau_{pred}`.
+
+Inputs are plain arrays and a profile table (``profiles.csv`` of :mod:`analysis.profiles`), so
+the measured series can come from any observable writer (e.g. ``analysis.steady``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike, NDArray
+
+from theory import fits
+from theory import transient as tr
+
+__all__ = ["gap_series", "chute_bed", "predict_gap", "compare_dynamics"]
+
+_FOUR_PI_3 = 4.0 * math.pi / 3.0
+
+
+def gap_series(frames: Iterable, times: ArrayLike | None = None) -> tuple[NDArray, NDArray]:
+    r"""Mean-height gap :math:`\bar z_1 - \bar z_2` of every frame (types 1 and 2).
+
+    Parameters
+    ----------
+    frames : iterable of analysis.dump.Frame
+        Frames in R1 units.
+    times : array_like, optional
+        Frame times; default the frames' ``step``.
+
+    Returns
+    -------
+    t, gap : numpy.ndarray
+    """
+    steps, gaps = [], []
+    for fr in frames:
+        z = fr.pos[:, 2]
+        gaps.append(float(z[fr.types == 1].mean() - z[fr.types == 2].mean()))
+        steps.append(float(fr.step))
+    t = np.asarray(steps if times is None else times, dtype=float)
+    if t.size != len(gaps):
+        raise ValueError(f"{t.size} times for {len(gaps)} frames")
+    return t, np.asarray(gaps)
+
+
+def chute_bed(
+    profiles: pd.DataFrame, radii: ArrayLike, *, nu_min: float = 1e-3, min_count_bins: int = 3
+) -> dict:
+    r"""The measured bed for the prediction: heights, centre volume fraction, composition, T fit.
+
+    .. math::
+
+        \nu_c(z) = \tfrac{4\pi}{3}\bigl(n_1R_1^3 + n_2R_2^3\bigr),
+
+    kept from the lowest bin holding both species up to the last bin with
+    :math:`\nu_c \ge` ``nu_min``; :math:`\bar T(\bar z)` is fitted by a weighted quadratic
+    (:func:`theory.fits.fit_temperature_polynomial`) over the same bins.
+
+    Parameters
+    ----------
+    profiles : pandas.DataFrame
+        Profile table with ``z n1 n2 T`` (and ``T_se``) [R1 units].
+    radii : array_like, shape (2,)
+        Radii [R1].
+    nu_min : float
+        Lowest volume fraction kept at the top of the bed.
+    min_count_bins : int
+        Minimum number of bins.
+
+    Returns
+    -------
+    dict
+        ``z`` (bin centres), ``dz``, ``nu``, ``x1`` (number fraction of species 1),
+        ``inventory`` (2,), ``temperature`` (a PolynomialTemperature), ``T_coefficients``.
+    """
+    radii = np.asarray(radii, dtype=float)
+    for c in ("z", "n1", "n2", "T"):
+        if c not in profiles.columns:
+            raise ValueError(f"profile table lacks column {c!r} (a chute profile is needed)")
+    z = profiles["z"].to_numpy(float)
+    n1 = profiles["n1"].to_numpy(float)
+    n2 = profiles["n2"].to_numpy(float)
+    nu = _FOUR_PI_3 * (n1 * radii[0] ** 3 + n2 * radii[1] ** 3)
+    both = (n1 > 0) & (n2 > 0)
+    if not np.any(both):
+        raise ValueError("no bin holds both species")
+    lo = int(np.argmax(both))
+    dense = np.flatnonzero((nu >= nu_min) & both)
+    hi = int(dense.max())
+    sel = np.arange(lo, hi + 1)
+    sel = sel[both[sel]]
+    if sel.size < min_count_bins:
+        raise ValueError(f"only {sel.size} usable bins in the bed (need {min_count_bins})")
+    dz = float(np.median(np.diff(z)))
+    T = profiles["T"].to_numpy(float)[sel]
+    T_se = profiles["T_se"].to_numpy(float)[sel] if "T_se" in profiles.columns else None
+    fit = fits.fit_temperature_polynomial(z[sel], T, T_se, degree=2)
+    inv = np.array([n1[sel].sum(), n2[sel].sum()]) * dz
+    return {
+        "z": z[sel],
+        "dz": dz,
+        "nu": nu[sel],
+        "x1": float(inv[0] / inv.sum()),
+        "inventory": inv,
+        "temperature": fit.profile,
+        "T_coefficients": [float(c) for c in fit.coefficients],
+    }
+
+
+def predict_gap(
+    bed: dict,
+    radii: ArrayLike,
+    masses: ArrayLike,
+    beta_deg: float,
+    t_eval: ArrayLike,
+    *,
+    closure: str = "enskog",
+    rtol: float = 1e-6,
+    max_rhs_evaluations: int = 50_000,
+    max_wall_s: float = 60.0,
+) -> dict:
+    r"""Gap series predicted from the mixed start on the measured bed (prescribed-bed model).
+
+    Starts from a uniform number fraction :math:`x_1` at the measured :math:`\nu(z)`:
+    :math:`n_1 = x_1\nu/(x_1V_1 + (1-x_1)V_2)`, with :math:`V_i = 4\pi R_i^3/3`.
+
+    Parameters
+    ----------
+    bed : dict
+        From :func:`chute_bed`.
+    radii, masses : array_like, shape (2,)
+        [R1], [m1].
+    beta_deg : float
+        Chute angle [deg].
+    t_eval : array_like
+        Output times [sqrt(R1/g)], starting at 0.
+    closure : {"enskog", "none"}
+        Thermal-diffusion closure.
+    rtol : float
+        Integrator tolerance.
+    max_rhs_evaluations, max_wall_s
+        Bounds of the solve.
+
+    Returns
+    -------
+    dict
+        ``t``, ``gap`` (predicted), ``tau_mode`` (slowest eigenmode), ``nfev``, ``wall_s``.
+    """
+    radii = np.asarray(radii, dtype=float)
+    masses = np.asarray(masses, dtype=float)
+    z = bed["z"]
+    dz = bed["dz"]
+    grid = tr.uniform_grid(float(z[0] - dz / 2), float(z[-1] + dz / 2), z.size)
+    vol = _FOUR_PI_3 * radii**3
+    x1 = bed["x1"]
+    n1 = x1 * bed["nu"] / (x1 * vol[0] + (1 - x1) * vol[1])
+    res = tr.prescribed_bed_transient(
+        grid,
+        bed["nu"],
+        n1,
+        radii,
+        masses,
+        bed["temperature"],
+        t_end=float(np.max(t_eval)),
+        t_eval=np.asarray(t_eval, dtype=float),
+        beta_deg=beta_deg,
+        closure=closure,
+        rtol=rtol,
+        atol=1e-12,
+        max_rhs_evaluations=max_rhs_evaluations,
+        max_wall_s=max_wall_s,
+    )
+    tau_mode, _ = tr.slowest_mode(res, radii, masses, bed["temperature"], nu=bed["nu"])
+    return {
+        "t": res.t,
+        "gap": res.gap,
+        "tau_mode": tau_mode,
+        "nfev": res.nfev,
+        "wall_s": res.wall_s,
+        "n_final": res.n[-1],
+    }
+
+
+def compare_dynamics(
+    t: ArrayLike,
+    gap: ArrayLike,
+    profiles: pd.DataFrame,
+    radii: ArrayLike,
+    masses: ArrayLike,
+    beta_deg: float,
+    *,
+    t_min: float = 0.0,
+    closure: str = "enskog",
+    nu_min: float = 1e-3,
+    prediction_times: int = 200,
+    prediction_span: float = 10.0,
+) -> dict:
+    r"""Measured against predicted segregation dynamics of one chute case.
+
+    Parameters
+    ----------
+    t, gap : array_like
+        Measured gap series from the mixed start [sqrt(R1/g)], [R1].
+    profiles : pandas.DataFrame
+        The case's steady profile table (``z n1 n2 T``) [R1 units].
+    radii, masses : array_like, shape (2,)
+        [R1], [m1].
+    beta_deg : float
+        Chute angle [deg].
+    t_min : float
+        Start of the measured fit (the end of a kick, e.g.).
+    closure : {"enskog", "none"}
+        Thermal-diffusion closure.
+    nu_min : float
+        Top of the bed (:func:`chute_bed`).
+    prediction_times : int
+        Output times of the prediction.
+    prediction_span : float
+        The prediction runs to ``max(t_meas_end, prediction_span * tau_mode)``.
+
+    Returns
+    -------
+    dict
+        ``tau_measured``, ``tau_measured_se``, ``gap_inf_measured``, ``tau_predicted`` (fit of
+        the predicted series), ``tau_mode``, ``gap_inf_predicted``, ``ratio`` =
+        tau_predicted / tau_measured, ``D12_factor`` = the factor by which Enskog D12 would have
+        to be multiplied to match (= ratio), the series and the bed.
+    """
+    t = np.asarray(t, dtype=float)
+    gap = np.asarray(gap, dtype=float)
+    meas = tr.fit_relaxation_time(t, gap, t_min=t_min)
+    bed = chute_bed(profiles, radii, nu_min=nu_min)
+    # a first short solve gives the mode time; the prediction then spans several of them
+    probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], closure=closure)
+    t_end = max(float(t.max()), prediction_span * probe["tau_mode"])
+    tp = np.linspace(0.0, t_end, prediction_times)
+    pred = predict_gap(bed, radii, masses, beta_deg, tp, closure=closure)
+    pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+    ratio = pfit.tau / meas.tau
+    return {
+        "tau_measured": meas.tau,
+        "tau_measured_se": meas.tau_se,
+        "gap_inf_measured": meas.g_inf,
+        "tau_predicted": pfit.tau,
+        "tau_mode": pred["tau_mode"],
+        "gap_inf_predicted": pfit.g_inf,
+        "gap_final_predicted": float(pred["gap"][-1]),
+        "ratio": ratio,
+        "D12_factor": ratio,
+        "verdict": (
+            "Enskog D12 under-predicts the mixing rate"
+            if ratio > 1
+            else "Enskog D12 over-predicts the mixing rate"
+        )
+        + f" (factor {max(ratio, 1 / ratio):.3g})",
+        "t_measured": t.tolist(),
+        "gap_measured": gap.tolist(),
+        "t_predicted": pred["t"].tolist(),
+        "gap_predicted": pred["gap"].tolist(),
+        "T_coefficients": bed["T_coefficients"],
+        "bed_z": [float(bed["z"][0]), float(bed["z"][-1])],
+        "x1": bed["x1"],
+    }

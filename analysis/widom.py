@@ -1,0 +1,432 @@
+r"""Widom test-particle insertion in horizontal slabs of stored Monte Carlo frames.
+
+KMO Eq. 60 (theory.md §5): the excess chemical potential of species i at height z is
+
+.. math::
+
+    \mu_i^E(z) = -T\ln P_i^{ins}(z),
+
+where :math:`P_i^{ins}(z)` is the probability that a sphere of radius :math:`R_i` placed at a
+uniformly random point of the slab around z overlaps neither a particle
+(:math:`|\mathbf r - \mathbf r_j| < R_i + R_j`) nor a wall (:math:`R_i \le z \le H - R_i`).
+For hard spheres the Boltzmann factor of a test insertion is 0 or 1, so :math:`P^{ins}` is a
+plain success fraction. Test insertions never change the configuration, so inserting into the
+stored equilibrium frames (written every ``frame_interval`` sweeps) samples the same average
+as inserting during production.
+
+In an equilibrium fluid in gravity Widom's potential-distribution theorem holds locally and
+exactly (layering included):
+
+.. math::
+
+    T\ln n_i(z) + \mu_i^E(z) + m_i g z = \mu_i = \text{const},
+
+which :func:`widom_profile` returns as ``mu_total`` (a check of the insertion and of the
+equilibrium of the run). Standard errors are block errors over frames
+(:mod:`analysis.blocking`); :math:`\mathrm{SE}(\mu^E) = T\,\mathrm{SE}(P)/P`.
+
+The overlap test uses a cell list (cells at least :math:`R_i + R_{max}` wide) in a compiled
+kernel; x and y are periodic, z is bounded by the floor (z = 0) and the lid (z = H).
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from analysis.blocking import block_means, block_se
+
+__all__ = ["WidomProfile", "insertion_successes", "widom_profile", "path_reversal_lhs"]
+
+
+@njit(cache=True)
+def _cell_list(pos, box_width, height, cell):  # pragma: no cover - compiled
+    nxy = max(1, int(box_width // cell))
+    nz = max(1, int(height // cell))
+    head = -np.ones(nxy * nxy * nz, dtype=np.int64)
+    nxt = -np.ones(pos.shape[0], dtype=np.int64)
+    for j in range(pos.shape[0]):
+        cx = int(pos[j, 0] / box_width * nxy) % nxy
+        cy = int(pos[j, 1] / box_width * nxy) % nxy
+        cz = min(max(int(pos[j, 2] / height * nz), 0), nz - 1)
+        c = (cz * nxy + cy) * nxy + cx
+        nxt[j] = head[c]
+        head[c] = j
+    return head, nxt, nxy, nz
+
+
+@njit(cache=True)
+def _free_points(pos, radius, box_width, height, r_test, trials, cell):  # pragma: no cover
+    """Boolean per test point (rows of trials, (m, 3)): a sphere of r_test fits there."""
+    head, nxt, nxy, nz = _cell_list(pos, box_width, height, cell)
+    out = np.zeros(trials.shape[0], dtype=np.bool_)
+    for t in range(trials.shape[0]):
+        x, y, z = trials[t, 0], trials[t, 1], trials[t, 2]
+        cx = int(x / box_width * nxy) % nxy
+        cy = int(y / box_width * nxy) % nxy
+        cz = min(max(int(z / height * nz), 0), nz - 1)
+        ok = True
+        for dzc in range(-1, 2):
+            kz = cz + dzc
+            if kz < 0 or kz >= nz or not ok:
+                continue
+            for dyc in range(-1, 2):
+                if not ok:
+                    break
+                ky = (cy + dyc) % nxy
+                for dxc in range(-1, 2):
+                    if not ok:
+                        break
+                    kx = (cx + dxc) % nxy
+                    j = head[(kz * nxy + ky) * nxy + kx]
+                    while j >= 0:
+                        ddx = x - pos[j, 0]
+                        ddx -= box_width * round(ddx / box_width)
+                        ddy = y - pos[j, 1]
+                        ddy -= box_width * round(ddy / box_width)
+                        ddz = z - pos[j, 2]
+                        s = r_test + radius[j]
+                        if ddx * ddx + ddy * ddy + ddz * ddz < s * s:
+                            ok = False
+                            break
+                        j = nxt[j]
+        out[t] = ok
+    return out
+
+
+def insertion_successes(
+    pos: NDArray[np.float64],
+    radius: NDArray[np.float64],
+    box_width: float,
+    height: float,
+    r_test: float,
+    edges: NDArray[np.float64],
+    insertions: int,
+    rng: np.random.Generator,
+) -> NDArray[np.int64]:
+    r"""Successful test insertions of a sphere of radius ``r_test`` per slab, in one frame.
+
+    Test centres are uniform in :math:`[0, L)^2 \times [z_a, z_b]` of each slab, clipped to
+    :math:`[R_t, H - R_t]` (the walls); a slab outside that range gets -1.
+
+    Parameters
+    ----------
+    pos : numpy.ndarray, shape (N, 3)
+        Centres [R1]; x, y in [0, L) (wrapped here), floor at z = 0.
+    radius : numpy.ndarray, shape (N,)
+        Radii [R1].
+    box_width : float
+        Periodic width L [R1].
+    height : float
+        Lid height H [R1].
+    r_test : float
+        Test-sphere radius [R1].
+    edges : numpy.ndarray, shape (k + 1,)
+        Slab edges in z [R1].
+    insertions : int
+        Test insertions per slab.
+    rng : numpy.random.Generator
+        Random source.
+
+    Returns
+    -------
+    numpy.ndarray, shape (k,)
+        Successes per slab (-1 for a slab the test sphere cannot enter).
+    """
+    pos = np.array(pos, dtype=float)
+    pos[:, :2] = np.mod(pos[:, :2], box_width)
+    radius = np.asarray(radius, dtype=float)
+    cell = r_test + float(radius.max())
+    if box_width < 3 * cell:
+        raise ValueError(
+            f"box width {box_width} is too narrow for the cell list (need >= {3 * cell})"
+        )
+    edges = np.asarray(edges, dtype=float)
+    lo = np.maximum(edges[:-1], r_test)
+    hi = np.minimum(edges[1:], height - r_test)
+    usable = hi > lo
+    k = np.repeat(np.flatnonzero(usable), insertions)
+    trials = np.column_stack(
+        [rng.uniform(0.0, box_width, (k.size, 2)), lo[k] + (hi[k] - lo[k]) * rng.random(k.size)]
+    )
+    free = _free_points(pos, radius, float(box_width), float(height), float(r_test), trials, cell)
+    out = np.full(len(edges) - 1, -1, dtype=np.int64)
+    out[usable] = np.bincount(k, weights=free, minlength=len(edges) - 1)[usable].astype(np.int64)
+    return out
+
+
+@dataclass
+class WidomProfile:
+    """Insertion probabilities and excess chemical potentials per slab.
+
+    Attributes
+    ----------
+    z : numpy.ndarray, shape (k,)
+        Slab centres [R1].
+    P, P_se : numpy.ndarray, shape (2, k)
+        :math:`P_i^{ins}` and block standard errors.
+    mu_excess, mu_excess_se : numpy.ndarray, shape (2, k)
+        :math:`\\mu_i^E = -T\\ln P_i^{ins}` [m1 g R1] and SE (NaN where no insertion succeeded).
+    n, n_se : numpy.ndarray, shape (2, k)
+        Centre number densities in the slabs [R1^-3] from the same frames, per accessible
+        slab volume (the part of the slab a centre of that species can reach).
+    mu_total : numpy.ndarray, shape (2, k)
+        :math:`T\\ln n_i + \\mu_i^E + m_i z` (constant in equilibrium).
+    successes : numpy.ndarray, shape (2, k)
+        Total successful insertions.
+    insertions : int
+        Trials per slab per frame and species.
+    frames : int
+        Frames used.
+    seed : int
+        Seed of the insertion points.
+    """
+
+    z: NDArray
+    P: NDArray
+    P_se: NDArray
+    mu_excess: NDArray
+    mu_excess_se: NDArray
+    n: NDArray
+    n_se: NDArray
+    mu_total: NDArray
+    successes: NDArray
+    insertions: int
+    frames: int
+    seed: int
+
+
+def widom_profile(
+    frames,
+    radii: tuple[float, float],
+    masses: tuple[float, float],
+    temperature: float,
+    box_width: float,
+    height: float,
+    edges: NDArray[np.float64],
+    insertions: int,
+    seed: int,
+    n_blocks: int = 10,
+) -> WidomProfile:
+    r"""Widom insertion profile over an iterable of frames (:class:`analysis.dump.Frame`).
+
+    .. math::
+
+        P_i^{ins}(z) = \frac{\text{free test points}}{\text{test points}},\qquad
+        \mu_i^E(z) = -T\ln P_i^{ins}(z)\quad\text{(KMO Eq. 60)}.
+
+    Parameters
+    ----------
+    frames : iterable of Frame
+        Equilibrium frames (types 1 and 2; other types, e.g. base beads, are obstacles).
+    radii, masses : tuple of float
+        :math:`R_i` [R1] and :math:`m_i` [m1] of the two species (test-sphere radii).
+    temperature : float
+        :math:`\bar T`.
+    box_width, height : float
+        Periodic width and lid height [R1].
+    edges : numpy.ndarray
+        Slab edges [R1].
+    insertions : int
+        Test insertions per slab, frame and species.
+    seed : int
+        Seed of ``numpy.random.default_rng`` for the test points.
+    n_blocks : int
+        Blocks over frames for the standard errors.
+
+    Returns
+    -------
+    WidomProfile
+    """
+    if insertions < 1:
+        raise ValueError(f"widom.insertions must be >= 1; got {insertions}")
+    if not temperature > 0:
+        raise ValueError(f"temperature must be positive; got {temperature}")
+    edges = np.asarray(edges, dtype=float)
+    if edges.ndim != 1 or edges.size < 2 or np.any(np.diff(edges) <= 0):
+        raise ValueError("widom slab edges must be increasing")
+    rng = np.random.default_rng(seed)
+    succ, counts = [], []
+    for fr in frames:
+        s = [
+            insertion_successes(fr.pos, fr.radius, box_width, height, r, edges, insertions, rng)
+            for r in radii
+        ]
+        succ.append(s)
+        counts.append([np.histogram(fr.pos[fr.types == t, 2], bins=edges)[0] for t in (1, 2)])
+    if len(succ) < n_blocks:
+        raise ValueError(f"widom needs at least n_blocks = {n_blocks} frames; got {len(succ)}")
+    succ = np.asarray(succ, dtype=float)  # (frames, 2, k)
+    counts = np.asarray(counts, dtype=float)
+    valid = np.all(succ >= 0, axis=0)
+    frac = np.where(succ >= 0, succ, np.nan) / insertions
+    bm = block_means(frac, n_blocks, axis=0)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # slabs a test sphere cannot enter
+        P = np.nanmean(frac, axis=0)
+    P_se = block_se(bm, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu = np.where(valid & (P > 0), -temperature * np.log(P), np.nan)
+        mu_se = np.where(valid & (P > 0), temperature * P_se / P, np.nan)
+    # centre densities per accessible slab volume (a centre of species i lies in [R_i, H - R_i])
+    r = np.asarray(radii, dtype=float)[:, None]
+    width = np.clip(
+        np.minimum(edges[None, 1:], height - r) - np.maximum(edges[None, :-1], r), 0.0, None
+    )
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dens = np.where(width > 0, counts / (box_width**2 * width), 0.0)
+    n = dens.mean(axis=0)
+    n_se = block_se(block_means(dens, n_blocks, axis=0), axis=0)
+    z = 0.5 * (edges[1:] + edges[:-1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mu_tot = temperature * np.log(n) + mu + np.asarray(masses, dtype=float)[:, None] * z
+    return WidomProfile(
+        z=z,
+        P=P,
+        P_se=P_se,
+        mu_excess=mu,
+        mu_excess_se=mu_se,
+        n=n,
+        n_se=n_se,
+        mu_total=mu_tot,
+        successes=np.nansum(np.where(succ >= 0, succ, 0), axis=0),
+        insertions=int(insertions),
+        frames=len(succ),
+        seed=int(seed),
+    )
+
+
+def path_reversal_lhs(
+    n1: NDArray,
+    mu1_e: NDArray,
+    mu2_e: NDArray,
+    mass_ratio: float,
+    temperature: float,
+    weights: NDArray | None = None,
+) -> tuple[float, float]:
+    r"""Left side of Eq. 61 from measured :math:`\mu^E` along the bed, with its standard error.
+
+    .. math::
+
+        \mathrm{LHS} = \frac{d}{d\ln n_1}\,\frac{\bar m\,\mu_1^E - \mu_2^E}{T}
+        = -\frac{d}{d\ln n_1}\bigl[\bar m\ln P_1^{ins} - \ln P_2^{ins}\bigr],
+
+    the weighted least-squares slope of :math:`(\bar m\mu_1^E - \mu_2^E)/T` against
+    :math:`\ln n_1` over the given slabs (the derivative taken along the measured profile, where
+    :math:`n_2` varies with :math:`n_1`; KMO's Eq. 61 is the partial derivative at
+    :math:`n_2 \to 0`). Reversal is predicted when LHS > 1 - m̄.
+
+    Parameters
+    ----------
+    n1 : numpy.ndarray
+        Species-1 density per slab [R1^-3].
+    mu1_e, mu2_e : numpy.ndarray
+        Excess chemical potentials per slab.
+    mass_ratio : float
+        :math:`\bar m = m_2/m_1`.
+    temperature : float
+        :math:`\bar T`.
+    weights : numpy.ndarray, optional
+        Inverse variances of the ordinate.
+
+    Returns
+    -------
+    lhs, lhs_se : float
+    """
+    x = np.log(np.asarray(n1, dtype=float))
+    y = (mass_ratio * np.asarray(mu1_e) - np.asarray(mu2_e)) / temperature
+    ok = np.isfinite(x) & np.isfinite(y)
+    if weights is not None:
+        ok &= np.isfinite(weights) & (np.asarray(weights) > 0)
+    if ok.sum() < 3:
+        return math.nan, math.nan
+    w = np.ones(ok.sum()) if weights is None else np.asarray(weights, dtype=float)[ok]
+    A = np.column_stack([np.ones(ok.sum()), x[ok]])
+    W = np.sqrt(w)
+    coef, res, *_ = np.linalg.lstsq(A * W[:, None], y[ok] * W, rcond=None)
+    cov = np.linalg.inv((A * w[:, None]).T @ A)
+    dof = max(ok.sum() - 2, 1)
+    r = (y[ok] - A @ coef) * W
+    s2 = max(float(r @ r) / dof, 1.0) if weights is not None else float(r @ r) / dof
+    return float(coef[1]), float(math.sqrt(cov[1, 1] * s2))
+
+
+def exclusion_averaged_densities(
+    edges: NDArray[np.float64], n: NDArray[np.float64], radii: tuple[float, float]
+) -> NDArray[np.float64]:
+    r"""Densities averaged over the exclusion sphere of each test species (nonlocal insertion).
+
+    .. math::
+
+        \bar n_j^{(i)}(z) = \frac{1}{V_{ij}}\int n_j(z')\,\pi\bigl[s_{ij}^2 - (z'-z)^2\bigr]_+\,dz',
+        \qquad s_{ij} = R_i + R_j,\ V_{ij} = \tfrac{4\pi}{3}s_{ij}^3,
+
+    with :math:`n_j` piecewise constant on the slabs (integrated exactly). To first order in
+    density the insertion gives exactly :math:`\mu_i^E/T = \sum_j V_{ij}\bar n_j^{(i)}`
+    (second virial, :func:`second_virial_excess`); BMCSL at :math:`\bar n^{(i)}` is the
+    corresponding weighted-density estimate, equal to the local BMCSL for a uniform fluid.
+
+    Parameters
+    ----------
+    edges : numpy.ndarray, shape (k + 1,)
+        Slab edges [R1].
+    n : numpy.ndarray, shape (2, k)
+        Slab densities [R1^-3].
+    radii : tuple of float
+        :math:`R_1, R_2` [R1].
+
+    Returns
+    -------
+    numpy.ndarray, shape (2, 2, k)
+        ``[i, j]`` = :math:`\bar n_j^{(i)}` at the slab centres.
+    """
+    edges = np.asarray(edges, dtype=float)
+    n = np.asarray(n, dtype=float)
+    zc = 0.5 * (edges[1:] + edges[:-1])
+    out = np.zeros((2, 2, zc.size))
+
+    def prim(u, s):
+        u = np.clip(u, -s, s)
+        return math.pi * (s * s * u - u**3 / 3.0)
+
+    for i in range(2):
+        for j in range(2):
+            s = radii[i] + radii[j]
+            a = edges[None, :-1] - zc[:, None]
+            b = edges[None, 1:] - zc[:, None]
+            w = prim(b, s) - prim(a, s)  # (centre, slab)
+            out[i, j] = (w @ n[j]) / (4.0 * math.pi * s**3 / 3.0)
+    return out
+
+
+def second_virial_excess(
+    edges: NDArray[np.float64], n: NDArray[np.float64], radii: tuple[float, float]
+) -> NDArray[np.float64]:
+    r"""Exact low-density insertion free energy :math:`\mu_i^E/T = \sum_j V_{ij}\bar n_j^{(i)}`.
+
+    Parameters
+    ----------
+    edges, n, radii
+        As in :func:`exclusion_averaged_densities`.
+
+    Returns
+    -------
+    numpy.ndarray, shape (2, k)
+        :math:`\mu_i^E/T` to first order in the densities.
+
+    Examples
+    --------
+    >>> e = np.linspace(0.0, 40.0, 81)
+    >>> mu = second_virial_excess(e, np.full((2, 80), 1e-3), (1.0, 1.0))
+    >>> round(float(mu[0, 40]), 6)  # uniform: 2 * (4 pi/3) 2^3 * 1e-3
+    0.067021
+    """
+    nbar = exclusion_averaged_densities(edges, n, radii)
+    s = np.add.outer(np.asarray(radii, dtype=float), np.asarray(radii, dtype=float))
+    vol = 4.0 * math.pi * s**3 / 3.0
+    return np.einsum("ij,ijk->ik", vol, nbar)
