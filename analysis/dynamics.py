@@ -60,27 +60,43 @@ def gap_series(frames: Iterable, times: ArrayLike | None = None) -> tuple[NDArra
     return t, np.asarray(gaps)
 
 
+def _running_mean(x: NDArray, width_bins: int) -> NDArray:
+    """Centred running mean over ``width_bins`` bins (shrinking at the ends)."""
+    if width_bins <= 1:
+        return x.copy()
+    k = np.ones(width_bins)
+    return np.convolve(x, k, mode="same") / np.convolve(np.ones_like(x), k, mode="same")
+
+
 def chute_bed(
-    profiles: pd.DataFrame, radii: ArrayLike, *, nu_min: float = 1e-3, min_count_bins: int = 3
+    profiles: pd.DataFrame,
+    radii: ArrayLike,
+    *,
+    nu_min: float = 1e-3,
+    smoothing: float = 2.0,
+    min_count_bins: int = 3,
 ) -> dict:
     r"""The measured bed for the prediction: heights, centre volume fraction, composition, T fit.
 
-    .. math::
-
-        \nu_c(z) = \tfrac{4\pi}{3}\bigl(n_1R_1^3 + n_2R_2^3\bigr),
-
-    kept from the lowest bin holding both species up to the last bin with
-    :math:`\nu_c \ge` ``nu_min``; :math:`\bar T(\bar z)` is fitted by a weighted quadratic
-    (:func:`theory.fits.fit_temperature_polynomial`) over the same bins.
+    The volume fraction is the profile's ``nu`` (exact sphere-slab volumes, smooth across the
+    layers of a bed near its base, where the centre-density
+    :math:`\tfrac{4\pi}{3}\sum_i n_iR_i^3` of a thin bin can exceed close packing), kept from
+    the lowest bin holding both species up to the last bin with :math:`\nu \ge` ``nu_min``, and
+    averaged over ``smoothing`` (default one large diameter): the local theory cannot follow the
+    layers near a base, and a layered :math:`\nu(z)` would make the local BMCSL :math:`\mu_i^E`
+    swing by tens of T between adjacent bins; :math:`\bar T(\bar z)` is fitted by a weighted
+    quadratic (:func:`theory.fits.fit_temperature_polynomial`) over the same bins.
 
     Parameters
     ----------
     profiles : pandas.DataFrame
-        Profile table with ``z n1 n2 T`` (and ``T_se``) [R1 units].
+        Profile table with ``z n1 n2 nu T`` (and ``T_se``) [R1 units].
     radii : array_like, shape (2,)
         Radii [R1].
     nu_min : float
         Lowest volume fraction kept at the top of the bed.
+    smoothing : float
+        Width of the running mean of nu [R1] (0: none).
     min_count_bins : int
         Minimum number of bins.
 
@@ -91,13 +107,13 @@ def chute_bed(
         ``inventory`` (2,), ``temperature`` (a PolynomialTemperature), ``T_coefficients``.
     """
     radii = np.asarray(radii, dtype=float)
-    for c in ("z", "n1", "n2", "T"):
+    for c in ("z", "n1", "n2", "nu", "T"):
         if c not in profiles.columns:
             raise ValueError(f"profile table lacks column {c!r} (a chute profile is needed)")
     z = profiles["z"].to_numpy(float)
     n1 = profiles["n1"].to_numpy(float)
     n2 = profiles["n2"].to_numpy(float)
-    nu = _FOUR_PI_3 * (n1 * radii[0] ** 3 + n2 * radii[1] ** 3)
+    nu = profiles["nu"].to_numpy(float)
     both = (n1 > 0) & (n2 > 0)
     if not np.any(both):
         raise ValueError("no bin holds both species")
@@ -109,6 +125,7 @@ def chute_bed(
     if sel.size < min_count_bins:
         raise ValueError(f"only {sel.size} usable bins in the bed (need {min_count_bins})")
     dz = float(np.median(np.diff(z)))
+    nu_s = _running_mean(nu[sel], int(round(smoothing / dz)) if smoothing > 0 else 1)
     T = profiles["T"].to_numpy(float)[sel]
     T_se = profiles["T_se"].to_numpy(float)[sel] if "T_se" in profiles.columns else None
     fit = fits.fit_temperature_polynomial(z[sel], T, T_se, degree=2)
@@ -116,7 +133,7 @@ def chute_bed(
     return {
         "z": z[sel],
         "dz": dz,
-        "nu": nu[sel],
+        "nu": nu_s,
         "x1": float(inv[0] / inv.sum()),
         "inventory": inv,
         "temperature": fit.profile,
@@ -198,6 +215,21 @@ def predict_gap(
     }
 
 
+def _diffusive_time(bed: dict, radii: ArrayLike, masses: ArrayLike) -> float:
+    r"""Pure-diffusion time :math:`H^2/(\pi^2 D_h)` of the bed, :math:`D_h` the harmonic mean of
+    Enskog :math:`D_{12}` over the bed at the mixed composition (a reference scale)."""
+    from theory import transport
+
+    radii = np.asarray(radii, dtype=float)
+    vol = _FOUR_PI_3 * radii**3
+    x1 = bed["x1"]
+    n = bed["nu"] / (x1 * vol[0] + (1 - x1) * vol[1])
+    T = bed["temperature"](bed["z"])[0]
+    d = transport.binary_diffusivity(np.stack([x1 * n, (1 - x1) * n], axis=1), radii, masses, T)
+    height = float(bed["z"][-1] - bed["z"][0] + bed["dz"])
+    return float(height**2 / (math.pi**2 * d.size / np.sum(1.0 / d)))
+
+
 def compare_dynamics(
     t: ArrayLike,
     gap: ArrayLike,
@@ -209,8 +241,11 @@ def compare_dynamics(
     t_min: float = 0.0,
     closure: str = "enskog",
     nu_min: float = 1e-3,
+    smoothing: float = 2.0,
     prediction_times: int = 200,
     prediction_span: float = 10.0,
+    rtol: float = 1e-6,
+    max_wall_s: float = 60.0,
 ) -> dict:
     r"""Measured against predicted segregation dynamics of one chute case.
 
@@ -228,8 +263,8 @@ def compare_dynamics(
         Start of the measured fit (the end of a kick, e.g.).
     closure : {"enskog", "none"}
         Thermal-diffusion closure.
-    nu_min : float
-        Top of the bed (:func:`chute_bed`).
+    nu_min, smoothing : float
+        Top of the bed and the width of the nu average (:func:`chute_bed`).
     prediction_times : int
         Output times of the prediction.
     prediction_span : float
@@ -246,12 +281,13 @@ def compare_dynamics(
     t = np.asarray(t, dtype=float)
     gap = np.asarray(gap, dtype=float)
     meas = tr.fit_relaxation_time(t, gap, t_min=t_min)
-    bed = chute_bed(profiles, radii, nu_min=nu_min)
+    bed = chute_bed(profiles, radii, nu_min=nu_min, smoothing=smoothing)
     # a first short solve gives the mode time; the prediction then spans several of them
-    probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], closure=closure)
+    kw = {"closure": closure, "rtol": rtol, "max_wall_s": max_wall_s}
+    probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], **kw)
     t_end = max(float(t.max()), prediction_span * probe["tau_mode"])
     tp = np.linspace(0.0, t_end, prediction_times)
-    pred = predict_gap(bed, radii, masses, beta_deg, tp, closure=closure)
+    pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
     pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
     ratio = pfit.tau / meas.tau
     return {
@@ -260,6 +296,7 @@ def compare_dynamics(
         "gap_inf_measured": meas.g_inf,
         "tau_predicted": pfit.tau,
         "tau_mode": pred["tau_mode"],
+        "tau_diffusive": _diffusive_time(bed, radii, masses),
         "gap_inf_predicted": pfit.g_inf,
         "gap_final_predicted": float(pred["gap"][-1]),
         "ratio": ratio,
@@ -278,3 +315,152 @@ def compare_dynamics(
         "bed_z": [float(bed["z"][0]), float(bed["z"][-1])],
         "x1": bed["x1"],
     }
+
+
+# ---------------------------------------------------------------------------------------------
+# workflow entry points
+# ---------------------------------------------------------------------------------------------
+def frame_times_of(simulation: dict, steps: NDArray) -> NDArray:
+    r"""Frame times in :math:`\sqrt{R_1/g}` from an engine's ``simulation.json``.
+
+    Uses ``frame_times`` (engine contract), else ``frames.times`` (EDMD), else ``step * dt``
+    (LAMMPS), else the steps; a time unit of :math:`\sqrt{d/g}` is converted with
+    :math:`\sqrt 2` (:math:`d = 2R_1`).
+    """
+    if simulation.get("frame_times") is not None:
+        t = np.asarray(simulation["frame_times"], dtype=float)
+    elif isinstance(simulation.get("frames"), dict) and "times" in simulation["frames"]:
+        t = np.asarray(simulation["frames"]["times"], dtype=float)
+    elif simulation.get("dt") is not None:
+        t = np.asarray(steps, dtype=float) * float(simulation["dt"])
+    else:
+        t = np.asarray(steps, dtype=float)
+    unit = str(simulation.get("time_unit", ""))
+    if simulation.get("engine") == "dem" or "d/g" in unit:
+        t = t * math.sqrt(2.0)
+    if t.size != len(steps):
+        raise ValueError(f"simulation.json lists {t.size} frame times for {len(steps)} frames")
+    return t
+
+
+def dynamics_case(
+    frames_path,
+    simulation_json,
+    profiles_csv,
+    out_json,
+    *,
+    case: str,
+    engine: str,
+    radii: list[float],
+    masses: list[float],
+    beta_deg: float,
+    length_scale: float,
+    closure: str,
+    nu_min: float,
+    nu_smoothing: float,
+    rtol: float,
+    prediction_times: int,
+    max_wall_s: float,
+    t_min: float,
+) -> dict:
+    """Measured gap series of one chute case against the prediction; writes a JSON record."""
+    import json
+    import os
+
+    from analysis.reader import read_frames
+
+    sim = json.loads(open(simulation_json).read())
+    frames = list(read_frames(frames_path, length_scale=length_scale))
+    steps = np.array([fr.step for fr in frames])
+    t = frame_times_of(sim, steps)
+    _, gap = gap_series(frames, t)
+    profiles = pd.read_csv(profiles_csv)
+    out = compare_dynamics(
+        t,
+        gap,
+        profiles,
+        radii,
+        masses,
+        beta_deg,
+        t_min=max(t_min, t[0]),
+        closure=closure,
+        nu_min=nu_min,
+        smoothing=nu_smoothing,
+        prediction_times=prediction_times,
+        rtol=rtol,
+        max_wall_s=max_wall_s,
+    )
+    out.update(
+        case=case,
+        engine=engine,
+        beta_deg=beta_deg,
+        radii=radii,
+        masses=masses,
+        first_frame_time=float(t[0]),
+        note=(
+            f"first frame at t = {t[0]:.3g} (0 is the mixed start); the measured fit uses "
+            f"t >= {max(t_min, t[0]):.3g}"
+        ),
+    )
+    tmp = f"{out_json}.tmp"
+    with open(tmp, "w") as fh:
+        json.dump(out, fh, indent=1, default=float)
+    os.replace(tmp, out_json)
+    return out
+
+
+def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, title: str) -> None:
+    """Measured and predicted gap series per case (one figure per engine) and the tau table."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import json
+    import os
+
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    rows = []
+    for k, (j, lab) in enumerate(zip(jsons, labels, strict=True)):
+        d = json.loads(open(j).read())
+        c = f"C{k}"
+        ax.plot(d["t_measured"], d["gap_measured"], ".", ms=2, color=c, label=f"{lab} simulation")
+        ax.plot(
+            d["t_predicted"],
+            d["gap_predicted"],
+            "-",
+            color=c,
+            lw=1.2,
+            label=f"{lab} theory (Enskog D12)",
+        )
+        rows.append(
+            {
+                k2: d[k2]
+                for k2 in (
+                    "case",
+                    "tau_measured",
+                    "tau_measured_se",
+                    "tau_predicted",
+                    "tau_mode",
+                    "tau_diffusive",
+                    "ratio",
+                    "gap_inf_measured",
+                    "gap_inf_predicted",
+                    "first_frame_time",
+                    "verdict",
+                )
+                if k2 in d
+            }
+            | {"label": lab}
+        )
+    ax.set_xscale("symlog", linthresh=10.0)
+    ax.set_xlabel("t̄ (from the mixed start)")
+    ax.set_ylabel("z̄1 − z̄2")
+    ax.set_title(title, fontsize=9)
+    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    tmp = f"{csv}.tmp"
+    pd.DataFrame(rows).to_csv(tmp, index=False)
+    os.replace(tmp, csv)

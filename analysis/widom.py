@@ -430,3 +430,290 @@ def second_virial_excess(
     s = np.add.outer(np.asarray(radii, dtype=float), np.asarray(radii, dtype=float))
     vol = 4.0 * math.pi * s**3 / 3.0
     return np.einsum("ij,ijk->ik", vol, nbar)
+
+
+# ---------------------------------------------------------------------------------------------
+# workflow entry points: one case, the Eq. 61 test, the figure
+# ---------------------------------------------------------------------------------------------
+def widom_case(
+    frames_path,
+    out_csv,
+    out_json,
+    *,
+    case: str,
+    radii: list[float],
+    masses: list[float],
+    temperature: float,
+    box_width: float,
+    lid_height: float,
+    slab_width: float,
+    z_max: float,
+    insertions: int,
+    frame_stride: int,
+    n_blocks: int,
+    seed: int,
+    dense_nu_min: float,
+    dense_z_min: float,
+    min_successes: int,
+) -> dict:
+    r"""Widom profile of one MC case with BMCSL references; writes a table and a JSON summary.
+
+    Columns: ``z``, ``n1``, ``n2`` (+ ``_se``), ``nu`` (centre densities), ``P1``, ``P2``,
+    ``muE1``, ``muE2`` (+ ``_se``), ``mu_total1``, ``mu_total2`` (Widom's local theorem,
+    constant in equilibrium), ``muE{i}_bmcsl`` (BMCSL at the local centre densities),
+    ``muE{i}_bmcsl_smeared`` (BMCSL at the exclusion-sphere averaged densities) and
+    ``muE{i}_virial`` (exact to first order in density), all in units of m1 g R1. The summary
+    holds the Eq. 61 test of :func:`eq61_test` and the dilute-region agreement.
+    """
+    import json
+
+    import pandas as pd
+
+    from analysis.reader import read_frames
+    from theory import thermo
+
+    if z_max > lid_height:
+        raise ValueError(f"widom.z_max = {z_max} lies above the lid at {lid_height} R1")
+    edges = np.arange(0.0, z_max + 1e-9, slab_width)
+    wp = widom_profile(
+        read_frames(frames_path, step=frame_stride),
+        tuple(radii),
+        tuple(masses),
+        temperature,
+        box_width,
+        lid_height,
+        edges,
+        insertions,
+        seed,
+        n_blocks,
+    )
+    r = np.asarray(radii, dtype=float)
+    nu = _FOUR_PI_3 * (wp.n.T @ r**3)
+    ok = np.all(wp.n > 0, axis=0) & (nu < 0.7)
+    bm = np.full((2, wp.z.size), np.nan)
+    bm[:, ok] = thermo.excess_chemical_potentials(wp.n[:, ok].T, r, temperature).T
+    nbar = exclusion_averaged_densities(edges, wp.n, tuple(radii))
+    sm = np.full((2, wp.z.size), np.nan)
+    for i in range(2):
+        nb = nbar[i]
+        oki = np.all(nb > 0, axis=0) & (_FOUR_PI_3 * (nb.T @ r**3) < 0.7)
+        sm[i, oki] = thermo.excess_chemical_potentials(nb[:, oki].T, r, temperature)[:, i]
+    vir = temperature * second_virial_excess(edges, wp.n, tuple(radii))
+    table = pd.DataFrame(
+        {
+            "z": wp.z,
+            "n1": wp.n[0],
+            "n2": wp.n[1],
+            "n1_se": wp.n_se[0],
+            "n2_se": wp.n_se[1],
+            "nu": nu,
+            "P1": wp.P[0],
+            "P1_se": wp.P_se[0],
+            "P2": wp.P[1],
+            "P2_se": wp.P_se[1],
+            "successes1": wp.successes[0],
+            "successes2": wp.successes[1],
+            "muE1": wp.mu_excess[0],
+            "muE1_se": wp.mu_excess_se[0],
+            "muE2": wp.mu_excess[1],
+            "muE2_se": wp.mu_excess_se[1],
+            "mu_total1": wp.mu_total[0],
+            "mu_total2": wp.mu_total[1],
+            "muE1_bmcsl": bm[0],
+            "muE2_bmcsl": bm[1],
+            "muE1_bmcsl_smeared": sm[0],
+            "muE2_bmcsl_smeared": sm[1],
+            "muE1_virial": vir[0],
+            "muE2_virial": vir[1],
+        }
+    )
+    summary = {
+        "case": case,
+        "radii": list(radii),
+        "masses": list(masses),
+        "temperature": temperature,
+        "insertions_per_slab_frame_species": insertions,
+        "frame_stride": frame_stride,
+        "frames": wp.frames,
+        "n_blocks": n_blocks,
+        "seed": seed,
+        "slab_width": slab_width,
+        "eq61": eq61_test(
+            table,
+            radii,
+            masses,
+            temperature,
+            dense_nu_min=dense_nu_min,
+            dense_z_min=dense_z_min,
+            min_successes=min_successes,
+        ),
+        "dilute": dilute_agreement(table),
+    }
+    _atomic_write(out_csv, table.to_csv(index=False))
+    _atomic_write(out_json, json.dumps(summary, indent=1, default=float))
+    return summary
+
+
+_FOUR_PI_3 = 4.0 * math.pi / 3.0
+
+
+def _atomic_write(path, text: str) -> None:
+    import os
+
+    tmp = f"{path}.tmp"
+    with open(tmp, "w") as fh:
+        fh.write(text)
+    os.replace(tmp, path)
+
+
+def dilute_agreement(table, nu_max: float = 0.05, min_successes: int = 1000) -> dict:
+    r"""Measured :math:`\mu_i^E` against BMCSL (local and smeared) where :math:`\nu <` ``nu_max``.
+
+    Returns, per species, the number of slabs, :math:`\chi^2` per slab of the measured values
+    about each reference (with the insertion standard errors) and the mean relative deviation.
+    """
+    out = {}
+    sel = (table["nu"] < nu_max) & (table["nu"] > 0) & (table["z"] > 2.0)
+    for i in (1, 2):
+        s = sel & (table[f"successes{i}"] >= min_successes)
+        s &= np.isfinite(table[f"muE{i}_se"]) & (table[f"muE{i}_se"] > 0)
+        y, se = table.loc[s, f"muE{i}"].to_numpy(), table.loc[s, f"muE{i}_se"].to_numpy()
+        row = {"slabs": int(s.sum())}
+        for ref in ("bmcsl", "bmcsl_smeared", "virial"):
+            m = table.loc[s, f"muE{i}_{ref}"].to_numpy()
+            good = np.isfinite(m)
+            row[f"chi2_per_slab_{ref}"] = (
+                float(np.mean(((y[good] - m[good]) / se[good]) ** 2)) if good.any() else None
+            )
+            row[f"mean_rel_dev_{ref}"] = (
+                float(np.mean(y[good] / m[good] - 1.0)) if good.any() else None
+            )
+        out[f"species{i}"] = row
+    return out
+
+
+def eq61_test(
+    table,
+    radii,
+    masses,
+    temperature: float,
+    *,
+    dense_nu_min: float,
+    dense_z_min: float,
+    min_successes: int,
+) -> dict:
+    r"""The flux-reversal test of Eq. 61 in the dense bottom region of one MC bed.
+
+    Reports, with the right side :math:`1 - \bar m`:
+
+    * ``lhs_measured``: :func:`path_reversal_lhs` of the measured :math:`\mu_i^E` over the dense
+      slabs (a derivative along the bed, where :math:`n_2` changes with :math:`n_1`);
+    * ``lhs_bmcsl_path``: the same slope of BMCSL :math:`\mu_i^E` at the measured densities;
+    * ``lhs_bmcsl_partial``: KMO's partial derivative at :math:`n_2 \to 0`, at the region's mean
+      :math:`n_1` (:func:`theory.fluxes.flux_reversal_criterion`), and at the mean :math:`n_2`;
+    * ``ln_ratio_slope``: :math:`d\ln(n_1/n_2)/dz` of the MC over the region (positive: the
+      small particles are enriched low down, the reversal the MC shows).
+
+    In equilibrium Widom's local theorem makes the measured path slope an identity,
+    :math:`-\bar m + d\ln n_2/d\ln n_1`, so ``lhs_measured > rhs`` exactly when the MC's
+    :math:`n_2/n_1` grows downward.
+    """
+    from theory.fluxes import flux_reversal_criterion
+
+    mbar = masses[1] / masses[0]
+    s = (table["z"] >= dense_z_min) & (table["nu"] >= dense_nu_min)
+    s &= (table["successes1"] >= min_successes) & (table["successes2"] >= min_successes)
+    s &= (table["n1"] > 0) & (table["n2"] > 0)
+    res = {
+        "rhs": 1.0 - mbar,
+        "slabs": int(s.sum()),
+        "dense_nu_min": dense_nu_min,
+        "dense_z_min": dense_z_min,
+    }
+    if s.sum() < 3:
+        res["note"] = "fewer than 3 dense slabs with enough successful insertions"
+        return res
+    t = table[s]
+    var = mbar**2 * t["muE1_se"] ** 2 + t["muE2_se"] ** 2
+    w = temperature**2 / var.to_numpy()
+    res["z_range"] = [float(t["z"].min()), float(t["z"].max())]
+    res["nu_range"] = [float(t["nu"].min()), float(t["nu"].max())]
+    res["lhs_measured"], res["lhs_measured_se"] = path_reversal_lhs(
+        t["n1"].to_numpy(), t["muE1"].to_numpy(), t["muE2"].to_numpy(), mbar, temperature, w
+    )
+    res["lhs_bmcsl_path"], _ = path_reversal_lhs(
+        t["n1"].to_numpy(),
+        t["muE1_bmcsl"].to_numpy(),
+        t["muE2_bmcsl"].to_numpy(),
+        mbar,
+        temperature,
+    )
+    n1m, n2m = float(t["n1"].mean()), float(t["n2"].mean())
+    res["lhs_bmcsl_partial"] = float(flux_reversal_criterion(n1m, radii, masses, 1.0)[0])
+    res["lhs_bmcsl_partial_at_n2"] = float(
+        flux_reversal_criterion(n1m, radii, masses, 1.0, n2=n2m)[0]
+    )
+    x = t["z"].to_numpy()
+    y = np.log(t["n1"].to_numpy() / t["n2"].to_numpy())
+    res["ln_ratio_slope"] = float(np.polyfit(x, y, 1)[0])
+    res["mc_shows_reversal"] = bool(res["ln_ratio_slope"] > 0)
+    res["measured_predicts_reversal"] = bool(res["lhs_measured"] > res["rhs"])
+    res["bmcsl_predicts_reversal"] = bool(res["lhs_bmcsl_partial"] > res["rhs"])
+    return res
+
+
+def figure_widom(csvs: list[str], jsons: list[str], labels: list[str], png: str, csv: str) -> None:
+    r"""Measured :math:`\mu_i^E(z)` against BMCSL per case, and the Eq. 61 table."""
+    import json
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    fig, axes = plt.subplots(1, len(csvs), figsize=(4.2 * len(csvs), 3.8), squeeze=False)
+    rows = []
+    for ax, c, j, lab in zip(axes[0], csvs, jsons, labels, strict=True):
+        t = pd.read_csv(c)
+        meta = json.loads(open(j).read())
+        for i, col in ((1, "C0"), (2, "C3")):
+            ok = t[f"successes{i}"] >= 20
+            ax.errorbar(
+                t["z"][ok],
+                t[f"muE{i}"][ok],
+                yerr=t[f"muE{i}_se"][ok],
+                fmt="o",
+                ms=3,
+                color=col,
+                label=f"Widom, species {i}",
+            )
+            ax.plot(t["z"], t[f"muE{i}_bmcsl"], "-", color=col, lw=1, label=f"BMCSL local ν, {i}")
+            ax.plot(
+                t["z"],
+                t[f"muE{i}_bmcsl_smeared"],
+                "--",
+                color=col,
+                lw=1,
+                label=f"BMCSL exclusion-averaged, {i}",
+            )
+        ax.set_yscale("log")
+        ax.set_xlabel("z̄")
+        ax.set_ylabel("μ_i^E / (m1 g R1)")
+        ax.set_title(lab, fontsize=9)
+        e = meta["eq61"]
+        rows.append(
+            {
+                "case": meta["case"],
+                "label": lab,
+                **{k: v for k, v in e.items() if not isinstance(v, list)},
+                "z_range": e.get("z_range"),
+                "nu_range": e.get("nu_range"),
+                **{f"dilute_{s}_{k}": v for s, d in meta["dilute"].items() for k, v in d.items()},
+            }
+        )
+    axes[0][-1].legend(fontsize=6, loc="upper right")
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+    _atomic_write(csv, pd.DataFrame(rows).to_csv(index=False))

@@ -62,14 +62,18 @@ discrete steady state is then the exact equilibrium at the centres
 **Prescribed bed** (:func:`prescribed_bed_transient`): for simulated beds whose volume fraction
 is not the theory's hydrostatic one (the frictional DEM bed), the measured :math:`\nu(z)` is held
 fixed and only the composition evolves, by volume-conserving interdiffusion
-(:math:`V_1J_1 + V_2J_2 = 0`, :math:`V_i = 4\pi R_i^3/3`), with the real pressure gradient
-hydrostatic (Eq. 23a): :math:`d_1 + k_T\partial_z\ln T = n_1X_1/(nT)` and
-:math:`J_1 = j_1 V_2\rho/(m_1m_2\nu)`.
+(:math:`V_1J_1 + V_2J_2 = 0`, :math:`V_i = 4\pi R_i^3/3`). The flux is the (p, T, f) form of
+theory.md §4, :math:`j_1 = j_1^p + j_1^T + j_1^f` (:func:`theory.fluxes.flux_components`), with
+the real pressure gradient hydrostatic, :math:`\partial_zp = -\rho g\cos\beta` (Eq. 23a), the
+measured :math:`\partial_zT` and the evolving :math:`\partial_zf`: the bed's weight drives
+pressure diffusion whether or not the theory's equation of state would hold the measured
+:math:`\nu(z)` up (it does not in a frictional bed); :math:`J_1 = j_1 V_2\rho/(m_1m_2\nu)`.
 
 **Switches**, as in :func:`theory.equilibrium.chute_profile`: ``temperature_diffusion=False``
 sets :math:`B_i = 0`; ``pressure_diffusion=False`` drops :math:`m_i g\cos\beta` (the ODE's
-ablation, i.e. no gravity); ``closure="none"`` sets :math:`k_T = 0`. Ordinary diffusion is
-always kept: without it there is no steady state.
+ablation, i.e. no gravity); ``closure="none"`` sets :math:`k_T = 0`. In the prescribed bed they
+drop :math:`j_1^T` and :math:`j_1^p`. Ordinary diffusion is always kept: without it there is no
+steady state.
 
 **Relaxation time.** :func:`slowest_mode` linearises the right-hand side about a state
 (numerically, dense Jacobian) and returns :math:`\tau_{seg} = -1/\lambda`, the smallest
@@ -101,6 +105,7 @@ from scipy import sparse
 from scipy.integrate import solve_ivp
 from scipy.optimize import least_squares
 
+from theory import fluxes as _fluxes
 from theory import thermo
 from theory import transport as _tr
 from theory.equilibrium import TemperatureProfile, chute_profile
@@ -298,6 +303,7 @@ class _Hydrostatic:
         """Number fluxes at the interior faces, shape (cells - 1, 2); n is (cells, 2)."""
         radii, masses = self.radii, self.masses
         dz = self.grid.dz
+        n = np.maximum(n, 1e-300)  # a vanishing species stepped a hair below zero (see above)
         muhat = thermo.chemical_potentials(n, radii, 1.0)  # mu_i / T (T-independent)
         nf = 0.5 * (n[1:] + n[:-1])
         X = self.Tf[:, None] * (muhat[1:] - muhat[:-1]) / dz + self.g[None, :]
@@ -355,30 +361,34 @@ class _PrescribedBed:
         self.vol = _FOUR_PI_3 * radii**3
         self.nu = nu
         self.Tf, self.dTf = _temperature_on(temperature, grid.faces)
-        gc = float(gravity) * math.cos(math.radians(float(beta_deg)))
-        self.g1 = masses[0] * gc if pressure_diffusion else 0.0
+        self.gc = float(gravity) * math.cos(math.radians(float(beta_deg)))
+        self.pdiff = bool(pressure_diffusion)
         self.tdiff = bool(temperature_diffusion)
         self.closure = closure
+        self.floor = 1e-12 * (nu / self.vol.max())[:, None]
 
     def densities(self, n1: NDArray) -> NDArray:
         return np.stack([n1, (self.nu - self.vol[0] * n1) / self.vol[1]], axis=1)
 
     def fluxes(self, n1: NDArray) -> NDArray:
         radii, masses = self.radii, self.masses
-        n = self.densities(n1)
-        dz = self.grid.dz
-        muhat = thermo.chemical_potentials(n, radii, 1.0)
+        # the integrator may step a vanishing species a hair below zero: evaluate the
+        # coefficients at a floor (the state itself, and so the inventories, are untouched)
+        n = np.maximum(self.densities(n1), self.floor)
+        logit = np.log(n[:, 0] / n[:, 1])
         nf = 0.5 * (n[1:] + n[:-1])
-        X1 = self.Tf * (muhat[1:, 0] - muhat[:-1, 0]) / dz + self.g1
-        tc = _tr.transport_coefficients(nf, radii, masses, self.Tf, closure=self.closure)
-        if self.tdiff:
-            X1 = X1 + tc.B[:, 0] * self.dTf
-        ntot = nf.sum(axis=1)
+        ff = nf[:, 0] / nf.sum(axis=1)
         rho = nf @ masses
-        m1, m2 = masses
-        j1 = -(ntot * m1 * m2 * tc.D12 / rho) * nf[:, 0] * X1 / (ntot * self.Tf)
+        gp = -rho * self.gc if self.pdiff else 0.0
+        gT = self.dTf if self.tdiff else 0.0
+        # grad f = f (1 - f) grad ln(n1/n2): exact, and accurate where one species vanishes
+        gf = ff * (1.0 - ff) * (logit[1:] - logit[:-1]) / self.grid.dz
+        jp, jT, jf = _fluxes.flux_components(
+            nf, radii, masses, self.Tf, gp, gT, gf, closure=self.closure
+        )
+        j1 = jp + jT + jf
         nuf = nf @ self.vol
-        return j1 * self.vol[1] * rho / (m1 * m2 * nuf)
+        return j1 * self.vol[1] * rho / (masses[0] * masses[1] * nuf)
 
     def rhs(self, _t: float, y: NDArray) -> NDArray:
         J = self.fluxes(y)
@@ -593,14 +603,11 @@ def prescribed_bed_transient(
 
         \partial_t n_1 + \partial_z J_1 = 0,\qquad
         J_1 = \frac{V_2\rho}{m_1m_2\nu}\,j_1,\qquad
-        j_1 = -\frac{n^2m_1m_2D_{12}}{\rho}\,\frac{n_1X_1}{nT},
+        j_1 = j_1^p + j_1^T + j_1^f\ \text{(theory.md §4)},\qquad
+        \partial_zp = -\rho g\cos\beta,\qquad n_2 = (\nu - V_1n_1)/V_2,
 
-        n_2 = (\nu - V_1n_1)/V_2,\qquad
-        X_1 = \sum_k\mu_{1k}\partial_zn_k + m_1g\cos\beta + B_1\partial_zT ,
-
-    i.e. Eq. 25 with the hydrostatic pressure gradient (Eq. 23a) and volume-conserving
-    interdiffusion (:math:`V_1J_1 + V_2J_2 = 0`, so :math:`\nu` stays as given). The steady state
-    solves the species-1 equation of Eq. 27 at the prescribed :math:`\nu(z)`.
+    with volume-conserving interdiffusion (:math:`V_1J_1 + V_2J_2 = 0`, so :math:`\nu` stays as
+    given). At the theory's own hydrostatic :math:`\nu(z)` the steady state is the §3.6 profile.
 
     Parameters
     ----------

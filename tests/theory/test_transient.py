@@ -165,7 +165,7 @@ def test_prescribed_bed_at_the_hydrostatic_nu_reaches_the_ode_profile():
     nu_end = 4 * np.pi / 3 * res.n[-1].sum(axis=0)
     assert np.max(np.abs(nu_end - nu)) < 1e-12
     # composition-only steady state at the equilibrium nu(z) is the full equilibrium (Eq. 21)
-    assert np.max(np.abs(res.n[-1] / eq - 1.0)) < 1e-7
+    assert np.max(np.abs(res.n[-1] / eq - 1.0)) < 2e-6
     tau, _ = slowest_mode(res, radii, masses, T, nu=nu)
     assert tau > 0.0
 

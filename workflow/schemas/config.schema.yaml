@@ -426,6 +426,117 @@ properties:
     additionalProperties:
       $ref: "#/$defs/chute_theory_figure"
 
+  widom:
+    type: object
+    description: >
+      Widom test-particle insertion into the stored frames of MC cases (theory.md §5, KMO Eq. 60):
+      P_i^ins(z), mu_i^E(z) = -T ln P_i^ins per slab, and the Eq. 61 flux-reversal test.
+    additionalProperties: false
+    default: {}
+    properties:
+      cases:
+        type: array
+        description: MC cases to insert into (empty = none); each must be under `cases:` with engine mc.
+        items: {type: string}
+        default: []
+      insertions:
+        type: integer
+        description: Test insertions per slab, frame and species [-].
+        default: 200
+        minimum: 1
+        maximum: 1000000
+      slab_width:
+        type: number
+        description: Width of the insertion slabs [R1].
+        default: 0.5
+        exclusiveMinimum: 0.0
+      z_max:
+        type: number
+        description: Top of the highest slab [R1].
+        default: 30.0
+        exclusiveMinimum: 0.0
+      frame_stride:
+        type: integer
+        description: Use every k-th stored frame [-].
+        default: 4
+        minimum: 1
+      n_blocks:
+        type: integer
+        description: Blocks over frames for the standard errors [-].
+        default: 10
+        minimum: 2
+      seed:
+        type: integer
+        description: Seed of the insertion points (recorded in the output) [-].
+        default: 601
+        minimum: 0
+      dense_nu_min:
+        type: number
+        description: Slabs with measured volume fraction at least this form the dense bottom region of the Eq. 61 test [-].
+        default: 0.1
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 0.74
+      dense_z_min:
+        type: number
+        description: Lowest slab centre of the dense region, above the wall contact layer [R1].
+        default: 2.0
+        minimum: 0.0
+      min_successes:
+        type: integer
+        description: Slabs with fewer successful insertions of either species are left out of the Eq. 61 fit [-].
+        default: 100
+        minimum: 1
+
+  dynamics:
+    type: object
+    description: >
+      Segregation dynamics of chute cases: the measured gap z1 - z2 from the mixed start against the
+      transient theory (theory.transient, prescribed measured bed, Enskog D12) from the same start.
+    additionalProperties: false
+    default: {}
+    properties:
+      cases:
+        type: array
+        description: Chute cases (engine edmd or dem) to compare (empty = none).
+        items: {type: string}
+        default: []
+      closure:
+        type: string
+        enum: [enskog, none]
+        description: Thermal-diffusion closure of the prediction.
+        default: enskog
+      nu_min:
+        type: number
+        description: Top of the bed for the prediction (last bin with nu at least this) [-].
+        default: 0.001
+        exclusiveMinimum: 0.0
+      nu_smoothing:
+        type: number
+        description: Width of the running mean of the measured nu(z) (the local theory cannot follow base layering) [R1].
+        default: 2.0
+        minimum: 0.0
+      rtol:
+        type: number
+        description: Relative tolerance of the stiff integrator (BDF) [-].
+        default: 1.0e-6
+        exclusiveMinimum: 0.0
+        maximum: 0.01
+      prediction_times:
+        type: integer
+        description: Output times of the predicted gap series [-].
+        default: 200
+        minimum: 10
+      max_wall_s:
+        type: number
+        description: Wall-time bound of one transient solve [s].
+        default: 60.0
+        exclusiveMinimum: 0.0
+      t_min:
+        type: number
+        description: Start of the measured exponential fit [sqrt(R1/g)] (0 = from the first frame).
+        default: 0.0
+        minimum: 0.0
+
 $defs:
   chute_theory_figure:
     type: object
