@@ -22,10 +22,12 @@ include: "workflow/rules/profiles.smk"
 include: "workflow/rules/theory.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/chute_theory.smk"
+include: "workflow/rules/dynamics.smk"
 
 
 rule all:
     input:
         all_figures(),
         dem_checks(),
+        dynamics_targets(),
     default_target: True

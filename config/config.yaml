@@ -85,6 +85,10 @@ cases:
   R0.5_T1:    {engine: mc, radius_ratio: 0.5, density_ratio: 1.0,  temperature: 1.0, seed: 201}
   R0.7_T1:    {engine: mc, radius_ratio: 0.7, density_ratio: 1.0,  temperature: 1.0, seed: 202}
   R0.9_T1:    {engine: mc, radius_ratio: 0.9, density_ratio: 1.0,  temperature: 1.0, seed: 203}
+  # Dense bed for the Widom flux-reversal test (Eq. 61): 300 + 300 spheres in a box 14 R1 wide,
+  # a bed about 14 R1 deep with nu ~ 0.5 at the bottom; a shorter run (it is used by `widom:` only).
+  R0.7_T1_box14: {engine: mc, radius_ratio: 0.7, density_ratio: 1.0, temperature: 1.0, seed: 204, box_width: 14.0,
+                  settings: {lid_height: 60.0, production_sweeps: 40000}}
   # Inelastic frictionless chute, equal sizes (Figs. 5-7). The paper's 25 degrees runs away on every
   # base tried (README); 12 degrees on the square base of spacing 1.5 is steady.
   edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 12.0, seed: 301, z0: 3.5, agreement_height: 2.0}
@@ -171,3 +175,29 @@ chute_theory:
     temperature_source: "stand-in T = 0.5 + 0.04 z (linear, rising upward like the paper's Fig. 17)"
     z_min: 1.0
     z_max: 20.0
+
+# Beyond the paper (workflow/rules/dynamics.smk): Widom insertion into the MC frames (P_i^ins(z),
+# mu_i^E(z), the Eq. 61 flux-reversal test) and the segregation dynamics of the chutes (measured gap
+# z1 - z2 from the mixed start against the transient theory with Enskog D12).
+widom:
+  cases: [R0.5_T1, R0.7_T1, R0.9_T1, R0.7_T1_box14]
+  insertions: 200           # per slab, frame and species
+  slab_width: 0.5           # R1
+  z_max: 30.0               # R1
+  frame_stride: 4           # every 4th stored frame
+  n_blocks: 10
+  seed: 601
+  dense_nu_min: 0.1         # Eq. 61 region: slabs with nu >= 0.1 ...
+  dense_z_min: 2.0          # ... centred above the wall contact layer
+  min_successes: 100
+
+dynamics:
+  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
+          dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.5, dem_R0.7, dem_R0.9]
+  closure: enskog
+  nu_min: 0.001
+  nu_smoothing: 2.0         # R1: running mean of the measured nu(z) (one large diameter)
+  rtol: 1.0e-6
+  prediction_times: 200
+  max_wall_s: 60.0
+  t_min: 0.0

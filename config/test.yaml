@@ -71,3 +71,6 @@ chute_theory:
     temperature_source: "stand-in T = 0.5 + 0.04 z"
     z_min: 1.0
     z_max: 12.0
+
+widom: {cases: [R0.7_T1], insertions: 50, z_max: 20.0, frame_stride: 2, n_blocks: 5}
+dynamics: {cases: [edmd_R0.7], prediction_times: 50}

@@ -1,0 +1,64 @@
+"""Segregation dynamics against simulation (analysis.dynamics): units, the measured bed, and a
+plug-in check (a measured series made by the theory itself gives tau ratio 1)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from analysis.dump import Frame
+from analysis.dynamics import chute_bed, compare_dynamics, frame_times_of, gap_series, predict_gap
+from theory.transient import equilibrium_for_inventory, uniform_grid
+
+
+def test_frame_times_follow_the_engine_units():
+    steps = np.array([0, 10, 20])
+    assert frame_times_of({"frame_times": [0.0, 1.0, 2.0]}, steps).tolist() == [0.0, 1.0, 2.0]
+    assert frame_times_of({"frames": {"times": [5.0, 6.0, 7.0]}}, steps).tolist() == [5, 6, 7]
+    dem = frame_times_of({"engine": "dem", "dt": 0.1}, steps)
+    assert dem == pytest.approx(np.array([0.0, 1.0, 2.0]) * math.sqrt(2.0))  # sqrt(d/g) -> R1
+    with pytest.raises(ValueError, match="frame times"):
+        frame_times_of({"frame_times": [0.0]}, steps)
+
+
+def test_gap_series_of_frames():
+    pos = np.array([[0, 0, 1.0], [0, 0, 3.0], [0, 0, 4.0]])
+    fr = Frame(step=7, box=np.zeros((3, 2)), ids=np.arange(3), types=np.array([1, 2, 2]),
+               radius=np.ones(3), pos=pos)
+    t, g = gap_series([fr])
+    assert t.tolist() == [7.0] and g[0] == pytest.approx(1.0 - 3.5)
+
+
+@pytest.fixture(scope="module")
+def synthetic_bed():
+    """A profile table of an isothermal equal-size bed at its theoretical equilibrium."""
+    grid = uniform_grid(0.0, 6.0, 12)
+    eq = equilibrium_for_inventory(grid, [0.15, 0.15], [1.0, 1.0], [1.0, 0.5], 0.8)
+    nu = 4 * np.pi / 3 * eq.sum(axis=0)
+    return pd.DataFrame({"z": grid.centres, "n1": eq[0], "n2": eq[1], "nu": nu,
+                         "T": np.full(12, 0.8), "T_se": np.full(12, 0.01)})
+
+
+def test_bed_keeps_the_inventory_and_fits_the_temperature(synthetic_bed):
+    bed = chute_bed(synthetic_bed, [1.0, 1.0], smoothing=0.0)
+    assert bed["inventory"] == pytest.approx([0.15, 0.15], rel=1e-9)
+    assert bed["T_coefficients"][0] == pytest.approx(0.8, rel=1e-9)
+    assert bed["x1"] == pytest.approx(0.5)
+
+
+def test_a_theory_made_series_gives_tau_ratio_one(synthetic_bed):
+    bed = chute_bed(synthetic_bed, [1.0, 1.0], smoothing=0.0)
+    t = np.linspace(0.0, 60.0, 61)
+    made = predict_gap(bed, [1.0, 1.0], [1.0, 0.5], 0.0, t)
+    out = compare_dynamics(t, made["gap"], synthetic_bed, [1.0, 1.0], [1.0, 0.5], 0.0,
+                           smoothing=0.0, prediction_times=61, prediction_span=0.0)
+    assert out["ratio"] == pytest.approx(1.0, rel=1e-3)
+    # the long-time prediction on the equilibrium bed is that bed's own gap
+    z = synthetic_bed["z"].to_numpy()
+    n1, n2 = synthetic_bed["n1"].to_numpy(), synthetic_bed["n2"].to_numpy()
+    gap_eq = (z @ n1) / n1.sum() - (z @ n2) / n2.sum()
+    assert out["gap_final_predicted"] == pytest.approx(gap_eq, abs=2e-3)
+    assert out["tau_mode"] > 0 and out["tau_diffusive"] > 0
