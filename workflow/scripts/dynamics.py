@@ -1,4 +1,4 @@
-"""Rule dynamics: measured against predicted gap relaxation of one chute case (analysis.dynamics)."""
+"""Rule dynamics: measured against predicted gap relaxation of a chute case (analysis.dynamics)."""
 
 import logging
 import sys
