@@ -362,8 +362,11 @@ def dynamics_case(
     prediction_times: int,
     max_wall_s: float,
     t_min: float,
+    frame_stride: int = 1,
 ) -> dict:
-    """Measured gap series of one chute case against the prediction; writes a JSON record."""
+    """Measured gap series of one chute case against the prediction; writes a JSON record.
+
+    Every ``frame_stride``-th frame is read (the gap of consecutive frames is correlated)."""
     import json
     import os
 
@@ -371,8 +374,8 @@ def dynamics_case(
 
     sim = json.loads(open(simulation_json).read())
     frames = list(read_frames(frames_path, length_scale=length_scale))
-    steps = np.array([fr.step for fr in frames])
-    t = frame_times_of(sim, steps)
+    t = frame_times_of(sim, np.array([fr.step for fr in frames]))
+    frames, t = frames[::frame_stride], t[::frame_stride]
     _, gap = gap_series(frames, t)
     profiles = pd.read_csv(profiles_csv)
     out = compare_dynamics(

@@ -499,6 +499,11 @@ def widom_case(
         oki = np.all(nb > 0, axis=0) & (_FOUR_PI_3 * (nb.T @ r**3) < 0.7)
         sm[i, oki] = thermo.excess_chemical_potentials(nb[:, oki].T, r, temperature)[:, i]
     vir = temperature * second_virial_excess(edges, wp.n, tuple(radii))
+    # the exclusion sphere of a slab near z_max reaches heights without density data
+    for i in range(2):
+        cut = wp.z > z_max - (r[i] + r.max())
+        sm[i, cut] = np.nan
+        vir[i, cut] = np.nan
     table = pd.DataFrame(
         {
             "z": wp.z,

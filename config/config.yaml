@@ -181,10 +181,10 @@ chute_theory:
 # z1 - z2 from the mixed start against the transient theory with Enskog D12).
 widom:
   cases: [R0.5_T1, R0.7_T1, R0.9_T1, R0.7_T1_box14]
-  insertions: 200           # per slab, frame and species
+  insertions: 100           # per slab, frame and species
   slab_width: 0.5           # R1
   z_max: 30.0               # R1
-  frame_stride: 4           # every 4th stored frame
+  frame_stride: 10          # every 10th stored frame (200 of the 2000)
   n_blocks: 10
   seed: 601
   dense_nu_min: 0.1         # Eq. 61 region: slabs with nu >= 0.1 ...
@@ -201,3 +201,4 @@ dynamics:
   prediction_times: 200
   max_wall_s: 60.0
   t_min: 0.0
+  frame_stride: 2

@@ -442,7 +442,7 @@ properties:
       insertions:
         type: integer
         description: Test insertions per slab, frame and species [-].
-        default: 200
+        default: 100
         minimum: 1
         maximum: 1000000
       slab_width:
@@ -458,7 +458,7 @@ properties:
       frame_stride:
         type: integer
         description: Use every k-th stored frame [-].
-        default: 4
+        default: 10
         minimum: 1
       n_blocks:
         type: integer
@@ -536,6 +536,11 @@ properties:
         description: Start of the measured exponential fit [sqrt(R1/g)] (0 = from the first frame).
         default: 0.0
         minimum: 0.0
+      frame_stride:
+        type: integer
+        description: Use every k-th frame for the measured gap series [-].
+        default: 2
+        minimum: 1
 
 $defs:
   chute_theory_figure:
