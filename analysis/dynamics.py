@@ -20,6 +20,7 @@ the measured series can come from any observable writer (e.g. ``analysis.steady`
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Iterable
 
@@ -204,7 +205,10 @@ def predict_gap(
         max_rhs_evaluations=max_rhs_evaluations,
         max_wall_s=max_wall_s,
     )
-    tau_mode, _ = tr.slowest_mode(res, radii, masses, bed["temperature"], nu=bed["nu"])
+    try:
+        tau_mode, _ = tr.slowest_mode(res, radii, masses, bed["temperature"], nu=bed["nu"])
+    except RuntimeError:  # the zero mode is not resolved (a very stiff bed): no mode time
+        tau_mode = math.nan
     return {
         "t": res.t,
         "gap": res.gap,
@@ -378,21 +382,32 @@ def dynamics_case(
     frames, t = frames[::frame_stride], t[::frame_stride]
     _, gap = gap_series(frames, t)
     profiles = pd.read_csv(profiles_csv)
-    out = compare_dynamics(
-        t,
-        gap,
-        profiles,
-        radii,
-        masses,
-        beta_deg,
-        t_min=max(t_min, t[0]),
-        closure=closure,
-        nu_min=nu_min,
-        smoothing=nu_smoothing,
-        prediction_times=prediction_times,
-        rtol=rtol,
-        max_wall_s=max_wall_s,
-    )
+    try:
+        out = compare_dynamics(
+            t,
+            gap,
+            profiles,
+            radii,
+            masses,
+            beta_deg,
+            t_min=max(t_min, t[0]),
+            closure=closure,
+            nu_min=nu_min,
+            smoothing=nu_smoothing,
+            prediction_times=prediction_times,
+            rtol=rtol,
+            max_wall_s=max_wall_s,
+        )
+    except (tr.TransientBudgetExceeded, RuntimeError, ValueError) as err:
+        # one case that the theory cannot follow must not stop the report: record why
+        logging.getLogger(__name__).warning("dynamics %s: no prediction (%s)", case, err)
+        out = {
+            "failed": f"{type(err).__name__}: {err}",
+            "t_measured": t.tolist(),
+            "gap_measured": gap.tolist(),
+            "t_predicted": [],
+            "gap_predicted": [],
+        }
     out.update(
         case=case,
         engine=engine,
@@ -451,6 +466,7 @@ def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, tit
                     "gap_inf_predicted",
                     "first_frame_time",
                     "verdict",
+                    "failed",
                 )
                 if k2 in d
             }
