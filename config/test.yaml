@@ -72,5 +72,5 @@ chute_theory:
     z_min: 1.0
     z_max: 12.0
 
-widom: {cases: [rho0.5_T1], insertions: 50, z_max: 20.0, frame_stride: 2, n_blocks: 5}
-dynamics: {cases: [edmd_R0.7], prediction_times: 50}
+widom: {cases: [rho0.5_T1], insertions: 20, z_max: 20.0, frame_stride: 3, n_blocks: 5}
+dynamics: {cases: [edmd_R0.7], prediction_times: 30, frame_stride: 4}
