@@ -51,12 +51,7 @@ from MDAnalysis.analysis.base import Results
 
 from analysis.blocking import block_index, block_se
 from analysis.dump import Frame
-from analysis.steady import (
-    NonStationaryError,
-    detect_steady_state,
-    drift_test,
-    frame_observables,
-)
+from analysis.steady import frame_observables
 from hardspheres.checkpoint import atomic_write_text
 
 __all__ = [
@@ -338,7 +333,8 @@ class ProfileBinner:
                                             K) / vslab
         self._steps.append(int(frame.step))
         if self.masses and all(s in self.masses for s in self.species):
-            self._obs.append(frame_observables(frame, self.masses, self.species))
+            self._obs.append(frame_observables(frame, self.masses, self.species,
+                                               self.z_origin))
 
     def _conclude(self) -> None:
         res = self.results
@@ -370,7 +366,8 @@ class ProfileBinner:
             res.ln_ratio_se = np.where(ok, np.sqrt(np.maximum(var, 0.0)), np.nan)
         if self._has_vel:
             self._conclude_velocities(res, S)
-        res.observables = pd.DataFrame(self._obs, columns=["step", "z_com", "ke", "ux"])
+        res.observables = pd.DataFrame(self._obs, columns=["step", "ke", "ux", "z_com", "gap",
+                                                           "slope"])
         res.table = self._table()
 
     @staticmethod
@@ -443,31 +440,6 @@ def code_version() -> dict[str, str | None]:
     return {"granseg": version, "git": _git_describe()}
 
 
-def _steady_window(frames_path, masses, species, length_scale, velocity_scale,
-                   z_max_stat: float, rel_tol: float = 0.0) -> tuple[int, dict[str, Any]]:
-    """Discard count from MSER-5 on the observables; refuse a drifting remainder."""
-    from analysis.steady import observable_series
-
-    obs = observable_series(frames_path, masses, species, length_scale, velocity_scale)
-    series = {c: obs[c].to_numpy() for c in ("ke", "ux", "z_com")
-              if np.isfinite(obs[c].to_numpy()).all()}
-    discard = max(detect_steady_state(x) for x in series.values())
-    info: dict[str, Any] = {"criterion": "MSER-5 truncation (max over series), then linear "
-                            f"drift |b|/SE(b) < {z_max_stat} or |drift| < {rel_tol} |mean| on "
-                            "the rest", "discard": discard}
-    bad = []
-    for name, x in series.items():
-        d = drift_test(x[discard:])
-        info[name] = {"z": d.z, "slope_per_frame": d.slope, "slope_se": d.slope_se,
-                      "drift": d.drift, "mean": d.mean}
-        if not (d.z < z_max_stat or abs(d.drift) < rel_tol * abs(d.mean)):
-            bad.append(f"{name}: drift {d.drift:.4g} over {d.n} frames, |b|/SE = {d.z:.3g}")
-    if bad:
-        raise NonStationaryError(f"{frames_path}: not stationary after discarding {discard} "
-                                 f"frames ({'; '.join(bad)}). Run longer or change the case.")
-    return discard, info
-
-
 def bin_profiles(
     frames_path: str | os.PathLike,
     csv_path: str | os.PathLike,
@@ -486,8 +458,19 @@ def bin_profiles(
     nu_species: Sequence[int] | None = None,
     stationarity_z_max: float = 4.0,
     stationarity_rel_tol: float = 0.0,
+    times: np.ndarray | None = None,
+    convergence: Mapping[str, Any] | None = None,
+    convergence_csv: str | os.PathLike | None = None,
+    loop_convergence: Mapping[str, Any] | None = None,
 ) -> pd.DataFrame:
     """Bin a dump file into ``profiles.csv`` plus a JSON sidecar (the ``bin_profiles`` rule).
+
+    Every run first goes through the convergence gate (:func:`analysis.steady.assess_convergence`
+    on the per-frame kinetic energy, u_x, centre-of-mass height above ``z_origin``, species gap
+    z̄1 − z̄2 and ln(n1/n2) slope); its report is recorded in the sidecar under
+    ``convergence`` and its per-frame series in ``convergence_csv``. A run that the gate
+    refuses is still binned and recorded ``converged: false`` (figures flag it); it is not an
+    error.
 
     Parameters
     ----------
@@ -500,26 +483,36 @@ def bin_profiles(
     masses : dict int -> float
         Species masses [m1] (1: 1.0, 2: m̄).
     n_blocks : int
-        Blocks of frames for the standard errors.
+        Blocks of frames for the standard errors with a fixed ``discard_frames``; with
+        ``"auto"``, the fewest blocks (the gate's ``min_blocks``) unless ``convergence`` sets it.
     length_scale, velocity_scale : float
         Unit conversion of the dump to R1 and sqrt(g R1) (2 and sqrt(2) for LAMMPS dumps in
         large-diameter units).
     discard_frames : int or "auto"
-        Leading frames dropped (equilibration). ``"auto"``: MSER-5 on the per-frame kinetic
-        energy, mean u_x and centre-of-mass height (:mod:`analysis.steady`; a first pass over the
-        file), and :class:`analysis.steady.NonStationaryError` if the rest drifts.
+        Leading frames dropped. ``"auto"``: the analysed window is the gate's (``t_start`` to
+        the end) and the standard errors use the gate's blocks, each longer than
+        ``block_taus`` correlation times of the slowest watched series.
     species : sequence of int
         Species profiled.
     meta : mapping, optional
         Case metadata for the sidecar (case, seed, parameters, ...).
     nu_species : sequence of int, optional
         Species counted in ν (default ``species``; add 3 to include base beads).
-    stationarity_rel_tol : float
-        With ``"auto"``, also accept a series whose fitted drift over the window is below this
-        fraction of its mean: statistically resolved but physically negligible (a runaway or a
-        jam drifts by far more) [-].
-    stationarity_z_max : float
-        Largest accepted drift statistic when ``discard_frames="auto"``.
+    stationarity_z_max, stationarity_rel_tol : float
+        The gate's ``z_max`` and ``rel_tol`` (the relative tolerance applies to the kinetic
+        energy, u_x and the centre of mass only).
+    times : array_like, optional
+        Simulated time of each frame from the start of the run (default: the frame steps).
+    convergence : mapping, optional
+        Further keyword arguments of :func:`analysis.steady.assess_convergence`
+        (``min_production_taus``, ``max_truncation``, ``transient_taus``, ``block_taus``,
+        ``min_blocks``).
+    convergence_csv : str or os.PathLike, optional
+        Where to write the watched series (one row per frame, ``in_window`` marks the
+        analysed frames).
+    loop_convergence : mapping, optional
+        The engine's own record of convergence (``simulation.json``'s ``convergence`` block);
+        recorded beside the gate's, with whether the two agree.
 
     Returns
     -------
@@ -527,31 +520,47 @@ def bin_profiles(
         The profile table (one row per bin; columns in :data:`PROFILE_COLUMNS`).
     """
     from analysis.reader import read_frames, scan_dump
+    from analysis.steady import assess_convergence, observable_series
 
     index = scan_dump(frames_path)
     n_total = index.n_frames
-    steady_info = None
-    if discard_frames == "auto":
-        discard, steady_info = _steady_window(frames_path, masses, species, length_scale,
-                                              velocity_scale, stationarity_z_max,
-                                              stationarity_rel_tol)
+    obs = observable_series(frames_path, masses, species, length_scale, velocity_scale,
+                            z_origin=z_origin, times=times)
+    gate_kw = {"min_blocks": int(n_blocks), **dict(convergence or {})}
+    report = assess_convergence(obs["t"].to_numpy(), obs, z_max=stationarity_z_max,
+                                rel_tol=stationarity_rel_tol, **gate_kw)
+    auto = discard_frames == "auto"
+    if auto:
+        discard = report.index_start
+        blocks = report.n_blocks
     else:
         discard = int(discard_frames)
+        blocks = int(n_blocks)
     if not 0 <= discard < n_total:
         raise ValueError(f"{frames_path}: discard_frames={discard} leaves no frames of "
                          f"{n_total}")
+    blocks = max(2, min(blocks, n_total - discard))
     frames = read_frames(frames_path, length_scale=length_scale,
                          velocity_scale=velocity_scale, start=discard)
     binner = ProfileBinner(frames, bin_width=float(bin_width), z_max=z_max, masses=masses,
-                           n_blocks=n_blocks, z_origin=z_origin, species=species,
+                           n_blocks=blocks, z_origin=z_origin, species=species,
                            nu_species=nu_species, n_frames=n_total - discard).run()
     table = binner.results.table
+    conv = report.to_dict()
+    conv["window_source"] = "gate" if auto else f"fixed discard_frames = {discard}"
+    if not auto:
+        conv["note"] = ("the analysed window is fixed by discard_frames; the gate's own "
+                        f"window would start at t = {report.t_start:.6g}")
     sidecar = {
         **dict(meta or {}),
         "source": os.fspath(frames_path),
+        "converged": report.converged,
+        "convergence": conv,
         "frames_total": n_total,
         "frames_discarded": discard,
         "frames_used": binner.n_frames,
+        "t_first_used": float(obs["t"].iloc[discard]),
+        "t_last_used": float(obs["t"].iloc[-1]),
         "first_step_used": int(binner.results.steps[0]),
         "last_step_used": int(binner.results.steps[-1]),
         "bin_width": binner.bin_width,
@@ -565,12 +574,27 @@ def bin_profiles(
         "length_scale": length_scale,
         "velocity_scale": velocity_scale,
         "has_velocities": binner.results.has_velocities,
-        "steady_state": steady_info,
+        "steady_state": {"discard": discard, "criterion": "convergence gate "
+                         "(analysis.steady.assess_convergence)" if auto else
+                         "fixed discard_frames", "converged": report.converged},
         "columns": {c: PROFILE_COLUMNS.get(c, _describe(c)) for c in table.columns},
         "code_version": code_version(),
     }
-    for path in (csv_path, meta_path):
+    if loop_convergence is not None:
+        loop_conv = dict(loop_convergence)
+        sidecar["convergence_engine"] = loop_conv
+        if "converged" in loop_conv:
+            agree = bool(loop_conv["converged"]) == report.converged
+            sidecar["convergence_agreement"] = (
+                "engine record and gate agree" if agree else
+                f"DISAGREE: engine record converged = {bool(loop_conv['converged'])}, gate on "
+                f"the frames converged = {report.converged}")
+    outs = [csv_path, meta_path] + ([convergence_csv] if convergence_csv is not None else [])
+    for path in outs:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
+    if convergence_csv is not None:
+        series = obs.assign(in_window=np.arange(len(obs)) >= discard)
+        atomic_write_text(convergence_csv, series.to_csv(index=False, float_format="%.10g"))
     atomic_write_text(csv_path, table.to_csv(index=False, float_format="%.10g"))
     atomic_write_text(meta_path, json.dumps(sidecar, indent=2, default=_json_default))
     return table

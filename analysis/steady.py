@@ -40,17 +40,27 @@ Winter Simulation Conference, 755 (2000), doi:10.1109/WSC.2000.899870.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
 
-from analysis.blocking import blocking_analysis
+from analysis.blocking import block_average, blocking_analysis, statistical_inefficiency
 from analysis.dump import Frame
 
 __all__ = [
+    "OBSERVABLES",
+    "ConvergenceReport",
     "DriftTest",
+    "RelaxationFit",
+    "assess_convergence",
+    "block_se_curve",
+    "correlation_time",
+    "fit_relaxation",
+    "frame_times",
+    "mser_truncation",
+    "segregation_slope",
     "NonStationaryError",
     "detect_steady_state",
     "drift_test",
@@ -64,19 +74,100 @@ class NonStationaryError(RuntimeError):
     """A time series that is not stationary after its transient has been removed."""
 
 
+def segregation_slope(
+    z: np.ndarray, is_first: np.ndarray, window: tuple[float, float] | None = None,
+    max_iter: int = 50,
+) -> float:
+    r"""ln(n1/n2) slope of one frame by logistic regression of the species label on height.
+
+    For two species with number densities :math:`n_1(z), n_2(z)`, the probability that a
+    particle found at height :math:`z` is of species 1 is :math:`n_1/(n_1+n_2) =
+    \sigma(\ln(n_1/n_2))`, with :math:`\sigma(x) = 1/(1+e^{-x})`. If :math:`\ln(n_1/n_2) = a +
+    Mz` over the window, the maximum-likelihood fit of
+
+    .. math::
+
+        P(\text{species 1} \mid z) = \sigma(a + M z)
+
+    to the labels of the particles in the window gives the slope :math:`M` of the profiles'
+    ln(n1/n2) (the quantity of the paper's Figs. 4, 7, 10, 16, 19) without binning and without
+    empty bins, so it can be taken from a single frame. Newton iterations on the two
+    parameters (the log-likelihood is concave).
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights of the particles of the two species, shape (N,) [R1].
+    is_first : numpy.ndarray of bool
+        True for species 1, shape (N,).
+    window : (float, float), optional
+        Only particles with ``window[0] <= z < window[1]`` are used.
+    max_iter : int
+        Newton iterations at most.
+
+    Returns
+    -------
+    float
+        M [R1⁻¹]; NaN when fewer than 4 particles of either species are in the window or the
+        labels are separated by height (no finite maximum).
+    """
+    z = np.asarray(z, dtype=float)
+    y = np.asarray(is_first, dtype=bool)
+    if window is not None:
+        keep = (z >= window[0]) & (z < window[1])
+        z, y = z[keep], y[keep]
+    n1 = int(y.sum())
+    if n1 < 4 or y.size - n1 < 4:
+        return float("nan")
+    zc = z - z.mean()
+    scale = zc.std()
+    if scale == 0:
+        return float("nan")
+    x = zc / scale
+    yf = y.astype(float)
+    a = np.log(n1 / (y.size - n1))
+    b = 0.0
+    for _ in range(max_iter):
+        eta = np.clip(a + b * x, -500.0, 500.0)
+        p = 1.0 / (1.0 + np.exp(-eta))
+        w = p * (1.0 - p)
+        r = yf - p
+        g = np.array([r.sum(), r @ x])
+        h = np.array([[w.sum(), w @ x], [w @ x, w @ (x * x)]])
+        try:
+            step = np.linalg.solve(h, g)
+        except np.linalg.LinAlgError:
+            return float("nan")
+        a, b = a + step[0], b + step[1]
+        if abs(b) > 50.0:           # separated labels: the likelihood has no finite maximum
+            return float("nan")
+        if np.abs(step).max() < 1e-10:
+            return float(b / scale)
+    return float("nan")
+
+
 def frame_observables(
-    frame: Frame, masses: Mapping[int, float], species: Iterable[int] = (1, 2)
+    frame: Frame, masses: Mapping[int, float], species: Iterable[int] = (1, 2),
+    z_origin: float = 0.0, slope_window: tuple[float, float] | None = None,
 ) -> dict[str, float]:
-    r"""Per-frame scalars whose time series show the transient: KE, mean u_x, centre-of-mass height.
+    r"""Per-frame scalars that show the transient: KE, u_x, centre of mass, species gap, slope.
 
     .. math::
 
         \mathrm{ke} = \frac{1}{N}\sum_j \tfrac12 m_j |\mathbf c_j|^2, \qquad
         u_x = \frac{\sum_j m_j c_{x,j}}{\sum_j m_j}, \qquad
-        z_{cm} = \frac{\sum_j m_j z_j}{\sum_j m_j},
+        z_{cm} = \frac{\sum_j m_j z_j}{\sum_j m_j} - z_{origin},
 
-    over the particles of the selected species (base beads excluded). The kinetic energy includes
-    the mean flow, so a flow that keeps accelerating shows up in it.
+    .. math::
+
+        \mathrm{gap} = \bar z_1 - \bar z_2, \qquad \bar z_i = \frac{1}{N_i}\sum_{j\in i} z_j ,
+
+    and ``slope``, the ln(n1/n2) slope of the frame (:func:`segregation_slope`), over the
+    particles of the selected species (base beads excluded). Heights are measured from the
+    floor or base plane ``z_origin``, so ``z_com`` has a physical zero (the gap is a difference
+    and does not depend on the origin). The kinetic energy includes the mean flow, so a flow
+    that keeps accelerating shows up in it. A negative gap means species 1 lies lower on
+    average (the heavy or large species sinking).
 
     Parameters
     ----------
@@ -85,13 +176,17 @@ def frame_observables(
     masses : mapping int -> float
         Mass of each species [m1].
     species : iterable of int
-        Species included.
+        Species included; the gap and the slope compare the first two.
+    z_origin : float
+        Height of the floor / base plane in the frame's coordinates [R1].
+    slope_window : (float, float), optional
+        Heights above ``z_origin`` used for ``slope`` (default: all particles).
 
     Returns
     -------
     dict
-        ``step``, ``ke`` [m1 g R1 per particle], ``ux`` [sqrt(g R1)], ``z_com`` [R1]; ``ke`` and
-        ``ux`` are NaN without velocities.
+        ``step``, ``ke`` [m1 g R1 per particle], ``ux`` [sqrt(g R1)], ``z_com`` [R1 above
+        z_origin], ``gap`` [R1], ``slope`` [R1⁻¹]; ``ke`` and ``ux`` are NaN without velocities.
     """
     species = tuple(species)
     types = np.asarray(frame.types)
@@ -101,7 +196,13 @@ def frame_observables(
         m_all[types == s] = masses[s]
     m = m_all[sel]
     mtot = m.sum()
-    out = {"step": int(frame.step), "z_com": float(m @ frame.pos[sel, 2] / mtot)}
+    z = frame.pos[:, 2] - z_origin
+    out = {"step": int(frame.step), "z_com": float(m @ z[sel] / mtot)}
+    s1, s2 = species[0], species[1]
+    z1, z2 = z[types == s1], z[types == s2]
+    out["gap"] = float(z1.mean() - z2.mean()) if z1.size and z2.size else np.nan
+    both = (types == s1) | (types == s2)
+    out["slope"] = segregation_slope(z[both], types[both] == s1, slope_window)
     if frame.vel is None:
         out["ke"] = np.nan
         out["ux"] = np.nan
@@ -112,12 +213,20 @@ def frame_observables(
     return out
 
 
+#: Per-frame columns of :func:`observable_series` (besides ``step`` and ``t``).
+OBSERVABLES = ("ke", "ux", "z_com", "gap", "slope")
+
+
 def observable_series(
     frames: Iterable[Frame] | str | os.PathLike,
     masses: Mapping[int, float],
     species: Iterable[int] = (1, 2),
     length_scale: float = 1.0,
     velocity_scale: float = 1.0,
+    *,
+    z_origin: float = 0.0,
+    times: np.ndarray | None = None,
+    slope_window: tuple[float, float] | None = None,
 ) -> pd.DataFrame:
     """Time series of :func:`frame_observables`, one row per frame.
 
@@ -131,19 +240,68 @@ def observable_series(
         Species included.
     length_scale, velocity_scale : float
         Unit conversion when ``frames`` is a path (see :func:`analysis.reader.read_frames`).
+    z_origin : float
+        Floor / base plane [R1, after ``length_scale``], e.g. ``simulation.json``'s ``z_origin``.
+    times : array_like, optional
+        Simulated time of each frame (e.g. :func:`frame_times`); default: the frame's step.
+    slope_window : (float, float), optional
+        Heights above ``z_origin`` used for the per-frame slope.
 
     Returns
     -------
     pandas.DataFrame
-        Columns ``step``, ``z_com``, ``ke``, ``ux``.
+        Columns ``step``, ``t``, ``ke``, ``ux``, ``z_com``, ``gap``, ``slope``.
     """
     if isinstance(frames, str | os.PathLike):
         from analysis.reader import read_frames
 
         frames = read_frames(frames, length_scale=length_scale, velocity_scale=velocity_scale)
     species = tuple(species)
-    return pd.DataFrame([frame_observables(f, masses, species) for f in frames],
-                        columns=["step", "z_com", "ke", "ux"])
+    df = pd.DataFrame([frame_observables(f, masses, species, z_origin, slope_window)
+                       for f in frames], columns=["step", *OBSERVABLES])
+    if times is None:
+        t = df["step"].to_numpy(dtype=float)
+    else:
+        t = np.asarray(times, dtype=float)
+        if t.shape != (len(df),):
+            raise ValueError(f"times has {t.size} values for {len(df)} frames")
+    df.insert(1, "t", t)
+    return df
+
+
+def frame_times(simulation: Mapping, steps: np.ndarray, time_scale: float = 1.0) -> np.ndarray:
+    """Simulated time of each frame from an engine's ``simulation.json`` record.
+
+    ``simulation["frames"]["times"]`` when it lists one time per frame (EDMD: steps are
+    collision counts); otherwise ``step × simulation["dt"]`` (LAMMPS DEM: steps are timesteps);
+    otherwise the steps themselves (MC: sweeps). Multiplied by ``time_scale`` (e.g. √2 to turn
+    LAMMPS time in √(d/g) into √(R1/g), d = 2 R1).
+
+    Parameters
+    ----------
+    simulation : mapping
+        The engine's run record.
+    steps : array_like
+        The ``step`` of each frame.
+    time_scale : float
+        Factor to the time unit of the analysis.
+
+    Returns
+    -------
+    numpy.ndarray
+        Times, shape of ``steps``.
+    """
+    steps = np.asarray(steps, dtype=float)
+    frames = simulation.get("frames")
+    if isinstance(frames, Mapping) and frames.get("times") is not None:
+        t = np.asarray(frames["times"], dtype=float)
+        if t.size == steps.size:
+            return t * time_scale
+        raise ValueError(f"simulation record lists {t.size} frame times for {steps.size} frames "
+                         "in the dump: the dump and simulation.json are from different runs")
+    if simulation.get("dt") is not None:
+        return steps * float(simulation["dt"]) * time_scale
+    return steps * time_scale
 
 
 def _mser(x: np.ndarray, max_fraction: float) -> int:
@@ -309,3 +467,488 @@ def is_stationary(series: np.ndarray, z_max: float = 4.0, rel_tol: float = 0.0) 
     """
     d = drift_test(series)
     return bool(d.z < z_max or abs(d.drift) < rel_tol * abs(d.mean))
+
+
+# -- the convergence gate -------------------------------------------------------------------
+
+#: Watched series with a physical zero (energy, mean speed over the fixed base, height above
+#: the base): a drift below ``rel_tol`` of the mean may pass. The gap and the slope have a zero
+#: too, but their steady values can be ≈ 0, so they get the statistical tests only.
+RELATIVE_OK = ("ke", "ux", "z_com")
+
+
+def mser_truncation(series: np.ndarray, batch_size: int = 5,
+                    max_fraction: float = 0.5) -> tuple[int, bool]:
+    """MSER-``batch_size`` truncation index and whether it sits at its cap.
+
+    A minimum of the MSER statistic at the largest truncation allowed (``max_fraction`` of the
+    series) means the statistic was still falling: the series has not reached a steady state
+    within the window searched (White 1997).
+
+    Parameters
+    ----------
+    series : array_like
+        Time series.
+    batch_size : int
+        Batch length of MSER-``batch_size``.
+    max_fraction : float
+        Largest truncation considered, as a fraction of the series.
+
+    Returns
+    -------
+    index : int
+        First index of the retained part.
+    at_cap : bool
+        True when MSER chose the largest truncation considered.
+    """
+    x = np.asarray(series, dtype=float).ravel()
+    nb = x.size // batch_size
+    if nb < 4:
+        raise ValueError(f"series too short for MSER-{batch_size}: {x.size} samples")
+    batches = x[: nb * batch_size].reshape(nb, batch_size).mean(axis=1)
+    d = _mser(batches, max_fraction)
+    dmax = max(1, int(np.floor(max_fraction * nb)))
+    return d * batch_size, bool(d >= dmax)
+
+
+def correlation_time(series: np.ndarray, dt: float = 1.0) -> tuple[float, bool]:
+    r"""Integrated autocorrelation time from the statistical inefficiency.
+
+    .. math::
+
+        \tau_{corr} = \frac{g - 1}{2}\,\Delta t, \qquad
+        g = N\,\mathrm{Var}(\bar x)/s^2 \approx 1 + 2\sum_{k\ge 1}\rho_k ,
+
+    with :math:`g` from Flyvbjerg–Petersen blocking (:func:`analysis.blocking.blocking_analysis`)
+    and :math:`\Delta t` the sampling interval (Allen & Tildesley 2017, §8.4).
+
+    Parameters
+    ----------
+    series : array_like
+        Time series sampled every ``dt``.
+    dt : float
+        Sampling interval.
+
+    Returns
+    -------
+    tau : float
+        τ_corr in the unit of ``dt`` (0 for uncorrelated samples).
+    resolved : bool
+        False when blocking found no plateau (the series is too short for its correlation
+        time; τ is then a lower bound).
+    """
+    res = blocking_analysis(np.asarray(series, dtype=float))
+    g = max(res.statistical_inefficiency, 1.0)
+    return 0.5 * (g - 1.0) * dt, res.converged
+
+
+def block_se_curve(series: np.ndarray, dt: float = 1.0, min_blocks: int = 4) -> pd.DataFrame:
+    """Standard error of the mean against block length (the block-averaging plateau).
+
+    For block lengths of 1, 2, 4, ... samples (at least ``min_blocks`` blocks), the standard
+    error of the mean from the means of contiguous blocks,
+    SE(b) = std(block means, ddof=1)/sqrt(n_b). It rises with b and levels off once blocks are
+    longer than the correlation time; the plateau is the honest error.
+
+    Parameters
+    ----------
+    series : array_like
+        Time series sampled every ``dt``.
+    dt : float
+        Sampling interval.
+    min_blocks : int
+        Fewest blocks for a point.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``block_frames``, ``block_length`` (b·dt), ``n_blocks``, ``se``.
+    """
+    x = np.asarray(series, dtype=float).ravel()
+    rows = []
+    b = 1
+    while x.size // b >= min_blocks:
+        nb = x.size // b
+        means = x[: nb * b].reshape(nb, b).mean(axis=1)
+        rows.append((b, b * dt, nb, float(means.std(ddof=1) / np.sqrt(nb))))
+        b *= 2
+    return pd.DataFrame(rows, columns=["block_frames", "block_length", "n_blocks", "se"])
+
+
+@dataclass
+class RelaxationFit:
+    """Fit of gap(t) = g_inf + (g0 - g_inf) exp(-t/tau) (see :func:`fit_relaxation`)."""
+
+    g_inf: float
+    g0: float
+    tau: float | None
+    tau_se: float | None
+    resolved: bool
+    message: str
+
+    def predict(self, t: np.ndarray) -> np.ndarray:
+        """The fitted curve at times ``t`` (constant g_inf without a resolved τ)."""
+        t = np.asarray(t, dtype=float)
+        if self.tau is None:
+            return np.full_like(t, self.g_inf)
+        return self.g_inf + (self.g0 - self.g_inf) * np.exp(-t / self.tau)
+
+
+def fit_relaxation(t: np.ndarray, x: np.ndarray, z_amplitude: float = 4.0) -> RelaxationFit:
+    r"""Relaxation time of a series from the mixed start: least-squares exponential approach.
+
+    .. math::
+
+        x(t) = x_\infty + (x_0 - x_\infty)\,e^{-t/\tau},
+
+    fitted (:func:`scipy.optimize.curve_fit`) to the whole series with :math:`t` counted from
+    the start of the run (:math:`t = 0`, the mixed state), so a file whose first frame comes
+    after an equilibration period still gives :math:`x_0` at :math:`t = 0`. The fitted τ's
+    standard error is scaled by the square root of the residuals' statistical inefficiency
+    (correlated noise). The relaxation counts as resolved when the amplitude
+    :math:`|x_0 - x_\infty|` exceeds ``z_amplitude`` standard errors and the fitted τ is shorter
+    than the series; otherwise there is no measurable relaxation in the data (``tau`` None):
+    either the series starts already relaxed, or it is still drifting linearly.
+
+    Parameters
+    ----------
+    t : array_like
+        Times from the start of the run.
+    x : array_like
+        Series (e.g. the species gap).
+    z_amplitude : float
+        Amplitude, in standard errors, for a resolved relaxation.
+
+    Returns
+    -------
+    RelaxationFit
+    """
+    from scipy.optimize import curve_fit
+
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    span = float(t[-1])
+    tail = x[t >= t[0] + 0.8 * (t[-1] - t[0])]
+    g_inf0 = float(tail.mean())
+
+    def model(tt, g_inf, amp, tau):
+        return g_inf + amp * np.exp(-tt / tau)
+
+    best = None
+    for tau0 in (0.05 * span, 0.2 * span, 0.5 * span):
+        amp0 = (x[:max(3, x.size // 20)].mean() - g_inf0) / max(np.exp(-t[0] / tau0), 1e-12)
+        try:
+            p, cov = curve_fit(model, t, x, p0=(g_inf0, amp0, tau0),
+                               bounds=([-np.inf, -np.inf, 1e-6 * span], [np.inf, np.inf,
+                                                                          100.0 * span]),
+                               maxfev=5000)
+        except (RuntimeError, ValueError):
+            continue
+        rss = float(np.sum((x - model(t, *p)) ** 2))
+        if best is None or rss < best[2]:
+            best = (p, cov, rss)
+    if best is None:
+        return RelaxationFit(g_inf0, float(x[0]), None, None, False, "fit did not converge")
+    p, cov, _ = best
+    resid = x - model(t, *p)
+    g = statistical_inefficiency(resid) if resid.size >= 8 else 1.0
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0) * max(g, 1.0))
+    g_inf, amp, tau = (float(v) for v in p)
+    if not np.isfinite(se).all():
+        return RelaxationFit(g_inf, g_inf + amp, None, None, False,
+                             "fit covariance undefined (no measurable relaxation)")
+    if abs(amp) < z_amplitude * se[1]:
+        return RelaxationFit(g_inf, g_inf + amp, None, None, False,
+                             f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved")
+    if tau > span:
+        return RelaxationFit(g_inf, g_inf + amp, None, None, False,
+                             f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still "
+                             "relaxing, no plateau to fit")
+    return RelaxationFit(g_inf, g_inf + amp, tau, float(se[2]), True, "ok")
+
+
+@dataclass
+class ConvergenceReport:
+    """Decision of :func:`assess_convergence` on one run.
+
+    Attributes
+    ----------
+    converged : bool
+        All watched series stationary in the window, no truncation at its cap, the window
+        several τ_seg long and long enough for ``min_blocks`` blocks of ``block_taus`` τ_corr.
+    t_start, t_end : float
+        The analysed window (time unit of ``t``).
+    reasons : list of str
+        Why not converged (empty when converged).
+    tau_seg : float or None
+        Relaxation time of the gap from the mixed start (None when not resolved).
+    tau_corr : dict str -> float
+        Integrated autocorrelation time of each watched series in the window.
+    needed_time : float or None
+        Estimate of the further simulated time needed (0 when converged; None when no
+        estimate exists).
+    details : dict
+        Per-series statistics, the blocking choice, gap and slope means with errors, the
+        block-SE curve of the gap and the relaxation fit (all in :meth:`to_dict`).
+    """
+
+    converged: bool
+    t_start: float
+    t_end: float
+    reasons: list[str]
+    tau_seg: float | None
+    tau_corr: dict[str, float]
+    needed_time: float | None
+    details: dict
+
+    @property
+    def n_blocks(self) -> int:
+        """Blocks for the standard errors of the analysed window."""
+        return int(self.details["n_blocks"])
+
+    @property
+    def index_start(self) -> int:
+        """Index of the first frame of the analysed window."""
+        return int(self.details["index_start"])
+
+    def to_dict(self) -> dict:
+        """JSON-safe dictionary of the report (NaN and inf become None)."""
+        return _json_safe({
+            "converged": self.converged, "t_start": self.t_start, "t_end": self.t_end,
+            "reasons": list(self.reasons), "tau_seg": self.tau_seg,
+            "tau_corr": dict(self.tau_corr), "needed_time": self.needed_time,
+            **self.details,
+        })
+
+
+def _json_safe(obj):
+    if isinstance(obj, dict):
+        return {str(k): _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return [_json_safe(v) for v in obj.tolist()]
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, float | np.floating):
+        v = float(obj)
+        return v if np.isfinite(v) else None
+    return obj
+
+
+def _thirds_z(x: np.ndarray) -> float:
+    """(mean of last third − mean of first third) / combined blocking SE."""
+    k = x.size // 3
+    a, b = x[:k], x[-k:]
+    if k < 4:
+        return float("nan")
+    sa, sb = blocking_analysis(a).se, blocking_analysis(b).se
+    s = np.hypot(sa, sb)
+    diff = b.mean() - a.mean()
+    if s == 0:
+        return 0.0 if diff == 0 else float(np.sign(diff) * np.inf)
+    return float(diff / s)
+
+
+def assess_convergence(
+    t: np.ndarray,
+    obs: pd.DataFrame | Mapping[str, np.ndarray],
+    *,
+    min_production_taus: float = 3.0,
+    max_truncation: float = 0.5,
+    z_max: float = 4.0,
+    rel_tol: float = 0.0,
+    transient_taus: float = 3.0,
+    block_taus: float = 2.0,
+    min_blocks: int = 5,
+    watched: Sequence[str] = OBSERVABLES,
+) -> ConvergenceReport:
+    r"""Steady-state gate of a chute (or MC) run that watches segregation as well as the flow.
+
+    1. **Window start.** MSER-5 truncation of each watched series (:func:`mser_truncation`),
+       searched over the first ``max_truncation`` of the run; a truncation at that cap refuses
+       the run (MSER still falling: no steady state). With a resolved relaxation time of the
+       gap (:func:`fit_relaxation`, from :math:`t = 0`), the window also starts no earlier
+       than ``transient_taus`` τ_seg, where :math:`e^{-3} \approx 5\,\%` of the initial gap
+       is left; if that lies beyond the cap, the run is refused as too short.
+    2. **Stationarity in the window.** For every watched series, the linear-drift statistic
+       :math:`|b|/\mathrm{SE}(b) < z_{max}` (:func:`drift_test`); the difference of the
+       first and last thirds' means in units of their blocking SEs, :math:`z_{1/3}`, is
+       recorded as a diagnostic (not a second test: with five series, each extra test raises
+       the false-refusal rate). For ``ke``, ``ux`` and ``z_com`` (physical zero: energy, flow
+       speed over the base, height above the base) a fitted drift below ``rel_tol`` of the
+       mean also passes;
+       the gap and the slope have the statistical tests only, since their steady values may
+       be ≈ 0.
+    3. **Length.** The window must span at least ``min_production_taus`` τ_seg.
+    4. **Errors.** Standard errors come from blocks at least ``block_taus`` times the longest
+       correlation time of the watched series (:func:`correlation_time`); the window must hold
+       ``min_blocks`` such blocks. Otherwise ``min_blocks`` blocks are used (recorded) and the
+       run is not converged.
+
+    Parameters
+    ----------
+    t : array_like
+        Time of each frame, counted from the start of the run (the mixed state), shape (n,).
+    obs : DataFrame or mapping
+        Per-frame columns ``ke``, ``ux``, ``z_com``, ``gap``, ``slope``
+        (:func:`observable_series`). A column that is all NaN (``ke``, ``ux`` without
+        velocities) is not watched; frames where another watched column is NaN are dropped.
+    min_production_taus : float
+        Window length required, in units of τ_seg.
+    max_truncation : float
+        Largest fraction of the run that may be cut as transient.
+    z_max : float
+        Largest accepted drift statistic (and smallest resolved relaxation amplitude, in SE).
+    rel_tol : float
+        Accepted relative drift of ``ke``, ``ux``, ``z_com`` over the window.
+    transient_taus : float
+        The window starts at least this many τ_seg after t = 0.
+    block_taus : float
+        Shortest block for the standard errors, in units of the longest τ_corr.
+    min_blocks : int
+        Fewest blocks for the standard errors.
+    watched : sequence of str
+        The series watched.
+
+    Returns
+    -------
+    ConvergenceReport
+    """
+    t = np.asarray(t, dtype=float).ravel()
+    cols = {c: np.asarray(obs[c], dtype=float).ravel() for c in watched if c in obs}
+    reasons: list[str] = []
+    for c in ("gap", "slope"):
+        if c in watched and c not in cols:
+            reasons.append(f"no '{c}' series: segregation not watched")
+    for c, x in cols.items():
+        if x.shape != t.shape:
+            raise ValueError(f"obs['{c}'] has {x.size} values for {t.size} times")
+    if t.size and np.any(np.diff(t) <= 0):
+        raise ValueError("times must increase strictly")
+    unwatched = [c for c, x in cols.items() if not np.isfinite(x).any()]
+    for c in unwatched:
+        del cols[c]
+    finite = np.ones(t.size, dtype=bool)
+    for x in cols.values():
+        finite &= np.isfinite(x)
+    dropped = int((~finite).sum())
+    t = t[finite]
+    cols = {c: x[finite] for c, x in cols.items()}
+    n = t.size
+    details: dict = {"watched": list(cols), "not_watched": unwatched,
+                     "frames_dropped_nan": dropped, "n_frames": n,
+                     "criteria": {"min_production_taus": min_production_taus,
+                                  "max_truncation": max_truncation, "z_max": z_max,
+                                  "rel_tol": rel_tol, "rel_tol_applies_to": list(RELATIVE_OK),
+                                  "transient_taus": transient_taus, "block_taus": block_taus,
+                                  "min_blocks": min_blocks}}
+    if n < 40 or not cols:
+        reasons.append(f"only {n} usable frames (need 40)")
+        details.update(index_start=0, n_blocks=min_blocks, block_length=None)
+        span = float(t[-1] - t[0]) if n > 1 else 0.0
+        return ConvergenceReport(False, float(t[0]) if n else 0.0, float(t[-1]) if n else 0.0,
+                                 reasons, None, {}, span if span > 0 else None, details)
+    dt = float(np.median(np.diff(t)))
+
+    # 1. window start: MSER per series, then the relaxation of the gap from t = 0
+    series: dict[str, dict] = {}
+    d_mser = 0
+    for c, x in cols.items():
+        d, at_cap = mser_truncation(x, max_fraction=max_truncation)
+        series[c] = {"mser_index": d, "mser_at_cap": at_cap}
+        d_mser = max(d_mser, d)
+        if at_cap:
+            reasons.append(f"{c}: MSER truncation at its cap ({max_truncation:.0%} of the run): "
+                           "no steady state yet")
+    fit = fit_relaxation(t, cols["gap"], z_amplitude=z_max) if "gap" in cols else None
+    tau_seg = fit.tau if fit is not None and fit.resolved else None
+    i_start = d_mser
+    t_cap = t[0] + max_truncation * (t[-1] - t[0])
+    if tau_seg is not None:
+        t_relaxed = transient_taus * tau_seg
+        if t_relaxed > t_cap:
+            reasons.append(f"gap: {transient_taus:g} tau_seg = {t_relaxed:.4g} lies beyond the "
+                           f"largest truncation ({t_cap:.4g}): run too short")
+        i_start = max(i_start, int(np.searchsorted(t, t_relaxed)))
+    i_start = min(i_start, int(np.searchsorted(t, t_cap, side="right")) - 1, n - 40)
+    t_start, t_end = float(t[i_start]), float(t[-1])
+    window = slice(i_start, n)
+    details["index_start"] = int(np.flatnonzero(finite)[i_start])
+    details["fit"] = {"g_inf": fit.g_inf, "g0": fit.g0, "tau": fit.tau, "tau_se": fit.tau_se,
+                      "resolved": fit.resolved, "message": fit.message} if fit else None
+
+    # 2. stationarity in the window, and correlation times
+    tau_corr: dict[str, float] = {}
+    for c, x in cols.items():
+        w = x[window]
+        dtest = drift_test(w)
+        zth = _thirds_z(w)
+        tau_c, resolved = correlation_time(w, dt)
+        tau_corr[c] = tau_c
+        rel_ok = c in RELATIVE_OK and abs(dtest.drift) < rel_tol * abs(dtest.mean)
+        ok_drift = dtest.z < z_max or rel_ok
+        series[c].update(mean=dtest.mean, drift=dtest.drift, drift_z=dtest.z,
+                         thirds_z=zth, tau_corr=tau_c, tau_corr_resolved=resolved,
+                         relative_tolerance_used=bool(rel_ok and dtest.z >= z_max),
+                         stationary=bool(ok_drift))
+        if not ok_drift:
+            reasons.append(f"{c}: drifts by {dtest.drift:.4g} over the window "
+                           f"(|b|/SE = {dtest.z:.3g} >= {z_max:g})")
+        if not resolved:
+            reasons.append(f"{c}: correlation time not resolved by blocking (window too short)")
+    details["series"] = series
+
+    # 3. window length against tau_seg
+    length = t_end - t_start
+    need_end = t_end
+    if tau_seg is not None:
+        if length < min_production_taus * tau_seg:
+            reasons.append(f"window {length:.4g} < {min_production_taus:g} tau_seg = "
+                           f"{min_production_taus * tau_seg:.4g}")
+        need_end = max(need_end, max(t_start, transient_taus * tau_seg)
+                       + min_production_taus * tau_seg)
+
+    # 4. blocks longer than the slowest correlation time
+    slowest = max(tau_corr.values()) if tau_corr else 0.0
+    block_len = max(block_taus * slowest, dt)
+    n_fit = int(np.floor((length + dt) / block_len))
+    if n_fit >= min_blocks:
+        n_blocks = n_fit
+        details["blocking"] = (f"{n_blocks} blocks of >= {block_taus:g} x the slowest "
+                               f"tau_corr ({slowest:.3g})")
+    else:
+        n_blocks = min_blocks
+        details["blocking"] = (f"window holds {n_fit} blocks of {block_taus:g} tau_corr "
+                               f"({slowest:.3g}); fell back to {min_blocks} blocks (errors "
+                               "underestimated)")
+        reasons.append(f"window holds only {n_fit} blocks of {block_taus:g} x tau_corr "
+                       f"= {block_len:.3g} (need {min_blocks})")
+        need_end = max(need_end, t_start + min_blocks * block_len)
+    n_win = n - i_start
+    n_blocks = min(n_blocks, n_win // 2)
+    details.update(n_blocks=n_blocks, block_length=length / n_blocks if n_blocks else None,
+                   slowest_series=max(tau_corr, key=tau_corr.get) if tau_corr else None)
+    for c in ("gap", "slope"):
+        if c in cols:
+            w = cols[c][window]
+            details[c] = {"mean": float(w.mean()),
+                          "se": float(block_average(w, n_blocks)[1]) if n_blocks >= 2
+                          else None}
+    if "gap" in cols:
+        curve = block_se_curve(cols["gap"][window], dt)
+        details["block_se_plateau"] = curve.to_dict(orient="list")
+
+    converged = not reasons
+    if converged:
+        needed = 0.0
+    elif need_end > t_end:
+        needed = need_end - t_end
+    else:
+        # drifting or truncated at the cap without a resolved tau: no model of the approach;
+        # doubling the run is the usual step
+        needed = t_end - float(t[0]) if t_end > t[0] else None
+    return ConvergenceReport(converged, t_start, t_end, reasons, tau_seg, tau_corr,
+                             needed, details)
