@@ -462,6 +462,7 @@ def bin_profiles(
     convergence: Mapping[str, Any] | None = None,
     convergence_csv: str | os.PathLike | None = None,
     loop_convergence: Mapping[str, Any] | None = None,
+    t_min: float | None = None,
 ) -> pd.DataFrame:
     """Bin a dump file into ``profiles.csv`` plus a JSON sidecar (the ``bin_profiles`` rule).
 
@@ -513,6 +514,8 @@ def bin_profiles(
     loop_convergence : mapping, optional
         The engine's own record of convergence (``simulation.json``'s ``convergence`` block);
         recorded beside the gate's, with whether the two agree.
+    t_min : float, optional
+        Earliest time the gate may use (the engine's ``analysis_start``, e.g. the end of a kick).
 
     Returns
     -------
@@ -528,7 +531,7 @@ def bin_profiles(
                             z_origin=z_origin, times=times)
     gate_kw = {"min_blocks": int(n_blocks), **dict(convergence or {})}
     report = assess_convergence(obs["t"].to_numpy(), obs, z_max=stationarity_z_max,
-                                rel_tol=stationarity_rel_tol, **gate_kw)
+                                rel_tol=stationarity_rel_tol, t_min=t_min, **gate_kw)
     auto = discard_frames == "auto"
     if auto:
         discard = report.index_start

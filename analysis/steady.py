@@ -67,6 +67,7 @@ __all__ = [
     "frame_observables",
     "is_stationary",
     "observable_series",
+    "run_record_frames",
 ]
 
 
@@ -272,10 +273,10 @@ def observable_series(
 def frame_times(simulation: Mapping, steps: np.ndarray, time_scale: float = 1.0) -> np.ndarray:
     """Simulated time of each frame from an engine's ``simulation.json`` record.
 
-    ``simulation["frames"]["times"]`` when it lists one time per frame (EDMD: steps are
-    collision counts); otherwise ``step × simulation["dt"]`` (LAMMPS DEM: steps are timesteps);
-    otherwise the steps themselves (MC: sweeps). Multiplied by ``time_scale`` (e.g. √2 to turn
-    LAMMPS time in √(d/g) into √(R1/g), d = 2 R1).
+    ``simulation["frame_times"]`` or ``simulation["frames"]["times"]`` when it lists one time
+    per frame (EDMD: steps are collision counts); otherwise ``step × simulation["dt"]``
+    (LAMMPS DEM: steps are timesteps); otherwise the steps themselves (MC: sweeps). Multiplied
+    by ``time_scale`` (e.g. √2 to turn LAMMPS time in √(d/g) into √(R1/g), d = 2 R1).
 
     Parameters
     ----------
@@ -293,8 +294,11 @@ def frame_times(simulation: Mapping, steps: np.ndarray, time_scale: float = 1.0)
     """
     steps = np.asarray(steps, dtype=float)
     frames = simulation.get("frames")
-    if isinstance(frames, Mapping) and frames.get("times") is not None:
-        t = np.asarray(frames["times"], dtype=float)
+    listed = simulation.get("frame_times")
+    if listed is None and isinstance(frames, Mapping):
+        listed = frames.get("times")
+    if listed is not None:
+        t = np.asarray(listed, dtype=float)
         if t.size == steps.size:
             return t * time_scale
         raise ValueError(f"simulation record lists {t.size} frame times for {steps.size} frames "
@@ -761,9 +765,10 @@ def assess_convergence(
     z_max: float = 4.0,
     rel_tol: float = 0.0,
     transient_taus: float = 3.0,
-    block_taus: float = 2.0,
+    block_taus: float = 5.0,
     min_blocks: int = 5,
     watched: Sequence[str] = OBSERVABLES,
+    t_min: float | None = None,
 ) -> ConvergenceReport:
     r"""Steady-state gate of a chute (or MC) run that watches segregation as well as the flow.
 
@@ -812,6 +817,9 @@ def assess_convergence(
         Fewest blocks for the standard errors.
     watched : sequence of str
         The series watched.
+    t_min : float, optional
+        Earliest time the analysis may use (e.g. the end of a kick or settling stage that is
+        no part of the relaxation from the mixed state); earlier frames are ignored.
 
     Returns
     -------
@@ -831,7 +839,7 @@ def assess_convergence(
     unwatched = [c for c, x in cols.items() if not np.isfinite(x).any()]
     for c in unwatched:
         del cols[c]
-    finite = np.ones(t.size, dtype=bool)
+    finite = np.ones(t.size, dtype=bool) if t_min is None else t >= t_min
     for x in cols.values():
         finite &= np.isfinite(x)
     dropped = int((~finite).sum())
@@ -839,7 +847,7 @@ def assess_convergence(
     cols = {c: x[finite] for c, x in cols.items()}
     n = t.size
     details: dict = {"watched": list(cols), "not_watched": unwatched,
-                     "frames_dropped_nan": dropped, "n_frames": n,
+                     "frames_dropped": dropped, "t_min": t_min, "n_frames": n,
                      "criteria": {"min_production_taus": min_production_taus,
                                   "max_truncation": max_truncation, "z_max": z_max,
                                   "rel_tol": rel_tol, "rel_tol_applies_to": list(RELATIVE_OK),
@@ -952,3 +960,37 @@ def assess_convergence(
         needed = t_end - float(t[0]) if t_end > t[0] else None
     return ConvergenceReport(converged, t_start, t_end, reasons, tau_seg, tau_corr,
                              needed, details)
+
+
+def run_record_frames(simulation: Mapping, steps: np.ndarray, length_scale: float = 1.0,
+                      velocity_scale: float = 1.0) -> dict:
+    """Origin, frame times and earliest analysable time from an engine's run record, in R1 units.
+
+    Two record layouts are read: the engine contract's (``length_scale`` present: ``z_origin``
+    in the frames' length unit, ``frame_times`` and ``analysis_start`` in the engine's time
+    unit) and the older per-engine records (``z_origin`` already in R1, DEM; none, EDMD and MC,
+    whose base-bead centres and floor are at z = 0). Times are converted to √(R1/g) with
+    ``length_scale / velocity_scale`` (√2 for LAMMPS units of the large diameter).
+
+    Parameters
+    ----------
+    simulation : mapping
+        ``simulation.json``.
+    steps : array_like
+        Step of each frame of the dump.
+    length_scale, velocity_scale : float
+        The dump's units in R1 and √(g R1).
+
+    Returns
+    -------
+    dict
+        ``z_origin`` [R1], ``times`` (array, √(R1/g) or MC sweeps), ``t_min`` (or None).
+    """
+    time_scale = length_scale / velocity_scale
+    contract = "length_scale" in simulation
+    z0 = float(simulation.get("z_origin") or 0.0)
+    if contract:
+        z0 *= float(simulation["length_scale"])
+    start = simulation.get("analysis_start")
+    return {"z_origin": z0, "times": frame_times(simulation, steps, time_scale),
+            "t_min": float(start) * time_scale if start is not None else None}

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pandas as pd
 import pytest
 from scipy.signal import lfilter
 
@@ -12,7 +13,6 @@ from analysis.blocking import blocking_analysis
 from analysis.dump import Frame, write_frame
 from analysis.profiles import bin_profiles
 from analysis.steady import (
-    NonStationaryError,
     detect_steady_state,
     drift_test,
     frame_observables,
@@ -117,16 +117,23 @@ def test_bin_profiles_auto_discard_and_refusal(tmp_path):
     obs = observable_series(path, masses)
     assert len(obs) == 300 and obs["z_com"].iloc[:10].mean() > obs["z_com"].iloc[-100:].mean()
     bin_profiles(path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=1.0, z_max=20.0,
-                 masses=masses, n_blocks=10, discard_frames="auto", meta={"case": "settle"})
+                 masses=masses, n_blocks=5, discard_frames="auto", meta={"case": "settle"},
+                 convergence_csv=tmp_path / "c.csv")
     meta = json.loads((tmp_path / "p.json").read_text())
     d = meta["frames_discarded"]
+    assert meta["converged"] and meta["convergence"]["reasons"] == []
     assert d == meta["steady_state"]["discard"] and 20 <= d < 150   # > one tau, < half
     assert meta["frames_used"] == 300 - d
+    series = pd.read_csv(tmp_path / "c.csv")
+    assert len(series) == 300 and series["in_window"].sum() == 300 - d
+    assert {"t", "ke", "ux", "z_com", "gap", "slope"} <= set(series.columns)
+    # a drifting run is binned and recorded as not converged, with the drifting series named
     drifting = _settling_dump(tmp_path / "run.dump", 300, drift=0.02)
-    with pytest.raises(NonStationaryError, match="not stationary"):
-        bin_profiles(drifting, tmp_path / "q.csv", tmp_path / "q.json", bin_width=1.0,
-                     z_max=20.0, masses=masses, n_blocks=10, discard_frames="auto")
-    assert not (tmp_path / "q.csv").exists()        # nothing written for a refused run
+    bin_profiles(drifting, tmp_path / "q.csv", tmp_path / "q.json", bin_width=1.0,
+                 z_max=20.0, masses=masses, n_blocks=5, discard_frames="auto")
+    meta = json.loads((tmp_path / "q.json").read_text())
+    assert meta["converged"] is False
+    assert any(r.startswith(("z_com", "ux")) for r in meta["convergence"]["reasons"])
 
 
 def _flowing_dump(path, n_frames, drift, n=600, seed=3):
@@ -149,14 +156,14 @@ def test_relative_tolerance_accepts_negligible_drift_only(tmp_path):
     # particles (|b|/SE ~ 10 > 4) but below rel_tol = 0.2; a creep of 0.01 per frame (u_x
     # tripling, a runaway) is refused at the same tolerance
     masses = {1: 1.0, 2: 0.5}
-    kw = dict(bin_width=1.0, z_max=60.0, masses=masses, n_blocks=10, discard_frames="auto")
-    creeping = _flowing_dump(tmp_path / "creep.dump", 300, drift=5e-4)
-    with pytest.raises(NonStationaryError):
-        bin_profiles(creeping, tmp_path / "a.csv", tmp_path / "a.json", **kw)
-    bin_profiles(creeping, tmp_path / "b.csv", tmp_path / "b.json", stationarity_rel_tol=0.2,
-                 **kw)
-    assert (tmp_path / "b.csv").exists()
-    runaway = _flowing_dump(tmp_path / "run.dump", 300, drift=1e-2)
-    with pytest.raises(NonStationaryError):
-        bin_profiles(runaway, tmp_path / "c.csv", tmp_path / "c.json", stationarity_rel_tol=0.2,
-                     **kw)
+    kw = dict(bin_width=1.0, z_max=60.0, masses=masses, n_blocks=5, discard_frames="auto")
+
+    def converged(name, **extra):
+        bin_profiles(dump, tmp_path / f"{name}.csv", tmp_path / f"{name}.json", **kw, **extra)
+        return json.loads((tmp_path / f"{name}.json").read_text())["converged"]
+
+    dump = _flowing_dump(tmp_path / "creep.dump", 300, drift=5e-4)
+    assert not converged("a")
+    assert converged("b", stationarity_rel_tol=0.2)
+    dump = _flowing_dump(tmp_path / "run.dump", 300, drift=1e-2)
+    assert not converged("c", stationarity_rel_tol=0.2)

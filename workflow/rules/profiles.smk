@@ -1,4 +1,5 @@
-# Bin every engine's frames into height profiles n_i(z), nu(z), ln(n1/n2) (and u_x, T when velocities exist).
+# Bin every engine's frames into height profiles n_i(z), nu(z), ln(n1/n2) (and u_x, T when velocities exist),
+# after the convergence gate (analysis.steady.assess_convergence) has chosen the analysed window.
 
 
 rule bin_profiles:
@@ -8,10 +9,12 @@ rule bin_profiles:
     output:
         csv=f"{OUT}/{{case}}/profiles.csv",
         meta=f"{OUT}/{{case}}/profiles.json",
+        convergence=f"{OUT}/{{case}}/convergence.csv",
     log:
         "logs/bin_profiles/{case}.log",
     params:
         binning=profile_settings,
+        convergence=lambda wc: config["profiles"]["convergence"],
         case=lambda wc: case_summary(wc.case),
     script:
         "../scripts/bin_profiles.py"

@@ -362,6 +362,42 @@ properties:
         description: Leading frames dropped before binning (the MC writes production frames only) [-].
         default: 0
         minimum: 0
+      convergence:
+        type: object
+        description: >
+          Criteria of the convergence gate (analysis.steady.assess_convergence) that picks the analysed
+          window of chute runs and decides `converged` for every case.
+        additionalProperties: false
+        default: {}
+        properties:
+          min_production_taus:
+            type: number
+            description: The analysed window must span this many relaxation times tau_seg of the species gap [-].
+            default: 3.0
+            minimum: 0.0
+          max_truncation:
+            type: number
+            description: Largest fraction of the run MSER may cut as transient; a cut at this cap refuses the run [-].
+            default: 0.5
+            exclusiveMinimum: 0.0
+            maximum: 0.9
+          transient_taus:
+            type: number
+            description: The analysed window starts no earlier than this many tau_seg after the mixed start [-].
+            default: 3.0
+            minimum: 0.0
+          block_taus:
+            type: number
+            description: >
+              Shortest block for the standard errors, in correlation times of the slowest watched series
+              (blocks of b tau_corr underestimate the variance of the mean by about 2/b) [-].
+            default: 5.0
+            minimum: 1.0
+          min_blocks:
+            type: integer
+            description: Fewest such blocks the analysed window must hold [-].
+            default: 5
+            minimum: 2
 
   theory:
     type: object

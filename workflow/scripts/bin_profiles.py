@@ -5,15 +5,36 @@ import logging
 import sys
 
 from analysis.profiles import bin_profiles
+from analysis.reader import scan_dump
+from analysis.steady import run_record_frames
 
 
-def main(frames: str, sim_meta: str, csv: str, meta: str, binning: dict, case: dict) -> None:
+def main(
+    frames: str,
+    sim_meta: str,
+    csv: str,
+    meta: str,
+    convergence_csv: str,
+    binning: dict,
+    case: dict,
+) -> None:
     with open(sim_meta) as fh:
         simulation = json.load(fh)
-    # chute engines record where their base ends (z_origin, in R1); the MC floor is z = 0
-    z_origin = float(simulation.get("z_origin", 0.0))
+    # the base plane (z_origin), the frame times in sqrt(R1/g) and the earliest analysable time
+    run = run_record_frames(
+        simulation, scan_dump(frames).steps, binning["length_scale"], binning["velocity_scale"]
+    )
     bin_profiles(
-        frames, csv, meta, meta={**case, "simulation": simulation}, z_origin=z_origin, **binning
+        frames,
+        csv,
+        meta,
+        meta={**case, "simulation": simulation},
+        z_origin=run["z_origin"],
+        times=run["times"],
+        t_min=run["t_min"],
+        convergence_csv=convergence_csv,
+        loop_convergence=simulation.get("convergence"),
+        **binning,
     )
 
 
@@ -22,11 +43,13 @@ if __name__ == "__main__":
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
     binning = dict(snakemake.params.binning)
     binning["masses"] = {int(k): float(v) for k, v in binning["masses"].items()}
+    binning["convergence"] = dict(snakemake.params.convergence)
     main(
         snakemake.input.frames,
         snakemake.input.meta,
         snakemake.output.csv,
         snakemake.output.meta,
+        snakemake.output.convergence,
         binning,
         dict(snakemake.params.case),
     )
