@@ -1,0 +1,214 @@
+"""Convergence gate: segregation watched, MSER cap, relaxation time, correlation-time blocks."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.signal import lfilter
+
+from analysis.dump import Frame, write_frame
+from analysis.profiles import bin_profiles
+from analysis.steady import (
+    assess_convergence,
+    block_se_curve,
+    correlation_time,
+    fit_relaxation,
+    frame_observables,
+    mser_truncation,
+    run_record_frames,
+    segregation_slope,
+)
+
+
+def _ar1(rng, n, phi=0.8, sigma=1.0):
+    eps = rng.normal(scale=sigma, size=n)
+    eps[0] /= np.sqrt(1 - phi**2)
+    return lfilter([1.0], [1.0, -phi], eps)
+
+
+def _run(rng, tau_gap, n=1000, dt=2.0, amp=1.0):
+    """Synthetic chute run from the mixed start: flat KE, u_x, z_com; gap and slope relax."""
+    t = dt * np.arange(n)
+    relax = np.exp(-t / tau_gap) if tau_gap else np.zeros(n)
+    obs = {
+        "ke": 10.0 + _ar1(rng, n, sigma=0.1),
+        "ux": 3.0 + _ar1(rng, n, sigma=0.05),
+        "z_com": 6.0 + _ar1(rng, n, sigma=0.05),
+        "gap": -1.0 + amp * relax + _ar1(rng, n, sigma=0.05),
+        "slope": -0.4 + 0.3 * amp * relax + _ar1(rng, n, sigma=0.05),
+    }
+    return t, obs
+
+
+def test_gate_refuses_a_gap_that_still_relaxes_while_energy_and_velocity_are_flat():
+    # tau_seg = 1500 in a run of 2000: the flow observables are steady long before the
+    # segregation is; the old gate (KE, u_x, z_com only) would have accepted this run
+    rng = np.random.default_rng(1)
+    t, obs = _run(rng, tau_gap=1500.0)
+    old = assess_convergence(t, obs, watched=("ke", "ux", "z_com"))
+    assert old.converged
+    rep = assess_convergence(t, obs)
+    assert not rep.converged
+    assert any(r.startswith("gap") for r in rep.reasons)
+    series = rep.to_dict()["series"]
+    assert all(series[c]["stationary"] for c in ("ke", "ux", "z_com"))
+    assert not series["gap"]["stationary"] and series["gap"]["mser_at_cap"]
+    # the relaxation is measured from the mixed start and sets the further time needed:
+    # a window from 3 tau to 6 tau, i.e. about 9000 - 2000 more
+    assert rep.tau_seg == pytest.approx(1500.0, rel=0.3)
+    assert rep.needed_time == pytest.approx(6 * rep.tau_seg - rep.t_end, rel=1e-9)
+
+
+def test_gate_passes_a_run_whose_segregation_has_relaxed():
+    rng = np.random.default_rng(2)
+    t, obs = _run(rng, tau_gap=100.0)
+    rep = assess_convergence(t, obs)
+    assert rep.converged and rep.reasons == [] and rep.needed_time == 0.0
+    fit = rep.to_dict()["fit"]
+    assert abs(rep.tau_seg - 100.0) < max(3 * fit["tau_se"], 15.0)
+    # window: after 3 tau_seg, longer than 3 tau_seg; the transient left biases the gap by
+    # less than its standard error
+    assert rep.t_start >= 3 * rep.tau_seg and rep.t_end - rep.t_start >= 3 * rep.tau_seg
+    gap = rep.to_dict()["gap"]
+    assert abs(gap["mean"] - (-1.0)) < 3 * gap["se"]
+    # blocks: at least 5 tau_corr of the slowest series (AR(1) phi = 0.8: tau = 4 frames = 8)
+    d = rep.to_dict()
+    assert d["block_length"] >= 5 * max(rep.tau_corr.values()) and d["n_blocks"] >= 5
+    assert max(rep.tau_corr.values()) == pytest.approx(8.0, rel=0.4)
+    json.dumps(d, allow_nan=False)                  # JSON-safe
+
+
+def test_gate_passes_stationary_runs_without_false_refusals():
+    # 30 stationary AR(1) runs (g = 9): at z_max = 4 the gate should refuse almost none
+    rng = np.random.default_rng(3)
+    refused = sum(not assess_convergence(*_run(rng, tau_gap=None)).converged for _ in range(30))
+    assert refused <= 1
+
+
+def test_production_window_must_span_several_relaxation_times():
+    rng = np.random.default_rng(4)
+    t, obs = _run(rng, tau_gap=150.0)
+    ok = assess_convergence(t, obs, min_production_taus=3.0)
+    assert ok.converged
+    rep = assess_convergence(t, obs, min_production_taus=12.0)
+    assert not rep.converged and any(r.startswith("window") for r in rep.reasons)
+    want = max(rep.t_start, 3 * rep.tau_seg) + 12 * rep.tau_seg - rep.t_end
+    assert rep.needed_time == pytest.approx(want, rel=1e-9) and rep.needed_time > 0
+
+
+def test_window_too_short_for_blocks_of_the_correlation_time_is_not_converged():
+    # phi = 0.995: tau_corr ~ 200 frames; 5 blocks of 5 tau_corr need 5000 frames of 1200
+    rng = np.random.default_rng(5)
+    n = 1200
+    t = np.arange(n, dtype=float)
+    obs = {c: _ar1(rng, n, phi=0.995) for c in ("ke", "ux", "z_com", "slope")}
+    obs["gap"] = _ar1(rng, n, phi=0.8)
+    rep = assess_convergence(t, obs, z_max=1e9)     # drift tests off: blocking only
+    assert not rep.converged
+    assert any("blocks" in r or "correlation time" in r for r in rep.reasons)
+    assert rep.n_blocks == 5 and rep.needed_time > 0
+
+
+def test_mser_cap_and_missing_segregation_series():
+    x = np.arange(400.0) + np.random.default_rng(6).normal(size=400)
+    d, at_cap = mser_truncation(x, max_fraction=0.5)
+    assert at_cap and d == 200
+    d, at_cap = mser_truncation(np.r_[np.full(50, 9.0), np.zeros(350)], max_fraction=0.5)
+    assert not at_cap and d == 50
+    rng = np.random.default_rng(7)
+    t, obs = _run(rng, tau_gap=None)
+    del obs["gap"], obs["slope"]
+    rep = assess_convergence(t, obs)
+    assert not rep.converged and any("segregation not watched" in r for r in rep.reasons)
+
+
+def test_relaxation_fit_and_correlation_time_of_known_series():
+    rng = np.random.default_rng(8)
+    t = np.linspace(0, 1000, 2001)
+    x = 2.0 - 1.5 * np.exp(-t / 120.0) + 0.05 * _ar1(rng, t.size)
+    fit = fit_relaxation(t, x)
+    assert fit.resolved and abs(fit.tau - 120.0) < 3 * fit.tau_se
+    assert fit.g_inf == pytest.approx(2.0, abs=0.02) and fit.g0 == pytest.approx(0.5, abs=0.05)
+    assert not fit_relaxation(t, 0.05 * _ar1(rng, t.size)).resolved   # nothing to fit
+    # AR(1): g = (1 + phi)/(1 - phi) = 9, tau_int = (g - 1)/2 = 4 samples
+    tau, resolved = correlation_time(_ar1(rng, 40000, phi=0.8), dt=0.5)
+    assert resolved and tau == pytest.approx(2.0, rel=0.15)
+
+
+def test_block_se_rises_to_the_correlated_plateau():
+    rng = np.random.default_rng(9)
+    phi, n = 0.9, 2**15
+    x = _ar1(rng, n, phi=phi)
+    curve = block_se_curve(x)
+    se = curve.set_index("block_frames")["se"]
+    sigma = 1 / math.sqrt(1 - phi**2)
+    plateau = math.sqrt((1 + phi) / (1 - phi)) * sigma / math.sqrt(n)
+    assert se[1] == pytest.approx(sigma / math.sqrt(n), rel=0.05)       # naive error
+    assert se[256] == pytest.approx(plateau, rel=0.2)                    # 128 blocks
+    assert se[1] < se[8] < se[64]
+
+
+def test_segregation_slope_is_the_ln_ratio_slope_of_barometric_species():
+    # n1 ~ exp(-z/2), n2 ~ exp(-z/4): ln(n1/n2) = const - z/4
+    rng = np.random.default_rng(10)
+    z1, z2 = rng.exponential(2.0, 20000), rng.exponential(4.0, 20000)
+    z = np.r_[z1, z2]
+    lab = np.r_[np.ones(z1.size, bool), np.zeros(z2.size, bool)]
+    m = segregation_slope(z, lab)
+    assert m == pytest.approx(-0.25, abs=0.01)
+    # a window keeps the slope (the ratio is exactly exponential at every height)
+    assert segregation_slope(z, lab, (1.0, 6.0)) == pytest.approx(-0.25, abs=0.02)
+    # separated labels have no finite maximum-likelihood slope
+    assert math.isnan(segregation_slope(np.r_[np.zeros(10), np.ones(10) + 5],
+                                        np.r_[np.ones(10, bool), np.zeros(10, bool)]))
+
+
+def test_gap_and_centre_of_mass_are_measured_from_the_base():
+    f = Frame(step=3, box=np.zeros((3, 2)), ids=np.arange(4), types=np.array([1, 1, 2, 2]),
+              radius=np.ones(4), pos=np.array([[0, 0, 11.0], [0, 0, 13.0], [0, 0, 15.0],
+                                               [0, 0, 19.0]]), vel=None)
+    obs = frame_observables(f, {1: 1.0, 2: 0.5}, z_origin=10.0)
+    assert obs["gap"] == pytest.approx(2.0 - 7.0)
+    assert obs["z_com"] == pytest.approx((1 + 3 + 0.5 * 5 + 0.5 * 9) / 3)
+
+
+def test_run_record_frames_reads_both_record_layouts():
+    steps = np.array([100, 200, 300])
+    contract = {"length_scale": 2.0, "z_origin": 1.5, "frame_times": [1.0, 2.0, 3.0],
+                "analysis_start": 2.0}
+    r = run_record_frames(contract, steps, 2.0, math.sqrt(2.0))
+    assert r["z_origin"] == 3.0 and r["t_min"] == pytest.approx(2 * math.sqrt(2))
+    assert r["times"] == pytest.approx(np.array([1.0, 2.0, 3.0]) * math.sqrt(2))
+    dem = {"z_origin": 3.0, "dt": 0.01}                 # z_origin already in R1
+    r = run_record_frames(dem, steps, 2.0, math.sqrt(2.0))
+    assert r["z_origin"] == 3.0 and r["t_min"] is None
+    assert r["times"] == pytest.approx(steps * 0.01 * math.sqrt(2))
+    edmd = {"frames": {"times": [300.0, 302.0, 304.0]}}
+    assert run_record_frames(edmd, steps)["times"].tolist() == [300.0, 302.0, 304.0]
+    assert run_record_frames({}, steps)["times"].tolist() == [100.0, 200.0, 300.0]   # MC sweeps
+    with pytest.raises(ValueError, match="different runs"):
+        run_record_frames({"frame_times": [1.0]}, steps)
+
+
+def test_bin_profiles_records_the_engine_decision_and_flags_disagreement(tmp_path):
+    rng = np.random.default_rng(11)
+    path = tmp_path / "f.dump"
+    n = 60
+    with open(path, "w") as fh:
+        for k in range(120):
+            z = 1.0 + rng.exponential(3.0, n)
+            pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
+            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                                  ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
+                                  radius=np.ones(n), pos=pos, vel=rng.normal(size=(n, 3))))
+    kw = dict(bin_width=1.0, z_max=30.0, masses={1: 1.0, 2: 0.5}, n_blocks=5,
+              discard_frames="auto")
+    bin_profiles(path, tmp_path / "a.csv", tmp_path / "a.json", **kw,
+                 loop_convergence={"converged": False, "reason": "budget"})
+    meta = json.loads((tmp_path / "a.json").read_text())
+    assert meta["converged"] is True
+    assert meta["convergence_engine"]["reason"] == "budget"
+    assert meta["convergence_agreement"].startswith("DISAGREE")
