@@ -14,6 +14,7 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
@@ -48,15 +49,111 @@ def _load(profiles: list[str], theory: list[str]):
         if variants_path.exists():
             long = pd.read_csv(variants_path)
             meta["variants"] = {v: g for v, g in long.groupby("variant", sort=False)}
-        out.append((pd.read_csv(p), pd.read_csv(t), meta))
+        prof = pd.read_csv(p)
+        prof_meta = Path(p).with_suffix(".json")
+        prof.attrs["meta"] = json.loads(prof_meta.read_text()) if prof_meta.exists() else {}
+        out.append((prof, pd.read_csv(t), meta))
     return out
+
+
+NOT_CONVERGED = "NOT CONVERGED"
+
+
+def is_converged(prof: pd.DataFrame) -> bool | None:
+    """The convergence gate's decision recorded beside a profile table (None if absent)."""
+    meta = prof.attrs.get("meta", {})
+    return meta["converged"] if "converged" in meta else None
+
+
+def _flag_cases(cases: list[dict], data) -> tuple[list[dict], list[str]]:
+    """Case summaries with " [NOT CONVERGED]" appended to the labels of refused runs."""
+    flagged, bad = [], []
+    for case, (prof, _t, _m) in zip(cases, data, strict=True):
+        if is_converged(prof) is False:
+            bad.append(case["case"])
+            case = {**case, "label": f"{case['label']} [{NOT_CONVERGED}]"}
+        flagged.append(case)
+    return flagged, bad
+
+
+def _mark_not_converged(ax, bad: list[str]) -> None:
+    """Draw a figure with a run that has not converged visibly as such: grey hatching over the
+    axes, a watermark and the cases named in the title."""
+    if not bad:
+        return
+    ax.add_patch(
+        matplotlib.patches.Rectangle(
+            (0, 0), 1, 1, transform=ax.transAxes, fill=False, hatch="///", ec="0.8", lw=0,
+            zorder=0.5,
+        )
+    )
+    ax.text(
+        0.5, 0.5, NOT_CONVERGED, transform=ax.transAxes, ha="center", va="center",
+        fontsize=26, color="0.6", alpha=0.5, rotation=25, zorder=0.6,
+    )
+    ax.set_title(f"{ax.get_title()}\n{NOT_CONVERGED}: {', '.join(bad)}", fontsize=9,
+                 color="darkred")
+
+
+def _converged_column(table: pd.DataFrame, data, cases) -> pd.DataFrame:
+    conv = {c["case"]: is_converged(p) for c, (p, _t, _m) in zip(cases, data, strict=True)}
+    if "case" in table:
+        table.insert(1, "converged", table["case"].map(conv))
+    return table
+
+
+#: Legend names of chute-theory variants whose temperature is fitted to the simulated slope.
+FITTED_LABEL = "effective T (fitted to the simulated slope)"
 
 
 def _theory_for_plot(theo: pd.DataFrame, meta: dict, z_top: float):
     """The main theory line, or every chute-theory variant, cropped to the figure."""
     if "variants" in meta:
-        return {k: _crop(v, z_top) for k, v in meta["variants"].items()}
+        return {
+            (FITTED_LABEL if k == "effective T" else k): _crop(v, z_top)
+            for k, v in meta["variants"].items()
+        }
     return _crop(theo, z_top)
+
+
+def temperature_is_fitted(meta: dict) -> bool:
+    """Whether the case's theory line uses a temperature fitted to the simulated ln(n1/n2)."""
+    return meta.get("temperature_mode", "measured") in ("effective_constant", "effective_linear")
+
+
+def effective_over_measured(meta: dict, z_lo: float, z_hi: float) -> tuple[float, float]:
+    r"""Mean effective temperature over the mean measured one on [z_lo, z_hi], with its SE.
+
+    .. math::
+
+        \frac{\bar T_{eff}}{\bar T} = \frac{\langle T_{eff}(z)\rangle}{\langle T_{fit}(z)
+        \rangle},
+
+    the averages over a uniform grid of the range; :math:`T_{fit}` the quadratic fit of the
+    measured temperature (theory.json ``temperature_fit``), :math:`T_{eff}` the constant
+    (Figs. 9-10) or linear (Figs. 19-20) effective temperature. Its SE propagates the
+    effective temperature's error only (the measured T is known far better). This ratio is the
+    paper's finding for frictional particles (Sec. V A: slopes of the theory with the measured T
+    "more than an order of magnitude" too large, M ∝ 1/T).
+
+    Returns
+    -------
+    ratio, se : float
+        NaN when the sidecar has no effective temperature.
+    """
+    eff = meta.get("effective_temperature") or {}
+    fit = meta.get("temperature_fit")
+    if not fit or not eff or "fit_failed" in eff:
+        return math.nan, math.nan
+    z = np.linspace(z_lo, z_hi, 101)
+    t_meas = float(np.polynomial.polynomial.polyval(z, np.asarray(fit["coefficients"])).mean())
+    if "value" in eff:
+        t_eff, se = float(eff["value"]), float(eff.get("standard_error", math.nan))
+    else:
+        zm = float(z.mean())
+        t_eff = float(eff["a"] + eff["b"] * zm)
+        se = float(math.hypot(eff.get("a_se", math.nan), zm * eff.get("b_se", math.nan)))
+    return t_eff / t_meas, se / t_meas
 
 
 def _top_of_bed(profiles: list[pd.DataFrame], column: str | None = None) -> float:
@@ -185,15 +282,32 @@ def figure_number_density(
     pandas.DataFrame
         The comparison table (per quantity and region: χ² per bin, fraction within 2σ, ...).
     """
-    (prof, theo, meta), case = _load(profiles, theory)[0], cases[0]
+    data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
+    (prof, theo, meta), case = data[0], cases[0]
     z_top = _top_of_bed([prof])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_number_density(prof[prof["z"] <= z_top], theory=_theory_for_plot(theo, meta, z_top), ax=ax)
     ax.set_xlim(0.0, z_top)
     ax.set_title(f"{title}\n{case['label']}", fontsize=9)
     rows = _region_rows(case, prof, theo, meta, ("n1", "n2", "nu"), comparison)
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
+    if temperature_is_fitted(meta):
+        # the theory's T was fitted to this run's ln(n1/n2): say so, with the fitted/measured T
+        slope = meta.get("ln_ratio_slope") or {}
+        z_lo = slope.get("z_lo", meta.get("temperature_fit", {}).get("domain", [0, 1])[0])
+        z_hi = slope.get("z_hi", meta.get("temperature_fit", {}).get("domain", [0, 1])[1])
+        ratio, ratio_se = effective_over_measured(meta, z_lo, z_hi)
+        table["theory_temperature_fitted"] = True
+        table["T_eff / T_measured"] = ratio
+        table["T_eff / T_measured se"] = ratio_se
+        ax.set_title(
+            f"{ax.get_title()}\ntheory: T fitted to the simulated ln(n1/n2) slope, "
+            f"T̄eff/T̄ = {ratio:.3g} ± {ratio_se:.2g}",
+            fontsize=9,
+        )
     _annotate(ax, table[table["quantity"].isin(["n1", "n2"])], "χ²/bin")
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -235,6 +349,7 @@ def figure_number_ratio(
     region agreement of ln(n1/n2) with the full theory line.
     """
     data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
     z_top = _top_of_bed([p for p, _, _ in data], "ln_ratio")
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_number_ratio(
@@ -281,19 +396,46 @@ def figure_number_ratio(
             row["measured-T slope / simulated slope"] = (
                 row["slope, theory measured T"] / fit["slope"]
             )
+            row["measured-T slope / simulated slope se"] = abs(
+                row["measured-T slope / simulated slope"] * fit["slope_se"] / fit["slope"]
+            )
+        fitted = temperature_is_fitted(meta)
+        row["theory_temperature_fitted"] = fitted
+        if fitted:
+            # the main theory line reproduces the slope by construction: report the fitted
+            # temperature against the measured one instead of a slope "agreement"
+            ratio, ratio_se = effective_over_measured(meta, fit["z_lo"], fit["z_hi"])
+            row["T_eff / T_measured"] = ratio
+            row["T_eff / T_measured se"] = ratio_se
+            row["dev_from_theory_in_se"] = math.nan
         rows.append(row)
         rows += _region_rows(case, prof, theo, meta, ("ln_ratio",), comparison)
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
+    fitted_of = {
+        c["case"]: temperature_is_fitted(m) for c, (_p, _t, m) in zip(cases, data, strict=True)
+    }
+    table["theory_temperature_fitted"] = table["case"].map(fitted_of)
     slopes = table[table["quantity"] == "slope of ln(n1/n2)"]
-    text = [
-        f"{r.case}: M = {r.sim_slope:.3f} ± {r.sim_slope_se:.3f}; theory {r.theory_slope:.3f}"
-        + (
-            f"; Eq. 22 {r.eq22_slope:.3f}"
-            if np.isfinite(r.eq22_slope) and c["radius_ratio"] == 1
-            else ""
-        )
-        for r, c in zip(slopes.itertuples(), cases, strict=True)
-    ]
+    text = []
+    for r, c in zip(slopes.to_dict("records"), cases, strict=True):
+        line = f"{r['case']}: M = {r['sim_slope']:.3f} ± {r['sim_slope_se']:.3f}; "
+        if r["theory_temperature_fitted"]:
+            line += (
+                f"T fitted to M: T̄eff/T̄ = {r['T_eff / T_measured']:.3g}"
+                f" ± {r['T_eff / T_measured se']:.2g}"
+            )
+            if np.isfinite(r.get("slope, theory measured T", math.nan)):
+                line += (
+                    f"; measured-T theory {r['slope, theory measured T']:.3g}"
+                    f" ({r['measured-T slope / simulated slope']:.3g}×)"
+                )
+        else:
+            line += f"theory {r['theory_slope']:.3f}"
+        if np.isfinite(r["eq22_slope"]) and c["radius_ratio"] == 1:
+            line += f"; Eq. 22 {r['eq22_slope']:.3f}"
+        if c["case"] in bad:
+            line += f" [{NOT_CONVERGED}]"
+        text.append(line)
     ax.text(
         0.02,
         0.02,
@@ -305,6 +447,7 @@ def figure_number_ratio(
         family="monospace",
         bbox={"fc": "white", "alpha": 0.8, "lw": 0},
     )
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -323,6 +466,7 @@ def figure_volume_fraction(
 ) -> pd.DataFrame:
     """Volume fraction ν(z̄) for several cases with the theory's ν (paper Fig. 14)."""
     data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
     z_top = _top_of_bed([p for p, _, _ in data])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_volume_fraction(
@@ -337,8 +481,9 @@ def figure_volume_fraction(
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
         rows += _region_rows(case, prof, theo, meta, ("nu",), comparison)
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
     _annotate(ax, table[~table["region"].str.startswith("dense")], "χ²/bin")
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -362,7 +507,9 @@ def figure_temperature(
     the fit coefficients with standard errors and χ², and the mean ratio T̄_2/T̄_1 over the
     well-measured bins (equipartition would give 1).
     """
-    (prof, _theo, meta), case = _load(profiles, theory)[0], cases[0]
+    data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
+    (prof, _theo, meta), case = data[0], cases[0]
     fit = meta["temperature_fit"]
     coef = np.asarray(fit["coefficients"])
     z_top = _top_of_bed([prof])
@@ -396,7 +543,8 @@ def figure_temperature(
             "se": float(ratio.std(ddof=1) / np.sqrt(len(ratio))) if len(ratio) > 1 else math.nan,
         }
     )
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
