@@ -28,4 +28,5 @@ rule all:
     input:
         all_figures(),
         dem_checks(),
+        gate_targets(),
     default_target: True

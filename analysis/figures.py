@@ -30,6 +30,7 @@ from analysis.plotting import (  # noqa: E402
 from theory.ablations import equal_size_temperature_diffusion  # noqa: E402
 
 __all__ = [
+    "figure_convergence",
     "figure_temperature",
     "figure_number_density",
     "figure_number_ratio",
@@ -653,3 +654,114 @@ def figure_chute_theory(
     table = pd.DataFrame(rows)
     _save(fig, png, table, csv)
     return table
+
+
+def figure_convergence(
+    convergence_csv: str,
+    profiles_json: str,
+    png: str,
+    csv: str,
+    *,
+    case: dict,
+) -> pd.DataFrame:
+    """Convergence panel of one chute case: gap(t), the ln(n1/n2) slope(t), block-SE plateau.
+
+    Left: the species mean-height gap z̄1 − z̄2 per frame from the start of the run, the
+    analysed window shaded, the fitted relaxation gap(t) = g∞ + (g0 − g∞) exp(−t/τ_seg)
+    (:func:`analysis.steady.fit_relaxation`) and the window mean ± its block SE. Middle: the
+    per-frame ln(n1/n2) slope (:func:`analysis.steady.segregation_slope`) with the window.
+    Right: the standard error of the gap's window mean against block length
+    (:func:`analysis.steady.block_se_curve`), with the block length used for the profile errors.
+    A case the gate refused is titled NOT CONVERGED with the gate's reasons and hatched.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per watched series (mean, drift z, τ_corr, MSER at its cap, stationary) plus
+        the case-level numbers (τ_seg, window, converged, gap and slope with their SEs).
+    """
+    series = pd.read_csv(convergence_csv)
+    meta = json.loads(Path(profiles_json).read_text())
+    rep = meta["convergence"]
+    t = series["t"].to_numpy()
+    win = series["in_window"].to_numpy(dtype=bool)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax = axes[0]
+    ax.plot(t, series["gap"], ".", ms=2, color="0.5" if not meta["converged"] else "C0",
+            label="per frame")
+    if win.any():
+        for a in axes[:2]:
+            a.axvspan(t[win][0], t[win][-1], color="C2", alpha=0.12, lw=0,
+                      label="analysed window")
+    fit = rep.get("fit") or {}
+    if fit.get("resolved"):
+        tt = np.linspace(0.0, t.max(), 400)
+        ax.plot(tt, fit["g_inf"] + (fit["g0"] - fit["g_inf"]) * np.exp(-tt / fit["tau"]), "k-",
+                lw=1.2, label=f"fit, τ_seg = {fit['tau']:.3g} ± {fit['tau_se']:.2g}")
+    gap = rep.get("gap") or {}
+    if gap.get("mean") is not None and win.any():
+        se = gap.get("se") or 0.0
+        ax.hlines(gap["mean"], t[win][0], t[win][-1], colors="C3", lw=1.5,
+                  label=f"window mean {gap['mean']:.3g} ± {se:.2g}")
+    ax.set_xlabel("t (from the mixed start)")
+    ax.set_ylabel(r"$\bar z_1 - \bar z_2$ [R1]")
+    ax.legend(fontsize=6, loc="best")
+    ax = axes[1]
+    ax.plot(t, series["slope"], ".", ms=2, color="0.5" if not meta["converged"] else "C1")
+    sl = rep.get("slope") or {}
+    if sl.get("mean") is not None and win.any():
+        ax.hlines(sl["mean"], t[win][0], t[win][-1], colors="C3", lw=1.5,
+                  label=f"window mean {sl['mean']:.3g} ± {(sl.get('se') or 0):.2g}")
+        ax.legend(fontsize=6, loc="best")
+    ax.set_xlabel("t (from the mixed start)")
+    ax.set_ylabel(r"per-frame slope of $\ln(n_1/n_2)$ [1/R1]")
+    ax = axes[2]
+    plateau = rep.get("block_se_plateau")
+    if plateau:
+        pl = pd.DataFrame(plateau)
+        ax.plot(pl["block_length"], pl["se"], "o-", ms=3, label="SE of the gap's window mean")
+        if rep.get("block_length"):
+            ax.axvline(rep["block_length"], color="C3", ls="--", lw=1,
+                       label=f"profile blocks: {rep['n_blocks']} × {rep['block_length']:.3g}")
+        tc = (rep.get("tau_corr") or {}).get("gap")
+        if tc:
+            ax.axvline(tc, color="0.4", ls=":", lw=1, label=f"τ_corr(gap) = {tc:.3g}")
+        ax.set_xscale("log")
+        ax.legend(fontsize=6, loc="best")
+    ax.set_xlabel("block length (time)")
+    ax.set_ylabel("block SE")
+    status = "converged" if meta["converged"] else NOT_CONVERGED
+    head = f"Convergence of {case['case']} ({case['label']}): {status}"
+    if not meta["converged"]:
+        head += "\n" + "; ".join(rep.get("reasons", [])[:3])
+        for a in axes:
+            _mark_not_converged_quiet(a)
+    fig.suptitle(head, fontsize=8, color="darkred" if not meta["converged"] else "black")
+    rows = []
+    for name, st in (rep.get("series") or {}).items():
+        rows.append({"case": case["case"], "converged": meta["converged"], "series": name,
+                     **{k: st.get(k) for k in ("mean", "drift", "drift_z", "thirds_z",
+                                               "tau_corr", "mser_at_cap", "stationary")}})
+    summary = {
+        "case": case["case"], "converged": meta["converged"], "series": "case",
+        "tau_seg": rep.get("tau_seg"), "t_start": rep.get("t_start"), "t_end": rep.get("t_end"),
+        "needed_time": rep.get("needed_time"), "n_blocks": rep.get("n_blocks"),
+        "block_length": rep.get("block_length"),
+        "gap": gap.get("mean"), "gap_se": gap.get("se"),
+        "slope": sl.get("mean"), "slope_se": sl.get("se"),
+        "reasons": "; ".join(rep.get("reasons", [])),
+        "engine_record_agreement": meta.get("convergence_agreement"),
+    }
+    table = pd.DataFrame([summary, *rows])
+    fig.tight_layout()
+    _save(fig, png, table, csv)
+    return table
+
+
+def _mark_not_converged_quiet(ax) -> None:
+    ax.add_patch(
+        matplotlib.patches.Rectangle(
+            (0, 0), 1, 1, transform=ax.transAxes, fill=False, hatch="///", ec="0.85", lw=0,
+            zorder=0.5,
+        )
+    )

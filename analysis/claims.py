@@ -1,0 +1,420 @@
+r"""The paper's claims, one row each, with this run's numbers and a verdict computed from them.
+
+Khakhar, McCarthy & Ottino (Chaos 9, 594, 1999) state findings in their figures and text; this
+module reads every case's ``profiles.json`` (the convergence gate's record: the species gap
+z̄1 − z̄2 and the ln(n1/n2) slope with block standard errors), ``theory.json`` and the figure
+tables (:mod:`analysis.figures`), and turns each claim into numbers with errors and a verdict:
+
+- ``reproduced`` — the claim's test passes (e.g. a sign at more than 3 SE, a slope within 3 SE
+  of Eq. 22, a factor whose 2-SE interval lies beyond the paper's bound);
+- ``differs: ...`` — it fails, with by how much;
+- ``inconclusive: ...`` — the errors straddle the claim's bound;
+- ``not testable here`` — no case of the run addresses the claim (the row says which case
+  would);
+- ``not converged (...)`` — a case it rests on was refused by the convergence gate; the
+  would-be verdict is kept in brackets.
+
+Nothing here is hand-entered: each verdict is a function of the numbers in the row.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+__all__ = ["CLAIM_COLUMNS", "claims_html", "claims_table", "convergence_summary"]
+
+#: Columns of the claims table.
+CLAIM_COLUMNS = ("claim", "paper", "cases", "finding", "value", "se", "verdict")
+
+#: Sign test threshold [SE]; agreement threshold [SE].
+SIGN_Z = 3.0
+AGREE_Z = 3.0
+
+
+def _load_json(path: str | Path | None) -> dict:
+    if path is None or not Path(path).exists():
+        return {}
+    return json.loads(Path(path).read_text())
+
+
+def _fmt(x: float | None, se: float | None = None, digits: int = 3) -> str:
+    if x is None or not np.isfinite(x):
+        return "n/a"
+    if se is None or not np.isfinite(se):
+        return f"{x:.{digits}g}"
+    return f"{x:.{digits}g} ± {se:.2g}"
+
+
+def _with_convergence(verdict: str, converged: Sequence[bool | None]) -> str:
+    if any(c is False for c in converged):
+        return f"not converged ({verdict})"
+    return verdict
+
+
+def _row(claim, paper, cases, finding, value, se, verdict, converged) -> dict:
+    return {
+        "claim": claim,
+        "paper": paper,
+        "cases": ", ".join(cases) if cases else "",
+        "finding": finding,
+        "value": value,
+        "se": se,
+        "verdict": _with_convergence(verdict, converged),
+    }
+
+
+def _untestable(claim: str, paper: str, needs: str) -> dict:
+    return _row(claim, paper, [], f"no case of this run: needs {needs}", math.nan, math.nan,
+                "not testable here", [])
+
+
+def _sign_rows(claim, paper, cases, meta, sign, needs) -> list[dict]:
+    """One row per case: the gap z̄1 − z̄2 of the analysed window has the claimed sign."""
+    rows = []
+    for c in cases:
+        m = meta.get(c["case"], {})
+        gap = (m.get("convergence") or {}).get("gap") or {}
+        g, se = gap.get("mean"), gap.get("se")
+        if g is None or se is None:
+            rows.append(_row(claim, paper, [c["case"]], "no gap recorded", math.nan, math.nan,
+                             "not testable here", [m.get("converged")]))
+            continue
+        z = g / se if se > 0 else math.copysign(math.inf, g)
+        if sign * z > SIGN_Z:
+            verdict = "reproduced"
+        elif -sign * z > SIGN_Z:
+            verdict = f"differs: opposite sign at {abs(z):.1f} SE"
+        else:
+            verdict = f"differs: no significant segregation (|gap| = {abs(z):.1f} SE)"
+        rows.append(_row(claim, paper, [c["case"]],
+                         f"gap z̄1 − z̄2 = {_fmt(g, se)} R1", g, se, verdict,
+                         [m.get("converged")]))
+    return rows or [_untestable(claim, paper, needs)]
+
+
+def _figure_rows(tables: Sequence[dict], quantity: str) -> list[tuple[dict, pd.Series]]:
+    out = []
+    for t in tables:
+        if not Path(t["csv"]).exists():
+            continue
+        df = pd.read_csv(t["csv"])
+        if "quantity" not in df:
+            continue
+        for _, r in df[df["quantity"] == quantity].iterrows():
+            out.append((t, r))
+    return out
+
+
+def claims_table(
+    cases: Sequence[Mapping],
+    profiles_meta: Mapping[str, str],
+    theory_meta: Mapping[str, str],
+    figure_tables: Sequence[Mapping],
+    chute_theory_tables: Sequence[Mapping] = (),
+) -> pd.DataFrame:
+    """Build the claims table from a run's outputs.
+
+    Parameters
+    ----------
+    cases : sequence of mapping
+        Case summaries (``case``, ``engine``, ``radius_ratio``, ``density_ratio``,
+        ``theory_temperature``, ``label``).
+    profiles_meta, theory_meta : mapping case -> path
+        Each case's ``profiles.json`` and ``theory.json``.
+    figure_tables : sequence of mapping
+        Per figure: ``name``, ``kind``, ``paper_figure``, ``csv`` (its comparison table).
+    chute_theory_tables : sequence of mapping
+        Theory-only chute figures: ``name``, ``paper_figure``, ``radius_ratio``,
+        ``density_ratio``, ``csv``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`CLAIM_COLUMNS`, one row per claim and case (or per claim).
+    """
+    meta = {c["case"]: _load_json(profiles_meta.get(c["case"])) for c in cases}
+    theo = {c["case"]: _load_json(theory_meta.get(c["case"])) for c in cases}
+    by_name = {c["case"]: c for c in cases}
+    conv = {k: v.get("converged") for k, v in meta.items()}
+    rows: list[dict] = []
+
+    def sel(engines, equal_size=None, equal_density=None):
+        out = []
+        for c in cases:
+            if c["engine"] not in engines:
+                continue
+            if equal_size is not None and (c["radius_ratio"] == 1.0) != equal_size:
+                continue
+            if equal_density is not None and (c["density_ratio"] == 1.0) != equal_density:
+                continue
+            out.append(c)
+        return out
+
+    # -- who goes where ----------------------------------------------------------------------
+    dens = [c for c in sel(("mc", "edmd", "dem"), equal_size=True) if c["density_ratio"] < 1]
+    rows += _sign_rows("denser particles sink (are concentrated at lower levels)",
+                       "Figs. 3, 5, 9; Sec. VI", dens, meta, -1,
+                       "an equal-size case with rho < 1")
+    small_up = [c for c in sel(("mc", "edmd"), equal_density=True) if c["radius_ratio"] < 1]
+    rows += _sign_rows("elastic / slightly inelastic: small particles concentrate in the upper "
+                       "region", "Figs. 12, 15", small_up, meta, -1,
+                       "an MC or EDMD case with R < 1, rho = 1")
+    small_low = [c for c in sel(("dem",), equal_density=True) if c["radius_ratio"] < 1]
+    rows += _sign_rows("inelastic frictional: small particles end up low (ln(n1/n2) rises with "
+                       "height)", "Figs. 19-20", small_low, meta, +1,
+                       "a DEM case with R < 1, rho = 1")
+
+    nr = [t for t in figure_tables if t["kind"] == "number_ratio"]
+    slopes = [(t, r) for t, r in _figure_rows(nr, "slope of ln(n1/n2)")
+              if r["case"] in by_name]
+
+    # -- Eq. 22 for the isothermal MC ---------------------------------------------------------
+    eq22 = [(t, r) for t, r in slopes
+            if by_name[r["case"]]["engine"] == "mc" and by_name[r["case"]]["radius_ratio"] == 1]
+    for t, r in eq22:
+        dev = float(r["dev_from_eq22_in_se"])
+        rel = (r["sim_slope"] - r["eq22_slope"]) / abs(r["eq22_slope"]) if r["eq22_slope"] else 0
+        verdict = "reproduced" if abs(dev) < AGREE_Z else f"differs by {rel:+.1%} ({dev:+.1f} SE)"
+        rows.append(_row("isothermal equal sizes: ln(n1/n2) is a straight line of slope "
+                         "M = -(1 - rho)/T (Eq. 22)", f"Fig. {t['paper_figure']}; Eq. 22",
+                         [r["case"]], f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, Eq. 22 "
+                         f"{r['eq22_slope']:.4g}", r["sim_slope"], r["sim_slope_se"], verdict,
+                         [conv.get(r["case"])]))
+    if not eq22:
+        rows.append(_untestable("isothermal equal sizes: slope M = -(1 - rho)/T (Eq. 22)",
+                                "Fig. 4; Eq. 22", "an MC number-ratio figure with R = 1"))
+
+    # -- MC number densities against Eq. 11 ---------------------------------------------------
+    nd = [t for t in figure_tables if t["kind"] == "number_density"]
+    found = False
+    for t in nd:
+        if not Path(t["csv"]).exists():
+            continue
+        df = pd.read_csv(t["csv"])
+        bulk = df[df["quantity"].isin(["n1", "n2"]) & df["region"].str.startswith("bulk")]
+        for case, g in bulk.groupby("case"):
+            c = by_name.get(case)
+            if c is None or c["engine"] != "mc":
+                continue
+            found = True
+            chi = float(g["chi2_per_bin"].max())
+            verdict = "reproduced" if chi <= 2.0 else f"differs: chi2/bin = {chi:.3g} (> 2)"
+            rows.append(_row("isothermal MC: Eq. 11 agrees very well with the number densities",
+                             f"Figs. {t['paper_figure']}", [case],
+                             f"largest bulk chi2/bin of n1, n2 = {chi:.3g}", chi, math.nan,
+                             verdict, [conv.get(case)]))
+    if not found:
+        rows.append(_untestable("isothermal MC: Eq. 11 agrees very well with the number "
+                                "densities", "Figs. 3, 12", "an MC number-density figure"))
+
+    # -- frictionless chute: theory with the measured T, no adjustable parameter ---------------
+    free = [(t, r) for t, r in slopes if by_name[r["case"]]["engine"] == "edmd"
+            and not bool(r.get("theory_temperature_fitted", False))]
+    for t, r in free:
+        dev = float(r["dev_from_theory_in_se"])
+        ratio = r["theory_slope"] / r["sim_slope"] if r["sim_slope"] else math.nan
+        verdict = ("reproduced" if abs(dev) < AGREE_Z else
+                   f"differs: theory/simulation slope = {ratio:.3g} ({dev:+.1f} SE)")
+        rows.append(_row("frictionless chute: the theory with the measured T agrees with "
+                         "ln(n1/n2) away from the base (no adjustable parameter)",
+                         f"Fig. {t['paper_figure']}", [r["case"]],
+                         f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory "
+                         f"{r['theory_slope']:.4g}", r["sim_slope"], r["sim_slope_se"], verdict,
+                         [conv.get(r["case"])]))
+    if not free:
+        rows.append(_untestable("frictionless chute: theory with the measured T agrees with "
+                                "ln(n1/n2)", "Figs. 7, 16", "an EDMD number-ratio figure"))
+
+    # -- temperature diffusion and pressure diffusion (equal sizes) ---------------------------
+    tdiff = []
+    for t, r in slopes:
+        c = by_name[r["case"]]
+        full = r.get("slope, theory full", math.nan)
+        no_t = r.get("slope, theory no temperature diffusion", math.nan)
+        no_p = r.get("slope, theory no pressure diffusion", math.nan)
+        if c["radius_ratio"] != 1 or not np.isfinite(full) or full == 0:
+            continue
+        if np.isfinite(no_t):
+            rel = abs(no_t - full) / abs(full)
+            tdiff.append(_row(
+                "equal sizes: temperature diffusion does not play an important role",
+                f"Figs. 7-8 (case of Fig. {t['paper_figure']})", [r["case"]],
+                f"theory slope full {full:.4g}, without T diffusion {no_t:.4g}", rel, math.nan,
+                "reproduced" if rel < 0.1 else f"differs: T diffusion changes the slope by "
+                f"{rel:.0%}", [conv.get(r["case"])]))
+        if np.isfinite(no_p):
+            rel = abs(no_p) / abs(full)
+            tdiff.append(_row(
+                "equal sizes: without pressure diffusion there is no segregation",
+                f"Figs. 7-8 (case of Fig. {t['paper_figure']})", [r["case"]],
+                f"theory slope without p diffusion {no_p:.4g} vs full {full:.4g}", rel,
+                math.nan, "reproduced" if rel < 0.1 else
+                f"differs: |slope| without p diffusion is {rel:.0%} of the full one",
+                [conv.get(r["case"])]))
+    for t in chute_theory_tables:
+        if t.get("radius_ratio") != 1.0 or not Path(t["csv"]).exists():
+            continue
+        df = pd.read_csv(t["csv"])
+        ch = df[(df["quantity"] == "change of ln(n1/n2)")]
+        top = ch.groupby("variant")["z_to"].max()
+        val = {v: float(ch[(ch["variant"] == v) & (ch["z_to"] == top[v])]["value"].iloc[0])
+               for v in top.index}
+        full = val.get("full")
+        if not full:
+            continue
+        for v, claim, limit in (
+            ("no temperature diffusion",
+             "equal sizes: temperature diffusion does not play an important role", 0.1),
+            ("no pressure diffusion",
+             "equal sizes: without pressure diffusion there is no segregation", 0.1),
+        ):
+            if v not in val:
+                continue
+            rel = (abs(val[v] - full) if v.startswith("no temperature") else abs(val[v]))
+            rel /= abs(full)
+            tdiff.append(_row(
+                claim, f"Fig. {t['paper_figure']} (theory only, {t['name']})", [],
+                f"change of ln(n1/n2) over the bed: full {full:.4g}, {v} {val[v]:.4g}", rel,
+                math.nan, "reproduced" if rel < limit else f"differs by {rel:.0%}", []))
+    rows += tdiff or [_untestable("equal sizes: temperature diffusion does not play an "
+                                  "important role", "Figs. 7-8",
+                                  "a chute case with the measured T or a chute-theory figure")]
+
+    # -- frictional chute: measured T gives slopes > 10x; effective temperatures ---------------
+    fr = [(t, r) for t, r in slopes if by_name[r["case"]]["engine"] == "dem"]
+    factor_rows, teff_rows = [], []
+    for t, r in fr:
+        f = r.get("measured-T slope / simulated slope", math.nan)
+        fse = r.get("measured-T slope / simulated slope se", math.nan)
+        if np.isfinite(f):
+            if f - 2 * fse > 10:
+                verdict = "reproduced"
+            elif f + 2 * fse < 10:
+                verdict = f"differs: factor {_fmt(f, fse)} (not > 10)"
+            else:
+                verdict = f"inconclusive: factor {_fmt(f, fse)}"
+            factor_rows.append(_row(
+                "frictional chute: the theory with the measured T gives slopes more than 10x "
+                "too large", f"Sec. V A, Fig. {t['paper_figure']}", [r["case"]],
+                f"measured-T theory slope / DEM slope = {_fmt(f, fse)}", f, fse, verdict,
+                [conv.get(r["case"])]))
+        ratio = r.get("T_eff / T_measured", math.nan)
+        rse = r.get("T_eff / T_measured se", math.nan)
+        if np.isfinite(ratio):
+            c = by_name[r["case"]]
+            if c["radius_ratio"] == 1:
+                # M ∝ 1/T (Eq. 22): slopes >10x too large mean T_eff/T > 10
+                if ratio - 2 * rse > 10:
+                    verdict = "reproduced"
+                elif ratio + 2 * rse < 10:
+                    verdict = f"differs: T_eff/T = {_fmt(ratio, rse)} (not > 10)"
+                else:
+                    verdict = f"inconclusive: T_eff/T = {_fmt(ratio, rse)}"
+            else:
+                verdict = "not testable here (the paper gives no value)"
+            teff_rows.append(_row(
+                "frictional chute: the temperature that fits the slope is far above the "
+                "measured one (fitted, agreement with the slope by construction)",
+                f"Figs. 9-10, 19-20 (Fig. {t['paper_figure']})", [r["case"]],
+                f"T̄_eff / T̄_measured = {_fmt(ratio, rse)} (T fitted to the DEM slope)", ratio,
+                rse, verdict, [conv.get(r["case"])]))
+    rows += factor_rows or [_untestable(
+        "frictional chute: the theory with the measured T gives slopes more than 10x too large",
+        "Sec. V A, Fig. 10", "a DEM number-ratio figure with theory_temperature "
+        "effective_constant")]
+    rows += teff_rows or [_untestable(
+        "frictional chute: effective temperature against the measured one", "Figs. 9-10, 19-20",
+        "a DEM case with an effective theory temperature")]
+
+    lin = [c for c in cases if c["engine"] in ("edmd", "dem")
+           and (theo[c["case"]].get("effective_temperature") or {}).get("b") is not None]
+    for c in lin:
+        eff = theo[c["case"]]["effective_temperature"]
+        b, bse = float(eff["b"]), float(eff.get("b_se", math.nan))
+        verdict = ("reproduced" if b > 2 * bse else
+                   f"differs: dT_eff/dz = {_fmt(b, bse)}" if b + 2 * bse < 0 else
+                   f"inconclusive: dT_eff/dz = {_fmt(b, bse)}")
+        rows.append(_row("frictional size mixture: the linear effective temperature increases "
+                         "with height", "Figs. 19-20", [c["case"]],
+                         f"T_eff = {eff['a']:.3g} + ({_fmt(b, bse)}) z", b, bse, verdict,
+                         [conv.get(c["case"])]))
+    if not lin:
+        rows.append(_untestable("frictional size mixture: linear effective T increases with "
+                                "height", "Figs. 19-20", "a DEM case with effective_linear"))
+
+    # -- linearity of the density-segregation number ratio -----------------------------------
+    lin_rows = []
+    for t, r in slopes:
+        c = by_name[r["case"]]
+        if c["radius_ratio"] != 1 or not np.isfinite(r.get("fit_chi2_per_dof", math.nan)):
+            continue
+        chi = float(r["fit_chi2_per_dof"])
+        lin_rows.append(_row("density segregation: ln(n1/n2) varies nearly linearly with height",
+                             f"Sec. VI; Fig. {t['paper_figure']}", [r["case"]],
+                             f"straight-line fit chi2/dof = {chi:.3g} ({int(r['n_bins'])} bins)",
+                             chi, math.nan,
+                             "reproduced" if chi <= 2 else f"differs: chi2/dof = {chi:.3g}",
+                             [conv.get(r["case"])]))
+    rows += lin_rows or [_untestable("density segregation: ln(n1/n2) nearly linear",
+                                     "Sec. VI", "a number-ratio figure with R = 1")]
+    return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
+def claims_html(table: pd.DataFrame, convergence: pd.DataFrame) -> str:
+    """A self-contained HTML page: the claims table and the cases the gate refused.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`claims_table`.
+    convergence : pandas.DataFrame
+        One row per case: ``case``, ``engine``, ``converged``, ``tau_seg``, ``t_start``,
+        ``t_end``, ``needed_time``, ``reasons``.
+
+    Returns
+    -------
+    str
+    """
+    bad = convergence[convergence["converged"] == False]  # noqa: E712
+    style = ("<style>body{font-family:sans-serif;font-size:13px} table{border-collapse:collapse}"
+             " td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}"
+             " .bad{color:#a00;font-weight:bold}</style>")
+    parts = [f"<html><head><meta charset='utf-8'>{style}</head><body>"]
+    parts.append("<h2>Cases that did not converge</h2>")
+    if bad.empty:
+        parts.append("<p>None: every case passed the convergence gate.</p>")
+    else:
+        parts.append("<p class='bad'>NOT CONVERGED: " + ", ".join(bad["case"]) + "</p>")
+        parts.append(bad.to_html(index=False, escape=True, na_rep=""))
+    parts.append("<h2>All cases</h2>")
+    parts.append(convergence.to_html(index=False, escape=True, na_rep="", float_format="%.4g"))
+    parts.append("<h2>The paper's claims</h2>")
+    parts.append(table.to_html(index=False, escape=True, na_rep="", float_format="%.4g"))
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def convergence_summary(cases: Sequence[Mapping], profiles_meta: Mapping[str, str]) -> pd.DataFrame:
+    """One row per case from its ``profiles.json``: the gate's decision and its numbers."""
+    rows = []
+    for c in cases:
+        m = _load_json(profiles_meta.get(c["case"]))
+        rep = m.get("convergence") or {}
+        gap = rep.get("gap") or {}
+        sl = rep.get("slope") or {}
+        rows.append({
+            "case": c["case"], "engine": c["engine"], "converged": m.get("converged"),
+            "tau_seg": rep.get("tau_seg"), "t_start": rep.get("t_start"),
+            "t_end": rep.get("t_end"), "needed_time": rep.get("needed_time"),
+            "gap": gap.get("mean"), "gap_se": gap.get("se"), "slope": sl.get("mean"),
+            "slope_se": sl.get("se"), "n_blocks": rep.get("n_blocks"),
+            "engine_record": m.get("convergence_agreement"),
+            "reasons": "; ".join(rep.get("reasons", [])),
+        })
+    return pd.DataFrame(rows)
