@@ -16,6 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -726,7 +727,10 @@ def figure_convergence(
         tc = (rep.get("tau_corr") or {}).get("gap")
         if tc:
             ax.axvline(tc, color="0.4", ls=":", lw=1, label=f"τ_corr(gap) = {tc:.3g}")
-        ax.set_xscale("log")
+        ax.set_xscale("log", base=2)
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_ylim(bottom=0)
         ax.legend(fontsize=6, loc="best")
     ax.set_xlabel("block length (time)")
     ax.set_ylabel("block SE")

@@ -212,3 +212,31 @@ def test_bin_profiles_records_the_engine_decision_and_flags_disagreement(tmp_pat
     assert meta["converged"] is True
     assert meta["convergence_engine"]["reason"] == "budget"
     assert meta["convergence_agreement"].startswith("DISAGREE")
+
+
+def test_convergence_panel_of_a_refused_run(tmp_path):
+    # heavy species sinking throughout the run: the gap still falls at the end
+    rng = np.random.default_rng(12)
+    path = tmp_path / "sink.dump"
+    n = 80
+    with open(path, "w") as fh:
+        for k in range(150):
+            types = 1 + np.arange(n) % 2
+            z = 1.0 + rng.exponential(3.0, n)
+            z[types == 1] *= 1.0 - 0.003 * k                 # species 1 creeps down
+            pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
+            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                                  ids=np.arange(1, n + 1), types=types, radius=np.ones(n),
+                                  pos=pos, vel=rng.normal(size=(n, 3))))
+    bin_profiles(path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=1.0, z_max=30.0,
+                 masses={1: 1.0, 2: 0.5}, n_blocks=5, discard_frames="auto",
+                 convergence_csv=tmp_path / "c.csv")
+    from analysis.figures import figure_convergence
+
+    table = figure_convergence(tmp_path / "c.csv", tmp_path / "p.json", tmp_path / "f.png",
+                               tmp_path / "f.csv", case={"case": "sink", "label": "sinking"})
+    case_row = table[table["series"] == "case"].iloc[0]
+    assert not case_row["converged"] and "gap" in case_row["reasons"]
+    gap_row = table[table["series"] == "gap"].iloc[0]
+    assert not gap_row["stationary"] and gap_row["drift"] < 0
+    assert (tmp_path / "f.png").stat().st_size > 10_000

@@ -182,6 +182,34 @@ def test_edmd_chute_figures(finished_run, test_config):
     )
 
 
+def test_convergence_is_recorded_drawn_and_judged(finished_run, test_config):
+    """Every case records the gate's decision and series; every chute case gets a panel; the
+    claims table gives each claim a computed verdict and marks refused runs."""
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    decisions = {}
+    for case, c in test_config["cases"].items():
+        meta = json.loads((out / case / "profiles.json").read_text())
+        rep = meta["convergence"]
+        decisions[case] = meta["converged"]
+        assert meta["converged"] == (rep["reasons"] == [])
+        series = pd.read_csv(out / case / "convergence.csv")
+        assert {"t", "gap", "slope", "z_com"} <= set(series.columns)
+        assert series["in_window"].sum() == meta["frames_used"]
+        if c["engine"] != "mc":
+            assert (out / "figures" / f"convergence_{case}.png").stat().st_size > 10_000
+            assert rep["t_start"] == pytest.approx(meta["t_first_used"])
+    claims = pd.read_csv(out / "claims.csv")
+    assert claims["verdict"].notna().all() and len(claims) >= 8
+    for row in claims.itertuples():
+        refused = [c for c in str(row.cases).split(", ") if decisions.get(c) is False]
+        assert row.verdict.startswith("not converged") == bool(refused), row
+    html = (out / "claims.html").read_text()
+    for case, ok in decisions.items():
+        if not ok:
+            assert case in html.split("All cases")[0]
+
+
 def test_case_settings_reach_the_simulation(finished_run, test_config):
     """The lidded, kicked size mixture: its per-case settings override the edmd block in the run
     (recorded parameters), no particle passes the lid, and small particles sit higher."""
@@ -208,9 +236,16 @@ def test_nothing_to_do_after_a_run(finished_run):
 
 
 def _planned_jobs(proc) -> list[tuple[str, str]]:
-    """(rule, wildcards) of each job a dry run would execute."""
+    """(rule, wildcards) of each job a dry run would execute ("" for a rule without wildcards)."""
     text = proc.stdout + proc.stderr
-    return re.findall(r"^rule (\w+):\n(?:.*\n)*?\s+wildcards: (\S+)", text, flags=re.M)
+    jobs = []
+    for block in re.split(r"^(?=(?:local)?rule \w+:$)", text, flags=re.M):
+        head = re.match(r"(?:local)?rule (\w+):$", block, flags=re.M)
+        if head is None:
+            continue
+        wc = re.search(r"^\s+wildcards: (\S+)", block, flags=re.M)
+        jobs.append((head.group(1), wc.group(1) if wc else ""))
+    return jobs
 
 
 def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_path):
@@ -224,6 +259,8 @@ def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_
     for rule, wc in jobs:
         if rule in ("simulate_mc", "bin_profiles", "solve_theory"):
             assert wc == "case=R0.7_T1", (rule, wc)
+        elif rule == "claims_table":  # the run-wide claims table reads every case
+            assert wc == "", (rule, wc)
         else:  # only the figure that draws R0.7_T1
             assert wc == "figure=fig14", (rule, wc)
 
