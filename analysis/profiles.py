@@ -484,8 +484,10 @@ def bin_profiles(
     masses : dict int -> float
         Species masses [m1] (1: 1.0, 2: m̄).
     n_blocks : int
-        Blocks of frames for the standard errors with a fixed ``discard_frames``; with
-        ``"auto"``, the fewest blocks (the gate's ``min_blocks``) unless ``convergence`` sets it.
+        Blocks of frames for the standard errors with a fixed ``discard_frames`` (reduced when
+        fewer blocks of the gate's minimum length, ``block_taus`` correlation times, fit in the
+        window); with ``"auto"``, the fewest blocks (the gate's ``min_blocks``) unless
+        ``convergence`` sets it.
     length_scale, velocity_scale : float
         Unit conversion of the dump to R1 and sqrt(g R1) (2 and sqrt(2) for LAMMPS dumps in
         large-diameter units).
@@ -539,6 +541,13 @@ def bin_profiles(
     else:
         discard = int(discard_frames)
         blocks = int(n_blocks)
+        # never more blocks than blocks of block_taus correlation times fit in the fixed window
+        t_all = obs["t"].to_numpy()
+        if 0 <= discard < n_total:
+            span = t_all[-1] - t_all[discard] + (t_all[1] - t_all[0] if n_total > 1 else 0.0)
+            fit = int(span // report.details["min_block_length"]) if report.details.get(
+                "min_block_length") else blocks
+            blocks = max(2, min(blocks, fit))
     if not 0 <= discard < n_total:
         raise ValueError(f"{frames_path}: discard_frames={discard} leaves no frames of "
                          f"{n_total}")

@@ -938,6 +938,7 @@ def assess_convergence(
     n_win = n - i_start
     n_blocks = min(n_blocks, n_win // 2)
     details.update(n_blocks=n_blocks, block_length=length / n_blocks if n_blocks else None,
+                   min_block_length=block_len,
                    slowest_series=max(tau_corr, key=tau_corr.get) if tau_corr else None)
     for c in ("gap", "slope"):
         if c in cols:
