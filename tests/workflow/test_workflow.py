@@ -259,7 +259,7 @@ def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_
     for rule, wc in jobs:
         if rule in ("simulate_mc", "bin_profiles", "solve_theory"):
             assert wc == "case=R0.7_T1", (rule, wc)
-        elif rule == "claims_table":  # the run-wide claims table reads every case
+        elif rule in ("claims_table", "all"):  # the run-wide claims table reads every case
             assert wc == "", (rule, wc)
         else:  # only the figure that draws R0.7_T1
             assert wc == "figure=fig14", (rule, wc)
