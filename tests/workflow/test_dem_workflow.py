@@ -132,6 +132,6 @@ def test_rerun_resumes_from_restart(dem_run):
 
 def test_dem_rules_leave_mc_cases_alone(dem_run):
     mc_target = f"{CONFIG['results_dir']}/{MC_CASE}/profiles.csv"
-    proc = snakemake(dem_run, "-n", mc_target)
+    proc = snakemake(dem_run, "-n", "--forceall", mc_target)  # plan from scratch
     text = proc.stdout + proc.stderr
     assert "simulate_mc" in text and "simulate_dem" not in text
