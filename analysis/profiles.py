@@ -24,7 +24,9 @@ or chute base), :math:`[z_0 + k\Delta z, z_0 + (k+1)\Delta z)`, and each frame c
   thin where the shear is strong.
 
 Standard errors come from block averaging over frames (:mod:`analysis.blocking`): the used frames
-are split into ``n_blocks`` contiguous blocks, each quantity is evaluated from each block's sums,
+(the window of the convergence gate, :func:`analysis.steady.assess_convergence`) are split into
+``n_blocks`` contiguous blocks, each at least ``block_taus`` correlation times of the slowest
+watched series long, each quantity is evaluated from each block's sums,
 and SE = std(block values, ddof=1)/sqrt(n_blocks). ln(n1/n2) takes its error from the block
 covariance of n1 and n2 (delta method, negative variances clamped to 0).
 

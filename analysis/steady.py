@@ -1,7 +1,11 @@
-r"""Steady-state detection for simulation time series (kinetic energy, centre-of-mass height, u_x).
+r"""Steady-state detection and the convergence gate of simulation time series.
 
-A run is used for profiles only after its transient has been cut off and only if what is left is
-stationary. Two criteria, applied to per-frame observables (:func:`frame_observables`):
+A run is used for profiles only over a window that the gate (:func:`assess_convergence`) has
+checked: it watches the per-frame kinetic energy, mean u_x, centre-of-mass height above the base,
+the species mean-height gap z̄1 − z̄2 and the ln(n1/n2) slope (:func:`frame_observables`), measures
+the relaxation time of the gap from the mixed start (:func:`fit_relaxation`) and the correlation
+time of every series (:func:`correlation_time`), and records why a run is not converged. Its
+building blocks:
 
 1. **Truncation point: MSER** (marginal standard error rule, White 1997; MSER-5 with batch means of
    5 frames, White, Cobb & Spratt 2000). For a candidate truncation :math:`d` the rule minimises

@@ -6,7 +6,6 @@ import json
 
 import numpy as np
 import pandas as pd
-import pytest
 from scipy.signal import lfilter
 
 from analysis.blocking import blocking_analysis
