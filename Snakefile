@@ -30,4 +30,5 @@ rule all:
         all_figures(),
         dem_checks(),
         dynamics_targets(),
+        gate_targets(),
     default_target: True

@@ -14,7 +14,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.patches  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -29,6 +31,7 @@ from analysis.plotting import (  # noqa: E402
 from theory.ablations import equal_size_temperature_diffusion  # noqa: E402
 
 __all__ = [
+    "figure_convergence",
     "figure_temperature",
     "figure_number_density",
     "figure_number_ratio",
@@ -48,15 +51,111 @@ def _load(profiles: list[str], theory: list[str]):
         if variants_path.exists():
             long = pd.read_csv(variants_path)
             meta["variants"] = {v: g for v, g in long.groupby("variant", sort=False)}
-        out.append((pd.read_csv(p), pd.read_csv(t), meta))
+        prof = pd.read_csv(p)
+        prof_meta = Path(p).with_suffix(".json")
+        prof.attrs["meta"] = json.loads(prof_meta.read_text()) if prof_meta.exists() else {}
+        out.append((prof, pd.read_csv(t), meta))
     return out
+
+
+NOT_CONVERGED = "NOT CONVERGED"
+
+
+def is_converged(prof: pd.DataFrame) -> bool | None:
+    """The convergence gate's decision recorded beside a profile table (None if absent)."""
+    meta = prof.attrs.get("meta", {})
+    return meta["converged"] if "converged" in meta else None
+
+
+def _flag_cases(cases: list[dict], data) -> tuple[list[dict], list[str]]:
+    """Case summaries with " [NOT CONVERGED]" appended to the labels of refused runs."""
+    flagged, bad = [], []
+    for case, (prof, _t, _m) in zip(cases, data, strict=True):
+        if is_converged(prof) is False:
+            bad.append(case["case"])
+            case = {**case, "label": f"{case['label']} [{NOT_CONVERGED}]"}
+        flagged.append(case)
+    return flagged, bad
+
+
+def _mark_not_converged(ax, bad: list[str]) -> None:
+    """Draw a figure with a run that has not converged visibly as such: grey hatching over the
+    axes, a watermark and the cases named in the title."""
+    if not bad:
+        return
+    ax.add_patch(
+        matplotlib.patches.Rectangle(
+            (0, 0), 1, 1, transform=ax.transAxes, fill=False, hatch="///", ec="0.8", lw=0,
+            zorder=0.5,
+        )
+    )
+    ax.text(
+        0.5, 0.5, NOT_CONVERGED, transform=ax.transAxes, ha="center", va="center",
+        fontsize=26, color="0.6", alpha=0.5, rotation=25, zorder=0.6,
+    )
+    ax.set_title(f"{ax.get_title()}\n{NOT_CONVERGED}: {', '.join(bad)}", fontsize=9,
+                 color="darkred")
+
+
+def _converged_column(table: pd.DataFrame, data, cases) -> pd.DataFrame:
+    conv = {c["case"]: is_converged(p) for c, (p, _t, _m) in zip(cases, data, strict=True)}
+    if "case" in table:
+        table.insert(1, "converged", table["case"].map(conv))
+    return table
+
+
+#: Legend names of chute-theory variants whose temperature is fitted to the simulated slope.
+FITTED_LABEL = "effective T (fitted to the simulated slope)"
 
 
 def _theory_for_plot(theo: pd.DataFrame, meta: dict, z_top: float):
     """The main theory line, or every chute-theory variant, cropped to the figure."""
     if "variants" in meta:
-        return {k: _crop(v, z_top) for k, v in meta["variants"].items()}
+        return {
+            (FITTED_LABEL if k == "effective T" else k): _crop(v, z_top)
+            for k, v in meta["variants"].items()
+        }
     return _crop(theo, z_top)
+
+
+def temperature_is_fitted(meta: dict) -> bool:
+    """Whether the case's theory line uses a temperature fitted to the simulated ln(n1/n2)."""
+    return meta.get("temperature_mode", "measured") in ("effective_constant", "effective_linear")
+
+
+def effective_over_measured(meta: dict, z_lo: float, z_hi: float) -> tuple[float, float]:
+    r"""Mean effective temperature over the mean measured one on [z_lo, z_hi], with its SE.
+
+    .. math::
+
+        \frac{\bar T_{eff}}{\bar T} = \frac{\langle T_{eff}(z)\rangle}{\langle T_{fit}(z)
+        \rangle},
+
+    the averages over a uniform grid of the range; :math:`T_{fit}` the quadratic fit of the
+    measured temperature (theory.json ``temperature_fit``), :math:`T_{eff}` the constant
+    (Figs. 9-10) or linear (Figs. 19-20) effective temperature. Its SE propagates the
+    effective temperature's error only (the measured T is known far better). This ratio is the
+    paper's finding for frictional particles (Sec. V A: slopes of the theory with the measured T
+    "more than an order of magnitude" too large, M ∝ 1/T).
+
+    Returns
+    -------
+    ratio, se : float
+        NaN when the sidecar has no effective temperature.
+    """
+    eff = meta.get("effective_temperature") or {}
+    fit = meta.get("temperature_fit")
+    if not fit or not eff or "fit_failed" in eff:
+        return math.nan, math.nan
+    z = np.linspace(z_lo, z_hi, 101)
+    t_meas = float(np.polynomial.polynomial.polyval(z, np.asarray(fit["coefficients"])).mean())
+    if "value" in eff:
+        t_eff, se = float(eff["value"]), float(eff.get("standard_error", math.nan))
+    else:
+        zm = float(z.mean())
+        t_eff = float(eff["a"] + eff["b"] * zm)
+        se = float(math.hypot(eff.get("a_se", math.nan), zm * eff.get("b_se", math.nan)))
+    return t_eff / t_meas, se / t_meas
 
 
 def _top_of_bed(profiles: list[pd.DataFrame], column: str | None = None) -> float:
@@ -185,15 +284,32 @@ def figure_number_density(
     pandas.DataFrame
         The comparison table (per quantity and region: χ² per bin, fraction within 2σ, ...).
     """
-    (prof, theo, meta), case = _load(profiles, theory)[0], cases[0]
+    data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
+    (prof, theo, meta), case = data[0], cases[0]
     z_top = _top_of_bed([prof])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_number_density(prof[prof["z"] <= z_top], theory=_theory_for_plot(theo, meta, z_top), ax=ax)
     ax.set_xlim(0.0, z_top)
     ax.set_title(f"{title}\n{case['label']}", fontsize=9)
     rows = _region_rows(case, prof, theo, meta, ("n1", "n2", "nu"), comparison)
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
+    if temperature_is_fitted(meta):
+        # the theory's T was fitted to this run's ln(n1/n2): say so, with the fitted/measured T
+        slope = meta.get("ln_ratio_slope") or {}
+        z_lo = slope.get("z_lo", meta.get("temperature_fit", {}).get("domain", [0, 1])[0])
+        z_hi = slope.get("z_hi", meta.get("temperature_fit", {}).get("domain", [0, 1])[1])
+        ratio, ratio_se = effective_over_measured(meta, z_lo, z_hi)
+        table["theory_temperature_fitted"] = True
+        table["T_eff / T_measured"] = ratio
+        table["T_eff / T_measured se"] = ratio_se
+        ax.set_title(
+            f"{ax.get_title()}\ntheory: T fitted to the simulated ln(n1/n2) slope, "
+            f"T̄eff/T̄ = {ratio:.3g} ± {ratio_se:.2g}",
+            fontsize=9,
+        )
     _annotate(ax, table[table["quantity"].isin(["n1", "n2"])], "χ²/bin")
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -235,6 +351,7 @@ def figure_number_ratio(
     region agreement of ln(n1/n2) with the full theory line.
     """
     data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
     z_top = _top_of_bed([p for p, _, _ in data], "ln_ratio")
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_number_ratio(
@@ -281,19 +398,46 @@ def figure_number_ratio(
             row["measured-T slope / simulated slope"] = (
                 row["slope, theory measured T"] / fit["slope"]
             )
+            row["measured-T slope / simulated slope se"] = abs(
+                row["measured-T slope / simulated slope"] * fit["slope_se"] / fit["slope"]
+            )
+        fitted = temperature_is_fitted(meta)
+        row["theory_temperature_fitted"] = fitted
+        if fitted:
+            # the main theory line reproduces the slope by construction: report the fitted
+            # temperature against the measured one instead of a slope "agreement"
+            ratio, ratio_se = effective_over_measured(meta, fit["z_lo"], fit["z_hi"])
+            row["T_eff / T_measured"] = ratio
+            row["T_eff / T_measured se"] = ratio_se
+            row["dev_from_theory_in_se"] = math.nan
         rows.append(row)
         rows += _region_rows(case, prof, theo, meta, ("ln_ratio",), comparison)
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
+    fitted_of = {
+        c["case"]: temperature_is_fitted(m) for c, (_p, _t, m) in zip(cases, data, strict=True)
+    }
+    table["theory_temperature_fitted"] = table["case"].map(fitted_of)
     slopes = table[table["quantity"] == "slope of ln(n1/n2)"]
-    text = [
-        f"{r.case}: M = {r.sim_slope:.3f} ± {r.sim_slope_se:.3f}; theory {r.theory_slope:.3f}"
-        + (
-            f"; Eq. 22 {r.eq22_slope:.3f}"
-            if np.isfinite(r.eq22_slope) and c["radius_ratio"] == 1
-            else ""
-        )
-        for r, c in zip(slopes.itertuples(), cases, strict=True)
-    ]
+    text = []
+    for r, c in zip(slopes.to_dict("records"), cases, strict=True):
+        line = f"{r['case']}: M = {r['sim_slope']:.3f} ± {r['sim_slope_se']:.3f}; "
+        if r["theory_temperature_fitted"]:
+            line += (
+                f"T fitted to M: T̄eff/T̄ = {r['T_eff / T_measured']:.3g}"
+                f" ± {r['T_eff / T_measured se']:.2g}"
+            )
+            if np.isfinite(r.get("slope, theory measured T", math.nan)):
+                line += (
+                    f"; measured-T theory {r['slope, theory measured T']:.3g}"
+                    f" ({r['measured-T slope / simulated slope']:.3g}×)"
+                )
+        else:
+            line += f"theory {r['theory_slope']:.3f}"
+        if np.isfinite(r["eq22_slope"]) and c["radius_ratio"] == 1:
+            line += f"; Eq. 22 {r['eq22_slope']:.3f}"
+        if c["case"] in bad:
+            line += f" [{NOT_CONVERGED}]"
+        text.append(line)
     ax.text(
         0.02,
         0.02,
@@ -305,6 +449,7 @@ def figure_number_ratio(
         family="monospace",
         bbox={"fc": "white", "alpha": 0.8, "lw": 0},
     )
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -323,6 +468,7 @@ def figure_volume_fraction(
 ) -> pd.DataFrame:
     """Volume fraction ν(z̄) for several cases with the theory's ν (paper Fig. 14)."""
     data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
     z_top = _top_of_bed([p for p, _, _ in data])
     fig, ax = plt.subplots(figsize=(5.5, 4.2))
     plot_volume_fraction(
@@ -337,8 +483,9 @@ def figure_volume_fraction(
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
         rows += _region_rows(case, prof, theo, meta, ("nu",), comparison)
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
     _annotate(ax, table[~table["region"].str.startswith("dense")], "χ²/bin")
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -362,7 +509,9 @@ def figure_temperature(
     the fit coefficients with standard errors and χ², and the mean ratio T̄_2/T̄_1 over the
     well-measured bins (equipartition would give 1).
     """
-    (prof, _theo, meta), case = _load(profiles, theory)[0], cases[0]
+    data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
+    (prof, _theo, meta), case = data[0], cases[0]
     fit = meta["temperature_fit"]
     coef = np.asarray(fit["coefficients"])
     z_top = _top_of_bed([prof])
@@ -396,7 +545,8 @@ def figure_temperature(
             "se": float(ratio.std(ddof=1) / np.sqrt(len(ratio))) if len(ratio) > 1 else math.nan,
         }
     )
-    table = pd.DataFrame(rows)
+    table = _converged_column(pd.DataFrame(rows), data, cases)
+    _mark_not_converged(ax, bad)
     _save(fig, png, table, csv)
     return table
 
@@ -505,3 +655,117 @@ def figure_chute_theory(
     table = pd.DataFrame(rows)
     _save(fig, png, table, csv)
     return table
+
+
+def figure_convergence(
+    convergence_csv: str,
+    profiles_json: str,
+    png: str,
+    csv: str,
+    *,
+    case: dict,
+) -> pd.DataFrame:
+    """Convergence panel of one chute case: gap(t), the ln(n1/n2) slope(t), block-SE plateau.
+
+    Left: the species mean-height gap z̄1 − z̄2 per frame from the start of the run, the
+    analysed window shaded, the fitted relaxation gap(t) = g∞ + (g0 − g∞) exp(−t/τ_seg)
+    (:func:`analysis.steady.fit_relaxation`) and the window mean ± its block SE. Middle: the
+    per-frame ln(n1/n2) slope (:func:`analysis.steady.segregation_slope`) with the window.
+    Right: the standard error of the gap's window mean against block length
+    (:func:`analysis.steady.block_se_curve`), with the block length used for the profile errors.
+    A case the gate refused is titled NOT CONVERGED with the gate's reasons and hatched.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per watched series (mean, drift z, τ_corr, MSER at its cap, stationary) plus
+        the case-level numbers (τ_seg, window, converged, gap and slope with their SEs).
+    """
+    series = pd.read_csv(convergence_csv)
+    meta = json.loads(Path(profiles_json).read_text())
+    rep = meta["convergence"]
+    t = series["t"].to_numpy()
+    win = series["in_window"].to_numpy(dtype=bool)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
+    ax = axes[0]
+    ax.plot(t, series["gap"], ".", ms=2, color="0.5" if not meta["converged"] else "C0",
+            label="per frame")
+    if win.any():
+        for a in axes[:2]:
+            a.axvspan(t[win][0], t[win][-1], color="C2", alpha=0.12, lw=0,
+                      label="analysed window")
+    fit = rep.get("fit") or {}
+    if fit.get("resolved"):
+        tt = np.linspace(0.0, t.max(), 400)
+        ax.plot(tt, fit["g_inf"] + (fit["g0"] - fit["g_inf"]) * np.exp(-tt / fit["tau"]), "k-",
+                lw=1.2, label=f"fit, τ_seg = {fit['tau']:.3g} ± {fit['tau_se']:.2g}")
+    gap = rep.get("gap") or {}
+    if gap.get("mean") is not None and win.any():
+        se = gap.get("se") or 0.0
+        ax.hlines(gap["mean"], t[win][0], t[win][-1], colors="C3", lw=1.5,
+                  label=f"window mean {gap['mean']:.3g} ± {se:.2g}")
+    ax.set_xlabel("t (from the mixed start)")
+    ax.set_ylabel(r"$\bar z_1 - \bar z_2$ [R1]")
+    ax.legend(fontsize=6, loc="best")
+    ax = axes[1]
+    ax.plot(t, series["slope"], ".", ms=2, color="0.5" if not meta["converged"] else "C1")
+    sl = rep.get("slope") or {}
+    if sl.get("mean") is not None and win.any():
+        ax.hlines(sl["mean"], t[win][0], t[win][-1], colors="C3", lw=1.5,
+                  label=f"window mean {sl['mean']:.3g} ± {(sl.get('se') or 0):.2g}")
+        ax.legend(fontsize=6, loc="best")
+    ax.set_xlabel("t (from the mixed start)")
+    ax.set_ylabel(r"per-frame slope of $\ln(n_1/n_2)$ [1/R1]")
+    ax = axes[2]
+    plateau = rep.get("block_se_plateau")
+    if plateau:
+        pl = pd.DataFrame(plateau)
+        ax.plot(pl["block_length"], pl["se"], "o-", ms=3, label="SE of the gap's window mean")
+        if rep.get("block_length"):
+            ax.axvline(rep["block_length"], color="C3", ls="--", lw=1,
+                       label=f"profile blocks: {rep['n_blocks']} × {rep['block_length']:.3g}")
+        tc = (rep.get("tau_corr") or {}).get("gap")
+        if tc:
+            ax.axvline(tc, color="0.4", ls=":", lw=1, label=f"τ_corr(gap) = {tc:.3g}")
+        ax.set_xscale("log", base=2)
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        ax.set_ylim(bottom=0)
+        ax.legend(fontsize=6, loc="best")
+    ax.set_xlabel("block length (time)")
+    ax.set_ylabel("block SE")
+    status = "converged" if meta["converged"] else NOT_CONVERGED
+    head = f"Convergence of {case['case']} ({case['label']}): {status}"
+    if not meta["converged"]:
+        head += "\n" + "; ".join(rep.get("reasons", [])[:3])
+        for a in axes:
+            _mark_not_converged_quiet(a)
+    fig.suptitle(head, fontsize=8, color="darkred" if not meta["converged"] else "black")
+    rows = []
+    for name, st in (rep.get("series") or {}).items():
+        rows.append({"case": case["case"], "converged": meta["converged"], "series": name,
+                     **{k: st.get(k) for k in ("mean", "drift", "drift_z", "thirds_z",
+                                               "tau_corr", "mser_at_cap", "stationary")}})
+    summary = {
+        "case": case["case"], "converged": meta["converged"], "series": "case",
+        "tau_seg": rep.get("tau_seg"), "t_start": rep.get("t_start"), "t_end": rep.get("t_end"),
+        "needed_time": rep.get("needed_time"), "n_blocks": rep.get("n_blocks"),
+        "block_length": rep.get("block_length"),
+        "gap": gap.get("mean"), "gap_se": gap.get("se"),
+        "slope": sl.get("mean"), "slope_se": sl.get("se"),
+        "reasons": "; ".join(rep.get("reasons", [])),
+        "engine_record_agreement": meta.get("convergence_agreement"),
+    }
+    table = pd.DataFrame([summary, *rows])
+    fig.tight_layout()
+    _save(fig, png, table, csv)
+    return table
+
+
+def _mark_not_converged_quiet(ax) -> None:
+    ax.add_patch(
+        matplotlib.patches.Rectangle(
+            (0, 0), 1, 1, transform=ax.transAxes, fill=False, hatch="///", ec="0.85", lw=0,
+            zorder=0.5,
+        )
+    )
