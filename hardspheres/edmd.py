@@ -673,7 +673,8 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
                  restitution, restitution_base, beta_deg: float, box_width: float,
                  base_bead_radius: float, base_layout: str, lid_height: float | None,
                  seed: int, base_spacing: float = 1.0, base_jitter: float = 0.0,
-                 tc: float = 1e-5, initial_temperature: float = 0.5) -> EDMDSystem:
+                 tc: float = 1e-5, initial_temperature: float = 0.5,
+                 restitution_lid=1.0) -> EDMDSystem:
     """Build the chute at t = 0 from a seed (see the module docstring for the geometry).
 
     The particles start on a square lattice (spacing 2.1 × the largest radius) in layers
@@ -707,7 +708,7 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
         raise ValueError("the initial lattice does not fit under the lid")
     return EDMDSystem(sites, vel, radius, mass, species, box, periodic=(True, True, False),
                       gravity=gravity, restitution=restitution,
-                      restitution_base=restitution_base, restitution_lid=1.0,
+                      restitution_base=restitution_base, restitution_lid=restitution_lid,
                       floor_z=z_floor, lid_z=lid_height, beads=beads,
                       bead_radius=base_bead_radius, tc=tc)
 
@@ -781,6 +782,7 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     q["restitution"] = _as_pair_matrix(p["restitution"], "restitution").tolist()
     q["restitution_base"] = _as_species_vector(p["restitution_base"],
                                                "restitution_base").tolist()
+    q["restitution_lid"] = _as_species_vector(p["restitution_lid"], "restitution_lid").tolist()
     if q["frame_interval"] > q["production_time"] * (1 + 1e-12):
         raise ValueError("frame_interval must not exceed production_time")
     return q
@@ -794,7 +796,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
              checkpoint_path=None, progress: bool = True, base_spacing: float = 1.0,
              base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 5e-3,
              jam_samples: int = 10, max_collision_rate: float = 1e4,
-             kick_angle: float | None = None, kick_time: float = 0.0) -> dict:
+             kick_angle: float | None = None, kick_time: float = 0.0,
+             restitution_lid=1.0) -> dict:
     """Run the inelastic hard-sphere chute and write frames and metadata.
 
     Parameters
@@ -811,6 +814,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         Particle–particle e per species pair [-] (paper: 0.9).
     restitution_base : float or 2
         Particle–base (beads and floor) e per species [-].
+    restitution_lid : float or 2
+        Particle–lid e per species [-] (1: elastic lid).
     beta_deg : float
         Inclination β [degrees].
     box_width : float
@@ -879,7 +884,7 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         checkpoint_interval=checkpoint_interval, seed=seed, base_spacing=base_spacing,
         base_jitter=base_jitter, tc=tc, jam_temperature=jam_temperature,
         jam_samples=jam_samples, max_collision_rate=max_collision_rate,
-        kick_angle=kick_angle, kick_time=kick_time))
+        kick_angle=kick_angle, kick_time=kick_time, restitution_lid=restitution_lid))
     frames_path = Path(frames_path)
     meta_path = Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
@@ -897,7 +902,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         box_width=params["box_width"], base_bead_radius=params["base_bead_radius"],
         base_layout=params["base_layout"], lid_height=params["lid_height"],
         seed=params["seed"], base_spacing=params["base_spacing"],
-        base_jitter=params["base_jitter"], tc=params["tc"])
+        base_jitter=params["base_jitter"], tc=params["tc"],
+        restitution_lid=params["restitution_lid"])
     gravity_flow = sys_.gravity.copy()
     kicking = params["kick_angle"] is not None and params["kick_time"] > 0.0
     if kicking:

@@ -208,3 +208,39 @@ def test_collapse_guard_names_the_rate():
     box = edmd.EDMDSystem.random_box(200, 0.7, seed=1)
     n = edmd._advance_guarded(box, 100.0, 1e3)
     assert box.time == 100.0 and n > 200 * 200
+
+
+def _total_energy(s):
+    """Kinetic plus potential energy in the chute's gravity [m1 g R1]."""
+    pos, vel = s.state_at_time()
+    return float(np.sum(s.mass * (0.5 * np.sum(vel * vel, axis=1) - pos @ s.gravity)))
+
+
+@pytest.mark.parametrize("e_lid", [1.0, 0.5])
+def test_lid_restitution_is_the_only_dissipation(e_lid):
+    # elastic spheres and base under a lid of restitution e_lid: the energy lost is exactly the
+    # lid's share (1 - e_lid^2) m v_z^2 / 2 per lid collision, zero for an elastic lid
+    kw = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=1.0,
+              restitution_base=1.0, beta_deg=0.0, box_width=12.0, base_bead_radius=0.5,
+              base_layout="square", lid_height=10.0, seed=5, tc=0.0, initial_temperature=4.0,
+              restitution_lid=e_lid)
+    s = edmd.chute_system(**kw)
+    np.testing.assert_array_equal(s.el, [e_lid, e_lid])
+    e0 = _total_energy(s)
+    s.run(t_stop=5.0)
+    lost = float(s.fstats[edmd.K.F_ELOSS])
+    assert s.event_counts()["lid"] > 50
+    assert e0 - _total_energy(s) == pytest.approx(lost, rel=1e-6, abs=1e-8 * e0)
+    if e_lid == 1.0:
+        assert lost == 0.0
+    else:
+        assert lost > 0.01 * e0
+
+
+def test_run_edmd_records_the_lid_restitution(tmp_path):
+    meta = run_edmd(tmp_path / "f.dump", tmp_path / "m.json",
+                    **{**PARAMS, "lid_height": 10.0, "restitution_lid": 0.7})
+    assert meta["params"]["restitution_lid"] == [0.7, 0.7]
+    with pytest.raises(ValueError, match="restitution_lid"):
+        run_edmd(tmp_path / "g.dump", tmp_path / "n.json",
+                 **{**PARAMS, "lid_height": 10.0, "restitution_lid": 1.5})

@@ -102,7 +102,7 @@ properties:
       lid_height:
         type: [number, "null"]
         description: >
-          Height of an elastic hard lid above the base [R1], or null for a free surface. Without a lid no
+          Height of a hard lid above the base [R1] (its restitution: restitution_lid), or null for a free surface. Without a lid no
           steady flow of the size mixtures exists at any angle (they decelerate to rest or run away); a lid
           bounds the runaway and gives a steady, dilute-topped flow (README).
         default: null
@@ -140,6 +140,12 @@ properties:
         type: number
         description: Particle-base coefficient of restitution [-].
         default: 0.9
+        exclusiveMinimum: 0.0
+        maximum: 1.0
+      restitution_lid:
+        type: number
+        description: Particle-lid coefficient of restitution [-] (1 is an elastic lid; used only with lid_height).
+        default: 1.0
         exclusiveMinimum: 0.0
         maximum: 1.0
       equilibration_time:
