@@ -24,15 +24,18 @@ edmd:                       # event-driven MD chute settings shared by all `engi
   n1: 300                   # paper: 600 particles (composition assumed 300 + 300)
   n2: 300
   box_width: 30.0           # R1 = 15 large diameters, periodic in x and y
+  lid_height: 10.0          # R1; the paper's "upper surface ... not far from the particles": the lowest
+                            #     lid the lattice start fits under (its top is at 8.85 R1); the bed fills it
+  restitution_lid: 1.0      # elastic lid (e_lid = 0.9 changes T and the gap within errors at 10 R1, README)
   base_bead_radius: 0.5     # R1, fixed base beads (paper)
   base_layout: square       # bead lattice; roughness set by the spacing
-  base_spacing: 1.5         # bead diameters: the one base on which the 600-sphere flow is steady (README)
+  base_spacing: 1.25        # bead diameters; 1.5 lets spheres of radius < 0.56 R1 drop into the base
   base_jitter: 0.0
   restitution: 0.9          # particle-particle e (paper)
   restitution_base: 0.9
-  equilibration_time: 300.0 # sqrt(R1/g): transient before frames are written
-  production_time: 1000.0
-  frame_interval: 1.0
+  equilibration_time: 300.0 # sqrt(R1/g): the flow and the species gap settle within ~100 (README)
+  production_time: 2000.0   # > 40 correlation times of the gap at 25 degrees under the lid
+  frame_interval: 2.0
   checkpoint_interval: 100.0
   tc: 1.0e-5                # TC model against inelastic collapse
 
@@ -85,23 +88,15 @@ cases:
   R0.5_T1:    {engine: mc, radius_ratio: 0.5, density_ratio: 1.0,  temperature: 1.0, seed: 201}
   R0.7_T1:    {engine: mc, radius_ratio: 0.7, density_ratio: 1.0,  temperature: 1.0, seed: 202}
   R0.9_T1:    {engine: mc, radius_ratio: 0.9, density_ratio: 1.0,  temperature: 1.0, seed: 203}
-  # Inelastic frictionless chute, equal sizes (Figs. 5-7). The paper's 25 degrees runs away on every
-  # base tried (README); 12 degrees on the square base of spacing 1.5 is steady.
-  edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 12.0, seed: 301, z0: 3.5, agreement_height: 2.0}
-  edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 12.0, seed: 302, z0: 3.5, agreement_height: 2.0}
-  edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 12.0, seed: 303, z0: 3.5, agreement_height: 2.0}
-  # Inelastic frictionless chute, equal density, different sizes (Figs. 15-17). Without a lid no
-  # steady flow of these mixtures exists at any angle: started at rest they jam, kicked they
-  # decelerate to rest (13 deg) or accelerate without bound (13.25 deg and up; README). A lid
-  # 16 R1 above the base bounds the runaway: after a 50-unit kick at 16 deg the flow at 14 deg is
-  # steady within ~200 time units. Base spacing 1.25 bead diameters, so that the R = 0.5 spheres
-  # cannot drop into the holes of the base (spacing 1.5 passes spheres of radius < 0.56 R1).
-  edmd_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 14.0, seed: 321, z0: 4.0, agreement_height: 2.0,
-              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
-  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 14.0, seed: 322, z0: 4.0, agreement_height: 2.0,
-              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
-  edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 323, z0: 4.0, agreement_height: 2.0,
-              settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
+  # Inelastic frictionless chute at the paper's conditions (Figs. 5-7, 15-17): beta = 25 deg, e = 0.9
+  # for particles and base, under the lid of the edmd block (without it every 25-degree flow runs
+  # away; README). Same protocol for both families.
+  edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 25.0, seed: 301, z0: 3.0, agreement_height: 2.0}
+  edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 25.0, seed: 302, z0: 3.0, agreement_height: 2.0}
+  edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 25.0, seed: 303, z0: 3.0, agreement_height: 2.0}
+  edmd_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 25.0, seed: 321, z0: 3.0, agreement_height: 2.0}
+  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 25.0, seed: 322, z0: 3.0, agreement_height: 2.0}
+  edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 25.0, seed: 323, z0: 3.0, agreement_height: 2.0}
   # Frictional chute, LAMMPS DEM, equal sizes (Figs. 9-11). Heights in R1 in the box frame (the
   # base-bead cut plane is at 2 R1); the bed is about 9 diameters (18 R1) deep.
   dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
@@ -142,32 +137,32 @@ figures:
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure
-  # diffusion (no m_i g cos(beta) term). The paper uses the fitted T(z) of its 25-degree EDMD runs
-  # (Figs. 6, 17). No free-surface EDMD flow is steady at 25 degrees (README), so there is no measured
-  # T(z) at the paper's angle: these two figures keep the paper's angle with a documented stand-in
-  # T(z), linear and rising with height as in the paper's Figs. 6 and 17. The same three variants
-  # with the measured T(z) of the simulated chutes are the lines of Figs. 5, 7, 15 and 16.
+  # diffusion (no m_i g cos(beta) term), with the quadratic T(z) fitted to the measured 25-degree
+  # EDMD runs of the default (edmd_rho0.5, edmd_R0.7: lid 10 R1, base spacing 1.25; bins 2.25-8.75 R1),
+  # and nu0, x0 the measured layer means over z0 +- 1 R1. Measured T falls with height (heated at
+  # the base), where the paper's Figs. 6 and 17 rise. The same variants with each case's own fit are
+  # the lines of Figs. 5, 7, 15 and 16.
   fig08:
     paper_figure: 8
     radius_ratio: 1.0
     density_ratio: 0.5
     beta_deg: 25.0
-    z0: 4.0
-    nu0: 0.3
+    z0: 3.0
+    nu0: 0.30
     x0: 0.5
-    temperature_coefficients: [0.5, 0.04]
-    temperature_source: "stand-in T = 0.5 + 0.04 z (linear, rising upward like the paper's Fig. 6)"
-    z_min: 1.0
-    z_max: 20.0
+    temperature_coefficients: [4.798, -0.7084, 0.03778]
+    temperature_source: "quadratic fit to the 25-degree EDMD T(z), rho = 0.5, lid 10 R1 (falls with height; the paper's Fig. 6 rises)"
+    z_min: 2.0
+    z_max: 9.0
   fig18:
     paper_figure: 18
     radius_ratio: 0.7
     density_ratio: 1.0
     beta_deg: 25.0
-    z0: 4.0
-    nu0: 0.3
+    z0: 3.0
+    nu0: 0.21
     x0: 0.5
-    temperature_coefficients: [0.5, 0.04]
-    temperature_source: "stand-in T = 0.5 + 0.04 z (linear, rising upward like the paper's Fig. 17)"
-    z_min: 1.0
-    z_max: 20.0
+    temperature_coefficients: [6.113, -0.8503, 0.04664]
+    temperature_source: "quadratic fit to the 25-degree EDMD T(z), R = 0.7, lid 10 R1 (falls with height; the paper's Fig. 17 rises)"
+    z_min: 2.0
+    z_max: 9.0

@@ -1,5 +1,6 @@
 # Paper-length runs: `make report CONFIG=config/paper.yaml`.
-# Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs and
+# Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs, five
+# times longer EDMD production, the extra 12- and 14-degree EDMD cases, and
 # writes to a separate results folder, so the default results are kept.
 results_dir: results_paper
 
@@ -8,3 +9,27 @@ mc:
   production_sweeps: 2000000
   frame_interval: 500
   checkpoint_interval: 50000
+
+edmd:                       # the 25-degree lidded chutes of the default, five times longer
+  production_time: 10000.0
+
+cases:
+  # Extra EDMD cases (not the paper's conditions): the 12-degree free-surface density family on the
+  # square base of spacing 1.5 (the gap grows until t ~ 600) and the 14-degree size family under a
+  # lid 16 R1 above the base after a 50-unit kick at 16 degrees (README).
+  edmd12_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 12.0, seed: 311, z0: 3.5, agreement_height: 2.0,
+                   settings: {lid_height: null, base_spacing: 1.5, equilibration_time: 1000.0, production_time: 2000.0}}
+  edmd12_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 12.0, seed: 312, z0: 3.5, agreement_height: 2.0,
+                   settings: {lid_height: null, base_spacing: 1.5, equilibration_time: 1000.0, production_time: 2000.0}}
+  edmd12_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 12.0, seed: 313, z0: 3.5, agreement_height: 2.0,
+                   settings: {lid_height: null, base_spacing: 1.5, equilibration_time: 1000.0, production_time: 2000.0}}
+  edmd14_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 14.0, seed: 331, z0: 4.0, agreement_height: 2.0,
+                settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
+  edmd14_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 14.0, seed: 332, z0: 4.0, agreement_height: 2.0,
+                settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
+  edmd14_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 333, z0: 4.0, agreement_height: 2.0,
+                settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
+
+figures:
+  fig07_12deg: {kind: number_ratio, paper_figure: 7, cases: [edmd12_rho0.5, edmd12_rho0.25, edmd12_rho0.75], title: "Fig. 7 at 12 degrees with a free surface"}
+  fig16_14deg: {kind: number_ratio, paper_figure: 16, cases: [edmd14_R0.5, edmd14_R0.7, edmd14_R0.9], title: "Fig. 16 at 14 degrees under a lid 16 R1 high"}
