@@ -26,7 +26,7 @@ edmd:                       # event-driven MD chute settings shared by all `engi
   box_width: 30.0           # R1 = 15 large diameters, periodic in x and y
   lid_height: 10.0          # R1; the paper's "upper surface ... not far from the particles": the lowest
                             #     lid the lattice start fits under (its top is at 8.85 R1); the bed fills it
-  restitution_lid: 1.0      # elastic lid (e_lid = 0.9 changes T and the gap within errors at 10 R1, README)
+  restitution_lid: 1.0      # elastic lid; e_lid = 0.9 leaves T within 1 % and raises the species gap (README)
   base_bead_radius: 0.5     # R1, fixed base beads (paper)
   base_layout: square       # bead lattice; roughness set by the spacing
   base_spacing: 1.25        # bead diameters; 1.5 lets spheres of radius < 0.56 R1 drop into the base
