@@ -41,7 +41,13 @@ _PACKING_RCP = 0.6  # random close packing volume fraction, for the size of the 
 
 
 def _model_params(
-    model: str, k_n: float, e: float, mu: float, kt_ratio: float, gamma_n: float | None
+    model: str,
+    k_n: float,
+    e: float,
+    mu: float,
+    kt_ratio: float,
+    gamma_n: float | None,
+    limit_damping: bool,
 ) -> dict[str, Any]:
     if model not in ("hooke", "hertz"):
         raise ValueError(f"model must be 'hooke' or 'hertz', got {model!r}")
@@ -50,6 +56,9 @@ def _model_params(
         "k_n": float(k_n),
         "k_t": kt_ratio * float(k_n),
         "e": float(e),
+        # the coeff_restitution value that realises e (below e with limit_damping, theory.md §8.1)
+        "e_coeff": contact.hooke_coefficient(e, limit_damping) if model == "hooke" else float(e),
+        "limit_damping": bool(limit_damping),
         "mu": float(mu),
         "x_gamma_t": 0.0,  # no tangential dashpot, as in Walton-Braun (theory.md §8.1)
     }
@@ -74,6 +83,7 @@ def chute_params(
     e: float = 0.7,
     mu: float = 0.5,
     kt_ratio: float = 0.8,
+    limit_damping: bool = True,
     v_ref: float | None = None,
     v_max: float = 3.0,
     dt: float | None = None,
@@ -125,6 +135,10 @@ def chute_params(
         Normal stiffness [m1 g/d] (Hooke) or Hertz ``Kn`` [m1 g/d²]; k_t = ``kt_ratio`` k_n.
     e, mu : float
         Restitution coefficient (Hertz: at ``v_ref``, pair 1-1) and friction coefficient [-].
+    limit_damping : bool
+        Clip the normal force at zero (LAMMPS ``limit_damping``): the dashpot never pulls at
+        the end of a contact, as in Walton-Braun. ``e`` stays the realised restitution; the
+        Hooke ``coeff_restitution`` value is :func:`lammps_inputs.contact.hooke_coefficient`.
     v_ref : float, optional
         Hertz calibration speed [sqrt(g d)]; required for Hertz (choose √(3T/m) of the flow).
     v_max : float
@@ -206,7 +220,7 @@ def chute_params(
     if model == "hertz":
         if v_ref is None:
             raise ValueError("the Hertz model needs v_ref, its calibration speed")
-        gamma_n = contact.hertz_gamma_n(k_n, e, 0.5, 0.25, v_ref)
+        gamma_n = contact.hertz_gamma_n(k_n, e, 0.5, 0.25, v_ref, limit_damping)
     v_check = max(v_max, fall_speed)
     pairs = contact.pair_table(
         model,
@@ -218,6 +232,7 @@ def chute_params(
         v_ref=v_ref if v_ref is not None else 1.0,
         v_max=v_check,
         include_base_base=base_method == "pile",
+        limit_damping=limit_damping,
     )
     t_c_min = min(p.contact_time for p in pairs)
     if dt is None:
@@ -253,7 +268,7 @@ def chute_params(
         "fill_method": fill_method,
         "fill_zlo": fill_zlo,
         "fill_zhi": fill_zhi,
-        **_model_params(model, k_n, e, mu, kt_ratio, gamma_n),
+        **_model_params(model, k_n, e, mu, kt_ratio, gamma_n, limit_damping),
         "dt": float(dt),
         "contact_time_min": t_c_min,
         "contact_pair_min": min(pairs, key=lambda p: p.contact_time).name,
@@ -303,6 +318,8 @@ def collision_params(
     mu: float = 0.5,
     kt_ratio: float = 0.8,
     gamma_n: float | None = None,
+    limit_damping: bool = True,
+    e_coeff: float | None = None,
     diameters: tuple[float, float] = (1.0, 1.0),
     masses: tuple[float, float] = (1.0, 1.0),
     frozen_2: bool = False,
@@ -317,16 +334,22 @@ def collision_params(
     given; the run lasts until the spheres are a gap apart again, plus margin. ``phase``
     in [0, 1) widens the initial ``gap`` by ``phase * speed * dt``, which moves the instant
     of first contact within a timestep (the realised e depends on it, by up to
-    ±0.53 % × 100/``steps_per_contact``).
+    ±0.53 % × 100/``steps_per_contact``). ``limit_damping`` clips the normal force at zero;
+    ``e_coeff`` overrides the Hooke ``coeff_restitution`` value (default: the one that
+    realises ``e``, :func:`lammps_inputs.contact.hooke_coefficient`).
     """
     m_eff = contact.effective_mass(masses[0], None if frozen_2 else masses[1])
     r_eff = contact.effective_radius(0.5 * diameters[0], 0.5 * diameters[1])
     if model == "hertz":
         if gamma_n is None:
             raise ValueError("the Hertz model needs gamma_n")
-        t_c = contact.hertz_contact_time(k_n, gamma_n, m_eff, r_eff, speed)
+        t_c = contact.hertz_contact_time(k_n, gamma_n, m_eff, r_eff, speed, limit_damping)
+        model_params = _model_params(model, k_n, e, mu, kt_ratio, gamma_n, limit_damping)
     else:
-        t_c = contact.hooke_contact_time(k_n, e, m_eff)
+        model_params = _model_params(model, k_n, e, mu, kt_ratio, gamma_n, limit_damping)
+        if e_coeff is not None:
+            model_params["e_coeff"] = float(e_coeff)
+        t_c = contact.hooke_force_duration(k_n, model_params["e_coeff"], m_eff, limit_damping)
     if dt is None:
         dt = contact.timestep_from_contact_time(t_c, steps_per_contact)
     contact.check_timestep(dt, t_c, steps_per_contact)
@@ -337,7 +360,7 @@ def collision_params(
         "seed": 0,
         "log_file": str(log_file),
         "trace_file": str(trace_file),
-        **_model_params(model, k_n, e, mu, kt_ratio, gamma_n),
+        **model_params,
         "diameter_1": float(diameters[0]),
         "diameter_2": float(diameters[1]),
         "density_1": contact.sphere_density(diameters[0], masses[0]),

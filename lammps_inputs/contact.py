@@ -36,7 +36,10 @@ __all__ = [
     "hertz_gamma_n",
     "hertz_restitution",
     "hertz_stiffness_matching_hooke",
+    "hooke_coefficient",
     "hooke_contact_time",
+    "hooke_force_duration",
+    "hooke_limited_restitution",
     "hooke_damping",
     "lj_to_theory",
     "pair_table",
@@ -153,6 +156,66 @@ def hooke_damping(k_n: float, e: float, m_eff: float) -> float:
     """
     _check_e(e)
     return math.sqrt(4.0 * m_eff * k_n / (1.0 + (math.pi / math.log(e)) ** 2))
+
+
+def _hooke_s(e: float) -> float:
+    """:math:`s = \\zeta/\\sqrt{1-\\zeta^2} = -\\ln e/\\pi` of the damped oscillator with restitution e."""
+    return -math.log(e) / math.pi
+
+
+def hooke_limited_restitution(e_coeff: float) -> float:
+    """Restitution of the Hooke dashpot with ``limit_damping`` (force clipped at zero).
+
+    With ``damping coeff_restitution`` the dashpot alone gives :math:`e_c` (the coefficient);
+    the total normal force :math:`k_n\\delta + \\eta_n\\dot\\delta` turns attractive before
+    the overlap vanishes, at the phase :math:`\\omega_d t^* = \\pi - 2\\arctan s`. Clipping it
+    at zero (LAMMPS ``limit_damping``) ends the force there and the spheres leave at
+
+    .. math:: e = \\exp\\bigl(-s\\,(\\pi - 2\\arctan s)\\bigr) = e_c\\,e^{2s\\arctan s},
+       \\qquad s = -\\ln e_c/\\pi
+
+    (from :math:`\\delta(t) = (v/\\omega_d)e^{-s\\omega_d t}\\sin\\omega_d t`; docs/theory.md §8.1).
+    e_c = 0.7 gives e = 0.7182 (theory.md §11: 0.718 measured).
+
+    Examples
+    --------
+    >>> round(hooke_limited_restitution(0.7), 4)
+    0.7182
+    """
+    _check_e(e_coeff)
+    s = _hooke_s(e_coeff)
+    return math.exp(-s * (math.pi - 2.0 * math.atan(s)))
+
+
+def hooke_coefficient(e: float, limit_damping: bool) -> float:
+    """The ``coeff_restitution`` value that realises restitution ``e``.
+
+    Without ``limit_damping`` it is e itself; with it, the root :math:`e_c` of
+    :func:`hooke_limited_restitution` :math:`(e_c) = e` (0.6792 for e = 0.7).
+    """
+    _check_e(e)
+    if not limit_damping:
+        return float(e)
+    target = -math.log(e)
+    # s (pi - 2 atan s) rises monotonically in s
+    s = brentq(lambda x: x * (math.pi - 2.0 * math.atan(x)) - target, 0.0, 1.0e3, xtol=1e-15)
+    return math.exp(-math.pi * s)
+
+
+def hooke_force_duration(k_n: float, e_coeff: float, m_eff: float, limit_damping: bool) -> float:
+    """Duration of the repulsive force pulse of a Hooke collision [sqrt(d/g)].
+
+    .. math:: t^* = \\frac{\\pi - 2\\arctan s}{\\omega_d}\\ (\\text{limit\\_damping}),\\qquad
+       t^* = \\frac{\\pi}{\\omega_d},\\qquad \\omega_d = \\sqrt{k_n/m_\\mathrm{eff}}/\\sqrt{1+s^2}
+
+    with :math:`s = -\\ln e_c/\\pi` of the coefficient :math:`e_c`. This is the time the
+    timestep must resolve. With ``limit_damping`` the overlap lasts longer, force-free, by
+    :math:`\\sin(2\\arctan s)/\\omega_d`.
+    """
+    s = _hooke_s(e_coeff)
+    omega_d = math.sqrt(k_n / m_eff) / math.sqrt(1.0 + s * s)
+    phase = math.pi - 2.0 * math.atan(s) if limit_damping else math.pi
+    return phase / omega_d
 
 
 def hooke_contact_time(k_n: float, e: float, m_eff: float) -> float:
@@ -359,10 +422,13 @@ def pair_table(
     v_ref: float = 1.0,
     v_max: float = 3.0,
     include_base_base: bool = False,
+    limit_damping: bool = False,
 ) -> list[PairContact]:
     """Contact properties of every pair of the binary chute.
 
-    Hooke (theory.md §8.1): :math:`t_c = \\sqrt{\\pi^2+\\ln^2 e}\\sqrt{m_\\mathrm{eff}/k_n}`;
+    Hooke (theory.md §8.1): :math:`t_c = \\sqrt{\\pi^2+\\ln^2 e}\\sqrt{m_\\mathrm{eff}/k_n}`
+    (with ``limit_damping``: the shorter force pulse of :func:`hooke_force_duration` for the
+    coefficient :func:`hooke_coefficient` that realises ``e``);
     Hertz (§8.2): :math:`t_c = s_c(\\Gamma)\\delta_s/v` at ``v_max`` and e(Γ) at ``v_ref``.
 
     Parameters
@@ -382,6 +448,9 @@ def pair_table(
         Hertz reference and largest impact speeds [sqrt(g d)].
     include_base_base : bool
         Also list the base-base pair (for the settling of the base pile).
+    limit_damping : bool
+        The normal force is clipped at zero (LAMMPS ``limit_damping``); ``e`` is then the
+        realised restitution (Hooke) and the Hertz calibration uses the clipped collision.
 
     Returns
     -------
@@ -407,11 +476,13 @@ def pair_table(
         m_eff = effective_mass(ma, mb_)
         r_eff = effective_radius(da / 2.0, dbb / 2.0)
         if model == "hooke":
-            t_c = hooke_contact_time(k_n, e, m_eff)
+            t_c = hooke_force_duration(
+                k_n, hooke_coefficient(e, limit_damping), m_eff, limit_damping
+            )
             e_ref = e
         else:
-            t_c = hertz_contact_time(k_n, gamma_n, m_eff, r_eff, v_max)
-            e_ref = float(hertz_restitution(k_n, gamma_n, m_eff, r_eff, v_ref))
+            t_c = hertz_contact_time(k_n, gamma_n, m_eff, r_eff, v_max, limit_damping)
+            e_ref = float(hertz_restitution(k_n, gamma_n, m_eff, r_eff, v_ref, limit_damping))
         out.append(PairContact(name, m_eff, r_eff, t_c, e_ref))
     return out
 

@@ -74,7 +74,7 @@ def test_hertz_restitution_curve(tmp_path):
     k, m_eff, r_eff = 1.0e5, 0.5, 0.25
     g = contact.hertz_gamma_n(k, 0.7, m_eff, r_eff, 1.0)
     for v in (0.3, 1.0, 3.0):
-        _, res = collide(tmp_path, speed=v, model="hertz", k_n=k, gamma_n=g)
+        _, res = collide(tmp_path, speed=v, model="hertz", k_n=k, gamma_n=g, limit_damping=False)
         expected = contact.hertz_restitution(k, g, m_eff, r_eff, v)
         assert res["e"] == pytest.approx(expected, rel=0.01)
         assert res["contact_time"] == pytest.approx(
@@ -82,3 +82,29 @@ def test_hertz_restitution_curve(tmp_path):
         )
     # and e really depends on speed (theory.md §11: 0.80 -> 0.64 for v = 0.1 -> 3)
     assert contact.hertz_restitution(k, g, m_eff, r_eff, 0.3) > 0.75
+
+
+@pytest.mark.parametrize("pair", ["1-1", "2-2 small"])
+def test_limit_damping_raises_e_as_the_clipped_oscillator(tmp_path, pair):
+    # limit_damping with the coefficient 0.7 itself: the force pulse ends where the dashpot
+    # would pull, and e rises to exp(-s (pi - 2 atan s)) = 0.7182 (docs/theory.md §8.1); the
+    # calibrated coefficient 0.6792 brings it back to 0.7. Phase-averaged at dt = t_c/50.
+    for e_coeff, expected in ((0.7, contact.hooke_limited_restitution(0.7)), (None, 0.7)):
+        es = []
+        for phase in PHASES:
+            p, res = collide(
+                tmp_path, speed=1.0, model="hooke", e=0.7, e_coeff=e_coeff,
+                limit_damping=True, phase=phase, **PAIRS[pair],
+            )
+            es.append(res["e"])
+        assert sum(es) / len(es) == pytest.approx(expected, rel=5e-3)
+    assert contact.hooke_limited_restitution(0.7) == pytest.approx(0.7182, abs=1e-4)
+    assert p["e_coeff"] == pytest.approx(0.6792, abs=1e-4)
+
+
+def test_without_limit_damping_e_is_the_coefficient(tmp_path):
+    es = [
+        collide(tmp_path, speed=1.0, e=0.7, limit_damping=False, phase=ph)[1]["e"]
+        for ph in PHASES
+    ]
+    assert sum(es) / len(es) == pytest.approx(0.7, rel=5e-3)

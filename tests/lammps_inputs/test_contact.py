@@ -86,3 +86,30 @@ def test_unit_table():
     assert contact.sphere_density(1.0, 1.0) == pytest.approx(6.0 / math.pi)
     with pytest.raises(KeyError):
         contact.lj_to_theory("colour", 1.0)
+
+
+def test_limited_hooke_restitution_closed_form_against_ode():
+    # integrate m x'' = -k x - eta x' until the total force k x + eta x' first vanishes
+    # (limit_damping); e = -x'/v there must equal exp(-s (pi - 2 atan s)), s = -ln e_c / pi
+    from scipy.integrate import solve_ivp
+
+    k, m, e_c = 1.0e4, 0.5, 0.7
+    eta = contact.hooke_damping(k, e_c, m)
+
+    def force_zero(_t, y):
+        return k * y[0] + eta * y[1]
+
+    force_zero.terminal, force_zero.direction = True, -1
+    sol = solve_ivp(
+        lambda _t, y: [y[1], -(k * y[0] + eta * y[1]) / m], (1e-9, 1.0), [1e-9, 1.0],
+        events=force_zero, rtol=1e-11, atol=1e-14,
+    )
+    assert -sol.y_events[0][0][1] == pytest.approx(contact.hooke_limited_restitution(e_c), rel=1e-7)
+    assert sol.t_events[0][0] == pytest.approx(
+        contact.hooke_force_duration(k, e_c, m, limit_damping=True), rel=1e-6
+    )
+    # the inverse realises the target and lies below it
+    c = contact.hooke_coefficient(0.7, limit_damping=True)
+    assert contact.hooke_limited_restitution(c) == pytest.approx(0.7, rel=1e-12)
+    assert c < 0.7
+    assert contact.hooke_coefficient(0.7, limit_damping=False) == 0.7
