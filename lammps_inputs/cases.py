@@ -22,6 +22,7 @@ from lammps_inputs import contact
 
 __all__ = [
     "CHUTE_FILE_KEYS",
+    "INITIAL_ORDERS",
     "chute_params",
     "collision_params",
     "read_collision_trace",
@@ -35,7 +36,11 @@ CHUTE_FILE_KEYS = (
     "chunk_file_2",
     "restart_file_a",
     "restart_file_b",
+    "restart_file_end",
 )
+
+#: Initial arrangements of the two species in the filling (``initial_order``).
+INITIAL_ORDERS = ("mixed", "sorted", "reverse")
 
 _PACKING_RCP = 0.6  # random close packing volume fraction, for the size of the base pile
 
@@ -95,12 +100,11 @@ def chute_params(
     base_pile_layers: float = 3.0,
     base_layer_cut: float = 1.0,
     fill_method: str = "random",
+    initial_order: str = "mixed",
     fill_number_density: float = 0.4,
     lattice_spacing: float = 1.05,
     t_settle: float = 10.0,
     t_kick: float = 30.0,
-    t_flow: float = 100.0,
-    t_production: float = 100.0,
     dump_interval: float = 1.0,
     sample_interval: float = 0.1,
     restart_interval: float = 10.0,
@@ -157,8 +161,14 @@ def chute_params(
     fill_method : {"random", "lattice"}
         Random insertion at ``fill_number_density`` [1/d³], or a simple-cubic lattice of
         spacing ``lattice_spacing`` [d] with random types.
-    t_settle, t_kick, t_flow, t_production : float
-        Stage durations [sqrt(d/g)], rounded up to whole output blocks.
+    initial_order : {"mixed", "sorted", "reverse"}
+        Species in the filling: randomly mixed; ``sorted``: species 1 in the lower layer and
+        species 2 above it; ``reverse``: species 2 below species 1 (bracketing starts). Each
+        layer's height is proportional to its number of spheres. Random filling only.
+    t_settle, t_kick : float
+        Durations of the untilted settling and of the kick [sqrt(d/g)], rounded up to whole
+        output blocks. The flow at ``chute_angle`` runs after them up to the step the run is
+        given (``-var end_step N``, :class:`lammps_inputs.engine.DEMEngine`).
     dump_interval, sample_interval, restart_interval, thermo_interval : float
         Intervals of the dump, the in-run binning samples, restart files and thermo output
         [sqrt(d/g)]. One chunk-average block spans one dump interval.
@@ -213,6 +223,23 @@ def chute_params(
     else:
         raise ValueError(f"fill_method must be 'random' or 'lattice', got {fill_method!r}")
     fill_zhi = fill_zlo + fill_height
+    if initial_order not in INITIAL_ORDERS:
+        raise ValueError(
+            f"initial_order must be one of {list(INITIAL_ORDERS)}, got {initial_order!r}"
+        )
+    if initial_order != "mixed" and fill_method != "random":
+        raise ValueError(f"initial_order {initial_order!r} needs fill_method 'random'")
+    layers: dict[str, float] = {}
+    if initial_order != "mixed":
+        lower, upper = ("1", "2") if initial_order == "sorted" else ("2", "1")
+        n_lower = n_1 if lower == "1" else n_2
+        split = fill_zlo + fill_height * n_lower / n_tot
+        layers = {
+            f"fill_{lower}_zlo": fill_zlo,
+            f"fill_{lower}_zhi": split,
+            f"fill_{upper}_zlo": split,
+            f"fill_{upper}_zhi": fill_zhi,
+        }
     lz = fill_zhi + 3.0
     fall_speed = math.sqrt(2.0 * fill_height)
 
@@ -266,6 +293,8 @@ def chute_params(
         "density_base": density_base,
         "base_method": base_method,
         "fill_method": fill_method,
+        "initial_order": initial_order,
+        **layers,
         "fill_zlo": fill_zlo,
         "fill_zhi": fill_zhi,
         **_model_params(model, k_n, e, mu, kt_ratio, gamma_n, limit_damping),
@@ -278,8 +307,6 @@ def chute_params(
         "kick_angle": float(kick_angle),
         "steps_settle": blocks(t_settle),
         "steps_kick": blocks(t_kick),
-        "steps_flow": blocks(t_flow),
-        "steps_production": blocks(t_production),
         "dump_every": dump_every,
         "chunk_every": sample_every,
         "chunk_repeat": dump_every // sample_every,

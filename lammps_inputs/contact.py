@@ -159,7 +159,7 @@ def hooke_damping(k_n: float, e: float, m_eff: float) -> float:
 
 
 def _hooke_s(e: float) -> float:
-    """:math:`s = \\zeta/\\sqrt{1-\\zeta^2} = -\\ln e/\\pi` of the damped oscillator with restitution e."""
+    """:math:`s = \\zeta/\\sqrt{1-\\zeta^2} = -\\ln e/\\pi` of the oscillator with restitution e."""
     return -math.log(e) / math.pi
 
 

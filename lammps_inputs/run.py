@@ -200,6 +200,7 @@ def run_lammps(
     omp_threads: int = 1,
     mpi_ranks: int = 1,
     timeout: float | None = None,
+    variables: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run ``lmp -in input_path`` in ``workdir``, resuming from its restart files if any.
 
@@ -221,6 +222,8 @@ def run_lammps(
     timeout : float, optional
         Wall-clock limit [s]; past it the process group is stopped and
         :class:`LammpsTimeout` raised.
+    variables : dict, optional
+        Extra ``-var name value`` pairs (e.g. ``{"end_step": 20000}`` for a chunked input).
 
     Returns
     -------
@@ -259,7 +262,7 @@ def run_lammps(
     chunks = [in_workdir(n) for n in decl.get("chunk_files", [])]
 
     latest = latest_restart(restarts, lmp) if restarts else None
-    variables = ["-var", "resume", "0"]
+    lmp_vars = ["-var", "resume", "0"]
     if latest is not None:
         restart_file, step = latest
         for p in dumps:
@@ -268,7 +271,7 @@ def run_lammps(
             _truncate_chunks(p, step)
         with open(log_path, "a") as fh:
             fh.write(f"\n# granseg run_lammps: resuming from {restart_file} at step {step}\n")
-        variables = ["-var", "resume", "1", "-var", "restart_file", str(restart_file)]
+        lmp_vars = ["-var", "resume", "1", "-var", "restart_file", str(restart_file)]
     else:
         step = None
         if declared_log:
@@ -278,8 +281,10 @@ def run_lammps(
     log_path.parent.mkdir(parents=True, exist_ok=True)
     log_offset = log_path.stat().st_size if log_path.exists() else 0
 
+    for name, value in (variables or {}).items():
+        lmp_vars += ["-var", str(name), str(value)]
     exe = find_lmp(lmp)
-    cmd = [exe, "-in", str(input_path), "-nocite", *variables]
+    cmd = [exe, "-in", str(input_path), "-nocite", *lmp_vars]
     cmd += ["-log", "none"] if declared_log else ["-log", str(log_path)]
     env = dict(os.environ)
     env["OMP_NUM_THREADS"] = str(int(omp_threads))

@@ -45,10 +45,9 @@ import pandas as pd
 
 from hardspheres.checkpoint import atomic_write_json
 from lammps_inputs import contact
-from lammps_inputs.cases import chute_params
 from lammps_inputs.chunks import chunk_profiles
-from lammps_inputs.render import render_input
-from lammps_inputs.run import find_lmp, run_lammps
+from lammps_inputs.engine import DEMEngine
+from lammps_inputs.run import find_lmp
 
 __all__ = [
     "CHECK_COLUMNS",
@@ -61,16 +60,7 @@ __all__ = [
 #: Columns compared by :func:`check_chunk_profiles`.
 CHECK_COLUMNS = ("n1", "n2", "ux", "T")
 
-#: File names inside the run directory (relative to it; the log is passed in).
 _log = logging.getLogger(__name__)
-
-RUN_FILES = {
-    "dump_file": "prod.dump",
-    "chunk_file_1": "chunks_1.txt",
-    "chunk_file_2": "chunks_2.txt",
-    "restart_file_a": "restart.a",
-    "restart_file_b": "restart.b",
-}
 
 _LJ_LENGTH = contact.LJ_TO_THEORY["length"]
 
@@ -114,33 +104,75 @@ def _atomic_copy(src: Path, dst: Path) -> None:
         raise
 
 
-def _dump_summary(path: Path) -> dict[str, Any]:
-    """Steps, per-type counts of the first frame and the base beads' top, from a dump (lj)."""
-    steps: list[int] = []
-    first: np.ndarray | None = None
-    with open(path) as fh:
-        for line in fh:
-            if line.startswith("ITEM: TIMESTEP"):
-                steps.append(int(fh.readline()))
-            elif first is None and line.startswith("ITEM: NUMBER OF ATOMS"):
-                n = int(fh.readline())
-            elif first is None and line.startswith("ITEM: ATOMS"):
-                cols = line.split()[2:]
-                rows = [fh.readline().split() for _ in range(n)]
-                table = np.array(rows, dtype=float)
-                first = table
-                col = {c: i for i, c in enumerate(cols)}
-    if first is None:
-        raise RuntimeError(f"{path}: no dump frames")
-    types = first[:, col["type"]].astype(int)
-    base = types == 3
-    z = first[:, col["z"]]
-    r = first[:, col["radius"]]
+def _export_frames(src: Path, dst: Path, first_step: int) -> int:
+    """Copy the frames of ``src`` with TIMESTEP >= ``first_step`` to ``dst`` atomically."""
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
+    kept = 0
+    try:
+        with open(src) as fin, os.fdopen(fd, "w") as fout:
+            keep = False
+            for line in fin:
+                if line.startswith("ITEM: TIMESTEP"):
+                    step_line = fin.readline()
+                    keep = int(step_line) >= first_step
+                    kept += keep
+                    if keep:
+                        fout.write(line)
+                        fout.write(step_line)
+                    continue
+                if keep:
+                    fout.write(line)
+        os.replace(tmp, dst)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return kept
+
+
+def _stage_steps(engine: DEMEngine, t_flow: float, t_production: float) -> tuple[int, int]:
+    """(end of flow, end of production) in steps: whole output blocks after the kick."""
+    end_flow = engine.end_kick + engine.step_for(t_flow)
+    return end_flow, end_flow + engine.step_for(t_production)
+
+
+def _legacy_record(meta: dict[str, Any], engine: DEMEngine, end_flow: int, frames: int,
+                   wall: float) -> dict[str, Any]:
+    """The ``simulation.json`` of the production window (z_origin and heights in R1)."""
+    det = meta["details"]
+    steps = {**det["steps"], "end_flow": end_flow, "end_production": det["steps"]["reached"]}
+    runs = det["runs"]
+    last = runs[-1] if runs else {}
     return {
+        "engine": "dem",
+        "settings": meta["parameters"],
+        "seed": meta["seed"],
+        "dt": det["dt"],
+        "units": "lj: large diameter d, large mass m1, g (dump, chunk files); z_origin in R1",
+        "contact_table": det["contact_table"],
+        "inserted": det["inserted"],
+        "expected": {"n1": int(meta["parameters"]["n1"]), "n2": int(meta["parameters"]["n2"])},
+        "z_origin": det["z_origin_R1"],
+        "z_origin_definition": "plane bounding the base-bead centres from above",
+        "base_top_centre": det.get("base_top_centre", math.nan) * _LJ_LENGTH,
+        "base_top_surface": det.get("base_top_surface", math.nan) * _LJ_LENGTH,
         "steps": steps,
-        "counts": {t: int(np.count_nonzero(types == t)) for t in (1, 2, 3)},
-        "base_top_centre": float(z[base].max()) if base.any() else None,
-        "base_top_surface": float((z + r)[base].max()) if base.any() else None,
+        "frames": frames,
+        "chunk_bin_width": det["chunk_bin_width_R1"],
+        "box": det["box"],
+        "initial_order": meta["initial_order"],
+        "engine_metadata": {k: v for k, v in meta.items() if k not in ("details", "frame_times")},
+        "template_params": det["template_params"],
+        "lammps_version": meta["versions"]["lammps"],
+        "lammps_command": last.get("command"),
+        "wall_time": wall,
+        "resumed": any(r["resumed_from"] is not None for r in runs),
+        "resumed_from": last.get("resumed_from"),
+        "restart_step": last.get("restart_step"),
+        "performance": last.get("performance", []),
+        "warnings": [w for r in runs for w in r["warnings"]],
+        "log_path": det["log_path"],
+        "workdir": det["workdir"],
     }
 
 
@@ -150,71 +182,42 @@ def simulate_dem_case(
     chunk_paths: tuple[str | PathLike, str | PathLike] | list[str | PathLike],
     *,
     workdir: str | PathLike,
-    seed: int,
-    n1: int,
-    n2: int,
-    radius_ratio: float,
-    density_ratio: float,
-    beta_deg: float,
-    model: str,
-    k_n: float,
-    e: float,
-    mu: float,
-    kt_ratio: float,
-    v_ref: float | None,
-    lx: float,
-    ly: float,
-    kick_angle: float,
-    t_settle: float,
-    t_kick: float,
     t_flow: float,
     t_production: float,
-    dump_interval: float,
-    sample_interval: float,
-    restart_interval: float,
-    steps_per_contact: float,
-    mpi_ranks: int,
-    omp_threads: int,
-    base_diameter: float | None = None,
     log_path: str | PathLike | None = None,
     bin_width: float = 0.5,
     timeout: float | None = None,
+    **settings: Any,
 ) -> dict[str, Any]:
-    r"""Run one DEM chute case with LAMMPS and write its frames, chunk files and record.
+    r"""Run one DEM chute case for fixed stage lengths and write its production outputs.
 
-    The keyword names are those of the config's ``dem:`` block plus the case's ``n1``, ``n2``,
-    ``radius_ratio``, ``density_ratio``, ``beta_deg`` and ``seed`` (``dem_run(name)`` of
-    ``common.smk``); lengths and times are in LAMMPS lj units (d, sqrt(d/g)). Species 2 has
-    diameter R̄ d and mass m̄ = ρ̄R̄³ m1 (theory.md §0, §8); the timestep is the shortest
-    contact time over ``steps_per_contact``, with the Hooke contact time
-
-    .. math:: t_c = \sqrt{\pi^2 + \ln^2 e}\,\sqrt{m_\mathrm{eff}/k_n}
-
-    (theory.md §8.1; Hertz: §8.2, :func:`lammps_inputs.contact.pair_table`).
+    :class:`lammps_inputs.engine.DEMEngine` runs the settle, the kick, ``t_flow`` and
+    ``t_production`` [sqrt(d/g)] in one chunk (resuming from the newest restart file, so a rerun
+    after a kill continues); the frames of the production window (from the end of the flow)
+    are copied to ``frames_path``, the in-run chunk files (every block from the start) to
+    ``chunk_paths`` and a JSON record to ``meta_path``, each atomically. The timestep is the
+    shortest force pulse over ``steps_per_contact`` (theory.md §8.1,
+    :func:`lammps_inputs.contact.pair_table`).
 
     Parameters
     ----------
     frames_path, meta_path : str or os.PathLike
         Outputs: the production ``dump custom`` (id type radius x y z vx vy vz, lj units; types
-        1, 2 and the frozen base beads 3) and the JSON record.
+        1, 2 and the frozen base beads 3) and the JSON record (``z_origin`` in R1).
     chunk_paths : pair of str or os.PathLike
         Outputs: the in-run ``fix ave/chunk`` files of species 1 and 2.
     workdir : str or os.PathLike
-        LAMMPS run directory (input, restart files, raw dump); kept between attempts so that a
-        rerun resumes from the newest restart file.
-    base_diameter : float, optional
-        Diameter of the frozen base beads [d]; None: 1 for equal sizes, 1/4 for size cases
-        (the paper's bases, :func:`lammps_inputs.cases.chute_params`).
+        LAMMPS run directory, kept between attempts.
+    t_flow, t_production : float
+        Flow after the kick and production window [sqrt(d/g)], each rounded up to whole blocks.
     log_path : str or os.PathLike, optional
-        The LAMMPS log (default ``workdir/log.lammps``); the input names it relative to
-        ``workdir`` and appends to it.
+        The LAMMPS log (default ``workdir/log.lammps``).
     bin_width : float
-        Width of the in-run bins [R1] (the profiles' bin width; 0.5 R1 = 1/4 d).
+        Width of the in-run bins [R1] (the profiles' bin width).
     timeout : float, optional
-        Wall-clock limit of the LAMMPS run [s] (:class:`lammps_inputs.run.LammpsTimeout`).
-    Other parameters
-        As in the ``dem:`` block of ``workflow/schemas/config.schema.yaml``; ``mpi_ranks`` and
-        ``omp_threads`` choose ``mpirun -np`` and OpenMP threads (:mod:`lammps_inputs.run`).
+        Wall-clock limit of the LAMMPS run [s].
+    **settings
+        The ``dem:`` block with the case's values (:meth:`DEMEngine.open`).
 
     Returns
     -------
@@ -226,168 +229,23 @@ def simulate_dem_case(
     lammps_inputs.run.LammpsError
         LAMMPS failed; the message holds its ERROR lines and the log path.
     RuntimeError
-        The dump holds other counts than ``n1``, ``n2``.
+        Frames missing or other counts than ``n1``, ``n2`` in the dump.
     """
-    workdir = Path(workdir).resolve()
-    workdir.mkdir(parents=True, exist_ok=True)
-    log = Path(log_path).resolve() if log_path is not None else workdir / "log.lammps"
-    log.parent.mkdir(parents=True, exist_ok=True)
-    files = {**RUN_FILES, "log_file": os.path.relpath(log, workdir)}
-    settings = {
-        "seed": int(seed),
-        "n1": int(n1),
-        "n2": int(n2),
-        "radius_ratio": float(radius_ratio),
-        "density_ratio": float(density_ratio),
-        "beta_deg": float(beta_deg),
-        "model": model,
-        "k_n": float(k_n),
-        "e": float(e),
-        "mu": float(mu),
-        "kt_ratio": float(kt_ratio),
-        "v_ref": v_ref,
-        "lx": float(lx),
-        "ly": float(ly),
-        "kick_angle": float(kick_angle),
-        "t_settle": float(t_settle),
-        "t_kick": float(t_kick),
-        "t_flow": float(t_flow),
-        "t_production": float(t_production),
-        "dump_interval": float(dump_interval),
-        "sample_interval": float(sample_interval),
-        "restart_interval": float(restart_interval),
-        "steps_per_contact": float(steps_per_contact),
-        "mpi_ranks": int(mpi_ranks),
-        "omp_threads": int(omp_threads),
-        "base_diameter": None if base_diameter is None else float(base_diameter),
-        "bin_width": float(bin_width),
-    }
-    # the same values under the template's names (lengths of the bins in d, not R1)
-    renamed = {"n1": "n_1", "n2": "n_2", "radius_ratio": "size_ratio",
-               "beta_deg": "chute_angle", "base_diameter": "diameter_base"}
-    launch_only = ("mpi_ranks", "omp_threads", "bin_width")
-    params = chute_params(
-        files=files,
-        bin_width=settings["bin_width"] / _LJ_LENGTH,
-        **{renamed.get(k, k): v for k, v in settings.items() if k not in launch_only},
-    )
-    input_path = workdir / "in.chute"
-    previous = input_path.read_text() if input_path.exists() else None
-    text = render_input("chute.in.j2", params, input_path)
-    if previous is not None and previous != text:
-        # The settings changed since the restart files were written: resuming would continue a
-        # different run. Start afresh (run_lammps deletes the declared outputs of a fresh start).
-        for name in ("restart_file_a", "restart_file_b"):
-            (workdir / RUN_FILES[name]).unlink(missing_ok=True)
-        _log.warning("%s: settings changed since the last run; restart files removed", input_path)
-
-    t0 = time.monotonic()
-    result = run_lammps(
-        input_path,
-        log,
-        workdir=workdir,
-        omp_threads=int(omp_threads),
-        mpi_ranks=int(mpi_ranks),
+    engine = DEMEngine.open(
+        {**settings, "bin_width": float(bin_width)},
+        Path(workdir),
+        log_path=Path(log_path) if log_path is not None else None,
         timeout=timeout,
     )
+    end_flow, end_production = _stage_steps(engine, float(t_flow), float(t_production))
+    t0 = time.monotonic()
+    engine.advance(end_production * engine.dt)
     wall = time.monotonic() - t0
-
-    dump = workdir / RUN_FILES["dump_file"]
-    summary = _dump_summary(dump)
-    end_flow = params["steps_settle"] + params["steps_kick"] + params["steps_flow"]
-    end_production = end_flow + params["steps_production"]
-    steps = summary["steps"]
-    expected = list(range(end_flow, end_production + 1, params["dump_every"]))
-    if steps != expected:
-        raise RuntimeError(
-            f"{dump}: production frames at steps {steps[:3]}...{steps[-3:]} ({len(steps)}), "
-            f"expected {len(expected)} frames every {params['dump_every']} steps from {end_flow}"
-        )
-    counts = summary["counts"]
-    if (counts[1], counts[2]) != (int(n1), int(n2)):
-        raise RuntimeError(
-            f"{dump}: {counts[1]} type-1 and {counts[2]} type-2 spheres, expected {n1} + {n2}"
-        )
-
-    if params["base_method"] == "pile":
-        base_plane = params["base_layer_cut"] * params["diameter_base"]
-    else:
-        base_plane = 0.5 * params["diameter_base"]
-    m2 = float(density_ratio) * float(radius_ratio) ** 3
-    gamma_n = params.get("gamma_n")
-    fill_height = params["fill_zhi"] - params["fill_zlo"]
-    pairs = contact.pair_table(
-        model,
-        k_n=float(k_n),
-        e=float(e),
-        diameters=(1.0, params["diameter_2"], params["diameter_base"]),
-        masses=(1.0, m2, 1.0),
-        gamma_n=gamma_n,
-        v_ref=v_ref if v_ref is not None else 1.0,
-        v_max=max(3.0, math.sqrt(2.0 * fill_height)),
-        include_base_base=params["base_method"] == "pile",
-    )
-    record: dict[str, Any] = {
-        "engine": "dem",
-        "settings": settings,
-        "seed": int(seed),
-        "dt": params["dt"],
-        "units": "lj: large diameter d, large mass m1, g (dump, chunk files); z_origin in R1",
-        "contact_table": [
-            {
-                "pair": p.name,
-                "m_eff": p.m_eff,
-                "r_eff": p.r_eff,
-                "contact_time": p.contact_time,
-                "steps_per_contact": p.contact_time / params["dt"],
-                "restitution": p.restitution,
-            }
-            for p in pairs
-        ],
-        "inserted": {"n1": counts[1], "n2": counts[2], "base": counts[3]},
-        "expected": {"n1": int(n1), "n2": int(n2)},
-        "z_origin": base_plane * _LJ_LENGTH,
-        "z_origin_definition": (
-            "plane bounding the base-bead centres from above "
-            + (
-                "(pile cut height base_layer_cut x diameter_base)"
-                if params["base_method"] == "pile"
-                else "(RSA monolayer centre plane)"
-            )
-        ),
-        "base_top_centre": summary["base_top_centre"] * _LJ_LENGTH,
-        "base_top_surface": summary["base_top_surface"] * _LJ_LENGTH,
-        "steps": {
-            "end_settle": params["steps_settle"],
-            "end_kick": params["steps_settle"] + params["steps_kick"],
-            "end_flow": end_flow,
-            "end_production": end_production,
-            "dump_every": params["dump_every"],
-            "chunk_every": params["chunk_every"],
-            "chunk_repeat": params["chunk_repeat"],
-            "chunk_freq": params["chunk_freq"],
-            "restart_every": params["restart_every"],
-        },
-        "frames": len(steps),
-        "chunk_bin_width": float(bin_width),
-        "box": {"lx": float(lx), "ly": float(ly), "lz": params["lz"]},
-        "template_params": params,
-        "lammps_version": lammps_version(),
-        "lammps_command": result["command"],
-        "wall_time": wall,
-        "resumed": result["resumed_from"] is not None,
-        "resumed_from": result["resumed_from"],
-        "restart_step": result["restart_step"],
-        "performance": result["performance"],
-        "warnings": result["warnings"],
-        "log_path": str(log),
-        "workdir": str(workdir),
-    }
-    for src, dst in zip(
-        (RUN_FILES["chunk_file_1"], RUN_FILES["chunk_file_2"]), chunk_paths, strict=True
-    ):
-        _atomic_copy(workdir / src, Path(dst))
-    _atomic_copy(dump, Path(frames_path))
+    meta = engine.finalize()
+    frames = _export_frames(engine.frames_path, Path(frames_path), end_flow)
+    record = _legacy_record(meta, engine, end_flow, frames, wall)
+    for src, dst in zip(engine.chunk_paths, chunk_paths, strict=True):
+        _atomic_copy(src, Path(dst))
     atomic_write_json(meta_path, record)
     return record
 

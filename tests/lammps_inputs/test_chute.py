@@ -11,7 +11,7 @@ from analysis.profiles import ProfileBinner
 from analysis.reader import read_frames
 from lammps_inputs.cases import chute_params
 from lammps_inputs.chunks import chunk_profiles, read_chunk_file
-from lammps_inputs.render import render_input
+from lammps_inputs.render import render_input, render_string
 from lammps_inputs.run import LammpsError, run_lammps
 
 FILES = {
@@ -21,13 +21,25 @@ FILES = {
     "chunk_file_2": "chunks.2.txt",
     "restart_file_a": "restart.a",
     "restart_file_b": "restart.b",
+    "restart_file_end": "restart.end",
 }
 
 
-def run_chute(tmp_path, **kw):
+def end_step(p, t_after_kick):
+    """Step of the first whole dump block at least ``t_after_kick`` after the kick."""
+    block = p["dump_every"]
+    flow = block * max(1, math.ceil(t_after_kick / (block * p["dt"]) - 1e-9))
+    return p["steps_settle"] + p["steps_kick"] + flow
+
+
+def run_chute(tmp_path, t_after_kick=0.3, **kw):
     p = chute_params(seed=11, files=FILES, **kw)
-    render_input("chute.in.j2", p, tmp_path / "in.chute")
-    result = run_lammps(tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path)
+    p["end_step"] = end_step(p, t_after_kick)
+    render_input("chute.in.j2", {k: v for k, v in p.items() if k != "end_step"}, tmp_path / "in.chute")
+    result = run_lammps(
+        tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path,
+        variables={"end_step": p["end_step"]},
+    )
     return p, result, (tmp_path / "log.lammps").read_text()
 
 
@@ -56,17 +68,21 @@ def test_tiny_chute_end_to_end(tmp_path):
         n_1=n1,
         n_2=n2,
         density_ratio=0.5,
+        t_after_kick=2.0,
         t_settle=1.5,
         t_kick=0.5,
-        t_flow=0.5,
-        t_production=1.5,
         dump_interval=0.5,
         sample_interval=0.5,  # one binning sample per dump frame: see the cross-check below
         restart_interval=1.0,
     )
-    steps = p["steps_settle"] + p["steps_kick"] + p["steps_flow"] + p["steps_production"]
+    steps = p["end_step"]
     assert 0.8e4 < steps < 1.6e4
     assert f"CHUTE_DONE step {steps}" in log
+    # the stages in order, each ending where the next begins
+    end_kick = p["steps_settle"] + p["steps_kick"]
+    assert log.index(f"stage settle: untilted gravity to step {p['steps_settle']}") < log.index(
+        f"stage kick: 30.0 deg to step {end_kick}"
+    ) < log.index(f"stage flow: 24.0 deg to step {steps}")
     # inserted count checked by the input itself and again here from the log
     m = re.search(r"inserted: (\d+) type 1 \(expected (\d+)\), (\d+) type 2", log)
     assert m and (int(m[1]), int(m[3])) == (n1, n2)
@@ -79,7 +95,8 @@ def test_tiny_chute_end_to_end(tmp_path):
     frames = list(
         read_frames(tmp_path / "prod.dump", length_scale=2.0, velocity_scale=math.sqrt(2.0))
     )
-    assert len(frames) == p["steps_production"] // p["dump_every"] + 1
+    # every sphere from step 0 (the released filling) to the end, every dump interval
+    assert [f.step for f in frames] == list(range(0, steps + 1, p["dump_every"]))
     for f in frames:
         assert np.count_nonzero(f.types == 1) == n1 and np.count_nonzero(f.types == 2) == n2
         assert np.count_nonzero(f.types == 3) == n_base
@@ -104,7 +121,7 @@ def test_tiny_chute_end_to_end(tmp_path):
     # sample taken at a dump step, with the same bin edges (0.25 d = 0.5 R1), so the two
     # codes must agree to the 10 printed digits
     block_steps = set(read_chunk_file(tmp_path / "chunks.1.txt").steps.tolist())
-    assert block_steps == {f.step for f in frames}
+    assert block_steps == {f.step for f in frames}  # one sample per block: step 0 too
     binner = ProfileBinner(
         frames,
         bin_width=2 * p["bin_width"],
@@ -140,8 +157,6 @@ def test_lattice_filling_and_rsa_base(tmp_path):
         base_method="rsa",
         t_settle=0.3,
         t_kick=0.1,
-        t_flow=0.1,
-        t_production=0.2,
         dump_interval=0.1,
     )
     m = re.search(r"inserted: (\d+) type 1 \(expected (\d+)\), (\d+) type 2", log)
@@ -178,8 +193,6 @@ def test_tiny_hertz_chute_runs(tmp_path):
         v_ref=0.3,
         t_settle=0.3,
         t_kick=0.1,
-        t_flow=0.1,
-        t_production=0.2,
         dump_interval=0.1,
     )
     assert "pair_style      gran/hertz/history" in log
@@ -187,3 +200,38 @@ def test_tiny_hertz_chute_runs(tmp_path):
     # the lighter pair is more elastic at the same speed (theory.md §11)
     assert p["restitution_2_2"] > p["restitution_1_1"] > p["restitution_1_base"]
     assert re.search(r"inserted: 100 type 1 \(expected 100\), 100 type 2", log)
+
+
+@pytest.mark.parametrize("boundary", ["p p fm", "p p f"])
+def test_a_grain_thrown_over_the_top_is_kept(tmp_path, boundary):
+    # one grain launched at 30 sqrt(g d) rises ~30 d in the first time unit, far above the box
+    # top (lz ~ 10 d): with the shrink-wrapped top (fm) the run finishes with every grain; the
+    # fixed top of the previous inputs (f) loses it and LAMMPS stops ("Lost atoms")
+    p = chute_params(
+        seed=4, files=FILES, n_1=40, n_2=40, lx=5.0, ly=5.0, t_settle=0.5, t_kick=0.5,
+        dump_interval=0.5,
+    )
+    end = end_step(p, 0.5)
+    text = render_string("chute.in.j2", p)
+    assert "boundary        p p fm\n" in text
+    text = text.replace("boundary        p p fm\n", f"boundary        {boundary}\n")
+    text = text.replace(
+        "# ---------------------------------------------------------------- settle",
+        "if \"${resume} == 0\" then \"set atom 50 vz 30.0\"\n# ---- settle",
+    )
+    (tmp_path / "in.chute").write_text(text)
+    run = lambda: run_lammps(  # noqa: E731
+        tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path,
+        variables={"end_step": end},
+    )
+    if boundary == "p p f":
+        with pytest.raises(LammpsError, match="Lost atoms"):
+            run()
+        return
+    run()
+    frames = list(read_frames(tmp_path / "prod.dump"))
+    last = frames[-1]
+    assert np.count_nonzero(last.types == 1) + np.count_nonzero(last.types == 2) == 80
+    assert last.pos[:, 2].max() > 2 * p["lz"]  # the grain is far above the initial box top
+    # and the box grew with it (shrink-wrapping follows at each neighbour-list rebuild)
+    assert last.box[2, 1] > 2 * p["lz"]
