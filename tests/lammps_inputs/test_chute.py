@@ -35,7 +35,8 @@ def end_step(p, t_after_kick):
 def run_chute(tmp_path, t_after_kick=0.3, **kw):
     p = chute_params(seed=11, files=FILES, **kw)
     p["end_step"] = end_step(p, t_after_kick)
-    render_input("chute.in.j2", {k: v for k, v in p.items() if k != "end_step"}, tmp_path / "in.chute")
+    params = {k: v for k, v in p.items() if k != "end_step"}
+    render_input("chute.in.j2", params, tmp_path / "in.chute")
     result = run_lammps(
         tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path,
         variables={"end_step": p["end_step"]},

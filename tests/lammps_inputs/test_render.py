@@ -80,7 +80,8 @@ def test_contacts_never_pull_and_the_top_is_open():
     assert pair and walls
     for line in pair + walls:
         assert "hooke 10000.0 0.67919" in line and "damping coeff_restitution limit_damping" in line
-    assert [ln for ln in text.splitlines() if ln.startswith("boundary")] == ["boundary        p p fm"]
+    boundary = [ln for ln in text.splitlines() if ln.startswith("boundary")]
+    assert boundary == ["boundary        p p fm"]
     p = chute_params(seed=1, files=FILES, n_1=10, n_2=10, limit_damping=False)
     assert "limit_damping" not in render_string("chute.in.j2", p).split("pair_coeff", 1)[1]
     assert p["e_coeff"] == 0.7
@@ -106,4 +107,6 @@ def test_initial_order_is_validated():
     with pytest.raises(ValueError, match="initial_order"):
         chute_params(seed=1, files=FILES, n_1=3, n_2=3, initial_order="layered")
     with pytest.raises(ValueError, match="initial_order"):
-        chute_params(seed=1, files=FILES, n_1=3, n_2=3, initial_order="sorted", fill_method="lattice")
+        chute_params(
+            seed=1, files=FILES, n_1=3, n_2=3, initial_order="sorted", fill_method="lattice"
+        )

@@ -1,17 +1,14 @@
 """The runner: LAMMPS errors surface with their message; timeouts and kills stop the process
-group; a killed chute resumes from its newest restart file and finishes."""
+group (the chunked chute's resume after a kill: test_engine.py)."""
 
 import os
-import signal
-import threading
 import time
 from pathlib import Path
 
 import pytest
 
-from lammps_inputs.cases import CHUTE_FILE_KEYS, chute_params
 from lammps_inputs.render import render_input
-from lammps_inputs.run import LammpsError, LammpsTimeout, declared_files, run_lammps
+from lammps_inputs.run import LammpsError, LammpsTimeout, run_lammps
 
 
 def _write(tmp_path, text):
@@ -63,96 +60,6 @@ def test_timeout_stops_the_whole_process_group(tmp_path):
         run_lammps(inp, tmp_path / "log.lammps", workdir=tmp_path, timeout=3)
     time.sleep(0.5)
     assert _processes_with(str(inp)) == []
-
-
-FILES = {
-    "log_file": "log.lammps",
-    "dump_file": "prod.dump",
-    "chunk_file_1": "chunks.1.txt",
-    "chunk_file_2": "chunks.2.txt",
-    "restart_file_a": "restart.a",
-    "restart_file_b": "restart.b",
-}
-assert set(FILES) == set(CHUTE_FILE_KEYS)
-
-
-def _dump_steps(path):
-    steps, lines = [], Path(path).read_text().splitlines()
-    for i, line in enumerate(lines):
-        if line == "ITEM: TIMESTEP":
-            steps.append(int(lines[i + 1]))
-    return steps
-
-
-def _chunk_steps(path):
-    steps, remaining = [], 0
-    for line in Path(path).read_text().splitlines():
-        if line.startswith("#"):
-            continue
-        if remaining == 0:
-            steps.append(int(line.split()[0]))
-            remaining = int(line.split()[1])
-        else:
-            remaining -= 1
-    return steps
-
-
-def test_killed_run_resumes_and_finishes(tmp_path):
-    p = chute_params(
-        seed=7,
-        files=FILES,
-        n_1=300,
-        n_2=300,
-        density_ratio=0.5,
-        t_settle=1.0,
-        t_kick=0.5,
-        t_flow=0.5,
-        t_production=12.0,
-        dump_interval=1.0,
-        restart_interval=1.0,
-    )
-    inp = tmp_path / "in.chute"
-    render_input("chute.in.j2", p, inp)
-    assert declared_files(inp)["restart_files"] == ["restart.a", "restart.b"]
-    end_flow = p["steps_settle"] + p["steps_kick"] + p["steps_flow"]
-    end = end_flow + p["steps_production"]
-
-    failure = {}
-
-    def first_run():
-        try:
-            run_lammps(inp, tmp_path / "log.lammps", workdir=tmp_path)
-        except LammpsError as exc:
-            failure["exc"] = exc
-
-    worker = threading.Thread(target=first_run)
-    worker.start()
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and worker.is_alive():
-        dump = tmp_path / "prod.dump"
-        if dump.exists() and len(_dump_steps(dump)) >= 3:
-            break
-        time.sleep(0.05)
-    # kill mid-way, by process group, like a cluster scheduler would
-    pids = _processes_with(str(inp))
-    assert pids, "the run finished before it could be killed; lengthen t_production"
-    os.killpg(os.getpgid(pids[0]), signal.SIGKILL)
-    worker.join(60)
-    assert "exc" in failure  # the runner reports the killed run as a LAMMPS failure
-    frames_before = _dump_steps(tmp_path / "prod.dump")
-    assert frames_before[-1] < end
-
-    result = run_lammps(inp, tmp_path / "log.lammps", workdir=tmp_path)
-    assert result["resumed_from"] is not None
-    assert end_flow <= result["restart_step"] < end
-    log = (tmp_path / "log.lammps").read_text()
-    assert "resuming from" in log and f"CHUTE_DONE step {end}" in log
-    # the finished files hold every output step exactly once, as an uninterrupted run would
-    expected_frames = list(range(end_flow, end + 1, p["dump_every"]))
-    assert _dump_steps(tmp_path / "prod.dump") == expected_frames
-    expected_blocks = list(range(end_flow + p["chunk_freq"], end + 1, p["chunk_freq"]))
-    for name in ("chunks.1.txt", "chunks.2.txt"):
-        assert _chunk_steps(tmp_path / name) == expected_blocks
 
 
 @pytest.mark.parametrize(

@@ -191,9 +191,10 @@ def test_killed_run_resumes(tmp_path):
         while time.monotonic() < deadline and proc.poll() is None:
             time.sleep(0.3)
             latest = latest_restart([run / "restart.a", run / "restart.b"])
-            if latest is not None and (run / "prod.dump").exists() and latest[1] > 0:
-                steps = dump_steps(run / "prod.dump")
-                if len(steps) >= 12:  # in production, past a restart file of production
+            if latest is not None and (run / "frames.dump").exists() and latest[1] > 0:
+                steps = dump_steps(run / "frames.dump")
+                # frames from t = 0 every 0.1; production from t = 4: past a restart file in it
+                if len(steps) >= 55:
                     killed_at = steps[-1]
                     break
     finally:
@@ -203,7 +204,10 @@ def test_killed_run_resumes(tmp_path):
                 os.killpg(child, signal.SIGKILL)
             except ProcessLookupError:
                 pass
-        os.killpg(proc.pid, signal.SIGKILL)
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
         proc.wait()
     assert killed_at is not None, "the run ended before it could be killed"
     assert not (tmp_path / "simulation.json").exists()
@@ -233,8 +237,9 @@ def test_changed_settings_do_not_resume_a_stale_run(tmp_path):
     """Restart files of a run with other settings are discarded: resuming them would splice two
     different runs (found when a config change of t_kick met an interrupted run)."""
     first = run_case(tmp_path, seed=5)
-    assert (tmp_path / "run" / "restart.a").exists() or (tmp_path / "run" / "restart.b").exists()
-    second = run_case(tmp_path, seed=6)
+    assert (tmp_path / "run" / "restart.end").exists()
+    with pytest.warns(RuntimeWarning, match="settings changed"):
+        second = run_case(tmp_path, seed=6)
     assert second["resumed"] is False
     assert second["seed"] == 6 and first["seed"] == 5
 

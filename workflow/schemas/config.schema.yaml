@@ -246,6 +246,14 @@ properties:
         description: Tangential to normal stiffness ratio [-] (paper 0.8).
         default: 0.8
         exclusiveMinimum: 0.0
+      limit_damping:
+        type: boolean
+        description: >
+          Clip the normal contact force at zero (LAMMPS limit_damping), so that the dashpot never pulls at
+          the end of a contact (Walton-Braun never does; without it 1.5 % of the contacts of a flowing
+          chute pull, by up to 2.8 m1 g). e stays the realised restitution: the Hooke coeff_restitution
+          value becomes 0.6792 for e = 0.7 (docs/theory.md §8.1).
+        default: true
       v_ref:
         type: [number, "null"]
         description: Hertz calibration speed [sqrt(g d)]; required for model hertz.
@@ -286,12 +294,16 @@ properties:
         minimum: 0.0
       t_flow:
         type: number
-        description: Flow time at the chute angle before production [sqrt(d/g)].
+        description: >
+          Flow time at the chute angle before production [sqrt(d/g)], for fixed-length runs
+          (lammps_inputs.workflow.simulate_dem_case); the run-until-converged loop ignores it.
         default: 100.0
         minimum: 0.0
       t_production:
         type: number
-        description: Production time with dumps and in-run binning [sqrt(d/g)].
+        description: >
+          Production window of fixed-length runs [sqrt(d/g)] (frames and in-run binning run from the
+          start; the run-until-converged loop ignores it).
         default: 100.0
         exclusiveMinimum: 0.0
       dump_interval:
@@ -311,9 +323,12 @@ properties:
         exclusiveMinimum: 0.0
       steps_per_contact:
         type: number
-        description: Timestep as a fraction of the shortest contact time, dt = t_c/steps_per_contact (at least 50).
+        description: >
+          Timesteps per shortest contact (force pulse), dt = t_c/steps_per_contact. 25 realises e within
+          1 % per collision (0.2 % phase-averaged) and leaves the profiles unchanged within their errors
+          against 50 (README); below 20 is refused.
         default: 50.0
-        minimum: 50.0
+        minimum: 20.0
       mpi_ranks:
         type: integer
         description: MPI ranks of lmp (bundled mpirun); pays off above a few thousand grains.
