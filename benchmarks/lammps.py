@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
+import math
 import re
 import shutil
 import subprocess
@@ -43,6 +44,7 @@ FILES = {
     "chunk_file_2": "chunks.2.txt",
     "restart_file_a": "restart.a",
     "restart_file_b": "restart.b",
+    "restart_file_end": "restart.end",
 }
 
 _PERF = re.compile(r"Performance:.*?([\d.]+) Matom-step/s\s*\n\s*([\d.]+)% CPU use")
@@ -59,9 +61,9 @@ def _cpu_rate(log_text: str) -> float:
     return float(rate) / (float(cpu) / 100.0)
 
 
-def _params(n: int, t_production: float) -> dict:
-    # stages of 5 time units and restarts every 5: the restart at the end of the flow stage
-    # is the production's starting point for every variant
+def _params(n: int) -> dict:
+    # stages of 5 time units and restarts every 5: the restart 5 units into the flow
+    # is the measured run's starting point for every variant
     return chute_params(
         seed=2024,
         files=FILES,
@@ -70,8 +72,6 @@ def _params(n: int, t_production: float) -> dict:
         density_ratio=0.5,
         t_settle=5.0,
         t_kick=5.0,
-        t_flow=5.0,
-        t_production=t_production,
         dump_interval=1.0,
         sample_interval=0.1,
         restart_interval=5.0,
@@ -85,13 +85,21 @@ def _section_seconds(log_text: str, section: str) -> tuple[float, float]:
     return float(rows[-1]), loop
 
 
-def _rendered_rate(root: Path, name: str, restart: Path, params: dict) -> float:
+def _blocks(params: dict, t: float) -> int:
+    """Steps of the whole dump blocks covering time ``t``."""
+    block = params["dump_every"]
+    return block * max(1, math.ceil(t / (block * params["dt"]) - 1e-9))
+
+
+def _rendered_rate(root: Path, name: str, restart: Path, params: dict, end: int) -> float:
     work = root / name
     shutil.rmtree(work, ignore_errors=True)
     work.mkdir()
     shutil.copy(restart, work / "restart.a")
     render_input("chute.in.j2", params, work / "in.chute")
-    result = run_lammps(work / "in.chute", work / "log.lammps", workdir=work)
+    result = run_lammps(
+        work / "in.chute", work / "log.lammps", workdir=work, variables={"end_step": end}
+    )
     if result["resumed_from"] is None:
         raise RuntimeError("the benchmark run did not resume from the prepared restart")
     return _cpu_rate((work / "log.lammps").read_text())
@@ -104,8 +112,9 @@ def _reference_input(data_file: Path, params: dict, n_steps: int) -> str:
     text = bench.read_text()
     pair = (
         "pair_style      granular\n"
-        f"pair_coeff      * * hooke {params['k_n']} {params['e']} tangential linear_history "
+        f"pair_coeff      * * hooke {params['k_n']} {params['e_coeff']} tangential linear_history "
         f"{params['k_t']} {params['x_gamma_t']} {params['mu']} damping coeff_restitution"
+        + (" limit_damping" if params["limit_damping"] else "")
     )
     subs = [
         (r"read_data\s+data\.chute", f"read_data       {data_file}"),
@@ -140,19 +149,20 @@ def main(argv: list[str] | None = None) -> None:
 
     root = Path(args.keep or tempfile.mkdtemp(prefix="granseg-bench-lammps-"))
     root.mkdir(parents=True, exist_ok=True)
-    full = _params(args.grains, args.production)
+    full = _params(args.grains)
 
-    # prepare the flowing state: settle, kick and flow once, keep the restart at end of flow
+    # prepare the flowing state: settle, kick and 5 units of flow once, keep its restart
     prep = root / "prep"
     shutil.rmtree(prep, ignore_errors=True)
     prep.mkdir()
-    prep_params = _params(args.grains, 1.0)
-    render_input("chute.in.j2", prep_params, prep / "in.chute")
-    run_lammps(prep / "in.chute", prep / "log.lammps", workdir=prep)
-    end_flow = full["steps_settle"] + full["steps_kick"] + full["steps_flow"]
-    restart = next(
-        p for p in (prep / "restart.a", prep / "restart.b") if restart_step(p) == end_flow
+    end_flow = full["steps_settle"] + full["steps_kick"] + _blocks(full, 5.0)
+    render_input("chute.in.j2", full, prep / "in.chute")
+    run_lammps(
+        prep / "in.chute", prep / "log.lammps", workdir=prep, variables={"end_step": end_flow}
     )
+    restart = prep / "restart.end"
+    if restart_step(restart) != end_flow:
+        raise RuntimeError(f"{restart}: not at the end of the preparation (step {end_flow})")
     data_file = root / "data.flowing"
     subprocess.run(
         [find_lmp(), "-restart2data", str(restart), str(data_file), "-log", "none"],
@@ -160,7 +170,7 @@ def main(argv: list[str] | None = None) -> None:
         capture_output=True,
     )
 
-    n_steps = full["steps_production"]
+    n_steps = _blocks(full, args.production)
     t_prod = n_steps * full["dt"]
     # same stages and steps; only the output intervals differ
     dump_only = {**full, "chunk_every": full["dump_every"], "chunk_repeat": 1}
@@ -182,7 +192,8 @@ def main(argv: list[str] | None = None) -> None:
             best.get("reference", 0.0), _reference_rate(root, data_file, full, n_steps)
         )
         for name, params in variants.items():
-            best[name] = max(best.get(name, 0.0), _rendered_rate(root, name, restart, params))
+            rate = _rendered_rate(root, name, restart, params, end_flow + n_steps)
+            best[name] = max(best.get(name, 0.0), rate)
 
     ref_log = (root / "reference" / "log.lammps").read_text()
     n_atoms = int(re.findall(r"Loop time of .* steps with (\d+) atoms", ref_log)[-1])

@@ -16,6 +16,9 @@ Modules
 :mod:`lammps_inputs.run`
     :func:`run_lammps`: the wheel's ``lmp`` in its own process group, LAMMPS errors raised
     with their message, resume from the newest valid restart file (documented there).
+:mod:`lammps_inputs.engine`
+    :class:`DEMEngine`: the chute advanced chunk by chunk from its restart files for the
+    run-until-converged loop (``open``, ``time``, ``advance``, ``metadata``, ``finalize``).
 :mod:`lammps_inputs.chunks`
     :func:`chunk_profiles`: the in-run ``fix ave/chunk`` files as per-species profiles in the
     theory's units, with the same columns as :mod:`analysis.profiles`.
@@ -23,8 +26,9 @@ Modules
 Templates (package data)
 ------------------------
 ``chute.in.j2``
-    Binary chute on a rough frozen base: build (base, filling, count check), then the
-    restartable stages settle, kick, flow and production (dump + in-run binning).
+    Binary chute on a rough frozen base: build (base, filling mixed or layered, count check),
+    then the restartable stages settle, kick and flow, each stopping at ``-var end_step N``;
+    dump and in-run binning from step 0, a restart file at the end of every run.
 ``collision.in.j2``
     Two-sphere head-on collision with a per-step trace.
 ``_contact.j2``
@@ -35,7 +39,7 @@ Typical use::
     from lammps_inputs import chute_params, render_input, run_lammps
     p = chute_params(seed=1, files={...}, n_1=500, n_2=500, density_ratio=0.5)
     render_input("chute.in.j2", p, "run/in.chute")
-    run_lammps("run/in.chute", "run/log.lammps", workdir="run")
+    run_lammps("run/in.chute", "run/log.lammps", workdir="run", variables={"end_step": 20000})
 """
 
 from lammps_inputs.cases import chute_params, collision_params, read_collision_trace

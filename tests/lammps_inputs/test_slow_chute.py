@@ -22,6 +22,7 @@ FILES = {
     "chunk_file_2": "chunks.2.txt",
     "restart_file_a": "restart.a",
     "restart_file_b": "restart.b",
+    "restart_file_end": "restart.end",
 }
 BETA = 24.0
 
@@ -44,8 +45,6 @@ def steady_chute(workdir, k_n):
         kick_angle=30.0,
         t_settle=10.0,
         t_kick=30.0,
-        t_flow=150.0,
-        t_production=400.0,
         dump_interval=5.0,
         sample_interval=0.1,
         restart_interval=50.0,
@@ -53,15 +52,20 @@ def steady_chute(workdir, k_n):
         bin_stress=True,
     )
     render_input("chute.in.j2", p, workdir / "in.chute")
+    block = p["dump_every"]
+    start = p["steps_settle"] + p["steps_kick"] + block * math.ceil(150.0 / (block * p["dt"]))
+    production = block * math.ceil(400.0 / (block * p["dt"]))
     for _segment in range(6):
         try:
-            run_lammps(workdir / "in.chute", workdir / "log.lammps", workdir=workdir, timeout=540)
+            run_lammps(
+                workdir / "in.chute", workdir / "log.lammps", workdir=workdir, timeout=540,
+                variables={"end_step": start + production},
+            )
             break
         except LammpsTimeout:
             continue
     else:
         raise RuntimeError("the steady chute did not finish in 6 segments")
-    start = p["steps_settle"] + p["steps_kick"] + p["steps_flow"]
     table = chunk_profiles(
         workdir / "chunks.1.txt",
         workdir / "chunks.2.txt",
@@ -69,7 +73,7 @@ def steady_chute(workdir, k_n):
         start_step=start,
         n_blocks=10,
     )
-    half = start + p["steps_production"] // 2
+    half = start + production // 2
     first = chunk_profiles(
         workdir / "chunks.1.txt",
         workdir / "chunks.2.txt",
