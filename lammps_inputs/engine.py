@@ -183,6 +183,8 @@ class DEMEngine:
         self.end_kick = int(self.params["steps_settle"] + self.params["steps_kick"])
         self.runs: list[dict[str, Any]] = []
         self._step = 0
+        #: step of the restart file this engine was opened at (None: a fresh start)
+        self.opened_at: int | None = None
 
     # ------------------------------------------------------------------ opening
     @classmethod
@@ -239,7 +241,7 @@ class DEMEngine:
         if latest is None:
             self._step = 0
             return
-        self._step = latest[1]
+        self._step = self.opened_at = latest[1]
         _truncate_dump(self.frames_path, self._step)
         for p in self.chunk_paths:
             _truncate_chunks(p, self._step)
@@ -386,6 +388,7 @@ class DEMEngine:
             "log_path": str(self.log_path),
             "workdir": str(self.workdir),
             "template_params": p,
+            "opened_at_step": self.opened_at,
             "runs": list(self.runs),
         }
         if self.frames_path.exists() and self.frames_path.stat().st_size > 0:

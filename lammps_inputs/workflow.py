@@ -166,9 +166,11 @@ def _legacy_record(meta: dict[str, Any], engine: DEMEngine, end_flow: int, frame
         "lammps_version": meta["versions"]["lammps"],
         "lammps_command": last.get("command"),
         "wall_time": wall,
-        "resumed": any(r["resumed_from"] is not None for r in runs),
+        # continued from a restart file: at opening (nothing may be left to run) or by a chunk
+        "resumed": engine.opened_at is not None
+        or any(r["resumed_from"] is not None for r in runs),
         "resumed_from": last.get("resumed_from"),
-        "restart_step": last.get("restart_step"),
+        "restart_step": last.get("restart_step", engine.opened_at),
         "performance": last.get("performance", []),
         "warnings": [w for r in runs for w in r["warnings"]],
         "log_path": det["log_path"],

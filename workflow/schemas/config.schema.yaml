@@ -339,6 +339,47 @@ properties:
         description: OpenMP threads of lmp (pair granular has no OpenMP variant, so 1 is right for it).
         default: 1
         minimum: 1
+      initial_order:
+        type: string
+        description: >
+          Species in the initial filling: mixed (random), sorted (species 1 in the lower layer, species 2
+          above) or reverse (species 2 below species 1); a second start from the other side of the steady
+          state brackets it (sorted for the density cases, reverse for the size cases).
+        default: mixed
+        enum: [mixed, sorted, reverse]
+      convergence:
+        type: object
+        description: >
+          Run-until-converged budget of every DEM case (analysis.converge), in sqrt(d/g): the run advances
+          chunk by chunk from its restart file until the steady-state gate passes and at least min_time
+          is simulated, or until max_time or max_wall_s runs out (then recorded converged false). A case
+          overrides single keys with settings: {convergence: {...}}.
+        additionalProperties: false
+        default: {chunk: 250.0, min_time: 1000.0, max_time: 2500.0, max_wall_s: 900}
+        properties:
+          chunk:
+            type: number
+            description: Simulated time between two assessments by the gate [sqrt(d/g)].
+            exclusiveMinimum: 0.0
+          min_time:
+            type: number
+            description: Simulated time before which the run never stops as converged [sqrt(d/g)].
+            minimum: 0.0
+          max_time:
+            type: number
+            description: Simulated-time budget; at least chunk [sqrt(d/g)].
+            exclusiveMinimum: 0.0
+          max_wall_s:
+            type: number
+            description: Wall-time budget of the case, summed over interrupted invocations [s].
+            exclusiveMinimum: 0.0
+          min_production_tau:
+            type: [number, "null"]
+            description: >
+              Production window the gate asks for, in relaxation times tau_seg [-], when it differs from
+              the gate's own setting (used when absent or null).
+            minimum: 0.0
+        required: [chunk, min_time, max_time, max_wall_s]
 
   profiles:
     type: object
