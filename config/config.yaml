@@ -37,26 +37,29 @@ edmd:                       # event-driven MD chute settings shared by all `engi
   tc: 1.0e-5                # TC model against inelastic collapse
 
 dem:                        # LAMMPS DEM chute settings shared by all `engine: dem` cases (lj units: d, m1, g)
-  n1: 500                   # paper: 1000 grains for the density runs (composition assumed 500 + 500)
-  n2: 500
+  n1: 175                   # 7 x 7 d holds the paper's bed depth (1000 grains on 14 x 10 d) with 175 + 175
+  n2: 175
   model: hooke              # pair granular hooke + coeff_restitution: velocity-independent e (theory.md §8.1)
+  limit_damping: true       # the normal force never pulls (coeff_restitution 0.6792 realises e = 0.7)
   k_n: 10000.0              # m1 g/d (paper k1 = 1e4; its unit is uncertain, theory.md §8.1)
   e: 0.7
   mu: 0.5
   kt_ratio: 0.8
-  lx: 14.0                  # d, flow direction
-  ly: 10.0                  # d
+  lx: 7.0                   # d, flow direction (paper 14 x 10: config/paper.yaml); the segregation time is
+  ly: 7.0                   #   set by the bed depth, the cost by the grains (README: sensitivity table)
   kick_angle: 30.0          # a short kick unjams the settled pile (theory.md §11)
   t_settle: 5.0             # sqrt(d/g)
-  t_kick: 10.0              # a 30-unit kick overshoots to 4x the steady energy and takes ~80 units to decay
-  t_flow: 100.0
-  t_production: 100.0
+  t_kick: 10.0
+  t_flow: 750.0             # fixed-length runs: about 3 tau_seg of relaxation from the mixed start ...
+  t_production: 750.0       # ... and 3 tau_seg of production (tau_seg = 220-270 measured, README)
   dump_interval: 1.0
   sample_interval: 0.1
-  restart_interval: 10.0
-  steps_per_contact: 50.0
+  restart_interval: 50.0
+  steps_per_contact: 25.0   # dt = t_c/25: e within 0.2 % phase-averaged (README: sensitivity to 50)
   mpi_ranks: 1
   omp_threads: 1
+  initial_order: mixed
+  convergence: {chunk: 250.0, min_time: 1000.0, max_time: 2500.0, max_wall_s: 900}
 
 profiles:
   bin_width: 0.5            # R1
@@ -103,22 +106,16 @@ cases:
   edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 323, z0: 4.0, agreement_height: 2.0,
               settings: {lid_height: 16.0, base_spacing: 1.25, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0}}
   # Frictional chute, LAMMPS DEM, equal sizes (Figs. 9-11). Heights in R1 in the box frame (the
-  # base-bead cut plane is at 2 R1); the bed is about 9 diameters (18 R1) deep.
+  # base-bead cut plane is at 2 R1); the bed is about 7 diameters (14 R1) deep.
   dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   dem_rho0.75: {engine: dem, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 24.0, seed: 403, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
-  # rho = 0.25 is still compacting after 100 time units of flow; after 300 it is steady
-  dem_rho0.25: {engine: dem, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 24.0, seed: 402, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant,
-                settings: {t_flow: 300.0}}
+  dem_rho0.25: {engine: dem, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 24.0, seed: 402, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   # Frictional chute, equal density, different sizes (Figs. 19-21): base beads d/4 (the paper's),
-  # equal solid volume of the two species (N rises as R falls), beta = 24 deg (26 for R = 0.7, as
-  # in the paper), 300 time units of flow before production. R = 0.5 runs in a 7 x 7 d cross-
-  # section (175 + 1400 grains, the same bed depth) to keep the default pipeline under 30 minutes.
-  dem_R0.9: {engine: dem, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 24.0, seed: 501, n1: 500, n2: 686, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
-             settings: {t_flow: 300.0}}
-  dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 500, n2: 1458, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
-             settings: {t_flow: 300.0}}
-  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 175, n2: 1400, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
-             settings: {t_flow: 300.0, lx: 7.0, ly: 7.0}}
+  # equal solid volume of the two species (N2 = N1/R^3), beta = 24 deg (26 for R = 0.7, as in the
+  # paper), the same 7 x 7 d cross-section and bed depth as the density cases.
+  dem_R0.9: {engine: dem, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 24.0, seed: 501, n1: 175, n2: 240, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
+  dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 175, n2: 510, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
+  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 175, n2: 1400, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
