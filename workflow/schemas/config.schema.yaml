@@ -324,9 +324,10 @@ properties:
       steps_per_contact:
         type: number
         description: >
-          Timesteps per shortest contact (force pulse), dt = t_c/steps_per_contact. 25 realises e within
-          1 % per collision (0.2 % phase-averaged) and leaves the profiles unchanged within their errors
-          against 50 (README); below 20 is refused.
+          Timesteps per shortest contact (force pulse), dt = t_c/steps_per_contact. 25 still realises e
+          within 0.2 % (phase-averaged) and leaves the segregation (gap, ln(n1/n2) slope) unchanged, but
+          roughly halves T and u_x of the dense 24-degree flows against 50 (README): keep 50 for results;
+          values down to 20 are accepted for sensitivity runs.
         default: 50.0
         minimum: 20.0
       mpi_ranks:
