@@ -55,7 +55,7 @@ dem:                        # LAMMPS DEM chute settings shared by all `engine: d
   dump_interval: 1.0
   sample_interval: 0.1
   restart_interval: 50.0
-  steps_per_contact: 50.0   # dt = t_c/50; t_c/25 halves T and u_x of these dense flows (README)
+  steps_per_contact: 25.0   # dt = t_c/25: e within 0.2 %, the flow as at t_c/50 from the same state (README)
   mpi_ranks: 1
   omp_threads: 1
   initial_order: mixed

@@ -324,10 +324,10 @@ properties:
       steps_per_contact:
         type: number
         description: >
-          Timesteps per shortest contact (force pulse), dt = t_c/steps_per_contact. 25 still realises e
-          within 0.2 % (phase-averaged) and leaves the segregation (gap, ln(n1/n2) slope) unchanged, but
-          roughly halves T and u_x of the dense 24-degree flows against 50 (README): keep 50 for results;
-          values down to 20 are accepted for sensitivity runs.
+          Timesteps per shortest contact (force pulse), dt = t_c/steps_per_contact. 25 realises e within
+          0.2 % (phase-averaged, 1.2 % per collision), and continued from the same flowing state for 100
+          time units it gives the mean flow speed of 50 within 0.3 % (R = 0.9) and within the flow's own
+          fluctuation (rho = 0.5; README); below 20 is refused.
         default: 50.0
         minimum: 20.0
       mpi_ranks:
