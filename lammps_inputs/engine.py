@@ -300,8 +300,11 @@ class DEMEngine:
         )
 
     def frame_steps(self) -> list[int]:
-        """Steps of the frames in the dump: every ``dump_every`` from 0 to the step reached."""
-        if self._step == 0 and not self.frames_path.exists():
+        """Steps of the frames in the dump: every ``dump_every`` from 0 to the step reached.
+
+        Empty before the first chunk (a fresh start removes any frames left in the file).
+        """
+        if self._step == 0:
             return []
         return list(range(0, self._step + 1, self.block))
 
