@@ -59,7 +59,7 @@ dem:                        # LAMMPS DEM chute settings shared by all `engine: d
   mpi_ranks: 1
   omp_threads: 1
   initial_order: mixed
-  convergence: {chunk: 250.0, min_time: 1000.0, max_time: 2500.0, max_wall_s: 900}
+  convergence: {chunk: 200.0, min_time: 600.0, max_time: 2500.0, max_wall_s: 900}  # sqrt(d/g); wall in s
 
 profiles:
   bin_width: 0.5            # R1

@@ -356,7 +356,7 @@ properties:
           is simulated, or until max_time or max_wall_s runs out (then recorded converged false). A case
           overrides single keys with settings: {convergence: {...}}.
         additionalProperties: false
-        default: {chunk: 250.0, min_time: 1000.0, max_time: 2500.0, max_wall_s: 900}
+        default: {chunk: 200.0, min_time: 600.0, max_time: 2500.0, max_wall_s: 900}
         properties:
           chunk:
             type: number
