@@ -3,11 +3,11 @@ r"""Glue between the Snakemake DEM rules and the LAMMPS package (issue 5; theory
 Two functions, one per rule of ``workflow/rules/dem.smk``:
 
 :func:`simulate_dem_case`
-    One chute case from the config's ``dem:`` block plus the case's composition, ratios,
-    angle and seed: :func:`lammps_inputs.cases.chute_params` → ``chute.in.j2`` rendered into
-    the run directory → :func:`lammps_inputs.run.run_lammps` (which resumes from the newest
-    restart file, so rerunning the rule after a kill continues the run) → the production dump,
-    the two in-run chunk files and a JSON record, each written atomically.
+    One chute case of fixed length from the config's ``dem:`` block plus the case's
+    composition, ratios, angle and seed: :class:`lammps_inputs.engine.DEMEngine` advanced to
+    the end of ``t_production`` in one chunk (resuming from the newest restart file, so
+    rerunning the rule after a kill continues the run) → the production frames (from the end
+    of ``t_flow``), the two in-run chunk files and a JSON record, each written atomically.
 :func:`check_chunk_profiles`
     The in-run ``fix ave/chunk`` profiles (:func:`lammps_inputs.chunks.chunk_profiles`) against
     the dump-based profiles of :func:`analysis.profiles.bin_profiles`, over the same steady
