@@ -1,7 +1,8 @@
 # Paper-length runs: `make report CONFIG=config/paper.yaml`.
 # Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs, five
-# times longer EDMD production, the extra 12- and 14-degree EDMD cases, and
-# writes to a separate results folder, so the default results are kept.
+# times longer EDMD production, the extra 12- and 14-degree EDMD cases, the paper's 14 x 10 d DEM
+# cross-section with 1000 grains (dt = t_c/50), and writes to a separate results folder, so the
+# default results are kept.
 results_dir: results_paper
 
 mc:
@@ -12,6 +13,14 @@ mc:
 
 edmd:                       # the 25-degree lidded chutes of the default, five times longer
   production_time: 10000.0
+
+dem:
+  n1: 500                   # the paper's 1000 grains on 14 x 10 d (composition assumed 500 + 500)
+  n2: 500
+  lx: 14.0
+  ly: 10.0
+  steps_per_contact: 50.0
+  convergence: {chunk: 250.0, min_time: 1000.0, max_time: 3000.0, max_wall_s: 7200}
 
 cases:
   # Extra EDMD cases (not the paper's conditions): the 12-degree free-surface density family on the
@@ -29,6 +38,10 @@ cases:
                 settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
   edmd14_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 333, z0: 4.0, agreement_height: 2.0,
                 settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
+  # the DEM size cases at equal solid volume on 14 x 10 d
+  dem_R0.9: {n1: 500, n2: 686}
+  dem_R0.7: {n1: 500, n2: 1458}
+  dem_R0.5: {n1: 500, n2: 4000}
 
 figures:
   fig07_12deg: {kind: number_ratio, paper_figure: 7, cases: [edmd12_rho0.5, edmd12_rho0.25, edmd12_rho0.75], title: "Fig. 7 at 12 degrees with a free surface"}

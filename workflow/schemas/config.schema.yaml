@@ -252,6 +252,14 @@ properties:
         description: Tangential to normal stiffness ratio [-] (paper 0.8).
         default: 0.8
         exclusiveMinimum: 0.0
+      limit_damping:
+        type: boolean
+        description: >
+          Clip the normal contact force at zero (LAMMPS limit_damping), so that the dashpot never pulls at
+          the end of a contact (Walton-Braun never does; without it 1.5 % of the contacts of a flowing
+          chute pull, by up to 2.8 m1 g). e stays the realised restitution: the Hooke coeff_restitution
+          value becomes 0.6792 for e = 0.7 (docs/theory.md §8.1).
+        default: true
       v_ref:
         type: [number, "null"]
         description: Hertz calibration speed [sqrt(g d)]; required for model hertz.
@@ -292,12 +300,16 @@ properties:
         minimum: 0.0
       t_flow:
         type: number
-        description: Flow time at the chute angle before production [sqrt(d/g)].
+        description: >
+          Flow time at the chute angle before production [sqrt(d/g)], for fixed-length runs
+          (lammps_inputs.workflow.simulate_dem_case); the run-until-converged loop ignores it.
         default: 100.0
         minimum: 0.0
       t_production:
         type: number
-        description: Production time with dumps and in-run binning [sqrt(d/g)].
+        description: >
+          Production window of fixed-length runs [sqrt(d/g)] (frames and in-run binning run from the
+          start; the run-until-converged loop ignores it).
         default: 100.0
         exclusiveMinimum: 0.0
       dump_interval:
@@ -317,9 +329,13 @@ properties:
         exclusiveMinimum: 0.0
       steps_per_contact:
         type: number
-        description: Timestep as a fraction of the shortest contact time, dt = t_c/steps_per_contact (at least 50).
+        description: >
+          Timesteps per shortest contact (force pulse), dt = t_c/steps_per_contact. 25 realises e within
+          0.2 % (phase-averaged, 1.2 % per collision), and continued from the same flowing state for 100
+          time units it gives the mean flow speed of 50 within 0.3 % (R = 0.9) and within the flow's own
+          fluctuation (rho = 0.5; README); below 20 is refused.
         default: 50.0
-        minimum: 50.0
+        minimum: 20.0
       mpi_ranks:
         type: integer
         description: MPI ranks of lmp (bundled mpirun); pays off above a few thousand grains.
@@ -330,6 +346,47 @@ properties:
         description: OpenMP threads of lmp (pair granular has no OpenMP variant, so 1 is right for it).
         default: 1
         minimum: 1
+      initial_order:
+        type: string
+        description: >
+          Species in the initial filling: mixed (random), sorted (species 1 in the lower layer, species 2
+          above) or reverse (species 2 below species 1); a second start from the other side of the steady
+          state brackets it (sorted for the density cases, reverse for the size cases).
+        default: mixed
+        enum: [mixed, sorted, reverse]
+      convergence:
+        type: object
+        description: >
+          Run-until-converged budget of every DEM case (analysis.converge), in sqrt(d/g): the run advances
+          chunk by chunk from its restart file until the steady-state gate passes and at least min_time
+          is simulated, or until max_time or max_wall_s runs out (then recorded converged false). A case
+          overrides single keys with settings: {convergence: {...}}.
+        additionalProperties: false
+        default: {chunk: 200.0, min_time: 600.0, max_time: 2500.0, max_wall_s: 900}
+        properties:
+          chunk:
+            type: number
+            description: Simulated time between two assessments by the gate [sqrt(d/g)].
+            exclusiveMinimum: 0.0
+          min_time:
+            type: number
+            description: Simulated time before which the run never stops as converged [sqrt(d/g)].
+            minimum: 0.0
+          max_time:
+            type: number
+            description: Simulated-time budget; at least chunk [sqrt(d/g)].
+            exclusiveMinimum: 0.0
+          max_wall_s:
+            type: number
+            description: Wall-time budget of the case, summed over interrupted invocations [s].
+            exclusiveMinimum: 0.0
+          min_production_tau:
+            type: [number, "null"]
+            description: >
+              Production window the gate asks for, in relaxation times tau_seg [-], when it differs from
+              the gate's own setting (used when absent or null).
+            minimum: 0.0
+        required: [chunk, min_time, max_time, max_wall_s]
 
   profiles:
     type: object
