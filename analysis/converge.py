@@ -1,0 +1,257 @@
+r"""Run a simulation until its observables have converged: one loop for every engine.
+
+The loop drives any object that meets the engine contract (:class:`granseg.engine.Engine`:
+``time()``, ``advance(until)``, ``metadata()``, ``finalize()``, ``frames_path``) without
+importing an engine package. It advances the engine chunk by chunk; after each chunk it computes
+the observables' time series from the frames written so far and asks a *gate* (by default
+``analysis.steady.assess_convergence``) whether the run has reached its steady state and whether
+the production window after it is long enough. It stops
+
+* **converged** when the gate's report says ``converged`` and the simulated time has reached the
+  report's ``needed_time`` (the end of a production window long enough for the gate, e.g.
+  several relaxation times τ_seg after the steady state starts at ``t_start``), and at least
+  ``min_time``;
+* **out of budget** when the simulated time reaches ``max_time`` or the wall time spent by this
+  case (summed over interrupted invocations) reaches ``max_wall_s``; the record then says
+  ``converged: false`` and why.
+
+Chunk boundaries are the multiples of ``chunk`` (in the engine's time unit), so a run that is
+killed and rerun reaches the same boundaries, takes the same decisions and, for a deterministic
+engine, ends with the same frames and the same record as an uninterrupted run. The decisions
+are kept in a history file beside the frames, written atomically after every chunk; entries
+later than the engine's resumed time are dropped on resume.
+
+The record (``simulation.json``) is the engine's metadata plus a ``convergence`` block:
+``converged``, ``reason``, ``time``, ``t_start``, ``needed_time``, ``report`` (the gate's last
+``to_dict()``), ``budget`` and ``history`` (one entry per chunk: time, wall seconds, converged,
+t_start, needed_time).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time as _time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from granseg.io import atomic_write_json
+
+__all__ = ["Budget", "run_until_converged", "frame_observables_of", "budget_from_settings"]
+
+#: Tolerance for comparing simulated times (relative to the chunk length).
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class Budget:
+    """How long one case may run, in the engine's time unit and in wall seconds.
+
+    Attributes
+    ----------
+    chunk : float
+        Simulated time between two assessments (> 0).
+    min_time : float
+        Simulated time before which the run never stops as converged (>= 0).
+    max_time : float
+        Simulated-time budget (>= chunk).
+    max_wall_s : float
+        Wall-time budget [s], summed over the invocations of this case (> 0).
+    min_production_tau : float
+        Production window the gate must see, in units of the measured relaxation time
+        τ_seg (recorded here; the caller passes it to the gate).
+    """
+
+    chunk: float
+    min_time: float
+    max_time: float
+    max_wall_s: float
+    min_production_tau: float = 5.0
+
+    def __post_init__(self) -> None:
+        for name in ("chunk", "max_wall_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"convergence.{name} must be a positive number, got {v!r}")
+        for name in ("min_time", "min_production_tau"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"convergence.{name} must be a non-negative number, got {v!r}")
+        if not (isinstance(self.max_time, int | float) and self.max_time >= self.chunk):
+            raise ValueError(f"convergence.max_time ({self.max_time!r}) must be at least "
+                             f"convergence.chunk ({self.chunk})")
+        if self.min_time > self.max_time:
+            raise ValueError(f"convergence.min_time ({self.min_time}) exceeds "
+                             f"convergence.max_time ({self.max_time})")
+
+
+def budget_from_settings(block: Mapping[str, Any]) -> Budget:
+    """A :class:`Budget` from a config ``convergence:`` block (keys as its attributes).
+
+    Raises
+    ------
+    ValueError
+        For a missing or unknown key (the message names ``convergence.<key>``).
+    """
+    known = {"chunk", "min_time", "max_time", "max_wall_s", "min_production_tau"}
+    unknown = sorted(set(block) - known)
+    if unknown:
+        raise ValueError(f"convergence: unknown keys {unknown}; known: {sorted(known)}")
+    missing = sorted({"chunk", "min_time", "max_time", "max_wall_s"} - set(block))
+    if missing:
+        raise ValueError(f"convergence: missing keys {missing}")
+    return Budget(**{k: float(v) for k, v in block.items()})
+
+
+def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
+    """Time and per-frame observables of the frames an engine has written so far.
+
+    Uses :func:`analysis.steady.observable_series` on ``engine.frames_path`` with the masses and
+    unit scales of the engine's metadata; times are ``metadata()["frame_times"]``.
+    """
+    from analysis.steady import observable_series
+
+    meta = engine.metadata()
+    masses = {int(k): float(v) for k, v in meta["masses"].items()}
+    t = np.asarray(meta["frame_times"], dtype=float)
+    if len(t) == 0:
+        return t, None
+    obs = observable_series(engine.frames_path, masses, length_scale=meta["length_scale"],
+                            velocity_scale=meta["velocity_scale"])
+    return t[: len(obs)], obs
+
+
+def _history_path(engine, history_path) -> Path:
+    if history_path is not None:
+        return Path(history_path)
+    return Path(engine.frames_path).with_name("convergence_history.json")
+
+
+def _load_history(path: Path, t_now: float, tol: float) -> tuple[list[dict], float]:
+    """Entries up to the engine's resumed time, and the wall seconds they used."""
+    if not path.exists():
+        return [], 0.0
+    try:
+        hist = json.loads(path.read_text())["history"]
+    except (ValueError, KeyError, TypeError):
+        return [], 0.0
+    kept = [h for h in hist if h["time"] <= t_now + tol]
+    wall = float(hist[-1]["wall_s_total"]) if hist else 0.0
+    return kept, wall
+
+
+def _decide(report, t: float, budget: Budget, tol: float) -> tuple[bool, float | None]:
+    """(stop as converged?, the time the gate needs)."""
+    needed = getattr(report, "needed_time", None)
+    needed = None if needed is None or not math.isfinite(needed) else float(needed)
+    ok = bool(report.converged) and t >= budget.min_time - tol
+    if ok and needed is not None and t < needed - tol:
+        ok = False
+    return ok, needed
+
+
+def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
+                        observables: Callable[[Any], tuple[np.ndarray, Any]] = frame_observables_of,
+                        gate_kwargs: Mapping[str, Any] | None = None,
+                        output_path: str | Path | None = None,
+                        history_path: str | Path | None = None,
+                        clock: Callable[[], float] = _time.monotonic,
+                        log: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Advance ``engine`` chunk by chunk until ``gate`` passes or the budget runs out.
+
+    Parameters
+    ----------
+    engine : granseg.engine.Engine
+        An opened engine (possibly resumed part-way).
+    gate : callable
+        ``gate(t, obs, **gate_kwargs)`` returning a report with ``converged`` (bool),
+        ``t_start`` (start of the steady window), ``needed_time`` (simulated time the run needs
+        for a long-enough production window, or None) and ``to_dict()``. The caller binds the
+        gate's own settings (e.g. the minimum production in τ_seg, the engine's
+        ``analysis_start``) through ``gate_kwargs``.
+    budget : Budget
+        Chunk length and the simulated- and wall-time budgets.
+    observables : callable
+        ``observables(engine) -> (t, obs)`` from the frames so far.
+    gate_kwargs : mapping, optional
+        Extra keyword arguments of ``gate``.
+    output_path : str or pathlib.Path, optional
+        Where the record (metadata + ``convergence``) is written atomically at the end.
+    history_path : str or pathlib.Path, optional
+        Decisions per chunk, rewritten atomically after each; default
+        ``convergence_history.json`` beside the frames.
+    clock : callable
+        Wall clock [s] (injectable for tests).
+    log : callable, optional
+        Receives one line per chunk.
+
+    Returns
+    -------
+    dict
+        The record: ``engine.finalize()`` plus the ``convergence`` block.
+    """
+    tol = _EPS * budget.chunk
+    hpath = _history_path(engine, history_path)
+    history, wall_before = _load_history(hpath, engine.time(), tol)
+    kwargs = dict(gate_kwargs or {})
+    start = clock()
+
+    def assess() -> tuple[Any, bool, float | None]:
+        t_now = engine.time()
+        report = gate(*observables(engine), **kwargs)
+        converged, needed = _decide(report, t_now, budget, tol)
+        if history and abs(history[-1]["time"] - t_now) <= tol:
+            return report, converged, needed  # assessed before an interruption
+        wall = wall_before + (clock() - start)
+        history.append({"time": t_now, "wall_s_total": wall,
+                        "gate_converged": bool(report.converged),
+                        "t_start": getattr(report, "t_start", None), "needed_time": needed,
+                        "stop": converged})
+        atomic_write_json(hpath, {"history": history})
+        if log is not None:
+            log(f"t = {t_now:g}: gate {'passes' if report.converged else 'refuses'} "
+                f"(t_start {getattr(report, 't_start', None)}, needed {needed}); "
+                f"wall {wall:.1f} s")
+        return report, converged, needed
+
+    report, reason, converged, needed = None, None, False, None
+    t_now = engine.time()
+    k = t_now / budget.chunk
+    if t_now > tol and (abs(k - round(k)) <= _EPS or t_now >= budget.max_time - tol):
+        # resumed at a chunk boundary (killed before or after its assessment)
+        report, converged, needed = assess()
+    while not converged:
+        t_now = engine.time()
+        if t_now >= budget.max_time - tol:
+            reason = "max_time"
+            break
+        if wall_before + (clock() - start) >= budget.max_wall_s:
+            reason = "max_wall_s"
+            break
+        until = min(budget.max_time, (math.floor(t_now / budget.chunk + _EPS) + 1) * budget.chunk)
+        engine.advance(until)
+        report, converged, needed = assess()
+    if converged:
+        reason = "converged"
+    meta = dict(engine.finalize())
+    meta["convergence"] = {
+        "converged": converged,
+        "reason": reason,
+        "time": engine.time(),
+        "time_unit": engine.time_unit,
+        "t_start": None if report is None else getattr(report, "t_start", None),
+        "needed_time": needed,
+        "report": None if report is None else report.to_dict(),
+        "budget": {"chunk": budget.chunk, "min_time": budget.min_time,
+                   "max_time": budget.max_time, "max_wall_s": budget.max_wall_s,
+                   "min_production_tau": budget.min_production_tau},
+        "wall_s_total": history[-1]["wall_s_total"] if history else wall_before,
+        "history": history,
+    }
+    if output_path is not None:
+        atomic_write_json(output_path, meta)
+    return meta
