@@ -47,22 +47,19 @@ from __future__ import annotations
 import io
 import json
 import math
-import os
-import platform
 import time
 import warnings
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 
 from analysis.dump import Frame, write_frame
+from granseg.engine import INITIAL_ORDERS
 from hardspheres import _mc_kernels as K
-from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
+from hardspheres._run import ChunkedRun, versions
 
-__all__ = ["run_mc", "initial_lattice", "count_overlaps", "LID_MARGIN"]
+__all__ = ["run_mc", "MCEngine", "initial_lattice", "count_overlaps", "LID_MARGIN"]
 
 #: The lid counts as "reached" if a sphere top came within this distance of it [R1].
 LID_MARGIN = 2.0
@@ -70,7 +67,7 @@ LID_MARGIN = 2.0
 TUNE_INTERVAL = 10
 #: at most this many points in each centre-of-mass trace of the metadata.
 TRACE_POINTS = 1000
-_CKPT_VERSION = 1
+_CKPT_VERSION = 2
 _PACKING_LIMIT = 0.5
 
 
@@ -120,6 +117,10 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     q["target_acceptance"] = _check_float("target_acceptance", p["target_acceptance"],
                                           lo=0.0, hi=1.0)
     q["seed"] = _check_int("seed", p["seed"], 0)
+    q["initial_order"] = check_initial_order(p.get("initial_order", "mixed"))
+    unknown = sorted(set(p) - set(q))
+    if unknown:
+        raise TypeError(f"unknown MC setting(s) {', '.join(unknown)}")
 
     r_max = max(1.0 if q["n1"] else 0.0, q["radius_ratio"] if q["n2"] else 0.0)
     if q["box_width"] < 4.0 * r_max:
@@ -137,8 +138,30 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
 
 
 # --------------------------------------------------------------------------- set-up helpers
+def check_initial_order(order: Any) -> str:
+    """``order`` if it is one of :data:`granseg.engine.INITIAL_ORDERS`, else a ValueError."""
+    if order not in INITIAL_ORDERS:
+        raise ValueError(f"initial_order must be one of {', '.join(INITIAL_ORDERS)}, "
+                         f"got {order!r}")
+    return str(order)
+
+
+def order_species(n1: int, n2: int, order: str, rng: np.random.Generator) -> np.ndarray:
+    """Species (0 = species 1, 1 = species 2) of lattice sites listed from the bottom up.
+
+    ``mixed``: a random permutation (drawn from ``rng``); ``sorted``: species 1 on the lowest
+    sites, species 2 above; ``reverse``: species 2 lowest, species 1 on top.
+    """
+    species = np.zeros(n1 + n2, dtype=np.int64)
+    species[n1:] = 1
+    order = check_initial_order(order)
+    if order == "mixed":
+        return species[rng.permutation(n1 + n2)]
+    return species if order == "sorted" else species[::-1].copy()
+
+
 def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid_height: float,
-                    rng: np.random.Generator, nu_start: float = 0.25
+                    rng: np.random.Generator, nu_start: float = 0.25, order: str = "mixed"
                     ) -> tuple[np.ndarray, np.ndarray]:
     r"""Non-overlapping start: a square-lattice stack of layers filled from the floor up.
 
@@ -148,7 +171,8 @@ def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid
     .. math:: a_z = \max\left(a, \frac{\bar v}{s^2 \nu_\mathrm{start}}\right),
 
     (v̄ the mean sphere volume) but no more than the lid allows, so the start is neither
-    jammed nor needlessly tall. Species are assigned by a random permutation.
+    jammed nor needlessly tall. Species are assigned by :func:`order_species` (sites are
+    numbered layer by layer from the floor up).
 
     Parameters
     ----------
@@ -162,6 +186,8 @@ def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid
         Source of the species permutation.
     nu_start : float
         Target local packing fraction of the lattice [-].
+    order : {"mixed", "sorted", "reverse"}
+        Species order (:func:`order_species`): random, species 1 below, or species 1 on top.
 
     Returns
     -------
@@ -199,10 +225,7 @@ def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid
     pos[:, 0] = (ix + 0.5) * spacing
     pos[:, 1] = (iy + 0.5) * spacing
     pos[:, 2] = r_max + layer * a_z
-    species = np.zeros(n, dtype=np.int64)
-    species[n1:] = 1
-    species = species[rng.permutation(n)]
-    return pos, species
+    return pos, order_species(n1, n2, order, rng)
 
 
 def count_overlaps(pos: np.ndarray, radius: np.ndarray, box_width: float) -> int:
@@ -238,15 +261,6 @@ def _cell_grid(box_width: float, lid_height: float, r_max: float, n: int):
     return ncx, ncx, ncz, box_width / ncx, box_width / ncx, lid_height / ncz
 
 
-def _versions() -> dict[str, str]:
-    try:
-        granseg = metadata.version("granseg")
-    except metadata.PackageNotFoundError:  # pragma: no cover - source tree not installed
-        granseg = "unknown"
-    return {"granseg": granseg, "numpy": np.__version__, "numba": numba.__version__,
-            "python": platform.python_version()}
-
-
 def _rates(stats: np.ndarray) -> dict[str, float | None]:
     def r(acc, tri):
         return float(acc / tri) if tri else None
@@ -280,18 +294,303 @@ def _block_stats(trace: np.ndarray, n_blocks: int = 20) -> tuple[list, list]:
     return means, ses
 
 
+# --------------------------------------------------------------------------- the engine
+class MCEngine(ChunkedRun):
+    """The Monte Carlo chain as an engine of :class:`granseg.engine.Engine` (time in sweeps).
+
+    Frames are written every ``frame_interval`` sweeps after the ``equilibration_sweeps`` of δ
+    tuning (``analysis_start``); ``production_sweeps`` only sets the block length of the
+    centre-of-mass trace, the caller decides how long to run with :meth:`advance`.
+    """
+
+    name = "mc"
+    time_unit = "sweeps"
+    kind = "hardspheres.mc"
+    version = _CKPT_VERSION
+    RUN_LENGTH_KEYS = ("production_sweeps", "checkpoint_interval")
+
+    def __init__(self, params: dict[str, Any], frames_path, checkpoint_path, *,
+                 progress: bool = False) -> None:
+        self.params = params
+        self.progress = progress
+        self._init_files(frames_path, checkpoint_path)
+        self._fresh_state()
+        self._resume()
+        _assert_valid_state(self.pos, self.radius, self.L, self.H,
+                            "at start" if self.resumed_from is None
+                            else f"on resume at sweep {self.resumed_from}")
+        self.checks = ["start" if self.resumed_from is None else f"resume@{self.resumed_from}"]
+        self._build_cells()
+        self._warm_up()
+
+    @classmethod
+    def open(cls, settings: dict[str, Any], workdir: Path) -> MCEngine:
+        """Resume or start the chain of ``settings`` (the workflow's ``mc`` settings)."""
+        params = _validate(cls._settings(settings))
+        return cls(params, Path(workdir) / "frames.dump", Path(workdir) / "checkpoint.npz")
+
+    def _fresh_state(self) -> None:
+        p = self.params
+        self.n1, self.n2 = p["n1"], p["n2"]
+        self.n = self.n1 + self.n2
+        rr = p["radius_ratio"]
+        self.L, self.H, self.T = p["box_width"], p["lid_height"], p["temperature"]
+        self.masses = np.array([1.0, p["density_ratio"] * rr ** 3])
+        self.radii_s = np.array([1.0, rr])
+        self.E = p["equilibration_sweeps"]
+        self.rng = np.random.default_rng(p["seed"])
+        self.pos, self.species = initial_lattice(self.n1, self.n2, rr, self.L, self.H, self.rng,
+                                                 order=p["initial_order"])
+        self.radius = self.radii_s[self.species]
+        self.delta = 0.1 * self.radii_s.copy()
+        self.sweep = 0
+        self.stats = np.zeros(K.N_STATS, dtype=np.int64)
+        self.stats_tune = self.stats.copy()  # stats at the last δ update
+        self.stats_equil = None  # stats at the end of equilibration
+        self.top = np.array([float(np.max(self.pos[:, 2] + self.radius))])  # whole run
+        self.top_p = np.array([self.top[0] if self.E == 0 else -math.inf])  # production only
+        self.blk_e = max(1, -(-self.E // TRACE_POINTS)) if self.E else 1
+        self.blk_p = max(1, -(-p["production_sweeps"] // TRACE_POINTS))
+        self.trace_e: list[list] = []
+        self.trace_p: list[list] = []
+        self.blk_sum = np.zeros(2)
+        self.blk_cnt = 0
+        self.kernel_time = self.kernel_time_p = self.kernel_cpu_p = 0.0
+        self.sweeps_run = self.sweeps_run_p = 0
+
+    def _state(self) -> dict[str, Any]:
+        return {
+            "pos": self.pos, "species": self.species, "delta": self.delta, "sweep": self.sweep,
+            "rng_state": self.rng.bit_generator.state, "stats": self.stats,
+            "stats_tune": self.stats_tune,
+            "stats_equil": None if self.stats_equil is None else self.stats_equil.tolist(),
+            "top": float(self.top[0]), "top_p": float(self.top_p[0]),
+            "trace_e": self.trace_e, "trace_p": self.trace_p, "blk_sum": self.blk_sum,
+            "blk_cnt": self.blk_cnt, "blk_e": self.blk_e, "blk_p": self.blk_p,
+        }
+
+    def _restore(self, ck: dict[str, Any]) -> None:
+        if not np.array_equal(ck["species"], self.species):
+            raise RuntimeError(f"checkpoint {self.checkpoint_path} has a species assignment "
+                               "that the seed does not give: the file is inconsistent")
+        self.pos = np.ascontiguousarray(ck["pos"], dtype=np.float64)
+        self.delta = np.array(ck["delta"], dtype=np.float64)
+        self.sweep = int(ck["sweep"])
+        self.rng.bit_generator.state = ck["rng_state"]
+        self.stats = np.array(ck["stats"], dtype=np.int64)
+        self.stats_tune = np.array(ck["stats_tune"], dtype=np.int64)
+        self.stats_equil = (None if ck["stats_equil"] is None
+                            else np.array(ck["stats_equil"], dtype=np.int64))
+        self.top = np.array([float(ck["top"])])
+        self.top_p = np.array([float(ck["top_p"])])
+        self.trace_e, self.trace_p = ck["trace_e"], ck["trace_p"]
+        self.blk_sum = np.array(ck["blk_sum"], dtype=np.float64)
+        self.blk_cnt = int(ck["blk_cnt"])
+        self.blk_e, self.blk_p = int(ck["blk_e"]), int(ck["blk_p"])
+
+    def _build_cells(self) -> None:
+        self.idx1 = np.flatnonzero(self.species == 0).astype(np.int64)
+        self.idx2 = np.flatnonzero(self.species == 1).astype(np.int64)
+        self.grid = _cell_grid(self.L, self.H, float(self.radius.max()), self.n)
+        ncx, ncy, ncz = self.grid[:3]
+        self.head = np.empty(ncx * ncy * ncz, dtype=np.int64)
+        self.nxt = np.empty(self.n, dtype=np.int64)
+        self.prv = np.empty(self.n, dtype=np.int64)
+        self.cell_of = np.empty(self.n, dtype=np.int64)
+        K.build_cells(self.pos, self.head, self.nxt, self.prv, self.cell_of, *self.grid)
+        self.box = np.array([[0.0, self.L], [0.0, self.L], [0.0, self.H]])
+        self.ztrace_buf = np.empty((1, 2))
+
+    def _sweeps(self, m: int, top: np.ndarray) -> None:
+        """``m`` sweeps of the kernel (Eqs. 56a, 56b), the z trace into ``ztrace_buf``."""
+        K.mc_sweeps(self.pos, self.radius, self.species, self.masses, self.delta, self.idx1,
+                    self.idx2, self.L, self.H, self.T, self.params["swap_fraction"], m,
+                    self.head, self.nxt, self.prv, self.cell_of, *self.grid, self.rng,
+                    self.stats, top, self.ztrace_buf)
+
+    def _warm_up(self) -> None:
+        """Compile or load the kernel now, so that the timings measure the moves only."""
+        self._sweeps(0, self.top)
+
+    def time(self) -> float:
+        return float(self.sweep)
+
+    def _next_boundary(self, until: int) -> int:
+        """Next sweep at which the Python side has something to do."""
+        sweep, E, ci = self.sweep, self.E, self.params["checkpoint_interval"]
+        b = [until, (sweep // ci + 1) * ci]
+        if sweep < E:
+            b += [E, (sweep // TUNE_INTERVAL + 1) * TUNE_INTERVAL]
+        else:
+            fi = self.params["frame_interval"]
+            b.append(E + ((sweep - E) // fi + 1) * fi)
+        if self.progress:
+            b.append(sweep + 200)  # refresh the bar now and then
+        return min(x for x in b if x > sweep)
+
+    def _timed_sweeps(self, m: int) -> None:
+        if self.ztrace_buf.shape[0] < m:
+            self.ztrace_buf = np.empty((m, 2))
+        production = self.sweep >= self.E
+        t0, c0 = time.perf_counter(), time.thread_time()
+        self._sweeps(m, self.top_p if production else self.top)
+        dt = time.perf_counter() - t0
+        self.kernel_time += dt
+        self.sweeps_run += m
+        if production:
+            self.kernel_time_p += dt
+            self.kernel_cpu_p += time.thread_time() - c0
+            self.sweeps_run_p += m
+
+    def _trace(self, m: int, until: int) -> None:
+        """Centre-of-mass trace, in blocks of ``blk_e`` / ``blk_p`` sweeps."""
+        for j in range(m):
+            s_now = self.sweep + j + 1
+            self.blk_sum += self.ztrace_buf[j]
+            self.blk_cnt += 1
+            blk = self.blk_e if s_now <= self.E else self.blk_p
+            if self.blk_cnt == blk or s_now == self.E or s_now == until:
+                row = [s_now] + [None if not math.isfinite(v) else v
+                                 for v in (self.blk_sum / self.blk_cnt).tolist()]
+                (self.trace_e if s_now <= self.E else self.trace_p).append(row)
+                self.blk_sum[:] = 0.0
+                self.blk_cnt = 0
+
+    def _tune(self) -> None:
+        """Scale δ toward ``target_acceptance`` every TUNE_INTERVAL equilibration sweeps."""
+        sweep, E = self.sweep, self.E
+        if not (sweep <= E and sweep % TUNE_INTERVAL == 0 or sweep == E):
+            return
+        if sweep <= E:
+            d = self.stats - self.stats_tune
+            delta_max = 0.5 * min(self.L, self.H)
+            for s in range(2):
+                tri = d[K.ST_DISP_TRIAL + s]
+                if tri > 0:
+                    acc = d[K.ST_DISP_ACC + s] / tri
+                    f = math.sqrt(min(2.0, max(0.5, acc / self.params["target_acceptance"])))
+                    self.delta[s] = min(delta_max,
+                                        max(1e-6 * self.radii_s[s], self.delta[s] * f))
+            self.stats_tune = self.stats.copy()
+        if sweep == E and self.stats_equil is None:
+            self.stats_equil = self.stats.copy()
+
+    def _run_to(self, fh, until: float, stop_after: int | None = None) -> None:
+        until = int(round(until))
+        bar = self._bar(until)
+        try:
+            while self.sweep < until:
+                end = self._next_boundary(until)
+                if stop_after is not None:
+                    if self.sweep >= stop_after:
+                        return
+                    end = min(end, stop_after)
+                m = end - self.sweep
+                self._timed_sweeps(m)
+                self._trace(m, until)
+                self.sweep = end
+                self._tune()
+                self._frame_or_checkpoint(fh, until)
+                if bar is not None:
+                    bar.update(self.sweep - bar.n)
+                    rates = _rates(self.stats - (self.stats_equil if self.stats_equil is not None
+                                                 else 0))
+                    bar.set_postfix({k: "-" if v is None else f"{v:.2f}"
+                                     for k, v in rates.items()}, refresh=False)
+        finally:
+            if bar is not None:
+                bar.close()
+
+    def _bar(self, until: int):
+        if not self.progress:
+            return None
+        from tqdm.auto import tqdm
+
+        return tqdm(total=until, initial=self.sweep, unit="sweep", desc="MC", smoothing=0.1,
+                    dynamic_ncols=True)
+
+    def _frame_or_checkpoint(self, fh, until: int) -> None:
+        sweep, E = self.sweep, self.E
+        if sweep == E:
+            self.top_p[0] = float(np.max(self.pos[:, 2] + self.radius))
+        if sweep > E and (sweep - E) % self.params["frame_interval"] == 0:
+            buf = io.StringIO()
+            write_frame(buf, Frame(step=sweep, box=self.box, ids=np.arange(1, self.n + 1),
+                                   types=self.species + 1, radius=self.radius, pos=self.pos,
+                                   vel=None))
+            self._emit(fh, buf.getvalue(), sweep)
+        if sweep % self.params["checkpoint_interval"] == 0 and sweep < until:
+            self._save(fh)
+
+    def _check_end(self) -> None:
+        _assert_valid_state(self.pos, self.radius, self.L, self.H, "at the end")
+        if self.checks[-1] != "end":
+            self.checks.append("end")
+
+    def _masses(self) -> np.ndarray:
+        return self.masses
+
+    def _analysis_start(self) -> float:
+        return float(self.E)
+
+    def _z_origin(self) -> float:
+        return 0.0  # the hard floor
+
+    def details(self) -> dict[str, Any]:
+        """Acceptance rates, δ, lid check, mean heights and the centre-of-mass trace."""
+        se = self.stats_equil if self.stats_equil is not None else np.zeros(K.N_STATS, np.int64)
+        prod = self.stats - se
+        top = max(self.top[0], self.top_p[0])
+        lid_reached = bool(top >= self.H - LID_MARGIN)
+        tp = np.array([r[1:] for r in self.trace_p], dtype=float).reshape(-1, 2)
+        # blocks of equal length only (the last one may be shorter): drop a short tail block
+        if len(self.trace_p) > 1 and (self.trace_p[-1][0] - self.trace_p[-2][0]) != self.blk_p:
+            tp = tp[:-1]
+        mean_h, mean_h_se = _block_stats(tp)
+        kt, kp, kc = self.kernel_time, self.kernel_time_p, self.kernel_cpu_p
+        return {
+            "checkpoint_path": str(self.checkpoint_path),
+            "masses": self.masses.tolist(), "radii": self.radii_s.tolist(),
+            "n_frames": len(self.frame_times),
+            "frame_steps": [int(t) for t in self.frame_times],
+            "versions": versions(),
+            "acceptance_production": _rates(prod), "acceptance_equilibration": _rates(se),
+            "trials_production": {"displacement_1": int(prod[K.ST_DISP_TRIAL]),
+                                  "displacement_2": int(prod[K.ST_DISP_TRIAL + 1]),
+                                  "swap": int(prod[K.ST_SWAP_TRIAL])},
+            "delta_final": self.delta.tolist(),
+            "highest_top": float(top), "highest_top_production": float(self.top_p[0]),
+            "lid_height": self.H, "lid_margin": LID_MARGIN, "lid_reached": lid_reached,
+            "warning": (f"a sphere top reached {top:.3f} >= lid - {LID_MARGIN}"
+                        if lid_reached else None),
+            "mean_height_production": mean_h, "mean_height_production_se": mean_h_se,
+            "trace_block_sweeps": {"equilibration": self.blk_e, "production": self.blk_p},
+            "trace_equilibration": self.trace_e, "trace_production": self.trace_p,
+            "resumed_from_sweep": None if self.resumed_from is None else int(self.resumed_from),
+            "sweeps_this_invocation": self.sweeps_run,
+            "kernel_seconds_this_invocation": kt,
+            "sweeps_per_s": self.sweeps_run / kt if kt > 0 else None,
+            "moves_per_s": self.sweeps_run * self.n / kt if kt > 0 else None,
+            "moves_per_s_production": self.sweeps_run_p * self.n / kp if kp > 0 else None,
+            "moves_per_cpu_s_production": self.sweeps_run_p * self.n / kc if kc > 0 else None,
+            "overlap_checks_passed": list(self.checks),
+            "cell_grid": list(self.grid[:3]),
+        }
+
+
 # --------------------------------------------------------------------------- the run
 def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
            density_ratio: float, temperature: float, box_width: float, lid_height: float,
            equilibration_sweeps: int, production_sweeps: int, frame_interval: int,
            checkpoint_interval: int, swap_fraction: float, target_acceptance: float,
            seed: int, checkpoint_path=None, progress: bool = True,
-           _stop_after_sweeps: int | None = None) -> dict:
+           initial_order: str = "mixed", _stop_after_sweeps: int | None = None) -> dict:
     r"""Run equilibration then production Monte Carlo and write frames and metadata.
 
     The chain samples :math:`\pi \propto \exp(-\sum_i \bar m_i \bar z_i/\bar T)` over
     non-overlapping configurations with the moves of theory.md §6 (Eqs. 56a, 56b; paper
-    Sec. IV.A); see the module docstring for the moves, output and resume rules.
+    Sec. IV.A); see the module docstring for the moves, output and resume rules. This is
+    :class:`MCEngine` run for ``equilibration_sweeps + production_sweeps`` sweeps.
 
     Parameters
     ----------
@@ -327,6 +626,8 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         Checkpoint file; default ``<frames_path>.ckpt``.
     progress : bool
         Show a tqdm progress bar with sweeps/s and acceptance rates.
+    initial_order : {"mixed", "sorted", "reverse"}
+        Species order of the initial lattice (:func:`initial_lattice`).
 
     Returns
     -------
@@ -346,284 +647,38 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
                             equilibration_sweeps=equilibration_sweeps,
                             production_sweeps=production_sweeps, frame_interval=frame_interval,
                             checkpoint_interval=checkpoint_interval, swap_fraction=swap_fraction,
-                            target_acceptance=target_acceptance, seed=seed))
+                            target_acceptance=target_acceptance, seed=seed,
+                            initial_order=initial_order))
     if not isinstance(progress, bool):
         raise TypeError(f"progress must be a bool, got {progress!r}")
-    frames_path = Path(frames_path)
-    meta_path = Path(meta_path)
+    frames_path, meta_path = Path(frames_path), Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
         raise ValueError("frames_path and meta_path must differ")
-    partial_path = frames_path.with_name(frames_path.name + ".partial")
-    ckpt_path = (Path(checkpoint_path) if checkpoint_path is not None
-                 else frames_path.with_name(frames_path.name + ".ckpt"))
-    for p in (frames_path, meta_path, ckpt_path):
-        p.parent.mkdir(parents=True, exist_ok=True)
-
-    n1, n2 = params["n1"], params["n2"]
-    n = n1 + n2
-    rr = params["radius_ratio"]
-    L = params["box_width"]
-    H = params["lid_height"]
-    T = params["temperature"]
-    masses = np.array([1.0, params["density_ratio"] * rr ** 3])
-    radii_s = np.array([1.0, rr])
-    E = params["equilibration_sweeps"]
-    P = params["production_sweeps"]
-    total = E + P
-    fi = params["frame_interval"]
-    ci = params["checkpoint_interval"]
-    target = params["target_acceptance"]
-    blk_e = max(1, -(-E // TRACE_POINTS)) if E else 1
-    blk_p = max(1, -(-P // TRACE_POINTS))
-
-    # ---- fresh state, possibly replaced by a compatible checkpoint
-    rng = np.random.default_rng(params["seed"])
-    pos, species = initial_lattice(n1, n2, rr, L, H, rng)
-    radius = radii_s[species]
-    delta = 0.1 * radii_s.copy()
-    delta_max = 0.5 * min(L, H)
-    sweep = 0
-    stats = np.zeros(K.N_STATS, dtype=np.int64)
-    stats_tune = stats.copy()  # stats at the last δ update
-    stats_equil = None  # stats at the end of equilibration
-    top = np.array([float(np.max(pos[:, 2] + radius))])  # whole run
-    top_p = np.array([-math.inf])  # production only
-    frames_bytes = 0
-    n_frames = 0
-    trace_e: list[list[float]] = []
-    trace_p: list[list[float]] = []
-    blk_sum = np.zeros(2)
-    blk_cnt = 0
-    resumed_from = None
-
-    ck = load_matching_checkpoint(ckpt_path, kind="hardspheres.mc", version=_CKPT_VERSION,
-                                  params=params, partial_path=partial_path)
-    if ck is not None:
-        pos = np.ascontiguousarray(ck["pos"], dtype=np.float64)
-        if not np.array_equal(ck["species"], species):
-            raise RuntimeError(f"checkpoint {ckpt_path} has a species assignment that the "
-                               "seed does not give: the file is inconsistent")
-        delta = np.array(ck["delta"], dtype=np.float64)
-        sweep = int(ck["sweep"])
-        rng.bit_generator.state = ck["rng_state"]
-        stats = np.array(ck["stats"], dtype=np.int64)
-        stats_tune = np.array(ck["stats_tune"], dtype=np.int64)
-        stats_equil = (None if ck["stats_equil"] is None
-                       else np.array(ck["stats_equil"], dtype=np.int64))
-        top = np.array([float(ck["top"])])
-        top_p = np.array([float(ck["top_p"])])
-        frames_bytes = int(ck["frames_bytes"])
-        n_frames = int(ck["n_frames"])
-        trace_e = ck["trace_e"]
-        trace_p = ck["trace_p"]
-        blk_sum = np.array(ck["blk_sum"], dtype=np.float64)
-        blk_cnt = int(ck["blk_cnt"])
-        resumed_from = sweep
-    if resumed_from is None:
-        frames_bytes = 0
-    # truncate (resume) or create (fresh) the partial frames file
-    with open(partial_path, "ab") as fh:
-        fh.truncate(frames_bytes)
-
-    if E == 0 and resumed_from is None:
-        top_p[0] = top[0]
-    checks = []
-    _assert_valid_state(pos, radius, L, H, "at start" if resumed_from is None
-                        else f"on resume at sweep {resumed_from}")
-    checks.append("start" if resumed_from is None else f"resume@{resumed_from}")
-
-    idx1 = np.flatnonzero(species == 0).astype(np.int64)
-    idx2 = np.flatnonzero(species == 1).astype(np.int64)
-    ncx, ncy, ncz, wx, wy, wz = _cell_grid(L, H, float(radius.max()), n)
-    head = np.empty(ncx * ncy * ncz, dtype=np.int64)
-    nxt = np.empty(n, dtype=np.int64)
-    prv = np.empty(n, dtype=np.int64)
-    cell_of = np.empty(n, dtype=np.int64)
-    K.build_cells(pos, head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz)
-    swap_fraction_f = params["swap_fraction"]
-    box = np.array([[0.0, L], [0.0, L], [0.0, H]])
-    ids = np.arange(1, n + 1)
-    types = species + 1
-
-    def save_ckpt(fh) -> None:
-        fh.flush()
-        os.fsync(fh.fileno())
-        save_checkpoint(ckpt_path, {
-            "kind": "hardspheres.mc", "version": _CKPT_VERSION, "params": params,
-            "pos": pos, "species": species, "delta": delta, "sweep": sweep,
-            "rng_state": rng.bit_generator.state, "stats": stats, "stats_tune": stats_tune,
-            "stats_equil": None if stats_equil is None else stats_equil.tolist(),
-            "top": float(top[0]), "top_p": float(top_p[0]),
-            "frames_bytes": frames_bytes, "n_frames": n_frames,
-            "trace_e": trace_e, "trace_p": trace_p, "blk_sum": blk_sum, "blk_cnt": blk_cnt,
-        })
-
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=total, initial=sweep, unit="sweep", desc="MC", smoothing=0.1,
-                   dynamic_ncols=True)
-    # compile or load the kernels now, so the timings below measure the moves only
-    K.mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, L, H, T, swap_fraction_f, 0,
-                head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz, rng, stats, top,
-                np.empty((1, 2)))
-    kernel_time = 0.0
-    sweeps_run = 0
-    kernel_time_p = 0.0  # production part (delta frozen)
-    kernel_cpu_p = 0.0  # the same in CPU time (insensitive to other processes on the core)
-    sweeps_run_p = 0
-    ztrace_buf = np.empty((0, 2))
-    stopped = False
-    fh = open(partial_path, "ab")
-    try:
-        while sweep < total:
-            # next boundary at which the Python side has something to do
-            nxt_b = [total, (sweep // ci + 1) * ci]
-            if sweep < E:
-                nxt_b += [E, (sweep // TUNE_INTERVAL + 1) * TUNE_INTERVAL]
-            else:
-                nxt_b.append(E + ((sweep - E) // fi + 1) * fi)
-            if bar is not None:
-                nxt_b.append(sweep + 200)  # refresh the bar now and then
-            if _stop_after_sweeps is not None:
-                if sweep >= _stop_after_sweeps:
-                    stopped = True
-                    break
-                nxt_b.append(_stop_after_sweeps)
-            end = min(b for b in nxt_b if b > sweep)
-            m = end - sweep
-            if ztrace_buf.shape[0] < m:
-                ztrace_buf = np.empty((m, 2))
-            t0 = time.perf_counter()
-            c0 = time.thread_time()
-            K.mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, L, H, T,
-                               swap_fraction_f, m, head, nxt, prv, cell_of, ncx, ncy, ncz,
-                               wx, wy, wz, rng, stats, top if sweep < E else top_p,
-                               ztrace_buf)
-            dt = time.perf_counter() - t0
-            kernel_time += dt
-            sweeps_run += m
-            if sweep >= E:
-                kernel_time_p += dt
-                kernel_cpu_p += time.thread_time() - c0
-                sweeps_run_p += m
-            # centre-of-mass trace, in blocks of blk_e / blk_p sweeps
-            for j in range(m):
-                s_now = sweep + j + 1
-                blk_sum += ztrace_buf[j]
-                blk_cnt += 1
-                blk = blk_e if s_now <= E else blk_p
-                if blk_cnt == blk or s_now == E or s_now == total:
-                    row = [s_now] + [None if not math.isfinite(v) else v
-                                     for v in (blk_sum / blk_cnt).tolist()]
-                    (trace_e if s_now <= E else trace_p).append(row)
-                    blk_sum[:] = 0.0
-                    blk_cnt = 0
-            sweep = end
-            if sweep <= E and sweep % TUNE_INTERVAL == 0 or sweep == E:
-                if sweep <= E:
-                    d = stats - stats_tune
-                    for s in range(2):
-                        tri = d[K.ST_DISP_TRIAL + s]
-                        if tri > 0:
-                            acc = d[K.ST_DISP_ACC + s] / tri
-                            f = math.sqrt(min(2.0, max(0.5, acc / target)))
-                            delta[s] = min(delta_max, max(1e-6 * radii_s[s], delta[s] * f))
-                    stats_tune = stats.copy()
-                if sweep == E and stats_equil is None:
-                    stats_equil = stats.copy()
-            if sweep == E:
-                top_p[0] = float(np.max(pos[:, 2] + radius))
-            if sweep > E and (sweep - E) % fi == 0:
-                buf = io.StringIO()
-                write_frame(buf, Frame(step=sweep, box=box, ids=ids, types=types,
-                                       radius=radius, pos=pos, vel=None))
-                data = buf.getvalue().encode()
-                fh.write(data)
-                frames_bytes += len(data)
-                n_frames += 1
-            if sweep % ci == 0 and sweep < total:
-                save_ckpt(fh)
-            if bar is not None:
-                bar.update(sweep - bar.n)
-                rates = _rates(stats - (stats_equil if stats_equil is not None else 0))
-                bar.set_postfix({k: "-" if v is None else f"{v:.2f}" for k, v in rates.items()},
-                                refresh=False)
-        fh.flush()
-        os.fsync(fh.fileno())
-    finally:
-        fh.close()
-        if bar is not None:
-            bar.close()
-
-    if stopped:  # private test hook: behave as if killed here
-        return {"stopped_at_sweep": sweep}
-
-    _assert_valid_state(pos, radius, L, H, "at the end")
-    checks.append("end")
-
-    if stats_equil is None:
-        stats_equil = np.zeros(K.N_STATS, dtype=np.int64)
-    prod = stats - stats_equil
-    top[0] = max(top[0], top_p[0])
-    lid_reached = bool(top[0] >= H - LID_MARGIN)
-    if lid_reached:
-        warnings.warn(f"a sphere top reached {top[0]:.3f}, within {LID_MARGIN} of the lid "
-                      f"at {H}: the lid may bias the profile; raise lid_height",
-                      RuntimeWarning, stacklevel=2)
-    tp = np.array([r[1:] for r in trace_p], dtype=float).reshape(-1, 2)
-    # blocks of equal length only (the last one may be shorter): drop a short tail block
-    if len(trace_p) > 1 and (trace_p[-1][0] - trace_p[-2][0]) != blk_p:
-        tp = tp[:-1]
-    mean_h, mean_h_se = _block_stats(tp)
-    meta = {
-        "engine": "hardspheres.mc",
-        "parameters": params,
-        "seed": params["seed"],
-        "checkpoint_path": str(ckpt_path),
-        "masses": masses.tolist(),
-        "radii": radii_s.tolist(),
-        "n_frames": n_frames,
-        "frame_steps": [E + fi * (k + 1) for k in range(n_frames)],
-        "versions": _versions(),
-        "acceptance_production": _rates(prod),
-        "acceptance_equilibration": _rates(stats_equil),
-        "trials_production": {"displacement_1": int(prod[K.ST_DISP_TRIAL]),
-                              "displacement_2": int(prod[K.ST_DISP_TRIAL + 1]),
-                              "swap": int(prod[K.ST_SWAP_TRIAL])},
-        "delta_final": delta.tolist(),
-        "highest_top": float(top[0]),
-        "highest_top_production": float(top_p[0]),
-        "lid_height": H,
-        "lid_margin": LID_MARGIN,
-        "lid_reached": lid_reached,
-        "warning": (f"a sphere top reached {top[0]:.3f} >= lid - {LID_MARGIN}"
-                    if lid_reached else None),
-        "mean_height_production": mean_h,
-        "mean_height_production_se": mean_h_se,
-        "trace_block_sweeps": {"equilibration": blk_e, "production": blk_p},
-        "trace_equilibration": trace_e,
-        "trace_production": trace_p,
-        "resumed_from_sweep": resumed_from,
-        "sweeps_this_invocation": sweeps_run,
-        "kernel_seconds_this_invocation": kernel_time,
-        "sweeps_per_s": sweeps_run / kernel_time if kernel_time > 0 else None,
-        "moves_per_s": sweeps_run * n / kernel_time if kernel_time > 0 else None,
-        "moves_per_s_production": (sweeps_run_p * n / kernel_time_p if kernel_time_p > 0
-                                   else None),
-        "moves_per_cpu_s_production": (sweeps_run_p * n / kernel_cpu_p if kernel_cpu_p > 0
-                                       else None),
-        "overlap_checks_passed": checks,
-        "cell_grid": [ncx, ncy, ncz],
-    }
-    os.replace(partial_path, frames_path)
-    atomic_write_json(meta_path, meta)
-    try:
-        os.unlink(ckpt_path)
-    except FileNotFoundError:
-        pass
+    meta_path.parent.mkdir(parents=True, exist_ok=True)
+    ckpt = (Path(checkpoint_path) if checkpoint_path is not None
+            else frames_path.with_name(frames_path.name + ".ckpt"))
+    eng = MCEngine(params, frames_path.with_name(frames_path.name + ".partial"), ckpt,
+                   progress=progress)
+    total = params["equilibration_sweeps"] + params["production_sweeps"]
+    if _stop_after_sweeps is not None:  # private test hook: behave as if killed here
+        with open(eng.frames_path, "ab") as fh:
+            eng._run_to(fh, total, stop_after=_stop_after_sweeps)
+        if eng.sweep < total:
+            return {"stopped_at_sweep": eng.sweep}
+    eng.advance(total)
+    meta = _legacy_metadata(eng.finalize())
+    if meta["lid_reached"]:
+        warnings.warn(f"a sphere top reached {meta['highest_top']:.3f}, within {LID_MARGIN} of "
+                      f"the lid at {params['lid_height']}: the lid may bias the profile; raise "
+                      "lid_height", RuntimeWarning, stacklevel=2)
+    eng.publish(frames_path, meta_path, meta)
     return meta
+
+
+def _legacy_metadata(meta: dict[str, Any]) -> dict[str, Any]:
+    """The flat record of :func:`run_mc`: the engine's details beside its parameters."""
+    return {"engine": "hardspheres.mc", "parameters": meta["parameters"], "seed": meta["seed"],
+            **meta["details"]}
 
 
 def _load_meta(path) -> dict:
