@@ -72,25 +72,23 @@ checkpoint written with other arguments is ignored with a RuntimeWarning.
 from __future__ import annotations
 
 import math
-import os
-import platform
 import time
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-import numba
 import numpy as np
 
 from analysis.dump import Frame, write_frame
 from hardspheres import _edmd_kernels as K
-from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
+from hardspheres._run import ChunkedRun, versions
+from hardspheres.mc import check_initial_order, order_species
 
 __all__ = [
     "EDMDSystem",
     "make_base",
     "chute_system",
     "run_edmd",
+    "EDMDEngine",
     "carnahan_starling_z",
     "kolafa_z",
     "enskog_collision_rate",
@@ -114,7 +112,7 @@ class ChuteStopped(RuntimeError):
         super().__init__(message)
         self.time = time
         self.reason = reason
-_CKPT_VERSION = 1
+_CKPT_VERSION = 2
 _STAT_NAMES = ("pair", "bead", "floor", "lid", "cell_crossing", "stale", "tc_elastic",
                "overlap_executions", "receding_at_execution")
 
@@ -673,11 +671,13 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
                  restitution, restitution_base, beta_deg: float, box_width: float,
                  base_bead_radius: float, base_layout: str, lid_height: float | None,
                  seed: int, base_spacing: float = 1.0, base_jitter: float = 0.0,
-                 tc: float = 1e-5, initial_temperature: float = 0.5) -> EDMDSystem:
+                 tc: float = 1e-5, initial_temperature: float = 0.5,
+                 initial_order: str = "mixed") -> EDMDSystem:
     """Build the chute at t = 0 from a seed (see the module docstring for the geometry).
 
     The particles start on a square lattice (spacing 2.1 × the largest radius) in layers
-    above the base, species assigned in random order, velocities Maxwellian with
+    above the base, species assigned by :func:`hardspheres.mc.order_species` (``initial_order``:
+    random, species 1 below, or species 1 on top), velocities Maxwellian with
     ``initial_temperature`` (for mass 1; each species scaled by 1/√m).
     Returns the system; the beads are ``system.beads``.
     """
@@ -695,7 +695,7 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
     layers = int(math.ceil(n / (m * m)))
     g = (np.arange(m) + 0.5) * (box_width / m)
     sites = np.array([(x, y, z0 + k * a) for k in range(layers) for x in g for y in g])[:n]
-    species = rng.permutation(np.r_[np.zeros(n1, dtype=np.int64), np.ones(n2, dtype=np.int64)])
+    species = order_species(n1, n2, initial_order, rng)
     radius = radii_s[species]
     mass = masses_s[species]
     vel = rng.normal(size=(n, 3)) * np.sqrt(initial_temperature / mass)[:, None]
@@ -713,15 +713,6 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
 
 
 # --------------------------------------------------------------------------- the run
-def _versions() -> dict[str, str]:
-    try:
-        granseg = metadata.version("granseg")
-    except metadata.PackageNotFoundError:  # pragma: no cover
-        granseg = "unknown"
-    return {"granseg": granseg, "numpy": np.__version__, "numba": numba.__version__,
-            "python": platform.python_version()}
-
-
 def _drift(t: np.ndarray, y: np.ndarray) -> float | None:
     """Relative change of a least-squares line over the window: slope·(t_end−t_0)/|mean|."""
     if len(t) < 3 or not np.all(np.isfinite(y)):
@@ -774,6 +765,7 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     q["jam_temperature"] = num("jam_temperature", 0.0, lo_open=False)
     q["jam_samples"] = int(num("jam_samples", 0.0))
     q["max_collision_rate"] = num("max_collision_rate", 0.0)
+    q["initial_order"] = check_initial_order(p.get("initial_order", "mixed"))
     if q["base_layout"] not in BASE_LAYOUTS:
         raise ValueError(f"base_layout must be one of {BASE_LAYOUTS}")
     if q["lid_height"] is not None:
@@ -786,6 +778,230 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     return q
 
 
+class EDMDEngine(ChunkedRun):
+    """The chute flow as an engine of :class:`granseg.engine.Engine` (time in √(R1/g)).
+
+    Samples (time series and frames) are taken every ``frame_interval``; frames are written
+    from ``frames_start`` on (the workflow: the end of the kick, i.e. the mixed start of the
+    flow at ``beta_deg``; :func:`run_edmd`: the end of ``equilibration_time``).
+    ``analysis_start`` is the larger of ``frames_start`` and ``equilibration_time`` (a minimum
+    discard; the convergence gate chooses the analysed window).
+    """
+
+    name = "edmd"
+    time_unit = "sqrt(R1/g)"
+    kind = "hardspheres.edmd"
+    version = _CKPT_VERSION
+    RUN_LENGTH_KEYS = ("production_time", "checkpoint_interval", "equilibration_time")
+
+    def __init__(self, params: dict[str, Any], frames_path, checkpoint_path, *,
+                 frames_start: float, progress: bool = False) -> None:
+        self.params = params
+        self.progress = progress
+        self.frames_start = float(frames_start)
+        self._init_files(frames_path, checkpoint_path)
+        self._fresh_state()
+        self._resume()
+        self.rep0 = self._overlaps("at start")
+        self.kernel_time = 0.0
+        self.coll_run = 0
+        self.wall = 0.0
+
+    @classmethod
+    def open(cls, settings: dict[str, Any], workdir: Path) -> EDMDEngine:
+        """Resume or start the chute of ``settings`` (the workflow's ``edmd`` settings)."""
+        params = _validate(_with_defaults(cls._settings(settings)))
+        kick = params["kick_time"] if params["kick_angle"] is not None else 0.0
+        return cls(params, Path(workdir) / "frames.dump", Path(workdir) / "checkpoint.npz",
+                   frames_start=kick)
+
+    def _match_params(self) -> dict[str, Any]:
+        return {**super()._match_params(), "frames_start": self.frames_start}
+
+    def _fresh_state(self) -> None:
+        p = self.params
+        self.sys = chute_system(
+            n1=p["n1"], n2=p["n2"], radius_ratio=p["radius_ratio"],
+            density_ratio=p["density_ratio"], restitution=p["restitution"],
+            restitution_base=p["restitution_base"], beta_deg=p["beta_deg"],
+            box_width=p["box_width"], base_bead_radius=p["base_bead_radius"],
+            base_layout=p["base_layout"], lid_height=p["lid_height"], seed=p["seed"],
+            base_spacing=p["base_spacing"], base_jitter=p["base_jitter"], tc=p["tc"],
+            initial_order=p["initial_order"])
+        self.gravity_flow = self.sys.gravity.copy()
+        self.kicking = p["kick_angle"] is not None and p["kick_time"] > 0.0
+        if self.kicking:
+            self.sys.set_gravity(_chute_gravity(p["kick_angle"]))
+        self.dt_f = p["frame_interval"]
+        self.k_kick_end = int(round(p["kick_time"] / self.dt_f)) if self.kicking else 0
+        self.k = 0
+        self.frame_steps: list[int] = []
+        self.series: dict[str, list] = {"t": [], "ke": [], "ux": [], "uz": [], "zcm": [],
+                                        "T": [], "collisions": []}
+        self.n_coll_total = 0
+        self.t_last_ckpt = 0.0
+        L = p["box_width"]
+        self.box = np.array([[0.0, L], [0.0, L], [self.sys.box[2, 0], self.sys.box[2, 1]]])
+
+    def _state(self) -> dict[str, Any]:
+        s = self.sys
+        return {"time": s.time, "pos": s.pos, "vel": s.vel, "tcoll": s.tcoll, "cnt": s.cnt,
+                "lastp": s.lastp, "stats": s.stats, "fstats": s.fstats, "k": self.k,
+                "frame_steps": self.frame_steps, "series": self.series,
+                "n_coll_total": self.n_coll_total, "t_last_ckpt": self.t_last_ckpt}
+
+    def _restore(self, ck: dict[str, Any]) -> None:
+        s = self.sys
+        s.time = float(ck["time"])
+        s.pos[:] = ck["pos"]
+        s.vel[:] = ck["vel"]
+        s.tl[:] = s.time
+        for name in ("tcoll", "cnt", "lastp", "stats", "fstats"):
+            getattr(s, name)[:] = ck[name]
+        s.synchronize()
+        self.k = int(ck["k"])
+        self.frame_steps = list(ck["frame_steps"])
+        self.series = ck["series"]
+        self.n_coll_total = int(ck["n_coll_total"])
+        self.t_last_ckpt = float(ck["t_last_ckpt"])
+        if self.kicking and self.k >= self.k_kick_end:
+            s.set_gravity(self.gravity_flow)
+
+    def _overlaps(self, when: str) -> dict[str, Any]:
+        rep = self.sys.overlap_report()
+        if rep["n_overlaps"] or (rep["min_floor_gap"] is not None
+                                 and rep["min_floor_gap"] < -1e-9):
+            raise RuntimeError(f"invalid state {when}: {rep}")
+        return rep
+
+    def time(self) -> float:
+        return self.k * self.dt_f
+
+    def _sample(self, t_k: float, nc: int) -> None:
+        """Append the time series at sample time ``t_k``; stop a jammed bed."""
+        s, series = self.sys, self.series
+        self.n_coll_total += nc
+        m = s.mass
+        mt = m.sum()
+        u = (m[:, None] * s.vel).sum(axis=0) / mt
+        c = s.vel - u
+        series["t"].append(t_k)
+        series["ke"].append(float(0.5 * np.sum(m * np.sum(s.vel * s.vel, axis=1)) / s.n))
+        series["ux"].append(float(u[0]))
+        series["uz"].append(float(u[2]))
+        series["zcm"].append(float(np.sum(m * s.pos[:, 2]) / mt))
+        series["T"].append(float(np.sum(m * np.sum(c * c, axis=1)) / (3 * s.n)))
+        series["collisions"].append(self.n_coll_total)
+        _check_jam(series["T"], t_k, self.params)
+
+    def _run_to(self, fh, until: float) -> None:
+        n_until = int(math.floor(until / self.dt_f + 1e-9))  # samples k at k * dt_f
+        bar = self._bar(n_until)
+        w_start = time.perf_counter()
+        s, dt_f = self.sys, self.dt_f
+        try:
+            while self.k < n_until:
+                self.k += 1
+                t_k = self.k * dt_f
+                w0 = time.perf_counter()
+                nc = _advance_guarded(s, t_k, self.params["max_collision_rate"])
+                s.synchronize()
+                self.kernel_time += time.perf_counter() - w0
+                self.coll_run += nc
+                self._sample(t_k, nc)
+                if self.kicking and self.k == self.k_kick_end:
+                    s.set_gravity(self.gravity_flow)
+                if t_k >= self.frames_start - 1e-9 * dt_f:
+                    text = _frame_text(Frame(step=self.n_coll_total, box=self.box,
+                                             ids=np.arange(1, s.n + 1), types=s.species + 1,
+                                             radius=s.radius, pos=s.pos, vel=s.vel))
+                    self._emit(fh, text, t_k)
+                    self.frame_steps.append(self.n_coll_total)
+                if t_k - self.t_last_ckpt >= self.params["checkpoint_interval"] - 1e-9 * dt_f \
+                        and self.k < n_until:
+                    self.t_last_ckpt = t_k
+                    self._save(fh)
+                if bar is not None:
+                    bar.n = round(t_k, 6)
+                    bar.set_postfix_str(f"{self.coll_run / max(self.kernel_time, 1e-9):.3g} "
+                                        "events/s", refresh=True)
+        finally:
+            self.wall += time.perf_counter() - w_start
+            if bar is not None:
+                bar.close()
+
+    @staticmethod
+    def _append(fh, text: str) -> None:
+        _append_frame(fh, text)
+
+    def _bar(self, n_until: int):
+        if not self.progress:
+            return None
+        from tqdm.auto import tqdm
+
+        return tqdm(total=round(n_until * self.dt_f, 6), initial=round(self.time(), 6),
+                    unit="t", desc="EDMD", dynamic_ncols=True,
+                    bar_format="{l_bar}{bar}| t={n:.1f}/{total:.1f} "
+                    "[{elapsed}<{remaining}{postfix}]")
+
+    def _check_end(self) -> None:
+        self.rep_end = self._overlaps("at the end")
+
+    def _masses(self) -> np.ndarray:
+        return np.array([1.0, self.params["density_ratio"] * self.params["radius_ratio"] ** 3])
+
+    def _analysis_start(self) -> float:
+        return max(self.frames_start, self.params["equilibration_time"])
+
+    def _z_origin(self) -> float:
+        return 0.0  # the plane of the base-bead centres
+
+    def details(self) -> dict[str, Any]:
+        """Events, overlap checks, the time series and its drift diagnostic."""
+        s, p = self.sys, self.params
+        tt = np.asarray(self.series["t"])
+        prod = tt >= self._analysis_start() - 1e-9 * self.dt_f
+        drift = {key: _drift(tt[prod], np.asarray(self.series[key])[prod])
+                 for key in ("ux", "ke", "zcm")}
+        stationary = all(v is not None and abs(v) < 0.1 for v in drift.values())
+        return {
+            "units": "R1 = m1 = g = 1; time sqrt(R1/g)", "versions": versions(), "n": s.n,
+            "species_counts": [p["n1"], p["n2"]], "radius": [1.0, p["radius_ratio"]],
+            "mass": self._masses().tolist(), "gravity": s.gravity.tolist(),
+            "floor_z": s.floor_z, "cells": s.n_cells.tolist(),
+            "base_beads": {"radius": s.bead_radius, "positions": s.beads.tolist()},
+            "kick_time": p["kick_time"] if self.kicking else 0.0,
+            "frames": {"n": len(self.frame_times), "times": list(self.frame_times),
+                       "steps": list(self.frame_steps),
+                       "step_meaning": "collisions executed since t = 0"},
+            "events": s.event_counts(), "collisions_total": self.n_coll_total, "tc": p["tc"],
+            "tc_triggers": int(s.stats[K.S_TC]),
+            "energy_dissipated": float(s.fstats[K.F_ELOSS]),
+            "overlap_checks": {"at_start": self.rep0, "at_end": getattr(self, "rep_end", None),
+                               "max_relative_overlap_at_collisions":
+                                   float(s.fstats[K.F_MAXOVER]),
+                               "collisions_with_overlap": int(s.stats[K.S_OVERLAP])},
+            "timeseries": self.series,
+            "stationarity": {"relative_drift_over_production": drift, "stationary": stationary,
+                             "criterion": "|slope x production_time / mean| < 0.1 for the "
+                                          "mean u_x, kinetic energy per particle and z_cm"},
+            "resumed_from_time": self.resumed_from, "wall_seconds": self.wall,
+            "kernel_seconds": self.kernel_time,
+            "events_per_second": (self.coll_run / self.kernel_time if self.kernel_time > 0
+                                  else None),
+            "checkpoint_path": str(self.checkpoint_path),
+        }
+
+
+_RUN_DEFAULTS = dict(base_spacing=1.0, base_jitter=0.0, tc=1e-5, jam_temperature=5e-3,
+                     jam_samples=10, max_collision_rate=1e4, kick_angle=None, kick_time=0.0,
+                     initial_order="mixed", lid_height=None)
+
+
+def _with_defaults(settings: dict[str, Any]) -> dict[str, Any]:
+    return {**_RUN_DEFAULTS, **settings}
+
+
 def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
              density_ratio: float, restitution, restitution_base, beta_deg: float,
              box_width: float, base_bead_radius: float, base_layout: str,
@@ -794,8 +1010,12 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
              checkpoint_path=None, progress: bool = True, base_spacing: float = 1.0,
              base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 5e-3,
              jam_samples: int = 10, max_collision_rate: float = 1e4,
-             kick_angle: float | None = None, kick_time: float = 0.0) -> dict:
+             kick_angle: float | None = None, kick_time: float = 0.0,
+             initial_order: str = "mixed") -> dict:
     """Run the inelastic hard-sphere chute and write frames and metadata.
+
+    :class:`EDMDEngine` run to ``equilibration_time + production_time`` with frames from
+    ``equilibration_time`` on.
 
     Parameters
     ----------
@@ -858,6 +1078,8 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         the flowing 600-sphere chutes at 12–13°, 500–2000 and rising once a bed comes to rest;
         a few particles resting on the base while the rest falls onto it (start-up with a
         low base restitution) pass 10³, hence the default 10⁴.
+    initial_order : {"mixed", "sorted", "reverse"}
+        Species order of the initial lattice (:func:`chute_system`).
 
     Returns
     -------
@@ -879,205 +1101,21 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         checkpoint_interval=checkpoint_interval, seed=seed, base_spacing=base_spacing,
         base_jitter=base_jitter, tc=tc, jam_temperature=jam_temperature,
         jam_samples=jam_samples, max_collision_rate=max_collision_rate,
-        kick_angle=kick_angle, kick_time=kick_time))
-    frames_path = Path(frames_path)
-    meta_path = Path(meta_path)
+        kick_angle=kick_angle, kick_time=kick_time, initial_order=initial_order))
+    frames_path, meta_path = Path(frames_path), Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
         raise ValueError("frames_path and meta_path must differ")
-    partial_path = frames_path.with_name(frames_path.name + ".partial")
-    ckpt_path = (Path(checkpoint_path) if checkpoint_path is not None
-                 else frames_path.with_name(frames_path.name + ".ckpt"))
-    for p in (frames_path, meta_path, ckpt_path):
-        p.parent.mkdir(parents=True, exist_ok=True)
-
-    sys_ = chute_system(
-        n1=params["n1"], n2=params["n2"], radius_ratio=params["radius_ratio"],
-        density_ratio=params["density_ratio"], restitution=params["restitution"],
-        restitution_base=params["restitution_base"], beta_deg=params["beta_deg"],
-        box_width=params["box_width"], base_bead_radius=params["base_bead_radius"],
-        base_layout=params["base_layout"], lid_height=params["lid_height"],
-        seed=params["seed"], base_spacing=params["base_spacing"],
-        base_jitter=params["base_jitter"], tc=params["tc"])
-    gravity_flow = sys_.gravity.copy()
-    kicking = params["kick_angle"] is not None and params["kick_time"] > 0.0
-    if kicking:
-        sys_.set_gravity(_chute_gravity(params["kick_angle"]))
-    dt_f = params["frame_interval"]
-    k_kick_end = int(round(params["kick_time"] / dt_f)) if kicking else 0
-    t_eq = params["equilibration_time"]
-    t_end = t_eq + params["production_time"]
-    n_samples = int(math.floor(t_end / dt_f + 1e-9))  # samples k = 1..n_samples at k*dt_f
-    k = 0
-    frames_bytes = 0
-    n_frames = 0
-    frame_times: list[float] = []
-    frame_steps: list[int] = []
-    series: dict[str, list] = {"t": [], "ke": [], "ux": [], "uz": [], "zcm": [],
-                               "T": [], "collisions": []}
-    n_coll_total = 0
-    t_last_ckpt = 0.0
-    resumed_from = None
-
-    ck = load_matching_checkpoint(ckpt_path, kind="hardspheres.edmd", version=_CKPT_VERSION,
-                                  params=params, partial_path=partial_path)
-    if ck is not None:
-        sys_.time = float(ck["time"])
-        sys_.pos[:] = ck["pos"]
-        sys_.vel[:] = ck["vel"]
-        sys_.tl[:] = sys_.time
-        sys_.tcoll[:] = ck["tcoll"]
-        sys_.cnt[:] = ck["cnt"]
-        sys_.lastp[:] = ck["lastp"]
-        sys_.stats[:] = ck["stats"]
-        sys_.fstats[:] = ck["fstats"]
-        sys_.synchronize()
-        k = int(ck["k"])
-        frames_bytes = int(ck["frames_bytes"])
-        n_frames = int(ck["n_frames"])
-        frame_times = list(ck["frame_times"])
-        frame_steps = list(ck["frame_steps"])
-        series = ck["series"]
-        n_coll_total = int(ck["n_coll_total"])
-        t_last_ckpt = float(ck["t_last_ckpt"])
-        resumed_from = sys_.time
-        if kicking and k >= k_kick_end:
-            sys_.set_gravity(gravity_flow)
-    with open(partial_path, "ab") as fh:
-        fh.truncate(frames_bytes)
-
-    rep0 = sys_.overlap_report()
-    if rep0["n_overlaps"] or (rep0["min_floor_gap"] is not None and rep0["min_floor_gap"] < -1e-9):
-        raise RuntimeError(f"invalid state at start: {rep0}")
-    n = sys_.n
-    ids = np.arange(1, n + 1)
-    types = sys_.species + 1
-    L = params["box_width"]
-    box = np.array([[0.0, L], [0.0, L], [sys_.box[2, 0], sys_.box[2, 1]]])
-
-    def save_ckpt(fh) -> None:
-        fh.flush()
-        os.fsync(fh.fileno())
-        save_checkpoint(ckpt_path, {
-            "kind": "hardspheres.edmd", "version": _CKPT_VERSION, "params": params,
-            "time": sys_.time, "pos": sys_.pos, "vel": sys_.vel, "tcoll": sys_.tcoll,
-            "cnt": sys_.cnt, "lastp": sys_.lastp, "stats": sys_.stats, "fstats": sys_.fstats,
-            "k": k, "frames_bytes": frames_bytes, "n_frames": n_frames,
-            "frame_times": frame_times, "frame_steps": frame_steps, "series": series,
-            "n_coll_total": n_coll_total, "t_last_ckpt": t_last_ckpt,
-        })
-
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=round(t_end, 6), initial=round(sys_.time, 6), unit="t", desc="EDMD",
-                   dynamic_ncols=True, bar_format="{l_bar}{bar}| t={n:.1f}/{total:.1f} "
-                   "[{elapsed}<{remaining}{postfix}]")
-    wall0 = time.perf_counter()
-    kernel_time = 0.0
-    coll_run = 0
-    fh = open(partial_path, "ab")
-    try:
-        while k < n_samples:
-            k += 1
-            t_k = k * dt_f
-            w0 = time.perf_counter()
-            nc = _advance_guarded(sys_, t_k, params["max_collision_rate"])
-            sys_.synchronize()
-            kernel_time += time.perf_counter() - w0
-            coll_run += nc
-            n_coll_total += nc
-            pos, vel = sys_.pos, sys_.vel
-            m = sys_.mass
-            mt = m.sum()
-            u = (m[:, None] * vel).sum(axis=0) / mt
-            c = vel - u
-            series["t"].append(t_k)
-            series["ke"].append(float(0.5 * np.sum(m * np.sum(vel * vel, axis=1)) / n))
-            series["ux"].append(float(u[0]))
-            series["uz"].append(float(u[2]))
-            series["zcm"].append(float(np.sum(m * pos[:, 2]) / mt))
-            series["T"].append(float(np.sum(m * np.sum(c * c, axis=1)) / (3 * n)))
-            series["collisions"].append(n_coll_total)
-            _check_jam(series["T"], t_k, params)
-            if kicking and k == k_kick_end:
-                sys_.set_gravity(gravity_flow)
-            if t_k >= t_eq - 1e-9 * dt_f:
-                text = _frame_text(Frame(step=n_coll_total, box=box, ids=ids, types=types,
-                                         radius=sys_.radius, pos=pos, vel=vel))
-                _append_frame(fh, text)
-                frames_bytes += len(text.encode())
-                n_frames += 1
-                frame_times.append(t_k)
-                frame_steps.append(n_coll_total)
-            if t_k - t_last_ckpt >= params["checkpoint_interval"] - 1e-9 * dt_f \
-                    and k < n_samples:
-                t_last_ckpt = t_k
-                save_ckpt(fh)
-            if bar is not None:
-                bar.n = round(t_k, 6)
-                el = max(kernel_time, 1e-9)
-                bar.set_postfix_str(f"{coll_run / el:.3g} events/s", refresh=True)
-    finally:
-        fh.close()
-        if bar is not None:
-            bar.close()
-    wall = time.perf_counter() - wall0
-
-    rep = sys_.overlap_report()
-    if rep["n_overlaps"] or (rep["min_floor_gap"] is not None and rep["min_floor_gap"] < -1e-9):
-        raise RuntimeError(f"invalid state at the end: {rep}")
-    os.replace(partial_path, frames_path)
-
-    tt = np.asarray(series["t"])
-    prod = tt >= t_eq - 1e-9 * dt_f
-    drift = {
-        "ux": _drift(tt[prod], np.asarray(series["ux"])[prod]),
-        "ke": _drift(tt[prod], np.asarray(series["ke"])[prod]),
-        "zcm": _drift(tt[prod], np.asarray(series["zcm"])[prod]),
-    }
-    stationary = all(v is not None and abs(v) < 0.1 for v in drift.values())
-    meta = {
-        "engine": "hardspheres.edmd",
-        "params": params,
-        "seed": params["seed"],
-        "units": "R1 = m1 = g = 1; time sqrt(R1/g)",
-        "versions": _versions(),
-        "n": n,
-        "species_counts": [params["n1"], params["n2"]],
-        "radius": [1.0, params["radius_ratio"]],
-        "mass": [1.0, params["density_ratio"] * params["radius_ratio"] ** 3],
-        "gravity": sys_.gravity.tolist(),
-        "floor_z": sys_.floor_z,
-        "cells": sys_.n_cells.tolist(),
-        "base_beads": {"radius": sys_.bead_radius, "positions": sys_.beads.tolist()},
-        "frames": {"n": n_frames, "times": frame_times, "steps": frame_steps,
-                   "step_meaning": "collisions executed since t = 0"},
-        "events": sys_.event_counts(),
-        "collisions_total": n_coll_total,
-        "tc": params["tc"],
-        "tc_triggers": int(sys_.stats[K.S_TC]),
-        "energy_dissipated": float(sys_.fstats[K.F_ELOSS]),
-        "overlap_checks": {"at_start": rep0, "at_end": rep,
-                           "max_relative_overlap_at_collisions":
-                               float(sys_.fstats[K.F_MAXOVER]),
-                           "collisions_with_overlap": int(sys_.stats[K.S_OVERLAP])},
-        "timeseries": series,
-        "stationarity": {"relative_drift_over_production": drift, "stationary": stationary,
-                         "criterion": "|slope x production_time / mean| < 0.1 for the mean "
-                                      "u_x, kinetic energy per particle and z_cm"},
-        "resumed_from_time": resumed_from,
-        "wall_seconds": wall,
-        "kernel_seconds": kernel_time,
-        "events_per_second": coll_run / kernel_time if kernel_time > 0 else None,
-        "checkpoint_path": str(ckpt_path),
-    }
-    atomic_write_json(meta_path, meta)
-    try:
-        ckpt_path.unlink()
-    except FileNotFoundError:
-        pass
-    return meta
+    meta_path.parent.mkdir(parents=True, exist_ok=True)
+    ckpt = (Path(checkpoint_path) if checkpoint_path is not None
+            else frames_path.with_name(frames_path.name + ".ckpt"))
+    eng = EDMDEngine(params, frames_path.with_name(frames_path.name + ".partial"), ckpt,
+                     frames_start=params["equilibration_time"], progress=progress)
+    eng.advance(params["equilibration_time"] + params["production_time"])
+    meta = eng.finalize()
+    legacy = {"engine": "hardspheres.edmd", "params": params, "seed": params["seed"],
+              **meta["details"]}
+    eng.publish(frames_path, meta_path, legacy)
+    return legacy
 
 
 def _chute_gravity(beta_deg: float) -> np.ndarray:
