@@ -125,6 +125,17 @@ def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
     return t[: len(obs)], obs
 
 
+class _NoFrames:
+    """The decision while the engine has written no frame yet (the gate is not asked)."""
+
+    converged = False
+    t_start = None
+    needed_time = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"converged": False, "reason": "no frames yet"}
+
+
 def _history_path(engine, history_path) -> Path:
     if history_path is not None:
         return Path(history_path)
@@ -202,7 +213,8 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
 
     def assess() -> tuple[Any, bool, float | None]:
         t_now = engine.time()
-        report = gate(*observables(engine), **kwargs)
+        t, obs = observables(engine)
+        report = gate(t, obs, **kwargs) if len(t) else _NoFrames()
         converged, needed = _decide(report, t_now, budget, tol)
         if history and abs(history[-1]["time"] - t_now) <= tol:
             return report, converged, needed  # assessed before an interruption

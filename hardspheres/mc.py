@@ -279,7 +279,11 @@ def _block_stats(trace: np.ndarray, n_blocks: int = 20) -> tuple[list, list]:
     """
     means: list = []
     ses: list = []
-    for col in np.asarray(trace, dtype=float).reshape(len(trace), -1).T:
+    trace = np.asarray(trace, dtype=float)
+    if trace.size == 0:
+        return [None] * (trace.shape[1] if trace.ndim == 2 else 1), \
+            [None] * (trace.shape[1] if trace.ndim == 2 else 1)
+    for col in trace.reshape(len(trace), -1).T:
         if len(col) == 0 or not np.all(np.isfinite(col)):
             means.append(None)
             ses.append(None)
