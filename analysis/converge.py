@@ -7,10 +7,9 @@ the observables' time series from the frames written so far and asks a *gate* (b
 ``analysis.steady.assess_convergence``) whether the run has reached its steady state and whether
 the production window after it is long enough. It stops
 
-* **converged** when the gate's report says ``converged`` and the simulated time has reached the
-  report's ``needed_time`` (the end of a production window long enough for the gate, e.g.
-  several relaxation times τ_seg after the steady state starts at ``t_start``), and at least
-  ``min_time``;
+* **converged** when the gate's report says ``converged`` (which includes a production window
+  long enough for the gate, e.g. several relaxation times τ_seg after the steady state starts
+  at ``t_start``) and the simulated time is at least ``min_time``;
 * **out of budget** when the simulated time reaches ``max_time`` or the wall time spent by this
   case (summed over interrupted invocations) reaches ``max_wall_s``; the record then says
   ``converged: false`` and why.
@@ -41,7 +40,8 @@ import numpy as np
 
 from granseg.io import atomic_write_json
 
-__all__ = ["Budget", "run_until_converged", "frame_observables_of", "budget_from_settings"]
+__all__ = ["Budget", "run_until_converged", "frame_observables_of", "budget_from_settings",
+           "time_scale"]
 
 #: Tolerance for comparing simulated times (relative to the chunk length).
 _EPS = 1e-9
@@ -107,22 +107,33 @@ def budget_from_settings(block: Mapping[str, Any]) -> Budget:
     return Budget(**{k: float(v) for k, v in block.items()})
 
 
-def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
-    """Time and per-frame observables of the frames an engine has written so far.
+def time_scale(meta: Mapping[str, Any]) -> float:
+    """Factor from the engine's time unit to √(R1/g): ``length_scale / velocity_scale``.
 
-    Uses :func:`analysis.steady.observable_series` on ``engine.frames_path`` with the masses and
-    unit scales of the engine's metadata; times are ``metadata()["frame_times"]``.
+    (√2 for LAMMPS units of the large diameter d = 2 R1: √(d/g) = √2 √(R1/g); 1 for the
+    hard-sphere engines and for MC sweeps.)
+    """
+    return float(meta["length_scale"]) / float(meta["velocity_scale"])
+
+
+def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
+    """Time [√(R1/g), MC: sweeps] and per-frame observables of the frames written so far.
+
+    :func:`analysis.steady.observable_series` on ``engine.frames_path`` with the masses, unit
+    scales and height origin of the engine's metadata; times are its ``frame_times``
+    converted with :func:`time_scale`.
     """
     from analysis.steady import observable_series
 
     meta = engine.metadata()
-    masses = {int(k): float(v) for k, v in meta["masses"].items()}
-    t = np.asarray(meta["frame_times"], dtype=float)
+    ls, vs = float(meta["length_scale"]), float(meta["velocity_scale"])
+    t = np.asarray(meta["frame_times"], dtype=float) * time_scale(meta)
     if len(t) == 0:
         return t, None
-    obs = observable_series(engine.frames_path, masses, length_scale=meta["length_scale"],
-                            velocity_scale=meta["velocity_scale"])
-    return t[: len(obs)], obs
+    masses = {int(k): float(v) for k, v in meta["masses"].items()}
+    obs = observable_series(engine.frames_path, masses, length_scale=ls, velocity_scale=vs,
+                            z_origin=float(meta["z_origin"]) * ls, times=t)
+    return t, obs
 
 
 class _NoFrames:
@@ -156,13 +167,10 @@ def _load_history(path: Path, t_now: float, tol: float) -> tuple[list[dict], flo
 
 
 def _decide(report, t: float, budget: Budget, tol: float) -> tuple[bool, float | None]:
-    """(stop as converged?, the time the gate needs)."""
+    """(stop as converged?, the further time the gate estimates it needs)."""
     needed = getattr(report, "needed_time", None)
     needed = None if needed is None or not math.isfinite(needed) else float(needed)
-    ok = bool(report.converged) and t >= budget.min_time - tol
-    if ok and needed is not None and t < needed - tol:
-        ok = False
-    return ok, needed
+    return bool(report.converged) and t >= budget.min_time - tol, needed
 
 
 def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
@@ -179,10 +187,10 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
     engine : granseg.engine.Engine
         An opened engine (possibly resumed part-way).
     gate : callable
-        ``gate(t, obs, **gate_kwargs)`` returning a report with ``converged`` (bool),
-        ``t_start`` (start of the steady window), ``needed_time`` (simulated time the run needs
-        for a long-enough production window, or None) and ``to_dict()``. The caller binds the
-        gate's own settings (e.g. the minimum production in τ_seg, the engine's
+        ``gate(t, obs, **gate_kwargs)`` returning a report with ``converged`` (bool, a steady
+        window long enough), ``t_start`` (start of that window), ``needed_time`` (the further
+        simulated time the gate estimates, in its unit, or None; recorded) and ``to_dict()``.
+        The caller binds the gate's own settings (e.g. the minimum production in τ_seg, the engine's
         ``analysis_start``) through ``gate_kwargs``.
     budget : Budget
         Chunk length and the simulated- and wall-time budgets.

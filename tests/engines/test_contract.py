@@ -109,7 +109,15 @@ def test_loop_on_the_mc_engine_stops_at_its_budget(tmp_path):
         seen.append((len(t), float(np.asarray(obs["z_com"])[-1])))
         return _Never()
 
-    rec = run_until_converged(eng, gate=gate, budget=Budget(100, 0, 300, 1e6),
+    def observables(engine):
+        if not engine.metadata()["frame_times"]:
+            return np.array([]), None
+        frames = list(read_frames(engine.frames_path))
+        z = [f.pos[:, 2].mean() for f in frames]
+        return np.asarray(engine.metadata()["frame_times"]), {"z_com": np.asarray(z)}
+
+    rec = run_until_converged(eng, gate=gate, observables=observables,
+                              budget=Budget(100, 0, 300, 1e6),
                               output_path=tmp_path / "simulation.json")
     c = rec["convergence"]
     assert c["converged"] is False and c["reason"] == "max_time" and c["time"] == 300
@@ -118,3 +126,18 @@ def test_loop_on_the_mc_engine_stops_at_its_budget(tmp_path):
     assert [n for n, _ in seen] == [5, 10]
     assert [h["gate_converged"] for h in c["history"]] == [False] * 3
     check_metadata({k: v for k, v in rec.items() if k != "convergence"})
+
+
+def test_loop_with_the_real_gate_on_a_short_mc_run(tmp_path):
+    steady = pytest.importorskip("analysis.steady")
+    if not hasattr(steady, "assess_convergence"):
+        pytest.skip("analysis.steady.assess_convergence is not on this branch yet")
+    eng = open_engine("mc", MC, tmp_path)
+    rec = run_until_converged(eng, gate=steady.assess_convergence,
+                              budget=Budget(200, 0, 400, 1e6),
+                              gate_kwargs={"t_min": float(MC["equilibration_sweeps"])},
+                              output_path=tmp_path / "simulation.json")
+    c = rec["convergence"]
+    # 15 frames of a 60-sphere sedimentation cannot hold 5 blocks of several tau: refused
+    assert c["converged"] is False and c["reason"] == "max_time" and c["time"] == 400
+    assert c["report"]["converged"] is False and c["report"]["reasons"]

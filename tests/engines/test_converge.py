@@ -35,14 +35,16 @@ def test_stops_when_converged_and_the_window_is_long_enough(tmp_path):
     c = rec["convergence"]
     assert c["converged"] is True and c["reason"] == "converged"
     # steady from ~17.5 s, a window of 3 tau = 12 s is needed: stop at the first chunk end after
-    assert 17.0 <= c["t_start"] <= 19.0 and c["needed_time"] == c["t_start"] + 12.0
-    stop = 5.0 * -(-c["needed_time"] // 5.0)
+    assert 17.0 <= c["t_start"] <= 19.0 and c["needed_time"] == 0.0
+    stop = 5.0 * -(-(c["t_start"] + 12.0) // 5.0)
     assert c["time"] == stop == c["history"][-1]["time"]
     n = int(stop // 5.0)
     assert [h["time"] for h in c["history"]] == [5.0 * k for k in range(1, n + 1)]
-    # chunks where the gate already passed but the window was too short did not stop the run
-    assert [h["gate_converged"] for h in c["history"]][3:] == [True] * (n - 3)
+    # chunks where the steady state had begun but the window was too short did not stop the run
+    assert [h["t_start"] is not None for h in c["history"]][3:] == [True] * (n - 3)
     assert [h["stop"] for h in c["history"]] == [False] * (n - 1) + [True]
+    assert [h["needed_time"] for h in c["history"]][3:-1] == \
+        [c["t_start"] + 12.0 - 5.0 * k for k in range(4, n)]
     on_disk = json.loads((tmp_path / "simulation.json").read_text())
     assert on_disk["convergence"] == c and on_disk["engine"] == "toy"
 

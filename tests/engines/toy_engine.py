@@ -97,9 +97,11 @@ class Report:
 
 
 def gate(t, x, *, x_inf: float, tol: float, tau: float, min_production_tau: float):
-    """Synthetic gate: steady from the first time |x - x_inf| < tol; needs a window after it."""
+    """Synthetic gate: steady from the first time |x - x_inf| < tol; converged once the window
+    after it spans min_production_tau * tau; needed_time is the further time to that."""
     inside = np.flatnonzero(np.abs(x - x_inf) < tol)
     if inside.size == 0:
         return Report(False, None, None)
     t_start = float(t[inside[0]])
-    return Report(True, t_start, t_start + min_production_tau * tau)
+    needed = max(0.0, t_start + min_production_tau * tau - float(t[-1]))
+    return Report(needed == 0.0, t_start, needed)
