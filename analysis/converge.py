@@ -14,16 +14,18 @@ the production window after it is long enough. It stops
   case (summed over interrupted invocations) reaches ``max_wall_s``; the record then says
   ``converged: false`` and why.
 
-Chunk boundaries are the multiples of ``chunk`` (in the engine's time unit), so a run that is
-killed and rerun reaches the same boundaries, takes the same decisions and, for a deterministic
-engine, ends with the same frames and the same record as an uninterrupted run. The decisions
-are kept in a history file beside the frames, written atomically after every chunk; entries
-later than the engine's resumed time are dropped on resume.
+The gate is asked after every chunk that ends at or after ``min_time`` (before it, its answer
+could not stop the run). Chunk boundaries are the multiples of ``chunk`` (in the engine's time
+unit), so a run that is killed and rerun reaches the same boundaries, takes the same decisions
+and, for a deterministic engine, ends with the same frames and the same record as an
+uninterrupted run. The decisions are kept in a history file beside the frames, written
+atomically after every assessed chunk; entries later than the engine's resumed time are
+dropped on resume.
 
 The record (``simulation.json``) is the engine's metadata plus a ``convergence`` block:
 ``converged``, ``reason``, ``time``, ``t_start``, ``needed_time``, ``report`` (the gate's last
-``to_dict()``), ``budget`` and ``history`` (one entry per chunk: time, wall seconds, converged,
-t_start, needed_time).
+``to_dict()``), ``budget`` and ``history`` (one entry per assessed chunk: time, wall seconds,
+the gate's verdict, t_start, needed_time, stop).
 """
 
 from __future__ import annotations
@@ -61,16 +63,17 @@ class Budget:
         Simulated-time budget (>= chunk).
     max_wall_s : float
         Wall-time budget [s], summed over the invocations of this case (> 0).
-    min_production_tau : float
+    min_production_tau : float or None
         Production window the gate must see, in units of the measured relaxation time
-        τ_seg (recorded here; the caller passes it to the gate).
+        τ_seg, when it differs from the gate's own setting (recorded here; the caller passes
+        it to the gate). None: the gate's setting.
     """
 
     chunk: float
     min_time: float
     max_time: float
     max_wall_s: float
-    min_production_tau: float = 5.0
+    min_production_tau: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("chunk", "max_wall_s"):
@@ -79,6 +82,8 @@ class Budget:
                 raise ValueError(f"convergence.{name} must be a positive number, got {v!r}")
         for name in ("min_time", "min_production_tau"):
             v = getattr(self, name)
+            if v is None and name == "min_production_tau":
+                continue
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"convergence.{name} must be a non-negative number, got {v!r}")
         if not (isinstance(self.max_time, int | float) and self.max_time >= self.chunk):
@@ -104,7 +109,7 @@ def budget_from_settings(block: Mapping[str, Any]) -> Budget:
     missing = sorted({"chunk", "min_time", "max_time", "max_wall_s"} - set(block))
     if missing:
         raise ValueError(f"convergence: missing keys {missing}")
-    return Budget(**{k: float(v) for k, v in block.items()})
+    return Budget(**{k: None if v is None else float(v) for k, v in block.items()})
 
 
 def time_scale(meta: Mapping[str, Any]) -> float:
@@ -241,7 +246,8 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
     report, reason, converged, needed = None, None, False, None
     t_now = engine.time()
     k = t_now / budget.chunk
-    if t_now > tol and (abs(k - round(k)) <= _EPS or t_now >= budget.max_time - tol):
+    if t_now >= budget.min_time - tol and t_now > tol and (abs(k - round(k)) <= _EPS
+                                                          or t_now >= budget.max_time - tol):
         # resumed at a chunk boundary (killed before or after its assessment)
         report, converged, needed = assess()
     while not converged:
@@ -254,7 +260,8 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
             break
         until = min(budget.max_time, (math.floor(t_now / budget.chunk + _EPS) + 1) * budget.chunk)
         engine.advance(until)
-        report, converged, needed = assess()
+        if engine.time() >= budget.min_time - tol or engine.time() >= budget.max_time - tol:
+            report, converged, needed = assess()
     if converged:
         reason = "converged"
     meta = dict(engine.finalize())

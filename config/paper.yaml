@@ -8,3 +8,4 @@ mc:
   production_sweeps: 2000000
   frame_interval: 500
   checkpoint_interval: 50000
+  convergence: {chunk: 500000, min_time: 2020000, max_time: 4020000, max_wall_s: 7200}

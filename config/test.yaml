@@ -13,6 +13,8 @@ mc:
   checkpoint_interval: 500
   swap_fraction: 0.1
   target_acceptance: 0.4
+  # run until converged: at least the 1800 sweeps above, at most 3000 (sweeps; wall in s)
+  convergence: {chunk: 600, min_time: 1800, max_time: 3000, max_wall_s: 120}
 
 edmd:                     # the steady 600-sphere chute of the default config, shorter
   n1: 300
@@ -29,6 +31,8 @@ edmd:                     # the steady 600-sphere chute of the default config, s
   frame_interval: 2.0
   checkpoint_interval: 100.0
   tc: 1.0e-5
+  # at least the 700 time units above and no more (sqrt(R1/g); wall in s): unconverged runs are recorded
+  convergence: {chunk: 350, min_time: 700, max_time: 700, max_wall_s: 300}
 
 profiles:
   bin_width: 0.5

@@ -39,11 +39,12 @@ def test_stops_when_converged_and_the_window_is_long_enough(tmp_path):
     stop = 5.0 * -(-(c["t_start"] + 12.0) // 5.0)
     assert c["time"] == stop == c["history"][-1]["time"]
     n = int(stop // 5.0)
-    assert [h["time"] for h in c["history"]] == [5.0 * k for k in range(1, n + 1)]
+    # assessed from min_time = 10 on, after every chunk
+    assert [h["time"] for h in c["history"]] == [5.0 * k for k in range(2, n + 1)]
     # chunks where the steady state had begun but the window was too short did not stop the run
-    assert [h["t_start"] is not None for h in c["history"]][3:] == [True] * (n - 3)
-    assert [h["stop"] for h in c["history"]] == [False] * (n - 1) + [True]
-    assert [h["needed_time"] for h in c["history"]][3:-1] == \
+    assert [h["t_start"] is not None for h in c["history"]] == [False, False] + [True] * (n - 3)
+    assert [h["stop"] for h in c["history"]] == [False] * (n - 2) + [True]
+    assert [h["needed_time"] for h in c["history"]][2:-1] == \
         [c["t_start"] + 12.0 - 5.0 * k for k in range(4, n)]
     on_disk = json.loads((tmp_path / "simulation.json").read_text())
     assert on_disk["convergence"] == c and on_disk["engine"] == "toy"

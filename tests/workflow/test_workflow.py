@@ -188,11 +188,12 @@ def test_case_settings_reach_the_simulation(finished_run, test_config):
     work, _ = finished_run
     out = work / test_config["results_dir"]
     sim = json.loads((out / "edmd_R0.7" / "edmd" / "simulation.json").read_text())
-    p = sim["params"]
+    p = sim["parameters"]
     assert (p["lid_height"], p["base_spacing"], p["kick_angle"]) == (16.0, 1.25, 16.0)
     assert test_config["edmd"]["base_spacing"] == 1.5  # the block itself is unchanged
     other = json.loads((out / "edmd_rho0.5" / "edmd" / "simulation.json").read_text())
-    assert other["params"]["lid_height"] is None and other["params"]["base_spacing"] == 1.5
+    assert other["parameters"]["lid_height"] is None
+    assert other["parameters"]["base_spacing"] == 1.5
     prof = pd.read_csv(out / "edmd_R0.7" / "profiles.csv")
     occupied = prof[(prof["count1"] + prof["count2"]) > 0]
     assert occupied["z_hi"].max() <= 16.0 + 0.5  # nothing above the lid (one bin of slack)
@@ -254,7 +255,9 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
         cases={"rho0.5_T1": test_config["cases"]["rho0.5_T1"]},
         figures={"fig03": test_config["figures"]["fig03"]},
     )
-    cfg_dict["mc"] = {**cfg_dict["mc"], "production_sweeps": 20000, "checkpoint_interval": 200}
+    cfg_dict["mc"] = {**cfg_dict["mc"], "checkpoint_interval": 200,
+                      "convergence": {"chunk": 5000, "min_time": 20300, "max_time": 20300,
+                                      "max_wall_s": 600}}
     cfg = write_config(tmp_path / "c.yaml", cfg_dict)
     target = f"{cfg_dict['results_dir']}/rho0.5_T1/mc/frames.dump"
     cmd = [
@@ -273,7 +276,7 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
     proc = subprocess.Popen(
         cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
     )
-    ckpt = tmp_path / f"{target}.ckpt"
+    ckpt = tmp_path / cfg_dict["results_dir"] / "rho0.5_T1" / "mc" / "run" / "checkpoint.npz"
     import os
     import signal
     import time
@@ -288,4 +291,5 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
     shutil.rmtree(tmp_path / ".snakemake" / "locks", ignore_errors=True)
     snakemake(tmp_path, cfg, "--cores", "1", "--rerun-incomplete", target)
     meta = json.loads((tmp_path / target).with_name("simulation.json").read_text())
-    assert (meta["resumed_from_sweep"] or 0) > 0
+    assert (meta["details"]["resumed_from_sweep"] or 0) > 0
+    assert meta["convergence"]["time"] == 20300

@@ -64,7 +64,7 @@ def _check_config():
                 "isothermal at `temperature`"
             )
         if case["engine"] == "mc":
-            run = mc_run(name)
+            run = engine_run(name)
             check_mc_packing(
                 n1=run["n1"],
                 n2=run["n2"],
@@ -76,38 +76,47 @@ def _check_config():
 
 
 def engine_settings(name):
-    """The engine block of one case (`mc:`, `edmd:` or `dem:`) with its `settings:` overrides."""
+    """The engine block of one case (`mc:`, `edmd:` or `dem:`) with its `settings:` overrides.
+
+    A `convergence:` override replaces single keys of the block's budget, not the whole budget.
+    """
     case = CASES[name]
-    return {**config[case["engine"]], **case["settings"]}
+    block = config[case["engine"]]
+    over = case["settings"]
+    merged = {**block, **over}
+    if "convergence" in over:
+        merged["convergence"] = {**block.get("convergence", {}), **over["convergence"]}
+    return merged
 
 
-def edmd_run(name):
-    """Arguments of hardspheres.edmd.run_edmd for one case: the edmd block with the case's values."""
+# Case fields each engine takes from the case (null keeps the engine block's value), beyond the
+# composition, the ratios and the seed that every engine takes.
+CASE_FIELDS = {"mc": ("temperature", "box_width"), "edmd": ("beta_deg",), "dem": ("beta_deg",)}
+
+
+def engine_run(name):
+    """Settings of one case for its engine (the registry's `open`): block, overrides, case values."""
     case = CASES[name]
     block = engine_settings(name)
-    return {
+    run = {
         **block,
         "n1": case["n1"] or block["n1"],
         "n2": case["n2"] if case["n2"] is not None else block["n2"],
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
-        "beta_deg": case["beta_deg"],
         "seed": case["seed"],
     }
+    for field in CASE_FIELDS[case["engine"]]:
+        if case[field] is not None:
+            run[field] = case[field]
+    return run
 
 
-def dem_run(name):
-    """Settings of one DEM case: the dem block with the case's composition, ratios, angle, seed."""
-    case = CASES[name]
-    block = engine_settings(name)
+def gate_settings():
+    """Criteria of the steady-state gate (analysis.steady.assess_convergence) from `profiles:`."""
     return {
-        **block,
-        "n1": case["n1"] or block["n1"],
-        "n2": case["n2"] if case["n2"] is not None else block["n2"],
-        "radius_ratio": case["radius_ratio"],
-        "density_ratio": case["density_ratio"],
-        "beta_deg": case["beta_deg"],
-        "seed": case["seed"],
+        **config["profiles"].get("convergence", {}),
+        "rel_tol": config["profiles"]["stationarity_rel_tol"],
     }
 
 
@@ -128,20 +137,6 @@ def profile_settings(wildcards):
         # LAMMPS writes lengths in large diameters d and velocities in sqrt(g d) (theory.md §0)
         "length_scale": 2.0 if case["engine"] == "dem" else 1.0,
         "velocity_scale": 2.0**0.5 if case["engine"] == "dem" else 1.0,
-    }
-
-
-def mc_run(name):
-    """Arguments of hardspheres.mc.run_mc for one case: the mc block with the case's values."""
-    case = CASES[name]
-    block = engine_settings(name)
-    return {
-        **block,
-        "box_width": case["box_width"] or block["box_width"],
-        "radius_ratio": case["radius_ratio"],
-        "density_ratio": case["density_ratio"],
-        "temperature": case["temperature"],
-        "seed": case["seed"],
     }
 
 

@@ -17,11 +17,11 @@ rule simulate_dem:
     wildcard_constraints:
         case=cases_of_engine("dem"),
     params:
-        run=lambda wc: dem_run(wc.case),
+        run=lambda wc: engine_run(wc.case),
         workdir=lambda wc: f"{OUT}/{wc.case}/dem/run",
         # in-run bins as wide as the profile bins, so the chunk check compares bin by bin
         bin_width=config["profiles"]["bin_width"],
-    threads: lambda wc: dem_run(wc.case)["mpi_ranks"] * dem_run(wc.case)["omp_threads"]
+    threads: lambda wc: engine_run(wc.case)["mpi_ranks"] * engine_run(wc.case)["omp_threads"]
     # the DEM runs are the longest jobs (5-10 min each): start them first so that the shorter MC
     # and EDMD jobs fill the cores at the end instead of one DEM run trailing alone
     priority: 50

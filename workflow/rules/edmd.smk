@@ -10,7 +10,12 @@ rule simulate_edmd:
     benchmark:
         f"{OUT}/benchmarks/simulate_edmd/{{case}}.tsv"
     params:
-        run=lambda wc: edmd_run(wc.case),
+        engine="edmd",
+        run=lambda wc: engine_run(wc.case),
+        # the engine's own directory (frames so far, checkpoint, convergence history): not an
+        # output, so a killed or budget-limited run continues from it
+        workdir=lambda wc: f"{OUT}/{wc.case}/edmd/run",
+        gate=gate_settings(),
     threads: 1
     script:
-        "../scripts/simulate_edmd.py"
+        "../scripts/simulate.py"

@@ -10,7 +10,12 @@ rule simulate_mc:
     benchmark:
         f"{OUT}/benchmarks/simulate_mc/{{case}}.tsv"
     params:
-        run=lambda wc: mc_run(wc.case),
+        engine="mc",
+        run=lambda wc: engine_run(wc.case),
+        # the engine's own directory (frames so far, checkpoint, convergence history): not an
+        # output, so a killed or budget-limited run continues from it
+        workdir=lambda wc: f"{OUT}/{wc.case}/mc/run",
+        gate=gate_settings(),
     threads: 1
     script:
-        "../scripts/simulate_mc.py"
+        "../scripts/simulate.py"

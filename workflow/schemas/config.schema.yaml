@@ -77,6 +77,48 @@ properties:
         default: 0.4
         exclusiveMinimum: 0.0
         exclusiveMaximum: 1.0
+      # run-until-converged budget and initial order; the edmd and dem blocks reuse these anchors
+      convergence: &convergence
+        type: object
+        description: >
+          Run-until-converged budget of every case of this engine (analysis.converge): the run advances
+          chunk by chunk from its checkpoint until the steady-state gate passes (a window long enough)
+          and at least min_time is simulated, or until max_time or max_wall_s runs out (then recorded
+          converged false). Times in the engine's unit: MC sweeps, EDMD sqrt(R1/g), DEM sqrt(d/g).
+          A case overrides single keys with settings: {convergence: {...}}.
+        additionalProperties: false
+        default: {chunk: 50000, min_time: 204000, max_time: 404000, max_wall_s: 600}
+        properties:
+          chunk:
+            type: number
+            description: Simulated time between two assessments by the gate [engine time unit].
+            exclusiveMinimum: 0.0
+          min_time:
+            type: number
+            description: Simulated time before which the run never stops as converged [engine time unit].
+            minimum: 0.0
+          max_time:
+            type: number
+            description: Simulated-time budget; at least chunk [engine time unit].
+            exclusiveMinimum: 0.0
+          max_wall_s:
+            type: number
+            description: Wall-time budget of the case, summed over interrupted invocations [s].
+            exclusiveMinimum: 0.0
+          min_production_tau:
+            type: [number, "null"]
+            description: >
+              Production window the gate asks for, in relaxation times tau_seg [-], when it differs from
+              profiles.convergence.min_production_taus (the gate's own setting, used when absent or null).
+            minimum: 0.0
+        required: [chunk, min_time, max_time, max_wall_s]
+      initial_order: &initial_order
+        type: string
+        description: >
+          Species order of the initial lattice: mixed (random), sorted (species 1 below species 2) or
+          reverse (species 1 on top); a second start from the other side brackets the steady state.
+        default: mixed
+        enum: [mixed, sorted, reverse]
 
   edmd:
     type: object
@@ -201,6 +243,10 @@ properties:
           once a bed comes to rest, above 1e3 briefly while a bed settles on a low-restitution base).
         default: 10000.0
         exclusiveMinimum: 0.0
+      convergence:
+        <<: *convergence
+        default: {chunk: 250.0, min_time: 1300.0, max_time: 4000.0, max_wall_s: 600}
+      initial_order: *initial_order
 
   dem:
     type: object

@@ -1,0 +1,56 @@
+"""Rules simulate_mc, simulate_edmd: run one case until converged (analysis.converge) with its
+engine looked up in the registry (granseg.engine), then publish the frames and the record.
+
+The engine works in ``workdir`` (its growing frames file, checkpoint and the loop's history); that
+directory is not a rule output, so Snakemake keeps it when a job is killed and the rerun resumes,
+and a larger budget later continues the same run.
+"""
+
+import logging
+import os
+import shutil
+import sys
+from pathlib import Path
+
+from analysis import steady
+from analysis.converge import budget_from_settings, run_until_converged, time_scale
+from granseg.engine import open_engine
+from granseg.io import atomic_write_json
+
+
+def _copy_atomic(src: Path, dst: Path) -> None:
+    tmp = dst.with_name(f".{dst.name}.tmp")
+    shutil.copyfile(src, tmp)
+    os.replace(tmp, dst)
+
+
+def main(engine_name: str, case: str, settings: dict, workdir: str, frames: str, meta: str,
+         gate_settings: dict) -> None:
+    budget = budget_from_settings(settings["convergence"])
+    engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine")
+    start = engine.metadata()
+    kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
+    if budget.min_production_tau is not None:
+        kwargs["min_production_taus"] = budget.min_production_tau
+    record = run_until_converged(engine, gate=steady.assess_convergence, budget=budget,
+                                 gate_kwargs=kwargs, log=logging.info)
+    c = record["convergence"]
+    logging.info("%s: %s at t = %g %s (%s)", case,
+                 "converged" if c["converged"] else "NOT converged", c["time"], c["time_unit"],
+                 c["reason"])
+    _copy_atomic(engine.frames_path, Path(frames))
+    atomic_write_json(meta, record)
+
+
+if __name__ == "__main__":
+    sys.stderr = open(snakemake.log[0], "w", buffering=1)
+    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    main(
+        snakemake.params.engine,
+        snakemake.wildcards.case,
+        dict(snakemake.params.run),
+        snakemake.params.workdir,
+        snakemake.output.frames,
+        snakemake.output.meta,
+        dict(snakemake.params.gate),
+    )
