@@ -178,6 +178,25 @@ def _decide(report, t: float, budget: Budget, tol: float) -> tuple[bool, float |
     return bool(report.converged) and t >= budget.min_time - tol, needed
 
 
+def _block(engine, budget: Budget, converged: bool, reason: str | None, report,
+           needed: float | None, history: list[dict], wall_before: float) -> dict[str, Any]:
+    """The record's ``convergence`` block."""
+    return {
+        "converged": converged,
+        "reason": reason,
+        "time": engine.time(),
+        "time_unit": engine.time_unit,
+        "t_start": None if report is None else getattr(report, "t_start", None),
+        "needed_time": needed,
+        "report": None if report is None else report.to_dict(),
+        "budget": {"chunk": budget.chunk, "min_time": budget.min_time,
+                   "max_time": budget.max_time, "max_wall_s": budget.max_wall_s,
+                   "min_production_tau": budget.min_production_tau},
+        "wall_s_total": history[-1]["wall_s_total"] if history else wall_before,
+        "history": history,
+    }
+
+
 def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
                         observables: Callable[[Any], tuple[np.ndarray, Any]] = frame_observables_of,
                         gate_kwargs: Mapping[str, Any] | None = None,
@@ -265,20 +284,8 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
     if converged:
         reason = "converged"
     meta = dict(engine.finalize())
-    meta["convergence"] = {
-        "converged": converged,
-        "reason": reason,
-        "time": engine.time(),
-        "time_unit": engine.time_unit,
-        "t_start": None if report is None else getattr(report, "t_start", None),
-        "needed_time": needed,
-        "report": None if report is None else report.to_dict(),
-        "budget": {"chunk": budget.chunk, "min_time": budget.min_time,
-                   "max_time": budget.max_time, "max_wall_s": budget.max_wall_s,
-                   "min_production_tau": budget.min_production_tau},
-        "wall_s_total": history[-1]["wall_s_total"] if history else wall_before,
-        "history": history,
-    }
+    meta["convergence"] = _block(engine, budget, converged, reason, report, needed, history,
+                                 wall_before)
     if output_path is not None:
         atomic_write_json(output_path, meta)
     return meta
