@@ -91,6 +91,9 @@ def test_config_rejects_impossible_packing(tmp_path, test_config):
         ({"production_tim": 10.0}, "cases.edmd_rho0.5.settings has production_tim"),
         ({"restitution": 1.5}, "cases.edmd_rho0.5.settings.restitution"),
         ({"base_spacing": 0.5}, "cases.edmd_rho0.5.settings.base_spacing"),
+        ({"initial_order": "upside"}, "cases.edmd_rho0.5.settings.initial_order"),
+        ({"convergence": {"chunk": 0.0}}, "cases.edmd_rho0.5.settings.convergence.chunk"),
+        ({"convergence": {"chnk": 10.0}}, "cases.edmd_rho0.5.settings.convergence"),
     ],
 )
 def test_config_rejects_bad_case_settings(tmp_path, test_config, settings, expected):
