@@ -67,6 +67,15 @@ positions, velocities, last-collision times, collision counters and partners. Ev
 statistics are saved atomically (:mod:`hardspheres.checkpoint`); a rerun with the same
 arguments resumes from it and writes frames byte-identical to an uninterrupted run. A
 checkpoint written with other arguments is ignored with a RuntimeWarning.
+
+Engine
+------
+:class:`EDMDEngine` is the same run behind the engine contract of :mod:`granseg.engine`
+(resumable ``advance(until)``, frames from the end of the kick, i.e. from the mixed start of
+the flow at ``beta_deg``), which the workflow runs until converged (:mod:`analysis.converge`);
+there ``equilibration_time`` is only the minimum discard (``analysis_start``). Settings that
+only say how long to run (``production_time``, ``checkpoint_interval``,
+``equilibration_time``) never invalidate a checkpoint, so a larger budget continues the run.
 """
 
 from __future__ import annotations

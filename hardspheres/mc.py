@@ -40,6 +40,14 @@ one that cannot be used, e.g. its partial file is missing) is **ignored with a
 RuntimeWarning** and the run starts afresh: a changed parameter in the workflow then simply
 reruns, and a stale state is never mixed into new output. The checkpoint is deleted when the
 run completes.
+
+Engine
+------
+:class:`MCEngine` is the same chain behind the engine contract of :mod:`granseg.engine` (time
+in sweeps from the start, frames from the end of δ tuning, resumable ``advance(until)``), which
+the workflow runs until converged (:mod:`analysis.converge`); :func:`run_mc` runs it for a fixed
+number of sweeps. ``initial_order`` (``mixed``, ``sorted``, ``reverse``) sets the species order
+of the initial lattice, so that a second start from the other side brackets the steady state.
 """
 
 from __future__ import annotations
