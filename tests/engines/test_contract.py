@@ -141,3 +141,25 @@ def test_loop_with_the_real_gate_on_a_short_mc_run(tmp_path):
     # 15 frames of a 60-sphere sedimentation cannot hold 5 blocks of several tau: refused
     assert c["converged"] is False and c["reason"] == "max_time" and c["time"] == 400
     assert c["report"]["converged"] is False and c["report"]["reasons"]
+
+
+def test_engines_write_the_frames_of_the_fixed_length_drivers(tmp_path):
+    """The workflow's engines and run_mc/run_edmd are one trajectory: the MC frames are identical,
+    the EDMD driver's frames (from equilibration_time) are the tail of the engine's (from the
+    kick)."""
+    from hardspheres.edmd import run_edmd
+    from hardspheres.mc import run_mc
+
+    mc = {k: v for k, v in MC.items() if k != "convergence"}
+    run_mc(tmp_path / "mc.dump", tmp_path / "mc.json", progress=False, **mc)
+    eng = open_engine("mc", MC, tmp_path / "mc")
+    eng.advance(150)
+    eng.advance(300)
+    assert eng.frames_path.read_bytes() == (tmp_path / "mc.dump").read_bytes()
+    run_edmd(tmp_path / "ed.dump", tmp_path / "ed.json", progress=False,
+             **{**EDMD, "production_time": 1.5})
+    eng = open_engine("edmd", EDMD, tmp_path / "ed")
+    eng.advance(2.5)
+    tail = (tmp_path / "ed.dump").read_bytes()
+    assert eng.frames_path.read_bytes().endswith(tail) and len(tail) > 0
+    assert eng.frames_path.stat().st_size > len(tail)  # and the frames from the kick on
