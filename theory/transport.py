@@ -1,12 +1,12 @@
 r"""Revised-Enskog first-Sonine transport coefficients of a binary hard-sphere mixture.
 
-The quantities of theory.md §3.2-3.7 that enter the chute equilibrium (Eqs. 24-30) and the
+The quantities of docs/theory.md §3.2-3.7 that enter the chute equilibrium (Eqs. 24-30) and the
 diffusion fluxes (§4): the binary diffusivity :math:`D_{12}`, the diffusion time coefficients
 :math:`t_{i0}`, the thermal-diffusion ratio :math:`k_T` and coefficients :math:`a_{i0}`, the
 diffusion-force temperature coefficients :math:`A_i` (Eq. 28) and the coefficients
 :math:`B_i` of the equilibrium ODE (Eq. 27).
 
-Units are the project's dimensionless ones (theory.md §0: :math:`R_1 = m_1 = g = 1`), but every
+Units are the project's dimensionless ones (docs/theory.md §0: :math:`R_1 = m_1 = g = 1`), but every
 formula holds in any consistent units. Shapes: number densities ``n`` have shape ``(..., 2)``
 (species on the last axis; species 1 = large/heavy), ``radii`` and ``masses`` have shape
 ``(2,)``, ``T`` is a scalar or broadcasts against the leading axes ``...``. Every function is
@@ -19,8 +19,8 @@ Jacobian) comes from :mod:`theory.thermo` (BMCSL); contact distances are sums of
 
 The thermal-diffusion closure is the standard Chapman-Cowling first approximation
 (:math:`S^{(0)}` and :math:`S^{(1)}` Sonine terms), extended to the revised Enskog theory with
-:math:`\chi_{ij} = g_{ij}` (theory.md §3.5). It replaces the Arnarson & Willits (1998)
-expressions, which were not available (theory.md §10 item 1). :math:`k_T` is the ratio of the
+:math:`\chi_{ij} = g_{ij}` (docs/theory.md §3.5). It replaces the Arnarson & Willits (1998)
+expressions, which were not available (docs/theory.md §10 item 1). :math:`k_T` is the ratio of the
 thermal and diffusion problems solved with the same 3x3 collision matrix (Chapman-Cowling's
 :math:`[k_T]_1`); its dilute isotopic limit is :math:`(105/118)\,x_1x_2(m_1-m_2)/(m_1+m_2)`.
 
@@ -50,6 +50,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from theory import _kernels as K
 from theory import thermo
 
 __all__ = [
@@ -70,9 +71,6 @@ __all__ = [
 
 #: Thermal-diffusion closures accepted by :func:`transport_coefficients`.
 CLOSURES = ("enskog", "none")
-
-_C = np.sqrt(2.0 * np.pi)  # c = sqrt(2 pi) of the bracket list, theory.md §3.5
-_SIGN = np.array([1.0, -1.0])  # s_i of theory.md §3.6
 
 
 # ---------------------------------------------------------------------------------------------
@@ -123,103 +121,68 @@ def _check_order(order: int) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# private kernels (validated float arrays in, T = 1 unless stated)
+# calls into the compiled kernels (validated float arrays in, T = 1 unless stated)
 # ---------------------------------------------------------------------------------------------
 @lru_cache(maxsize=128)
 def _pair_brackets(mi: float, mj: float) -> dict[str, float]:
-    """Unlike-pair brackets of theory.md §3.5 for the ordered pair (i, j), at T = 1 (cached:
-    they depend on the masses only; callers must not modify the returned dict)."""
-    m0 = mi + mj
-    return {
-        "b00s": -(8.0 / 3.0) * _C * np.sqrt(mj / (mi * m0)),
-        "b00c": (8.0 / 3.0) * _C * np.sqrt(mi / (mj * m0)),
-        "b01s": -(4.0 / 3.0) * _C * mj**1.5 * mi**-0.5 * m0**-1.5,
-        "b01c": (4.0 / 3.0) * _C * mi**1.5 * mj**-0.5 * m0**-1.5,
-        "b10s": -(4.0 / 3.0) * _C * mj**1.5 * mi**-1.5 * m0**-1.5,
-        "b10c": (4.0 / 3.0) * _C * mj**0.5 * mi**-0.5 * m0**-1.5,
-        "b11s": -(2.0 / 3.0)
-        * _C
-        * mj**0.5
-        * (30.0 * mi**2 + 16.0 * mi * mj + 13.0 * mj**2)
-        * mi**-1.5
-        * m0**-2.5,
-        "b11c": 18.0 * _C * np.sqrt(mi * mj) * m0**-2.5,
-    }
+    """Unlike-pair brackets of docs/theory.md §3.5 for the ordered pair (i, j), at T = 1, by
+    name (cached: they depend on the masses only; callers must not modify the returned dict)."""
+    return dict(zip(K.PAIR_BRACKETS, K.pair_brackets(mi, mj).tolist(), strict=True))
 
 
-def _brackets_unit_T(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    """The 3x3 matrix L of theory.md §3.5 at T = 1; columns (alpha_1, beta_1, beta_2)."""
+@lru_cache(maxsize=128)
+def _bracket_constants(m1: float, m2: float) -> NDArray[np.float64]:
+    """All brackets of the kernels for the masses (m1, m2) (read-only, cached)."""
+    b = K.bracket_constants(m1, m2)
+    b.flags.writeable = False
+    return b
+
+
+def _checked_packing(n: NDArray[np.float64], radii: NDArray[np.float64]) -> None:
+    """Refuse states at or beyond nu = 1 (the message of :mod:`theory.thermo`)."""
+    thermo._check_packing(thermo.volume_fraction(n, radii), n)
+
+
+def _sonine_unit_T(
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], ...]:
+    """L (..., 3, 3), r_T, r_D, y^T, y^D (..., 3) and k_T (...) at T = 1 (docs/theory.md §3.5)."""
     m1, m2 = float(masses[0]), float(masses[1])
-    r = np.add.outer(radii, radii)  # R_ik = R_i + R_k
-    n1, n2 = n[..., 0], n[..., 1]
-    e12 = r[0, 1] ** 2 * n1 * n2 * g[..., 0, 1]
-    e11 = r[0, 0] ** 2 * n1 * n1 * g[..., 0, 0]
-    e22 = r[1, 1] ** 2 * n2 * n2 * g[..., 1, 1]
-    b12 = _pair_brackets(m1, m2)
-    b21 = _pair_brackets(m2, m1)
-    b11L = -(16.0 / 3.0) * np.sqrt(np.pi) * m1**-1.5  # like pairs, species 1
-    b22L = -(16.0 / 3.0) * np.sqrt(np.pi) * m2**-1.5  # like pairs, species 2
-    x = n1 / n2  # alpha_2 = -(n1/n2) alpha_1 (mass-average constraint)
-    L = np.empty(n.shape[:-1] + (3, 3))
-    # alpha-row (momentum balance of species 1)
-    L[..., 0, 0] = e12 * (b12["b00s"] - x * b12["b00c"])
-    L[..., 0, 1] = e12 * b12["b01s"]
-    L[..., 0, 2] = e12 * b12["b01c"]
-    # beta-row of species 1
-    L[..., 1, 0] = e12 * (b12["b10s"] - x * b12["b10c"])
-    L[..., 1, 1] = e12 * b12["b11s"] + e11 * b11L
-    L[..., 1, 2] = e12 * b12["b11c"]
-    # beta-row of species 2
-    L[..., 2, 0] = e12 * (b21["b10c"] - x * b21["b10s"])
-    L[..., 2, 1] = e12 * b21["b11c"]
-    L[..., 2, 2] = e12 * b21["b11s"] + e22 * b22L
-    return L
+    out = K.sonine_many(
+        thermo._flat(n), float(radii[0]), float(radii[1]), m1, m2, _bracket_constants(m1, m2)
+    )
+    lead = n.shape[:-1]
+    L, rT, rD, yT, yD, kT = out
+    return (
+        L.reshape(lead + (3, 3)),
+        rT.reshape(lead + (3,)),
+        rD.reshape(lead + (3,)),
+        yT.reshape(lead + (3,)),
+        yD.reshape(lead + (3,)),
+        kT.reshape(lead),
+    )
 
 
-def _heat_flux_factors(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
+def _a_i(
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64]
 ) -> NDArray[np.float64]:
-    """K_i = 1 + (8 pi/5) sum_j n_j R_ij^3 g_ij M_ij M_ji, shape (..., 2) (theory.md §3.5)."""
-    r3 = np.add.outer(radii, radii) ** 3
-    mm = masses[:, None] / np.add.outer(masses, masses)  # M_ij = m_i/(m_i + m_j)
-    w = r3 * mm * mm.T  # (2, 2), symmetric
-    return 1.0 + (8.0 * np.pi / 5.0) * np.einsum("ij,...ij,...j->...i", w, g, n)
+    """A_i (..., 2) of KMO Eq. 28 (docs/theory.md §3.3)."""
+    b0 = K.force_coefficients_many(
+        thermo._flat(n), float(radii[0]), float(radii[1]), float(masses[0]), float(masses[1])
+    )
+    return (n / n.sum(axis=-1)[..., None]) * b0.reshape(n.shape)
 
 
-def _rhs_unit_T(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Right-hand sides r_T (per unit grad ln T) and r_D (per unit d_1) at T = 1."""
-    K = _heat_flux_factors(n, radii, masses, g)
-    r_T = np.zeros(n.shape[:-1] + (3,))
-    r_T[..., 1:] = 2.5 * (n / masses) * K
-    r_D = np.zeros(n.shape[:-1] + (3,))
-    r_D[..., 0] = n.sum(axis=-1)
-    return r_T, r_D
-
-
-def _solutions_unit_T(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """(y^T, y^D) at T = 1, each (..., 3) = (alpha_1, beta_1, beta_2)."""
-    L = _brackets_unit_T(n, radii, masses, g)
-    r_T, r_D = _rhs_unit_T(n, radii, masses, g)
-    y = np.linalg.solve(L, np.stack([r_T, r_D], axis=-1))  # (..., 3, 2), batched
-    return y[..., 0], y[..., 1]
+def _b_i(
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64], enskog: bool
+) -> NDArray[np.float64]:
+    """B_i (..., 2) of KMO Eq. 27 (docs/theory.md §3.6), the kernel the equilibrium ODE uses."""
+    m1, m2 = float(masses[0]), float(masses[1])
+    consts = _bracket_constants(m1, m2)
+    b = K.temperature_coefficients_many(
+        thermo._flat(n), float(radii[0]), float(radii[1]), m1, m2, consts, enskog
+    )
+    return b.reshape(n.shape)
 
 
 def _d12_first(
@@ -264,19 +227,6 @@ def _t0_from_d12(
     return np.sqrt(2.0 * masses / T[..., None]) * ntot * masses[::-1] * d12[..., None] / (rho * n)
 
 
-def _a_i(
-    n: NDArray[np.float64],
-    radii: NDArray[np.float64],
-    masses: NDArray[np.float64],
-    g: NDArray[np.float64],
-) -> NDArray[np.float64]:
-    r3 = np.add.outer(radii, radii) ** 3
-    mm = masses[:, None] / np.add.outer(masses, masses)  # M_ik = m_i/(m_i + m_k)
-    ntot = n.sum(axis=-1)[..., None]
-    coll = (4.0 * np.pi / 3.0) * np.einsum("ik,...ik,...k->...i", r3 * mm, g, n)
-    return (n / ntot) * (1.0 + coll)
-
-
 def _alpha12(
     n: NDArray[np.float64],
     jac: NDArray[np.float64],
@@ -296,7 +246,7 @@ def _alpha12(
 def binary_diffusivity(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, order: int = 2
 ) -> NDArray[np.float64]:
-    r"""Revised-Enskog binary diffusivity :math:`D_{12}` (theory.md §3.4-3.5).
+    r"""Revised-Enskog binary diffusivity :math:`D_{12}` (docs/theory.md §3.4-3.5).
 
     ``order=1`` is the one-term (Chapman-Cowling :math:`[D_{12}]_1`) closed form divided by
     the contact value,
@@ -349,21 +299,21 @@ def binary_diffusivity(
 
     References
     ----------
-    Chapman & Cowling (1970) §9.81, §16.3; theory.md §3.4 (closed form), §3.5 ([D12]_2).
+    Chapman & Cowling (1970) §9.81, §16.3; docs/theory.md §3.4 (closed form), §3.5 ([D12]_2).
     """
     _check_order(order)
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
     if order == 1:
-        return _d12_first(n, radii, masses, T, g)
-    _, yD = _solutions_unit_T(n, radii, masses, g)
+        return _d12_first(n, radii, masses, T, thermo.contact_values(n, radii))
+    _checked_packing(n, radii)
+    yD = _sonine_unit_T(n, radii, masses)[4]
     return _d12_second(n, masses, T, yD)
 
 
 def sonine_brackets(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""The 3x3 first-Sonine collision matrix :math:`\mathsf L` of theory.md §3.5.
+    r"""The 3x3 first-Sonine collision matrix :math:`\mathsf L` of docs/theory.md §3.5.
 
     Trial functions :math:`\Phi_i = \mathbf V\cdot[\alpha_i + \beta_i(W_i^2 - 5/2)]`,
     :math:`W_i^2 = m_iV^2/(2T)`, :math:`v_i = (T/m_i)\alpha_i`, unknowns
@@ -410,17 +360,17 @@ def sonine_brackets(
 
     References
     ----------
-    Chapman & Cowling (1970) §§8.5, 9.8; López de Haro, Cohen & Kincaid (1983); theory.md §3.5.
+    Chapman & Cowling (1970) §§8.5, 9.8; López de Haro, Cohen & Kincaid (1983); docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    return T[..., None, None] ** 1.5 * _brackets_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    return T[..., None, None] ** 1.5 * _sonine_unit_T(n, radii, masses)[0]
 
 
 def sonine_right_hand_sides(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Right-hand sides of the thermal and diffusion problems (theory.md §3.5).
+    r"""Right-hand sides of the thermal and diffusion problems (docs/theory.md §3.5).
 
     .. math::
 
@@ -457,18 +407,18 @@ def sonine_right_hand_sides(
 
     References
     ----------
-    Chapman & Cowling (1970) §16.3-16.5; theory.md §3.5.
+    Chapman & Cowling (1970) §16.3-16.5; docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    r_T, r_D = _rhs_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    _, r_T, r_D, _, _, _ = _sonine_unit_T(n, radii, masses)
     return T[..., None] * r_T, T[..., None] * r_D
 
 
 def sonine_solutions(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    r"""Solutions :math:`y^T` and :math:`y^D` of :math:`\mathsf L y = r` (theory.md §3.5).
+    r"""Solutions :math:`y^T` and :math:`y^D` of :math:`\mathsf L y = r` (docs/theory.md §3.5).
 
     .. math::
 
@@ -501,11 +451,11 @@ def sonine_solutions(
 
     References
     ----------
-    theory.md §3.5.
+    docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, yD = _solutions_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    _, _, _, yT, yD, _ = _sonine_unit_T(n, radii, masses)
     s = 1.0 / np.sqrt(T)[..., None]
     return s * yT, s * yD
 
@@ -513,7 +463,7 @@ def sonine_solutions(
 def thermal_diffusion_ratio(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Thermal-diffusion ratio :math:`k_T` (first approximation, RET; theory.md §3.5).
+    r"""Thermal-diffusion ratio :math:`k_T` (first approximation, RET; docs/theory.md §3.5).
 
     Defined by :math:`v_1 - v_2 = -(n^2/(n_1n_2))D_{12}(d_1 + k_T\nabla\ln T)` and computed as
     the same-order ratio (Chapman-Cowling's :math:`[k_T]_1`)
@@ -549,18 +499,17 @@ def thermal_diffusion_ratio(
 
     References
     ----------
-    Chapman & Cowling (1970) §9.8, Eq. 9.81,1-9.82; theory.md §3.5.
+    Chapman & Cowling (1970) §9.8, Eq. 9.81,1-9.82; docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, yD = _solutions_unit_T(n, radii, masses, g)
-    return yT[..., 0] / yD[..., 0]
+    _checked_packing(n, radii)
+    return _sonine_unit_T(n, radii, masses)[5]
 
 
 def thermal_diffusion_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Thermal-diffusion coefficients :math:`a_{i0}` of Eq. 24 (theory.md §3.5).
+    r"""Thermal-diffusion coefficients :math:`a_{i0}` of Eq. 24 (docs/theory.md §3.5).
 
     .. math::
 
@@ -595,11 +544,11 @@ def thermal_diffusion_coefficients(
 
     References
     ----------
-    KMO Eq. 24; Jenkins & Mancini (1989); theory.md §3.5.
+    KMO Eq. 24; Jenkins & Mancini (1989); docs/theory.md §3.5.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, _ = _solutions_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    yT = _sonine_unit_T(n, radii, masses)[3]
     alpha = np.stack([yT[..., 0], -(n[..., 0] / n[..., 1]) * yT[..., 0]], axis=-1)
     return -np.sqrt(2.0 / masses) * alpha  # (2T/m_i)^(1/2) alpha_i^T(T), alpha^T ~ T^(-1/2)
 
@@ -607,7 +556,7 @@ def thermal_diffusion_coefficients(
 def diffusion_time_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, order: int = 2
 ) -> NDArray[np.float64]:
-    r"""Diffusion coefficients :math:`t_{i0}` of Eqs. 8 and 24 (theory.md §3.4).
+    r"""Diffusion coefficients :math:`t_{i0}` of Eqs. 8 and 24 (docs/theory.md §3.4).
 
     .. math::
 
@@ -615,7 +564,7 @@ def diffusion_time_coefficients(
         \qquad k \ne i ,
 
     with :math:`D_{12} = [D_{12}]_2` by default (``order=2``, consistent with :math:`k_T`,
-    theory.md §3.4). With ``order=1`` it is the closed form
+    docs/theory.md §3.4). With ``order=1`` it is the closed form
     :math:`t_{i0} = 3[m_k(m_i+m_k)]^{1/2}/(8\sqrt\pi\,\rho n_iR_{ik}^2g_{ik})`.
     Independent of :math:`T`; dimension of a length to the fourth.
 
@@ -645,23 +594,22 @@ def diffusion_time_coefficients(
 
     References
     ----------
-    KMO Eq. 8; Jenkins & Mancini (1989); theory.md §3.4.
+    KMO Eq. 8; Jenkins & Mancini (1989); docs/theory.md §3.4.
     """
     _check_order(order)
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
     if order == 1:
-        d12 = _d12_first(n, radii, masses, T, g)
+        d12 = _d12_first(n, radii, masses, T, thermo.contact_values(n, radii))
     else:
-        _, yD = _solutions_unit_T(n, radii, masses, g)
-        d12 = _d12_second(n, masses, T, yD)
+        _checked_packing(n, radii)
+        d12 = _d12_second(n, masses, T, _sonine_unit_T(n, radii, masses)[4])
     return _t0_from_d12(n, masses, T, d12)
 
 
 def temperature_force_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike
 ) -> NDArray[np.float64]:
-    r"""Temperature coefficients :math:`A_i` of the diffusion force (Eq. 28; theory.md §3.3).
+    r"""Temperature coefficients :math:`A_i` of the diffusion force (Eq. 28; docs/theory.md §3.3).
 
     .. math::
 
@@ -696,17 +644,17 @@ def temperature_force_coefficients(
 
     References
     ----------
-    KMO Eq. 28; López de Haro, Cohen & Kincaid (1983); theory.md §3.3.
+    KMO Eq. 28; López de Haro, Cohen & Kincaid (1983); docs/theory.md §3.3.
     """
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    return _a_i(n, radii, masses, g)
+    _checked_packing(n, radii)
+    return _a_i(n, radii, masses)
 
 
 def temperature_gradient_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, closure: str = "enskog"
 ) -> NDArray[np.float64]:
-    r"""Coefficients :math:`B_i` of :math:`dT/dz` in the equilibrium ODE (Eq. 27; theory.md §3.6).
+    r"""Coefficients :math:`B_i` of :math:`dT/dz` in Eq. 27 (docs/theory.md §3.6).
 
     .. math::
 
@@ -742,7 +690,7 @@ def temperature_gradient_coefficients(
 
     References
     ----------
-    KMO Eqs. 27, 29-30; theory.md §3.6.
+    KMO Eqs. 27, 29-30; docs/theory.md §3.6.
     """
     return transport_coefficients(n, radii, masses, T, closure=closure).B
 
@@ -750,7 +698,7 @@ def temperature_gradient_coefficients(
 def zero_gravity_alpha12(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, closure: str = "enskog"
 ) -> NDArray[np.float64]:
-    r"""Zero-gravity thermal-diffusion factor :math:`\alpha_{12}` (theory.md §3.7).
+    r"""Zero-gravity thermal-diffusion factor :math:`\alpha_{12}` (docs/theory.md §3.7).
 
     :math:`\alpha_{12} \equiv -d\ln(n_1/n_2)/d\ln T` at zero flux from the two Eq. 27
     equations without gravity:
@@ -789,7 +737,7 @@ def zero_gravity_alpha12(
 
     References
     ----------
-    KMO Eq. 27; theory.md §3.7.
+    KMO Eq. 27; docs/theory.md §3.7.
     """
     tc = transport_coefficients(n, radii, masses, T, closure=closure)
     n, radii, masses, T = _as_state(n, radii, masses, T)
@@ -799,7 +747,7 @@ def zero_gravity_alpha12(
 
 @dataclass(frozen=True)
 class TransportCoefficients:
-    r"""First-Sonine revised-Enskog coefficients at a set of states (theory.md §3).
+    r"""First-Sonine revised-Enskog coefficients at a set of states (docs/theory.md §3).
 
     Attributes
     ----------
@@ -831,7 +779,7 @@ class TransportCoefficients:
 def transport_coefficients(
     n: ArrayLike, radii: ArrayLike, masses: ArrayLike, T: ArrayLike, closure: str = "enskog"
 ) -> TransportCoefficients:
-    r"""All first-Sonine transport coefficients of theory.md §3 at once.
+    r"""All first-Sonine transport coefficients of docs/theory.md §3 at once.
 
     One contact-value evaluation and one batched 3x3 solve give
 
@@ -854,7 +802,7 @@ def transport_coefficients(
         Granular temperature [-], broadcastable to ``n.shape[:-1]``.
     closure : {"enskog", "none"}
         Thermal-diffusion closure. ``"enskog"`` (default): the first-approximation RET closure
-        of theory.md §3.5. ``"none"``: :math:`a_{i0} = 0` and :math:`k_T = 0`, the lowest-order
+        of docs/theory.md §3.5. ``"none"``: :math:`a_{i0} = 0` and :math:`k_T = 0`, the lowest-order
         Jenkins-Mancini truncation, so :math:`B_i = nA_i/n_i`. ``D12`` and ``t0`` are
         :math:`[D_{12}]_2`-based in both cases, so only thermal diffusion is switched off.
 
@@ -875,22 +823,20 @@ def transport_coefficients(
 
     References
     ----------
-    KMO Eqs. 24-30; Jenkins & Mancini (1989); theory.md §3.2-3.6.
+    KMO Eqs. 24-30; Jenkins & Mancini (1989); docs/theory.md §3.2-3.6.
     """
     _check_closure(closure)
     n, radii, masses, T = _as_state(n, radii, masses, T)
-    g = thermo.contact_values(n, radii)
-    yT, yD = _solutions_unit_T(n, radii, masses, g)
+    _checked_packing(n, radii)
+    _, _, _, yT, yD, kT = _sonine_unit_T(n, radii, masses)
     d12 = _d12_second(n, masses, T, yD)
     t0 = _t0_from_d12(n, masses, T, d12)
-    A = _a_i(n, radii, masses, g)
-    ntot = n.sum(axis=-1)
+    A = _a_i(n, radii, masses)
     if closure == "enskog":
-        kT = yT[..., 0] / yD[..., 0]
         alpha = np.stack([yT[..., 0], -(n[..., 0] / n[..., 1]) * yT[..., 0]], axis=-1)
         a0 = -np.sqrt(2.0 / masses) * alpha
     else:
         kT = np.zeros(n.shape[:-1])
         a0 = np.zeros(n.shape)
-    B = (ntot[..., None] / n) * (A + _SIGN * kT[..., None])
+    B = _b_i(n, radii, masses, closure == "enskog")
     return TransportCoefficients(D12=d12, t0=t0, a0=a0, kT=kT, A=A, B=B, closure=closure)

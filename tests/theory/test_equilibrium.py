@@ -1,4 +1,4 @@
-"""Tests of theory.equilibrium: Eq. 11 and the chute ODE of Eqs. 27-30 (theory.md §2, §3.6)."""
+"""Tests of theory.equilibrium: Eq. 11 and the chute ODE of Eqs. 27-30 (docs/theory.md §2, §3.6)."""
 
 from __future__ import annotations
 
@@ -9,10 +9,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from theory import _kernels as K
 from theory import equilibrium as eq
 from theory import thermo
 from theory.fits import ConstantTemperature, LinearTemperature, PolynomialTemperature
-from theory.transport import transport_coefficients
+from theory.transport import (
+    sonine_brackets,
+    sonine_right_hand_sides,
+    transport_coefficients,
+)
 
 FOUR_PI_3 = 4.0 * np.pi / 3.0
 
@@ -28,7 +33,7 @@ def state_from_nu(nu: float, R: float, x1: float = 0.5) -> np.ndarray:
 @pytest.mark.parametrize("rho, T", [(0.5, 1.0), (0.25, 2.0), (0.8, 0.5)])
 def test_equal_size_slope_is_exact_at_high_density(rho, T):
     # seed Eq. 21: for equal sizes ln(n1/n2) is a straight line of slope -(1 - rho)/T at any nu
-    # (theory.md §2 [V]: -0.5000 at rho = 0.5, T = 1, nu ~ 0.42). The ODE is solved to
+    # (docs/theory.md §2 [V]: -0.5000 at rho = 0.5, T = 1, nu ~ 0.42). The ODE is solved to
     # rtol 1e-10, so the slope is exact to ~1e-9.
     z0 = 4.0
     n0 = state_from_nu(0.42, 1.0)
@@ -137,22 +142,31 @@ def test_invalid_inputs():
 # chute ODE (Eqs. 27-30)
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("closure", ["enskog", "none"])
-def test_compiled_B_matches_transport_module(closure):
-    # the ODE uses a compiled copy of transport_coefficients(...).B; random states with both
-    # species present (x1 in [0.02, 0.98]) must agree to round-off (1e-12)
+def test_compiled_B_matches_both_forms_of_eq_27(closure):
+    # docs/theory.md §3.6: B_i = n A_i/n_i + a_i0/(n_i t_i0) = (n/n_i)(A_i + s_i k_T). The ODE's
+    # kernel is compared with the first form, built from A_i, a_i0, t_i0 of the public API,
+    # and with the second, with k_T = alpha_1^T/alpha_1^D from a LAPACK solve of the Sonine
+    # system (independent of the kernel's Cramer's rule); random states with both species
+    # present (x1 in [0.02, 0.98]); round-off of a 3x3 solve, 1e-12
     rng = np.random.default_rng(7)
     for _ in range(60):
         R, mbar = rng.uniform(0.3, 1.0), rng.uniform(0.05, 1.5)
         n = state_from_nu(rng.uniform(1e-3, 0.6), R, rng.uniform(0.02, 0.98))
-        ref = transport_coefficients(n, [1.0, R], [1.0, mbar], 1.0, closure=closure).B
-        b = eq._temperature_coefficients(
-            n[0], n[1], 1.0, R, 1.0, mbar, eq._bracket_constants(1.0, mbar), closure == "enskog"
+        radii, masses = [1.0, R], [1.0, mbar]
+        b = K.temperature_coefficients(
+            n[0], n[1], 1.0, R, 1.0, mbar, K.bracket_constants(1.0, mbar), closure == "enskog"
         )
-        np.testing.assert_allclose(b, ref, rtol=1e-12)
+        tc = transport_coefficients(n, radii, masses, 1.0, closure=closure)
+        np.testing.assert_allclose(b, n.sum() * tc.A / n + tc.a0 / (n * tc.t0), rtol=1e-12)
+        L = sonine_brackets(n, radii, masses, 1.0)
+        r_T, r_D = sonine_right_hand_sides(n, radii, masses, 1.0)
+        kT = np.linalg.solve(L, r_T)[0] / np.linalg.solve(L, r_D)[0]
+        kT = kT if closure == "enskog" else 0.0
+        np.testing.assert_allclose(b, n.sum() / n * (tc.A + np.array([1, -1]) * kT), rtol=1e-12)
 
 
 def test_compiled_B_reference_values_theory_md_3_7():
-    # theory.md §3.7: B_1, B_2 = 4.83999, 3.10753 (R = 1, m = 0.5, nu = 0.3); 3.34340, 1.32600
+    # docs/theory.md §3.7: B_1, B_2 = 4.83999, 3.10753 (R = 1, m = 0.5, nu = 0.3); 3.34340, 1.32600
     # (R = 0.7, nu = 0.2); 10.5155, 1.34554 (R = 0.5, nu = 0.4); printed to 6 digits (5e-6 rel)
     for R, m, nu, B in [
         (1.0, 0.5, 0.3, (4.83999, 3.10753)),
@@ -160,14 +174,12 @@ def test_compiled_B_reference_values_theory_md_3_7():
         (0.5, 0.125, 0.4, (10.5155, 1.34554)),
     ]:
         n = state_from_nu(nu, R)
-        b = eq._temperature_coefficients(
-            n[0], n[1], 1.0, R, 1.0, m, eq._bracket_constants(1, m), True
-        )
+        b = K.temperature_coefficients(n[0], n[1], 1.0, R, 1.0, m, K.bracket_constants(1, m), True)
         np.testing.assert_allclose(b, B, rtol=1e-5)
 
 
 def test_isothermal_chute_equals_isothermal_profile():
-    # issue 3: dT/dz = 0 and beta = 0 is the foundation's problem; the same numbers to 1e-8
+    # dT/dz = 0 and beta = 0 is the isothermal problem of Eq. 11; the same numbers to 1e-8
     radii, masses, z0 = [1.0, 0.7], [1.0, 0.343], 3.0
     n0 = state_from_nu(0.4, 0.7)
     z = np.linspace(0.0, 30.0, 31)
@@ -196,7 +208,7 @@ def _solve_with_fd(radii, masses, temperature, beta, z0, n0, zc, h=1e-3, **kw):
     ],
 )
 def test_momentum_balance_with_temperature_gradient(R, mbar, temperature):
-    # theory.md §3.6 [V]: sum_i n_i (Eq. 27)_i reproduces Eq. 23a, dp/dz = -rho g cos beta,
+    # docs/theory.md §3.6 [V]: sum_i n_i (Eq. 27)_i reproduces Eq. 23a, dp/dz = -rho g cos beta,
     # because sum_i A_i = p/(nT) and sum_i a_i0/t_i0 = 0. p from thermo.pressure at the local
     # T(z), differentiated by central differences (h = 1e-3: truncation ~1e-7, ODE noise
     # ~1e-10/h): 1e-6 relative.
@@ -213,7 +225,7 @@ def test_momentum_balance_with_temperature_gradient(R, mbar, temperature):
 
 @pytest.mark.parametrize("pressure_diffusion", [True, False])
 def test_equal_size_number_ratio_equation(pressure_diffusion):
-    # theory.md §3.6: equal sizes, d ln(n1/n2)/dz = -[(1 - m) cos beta + (B1 - B2) dT/dz]/T,
+    # docs/theory.md §3.6: equal sizes, d ln(n1/n2)/dz = -[(1 - m) cos beta + (B1 - B2) dT/dz]/T,
     # with B_i from theory.transport at the solved local state (an independent route to B);
     # without pressure diffusion the (1 - m) cos beta term is absent. FD tolerance as above.
     radii, masses, beta, z0 = np.array([1.0, 1.0]), np.array([1.0, 0.5]), 25.0, 2.0
@@ -229,7 +241,7 @@ def test_equal_size_number_ratio_equation(pressure_diffusion):
     grav = (1.0 - masses[1]) * math.cos(math.radians(beta)) if pressure_diffusion else 0.0
     expected = -(grav + (B[:, 0] - B[:, 1]) * dT) / T
     np.testing.assert_allclose(dlnr, expected, rtol=1e-6)
-    # temperature diffusion is not zero for equal sizes here (theory.md §10 item 1): B1 != B2
+    # temperature diffusion is not zero for equal sizes here (docs/theory.md §10 item 1): B1 != B2
     assert np.all(B[:, 0] - B[:, 1] > 0.1)
 
 

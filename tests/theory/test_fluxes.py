@@ -1,4 +1,4 @@
-"""Tests of theory.fluxes: diffusion fluxes (theory.md §4) and flux reversal (theory.md §5)."""
+"""Tests of theory.fluxes: diffusion fluxes and flux reversal (docs/theory.md §4, §5)."""
 
 from __future__ import annotations
 
@@ -79,7 +79,8 @@ def flux_scale(n, radii, masses, T, grad_p, grad_T, grad_f):
 @settings(max_examples=80, deadline=None)
 @given(states_and_gradients())
 def test_decomposition_sums_to_direct_flux(sg):
-    # theory.md §4 (and §9: "the (p, T, f) flux decomposition equals the direct d_1, rel 2e-9").
+    # docs/theory.md §4 (and §9: the (p, T, f) flux decomposition equals the direct d_1,
+    # rel 2e-9).
     # Gradients (grad_p, grad_f) come from an independent route: a finite difference of the
     # pressure (error ~1e-10 relative for h = 1e-5) and grad f = (n2 grad n1 - n1 grad n2)/n^2.
     # Terms cancel (a state near equilibrium, or identical species), so the tolerance is 1e-8
@@ -100,15 +101,20 @@ def test_decomposition_sums_to_direct_flux(sg):
 @SETTINGS
 @given(states_and_gradients())
 def test_gradient_conversions_round_trip(sg):
-    # (grad n_i, grad T) -> (grad p, grad f) -> grad n_i is the identity (theory.md §4, Eq. 33);
+    # (grad n_i, grad T) -> (grad p, grad f) -> grad n_i is the identity
+    # (docs/theory.md §4, Eq. 33);
     # grad p is checked against the finite difference of the pressure (FD error ~1e-10 of the
     # separate density and temperature terms, which can cancel: tolerance 1e-9 of their sum).
     n, radii, masses, T, grad_n, grad_T = sg
     grad_p = fx.pressure_gradient(n, radii, T, grad_n, grad_T)
     dp_dn = n @ thermo.chemical_potential_jacobian(n, radii, T)
     terms = np.abs(dp_dn * grad_n).sum() + abs(thermo.pressure(n, radii, T) * grad_T / T)
-    np.testing.assert_allclose(grad_p, fd_pressure_gradient(n, radii, T, grad_n, grad_T),
-                               rtol=1e-8, atol=1e-9 * terms + 1e-300)
+    np.testing.assert_allclose(
+        grad_p,
+        fd_pressure_gradient(n, radii, T, grad_n, grad_T),
+        rtol=1e-8,
+        atol=1e-9 * terms + 1e-300,
+    )
     grad_f = (n[1] * grad_n[0] - n[0] * grad_n[1]) / n.sum() ** 2
     back = fx.number_density_gradients(n, radii, T, grad_p, grad_T, grad_f)
     np.testing.assert_allclose(back, grad_n, rtol=1e-9, atol=1e-11 * n.max())
@@ -117,7 +123,7 @@ def test_gradient_conversions_round_trip(sg):
 @SETTINGS
 @given(states_and_gradients())
 def test_diffusion_forces_sum_to_zero(sg):
-    # theory.md §3.3: d_1 + d_2 = 0 through Gibbs-Duhem and A1 + A2 = p/(nT). Round-off
+    # docs/theory.md §3.3: d_1 + d_2 = 0 through Gibbs-Duhem and A1 + A2 = p/(nT). Round-off
     # (1e-12) relative to the largest magnitude of the separate terms of Eq. 25.
     n, radii, masses, T, grad_n, grad_T = sg
     d = fx.diffusion_force(n, radii, masses, T, grad_n, grad_T)
@@ -125,20 +131,23 @@ def test_diffusion_forces_sum_to_zero(sg):
     A = tr.temperature_force_coefficients(n, radii, masses, T)
     grad_p = fx.pressure_gradient(n, radii, T, grad_n, grad_T)
     ntot, rho = n.sum(), n @ masses
-    terms = np.concatenate([
-        np.abs(n * masses / (ntot * rho * T) * grad_p),
-        np.abs((n / (ntot * T))[:, None] * jac * grad_n[None, :]).ravel(),
-        np.abs(A * grad_T / T),
-    ])
+    terms = np.concatenate(
+        [
+            np.abs(n * masses / (ntot * rho * T) * grad_p),
+            np.abs((n / (ntot * T))[:, None] * jac * grad_n[None, :]).ravel(),
+            np.abs(A * grad_T / T),
+        ]
+    )
     assert abs(d[0] + d[1]) <= 1e-12 * (terms.max() + 1e-300)
 
 
 @SETTINGS
 @given(states_and_gradients())
 def test_mass_flux_definition(sg):
-    # j_1 = -(n^2 m1 m2/rho) D12 [d_1 + k_T grad ln T] with D12 = [D12]_2 (theory.md §4); the
+    # j_1 = -(n^2 m1 m2/rho) D12 [d_1 + k_T grad ln T] with D12 = [D12]_2 (docs/theory.md §4); the
     # species-1 diffusion velocity is v_1 = j_1/rho_1 and v_1 - v_2 follows from rho_1 v_1 +
-    # rho_2 v_2 = 0: check v_1 - v_2 = -(n^2/(n1 n2)) D12 (d_1 + k_T grad ln T) (theory.md §3.5).
+    # rho_2 v_2 = 0: check v_1 - v_2 = -(n^2/(n1 n2)) D12 (d_1 + k_T grad ln T)
+    # (docs/theory.md §3.5).
     n, radii, masses, T, grad_n, grad_T = sg
     j1 = fx.mass_flux(n, radii, masses, T, grad_n, grad_T)
     rho_i = n * masses
@@ -153,8 +162,13 @@ def test_mass_flux_definition(sg):
 # ideal-gas and equal-size limits (Eqs. 47-53)
 # ---------------------------------------------------------------------------------------------
 @SETTINGS
-@given(st.floats(0.3, 1.0), st.floats(0.05, 1.0), st.floats(0.02, 0.98), st.floats(0.1, 10.0),
-       st.lists(REL_GRADIENT, min_size=3, max_size=3))
+@given(
+    st.floats(0.3, 1.0),
+    st.floats(0.05, 1.0),
+    st.floats(0.02, 0.98),
+    st.floats(0.1, 10.0),
+    st.lists(REL_GRADIENT, min_size=3, max_size=3),
+)
 def test_ideal_limit(R, m, x1, T, g):
     # Eqs. 47-49: the general forms tend to the Hirschfelder-Curtiss-Bird ideal forms as nu -> 0.
     # The differences are first order in nu; a scan over R, m, x1 measured them at <= 45 nu
@@ -186,8 +200,14 @@ def test_ideal_limit_is_first_order_in_nu():
 
 
 @SETTINGS
-@given(st.floats(1e-6, 0.6), st.floats(0.05, 1.0), st.floats(0.02, 0.98), st.floats(0.1, 10.0),
-       st.floats(0.3, 1.0), st.lists(REL_GRADIENT, min_size=3, max_size=3))
+@given(
+    st.floats(1e-6, 0.6),
+    st.floats(0.05, 1.0),
+    st.floats(0.02, 0.98),
+    st.floats(0.1, 10.0),
+    st.floats(0.3, 1.0),
+    st.lists(REL_GRADIENT, min_size=3, max_size=3),
+)
 def test_equal_size_forms_exact(nu, m, x1, T, R, g):
     # Eqs. 50-53: for equal sizes n1 S1/Lambda = f and n_f = 0 at any nu, so the general forms
     # equal the equal-size forms exactly (round-off of the analytic Jacobian: 1e-10 relative,
@@ -203,8 +223,9 @@ def test_equal_size_forms_exact(nu, m, x1, T, R, g):
         np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-12 * scale)
     # Eq. 53 verbatim: j_1^f = -(D12 m1 m2 n^2/rho) grad f, with D12 = [D12]_2
     D12 = tr.binary_diffusivity(n, radii, masses, T)
-    np.testing.assert_allclose(equal[2], -D12 * masses.prod() * n.sum() ** 2 / (n @ masses) * g[2],
-                               rtol=1e-12, atol=1e-300)
+    np.testing.assert_allclose(
+        equal[2], -D12 * masses.prod() * n.sum() ** 2 / (n @ masses) * g[2], rtol=1e-12, atol=1e-300
+    )
 
 
 def test_equal_size_forms_refuse_unequal_radii():
@@ -213,7 +234,7 @@ def test_equal_size_forms_refuse_unequal_radii():
 
 
 # ---------------------------------------------------------------------------------------------
-# directions of the fluxes (paper Sec. III.C; theory.md §4)
+# directions of the fluxes (paper Sec. III.C; docs/theory.md §4)
 # ---------------------------------------------------------------------------------------------
 @SETTINGS
 @given(st.floats(0.3, 1.0), st.floats(0.05, 0.99), st.floats(0.02, 0.98))
@@ -239,7 +260,7 @@ def test_heavier_to_high_pressure_equal_sizes(nu, m, x1):
 @given(st.floats(1e-6, 0.6), st.floats(0.3, 0.99), st.floats(0.02, 0.98))
 def test_larger_to_high_pressure_equal_density(nu, R, x1):
     # Equal material density (m2 = R^3) with BMCSL: no pressure-flux reversal at any
-    # composition for nu <= 0.6 (theory.md §5 states it for n2 -> 0; a grid scan at finite x1
+    # composition for nu <= 0.6 (docs/theory.md §5 states it for n2 -> 0; a grid scan at finite x1
     # found the bracket n1 S1/Lambda - rho1/rho negative everywhere, minimum |.| ~ 5e-5).
     n = state_from_nu(nu, R, x1)
     jp, _, _ = fx.flux_components(n, [1.0, R], [1.0, R**3], 1.0, 1.0)
@@ -251,7 +272,7 @@ def test_larger_to_high_pressure_equal_density(nu, R, x1):
 # ---------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("R", [0.5, 0.7, 0.9])
 def test_no_isothermal_flux_reversal_with_bmcsl(R):
-    # theory.md §5: with BMCSL mu^E the left side of Eq. 61 is negative for all nu <= 0.6 and
+    # docs/theory.md §5: with BMCSL mu^E the left side of Eq. 61 is negative for all nu <= 0.6 and
     # R = 0.5, 0.7, 0.9 (equal material density), so the theory never predicts reversal
     # ("the theory does not show a reversal", KMO Sec. IV.B).
     nu = np.linspace(1e-4, 0.6, 61)
@@ -271,7 +292,7 @@ def test_no_isothermal_flux_reversal_with_bmcsl(R):
 @pytest.mark.parametrize("nu", [0.05, 0.3, 0.55])
 def test_bracket_derivatives_match_analytic_jacobian(R, nu):
     # The central differences of mu^E in n1 equal the analytic Jacobian's excess part
-    # mu_i1 - T delta_i1/n1 (theory.md §1.4; Maxwell: d mu_2^E/dn1 = d mu_1^E/dn2). Central
+    # mu_i1 - T delta_i1/n1 (docs/theory.md §1.4; Maxwell: d mu_2^E/dn1 = d mu_1^E/dn2). Central
     # difference with rel. step 1e-5: truncation ~1e-10, round-off ~1e-11 relative; 1e-7 allowed.
     n1 = nu / FOUR_PI_3
     n2 = 1e-9  # the analytic Jacobian needs n2 > 0 for its 1/n2 diagonal
@@ -286,15 +307,18 @@ def test_bracket_derivatives_match_analytic_jacobian(R, nu):
 @pytest.mark.parametrize("R", [0.5, 0.7, 0.9])
 @pytest.mark.parametrize("nu", [0.1, 0.4])
 def test_bracket_is_small_n2_limit_of_pressure_flux(R, nu):
-    # theory.md §5: j_1^p -> [n rho2 D12/(rho n1 (dp/dn1)_T)] {bracket} grad p to first order in
+    # docs/theory.md §5: j_1^p -> [n rho2 D12/(rho n1 (dp/dn1)_T)] {bracket} grad p to first
+    # order in
     # n2. With n2/n1 = 1e-6 the neglected terms are O(n2/n1): 1e-5 relative.
     n1 = nu / FOUR_PI_3
     n = np.array([n1, 1e-6 * n1])
     radii, masses = np.array([1.0, R]), np.array([1.0, R**3])
     jp, _, _ = fx.flux_components(n, radii, masses, 1.0, 1.0)
     D12 = tr.binary_diffusivity(n, radii, masses, 1.0)
-    dp_dn1 = (thermo.pressure([n1 * (1 + 1e-6), 0.0], radii, 1.0)
-              - thermo.pressure([n1 * (1 - 1e-6), 0.0], radii, 1.0)) / (2e-6 * n1)
+    dp_dn1 = (
+        thermo.pressure([n1 * (1 + 1e-6), 0.0], radii, 1.0)
+        - thermo.pressure([n1 * (1 - 1e-6), 0.0], radii, 1.0)
+    ) / (2e-6 * n1)
     rho, rho2 = n @ masses, n[1] * masses[1]
     pref = n.sum() * rho2 * D12 / (rho * n1 * dp_dn1)
     expected = pref * fx.flux_reversal_bracket(n1, radii, masses)
@@ -316,9 +340,14 @@ def test_criterion_with_supplied_excess_chemical_potentials():
     np.testing.assert_allclose(lhs, mbar * 50.0 * n1, rtol=1e-8)
     np.testing.assert_allclose(
         fx.flux_reversal_bracket(n1, [1.0, 0.7], masses, 2.0, mu_excess),
-        1.0 - mbar - mbar * 50.0 * n1, rtol=1e-8)
+        1.0 - mbar - mbar * 50.0 * n1,
+        rtol=1e-8,
+    )
     assert fx.predicts_flux_reversal(n1, [1.0, 0.7], masses, 2.0, mu_excess).tolist() == [
-        False, False, True]
+        False,
+        False,
+        True,
+    ]
 
 
 def test_bracket_is_temperature_independent_and_dilute_limit():
@@ -338,9 +367,12 @@ def test_batch_equals_loop():
     # A (2, 3) batch of states, temperatures and gradients equals the per-state loop.
     rng = np.random.default_rng(3)
     radii, masses = np.array([1.0, 0.7]), np.array([1.0, 0.343])
-    n = np.stack([state_from_nu(a, 0.7, b)
-                  for a, b in zip(rng.uniform(0.01, 0.5, 6), rng.uniform(0.1, 0.9, 6),
-                                  strict=True)]).reshape(2, 3, 2)
+    n = np.stack(
+        [
+            state_from_nu(a, 0.7, b)
+            for a, b in zip(rng.uniform(0.01, 0.5, 6), rng.uniform(0.1, 0.9, 6), strict=True)
+        ]
+    ).reshape(2, 3, 2)
     T = rng.uniform(0.5, 2.0, (2, 3))
     grad_n = rng.uniform(-1, 1, (2, 3, 2)) * n
     grad_T = rng.uniform(-1, 1, (2, 3))
@@ -351,14 +383,20 @@ def test_batch_equals_loop():
     ideal = fx.flux_components_ideal(n, radii, masses, T, gp, grad_T, gf)
     for idx in np.ndindex(2, 3):
         np.testing.assert_allclose(
-            j[idx], fx.mass_flux(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
-            rtol=1e-13)
+            j[idx],
+            fx.mass_flux(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
+            rtol=1e-13,
+        )
         np.testing.assert_allclose(
-            d[idx], fx.diffusion_force(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
-            rtol=1e-13, atol=1e-16)
+            d[idx],
+            fx.diffusion_force(n[idx], radii, masses, T[idx], grad_n[idx], grad_T[idx]),
+            rtol=1e-13,
+            atol=1e-16,
+        )
         one = fx.flux_components(n[idx], radii, masses, T[idx], gp[idx], grad_T[idx], gf[idx])
-        onei = fx.flux_components_ideal(n[idx], radii, masses, T[idx], gp[idx], grad_T[idx],
-                                        gf[idx])
+        onei = fx.flux_components_ideal(
+            n[idx], radii, masses, T[idx], gp[idx], grad_T[idx], gf[idx]
+        )
         for a, b in zip(comps + ideal, one + onei, strict=True):
             np.testing.assert_allclose(a[idx], b, rtol=1e-13)
 
