@@ -1,5 +1,6 @@
-"""Engine-neutral layer of granseg: the engine contract and registry (:mod:`granseg.engine`).
+"""Engine-neutral layer of granseg, shared by every package.
 
-Imports nothing from the engine packages (``hardspheres``, ``lammps_inputs``) nor from
-``analysis`` or ``theory`` at import time.
+:mod:`granseg.engine` (the engine contract and registry), :mod:`granseg.io` (atomic JSON
+output), :mod:`granseg.eos` (hard-sphere equations of state). Imports nothing from the engine
+packages (``hardspheres``, ``lammps_inputs``) nor from ``analysis`` or ``theory`` at import time.
 """
