@@ -61,6 +61,9 @@ class Engine(Protocol):
     frames_path : pathlib.Path
         The growing ``dump custom`` file: frames from the mixed start, appended chunk by chunk;
         frame k was taken at ``metadata()["frame_times"][k]``.
+    outputs : dict of str to pathlib.Path, optional
+        Further files the workflow publishes beside the frames, by rule-output name (e.g. the
+        DEM's in-run chunk files ``chunks_1``, ``chunks_2``).
 
     Notes
     -----
@@ -118,7 +121,7 @@ def engine_class(name: str, *, field: str = "engine") -> type:
 
 
 def open_engine(name: str, settings: Mapping[str, Any], workdir: str | Path, *,
-                field: str = "engine") -> Engine:
+                field: str = "engine", **options: Any) -> Engine:
     """Open (resume or start) the engine ``name`` for one case in ``workdir``.
 
     Parameters
@@ -131,11 +134,13 @@ def open_engine(name: str, settings: Mapping[str, Any], workdir: str | Path, *,
         Directory of the engine's frames and checkpoint; created if missing.
     field : str
         Config field of ``name``, for the error message.
+    **options
+        Engine-specific keyword arguments of ``open`` (e.g. the DEM's ``log_path``).
     """
     cls = engine_class(name, field=field)
     workdir = Path(workdir)
     workdir.mkdir(parents=True, exist_ok=True)
-    return cls.open(dict(settings), workdir)
+    return cls.open(dict(settings), workdir, **options)
 
 
 def check_metadata(meta: Mapping[str, Any]) -> None:

@@ -1,5 +1,6 @@
-"""Rules simulate_mc, simulate_edmd: run one case until converged (analysis.converge) with its
-engine looked up in the registry (granseg.engine), then publish the frames and the record.
+"""Rules simulate_<engine>: run one case until converged (analysis.converge) with its engine
+looked up in the registry (granseg.engine), then publish the frames, the engine's further outputs
+(its ``outputs`` mapping, by rule-output name) and the record.
 
 The engine works in ``workdir`` (its growing frames file, checkpoint and the loop's history); that
 directory is not a rule output, so Snakemake keeps it when a job is killed and the rerun resumes,
@@ -24,10 +25,10 @@ def _copy_atomic(src: Path, dst: Path) -> None:
     os.replace(tmp, dst)
 
 
-def main(engine_name: str, case: str, settings: dict, workdir: str, frames: str, meta: str,
-         gate_settings: dict) -> None:
+def main(engine_name: str, case: str, settings: dict, workdir: str, outputs: dict[str, str],
+         gate_settings: dict, options: dict) -> None:
     budget = budget_from_settings(settings["convergence"])
-    engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine")
+    engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine", **options)
     start = engine.metadata()
     kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
     if budget.min_production_tau is not None:
@@ -38,19 +39,24 @@ def main(engine_name: str, case: str, settings: dict, workdir: str, frames: str,
     logging.info("%s: %s at t = %g %s (%s)", case,
                  "converged" if c["converged"] else "NOT converged", c["time"], c["time_unit"],
                  c["reason"])
-    _copy_atomic(engine.frames_path, Path(frames))
-    atomic_write_json(meta, record)
+    files = {"frames": engine.frames_path, **getattr(engine, "outputs", {})}
+    for name, path in outputs.items():
+        if name != "meta":
+            _copy_atomic(Path(files[name]), Path(path))
+    atomic_write_json(outputs["meta"], record)
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
+    options = dict(getattr(snakemake.params, "options", None) or {})
+    if "log_path" not in options:  # else the engine writes the rule's log itself
+        sys.stderr = open(snakemake.log[0], "w", buffering=1)
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
     main(
         snakemake.params.engine,
         snakemake.wildcards.case,
         dict(snakemake.params.run),
         snakemake.params.workdir,
-        snakemake.output.frames,
-        snakemake.output.meta,
+        dict(snakemake.output.items()),
         dict(snakemake.params.gate),
+        options,
     )
