@@ -45,8 +45,9 @@ from granseg.io import atomic_write_json
 __all__ = ["Budget", "run_until_converged", "frame_observables_of", "budget_from_settings",
            "time_scale"]
 
-#: Tolerance for comparing simulated times (relative to the chunk length).
-_EPS = 1e-9
+#: Tolerance for comparing simulated times, as a fraction of the chunk length (an engine that
+#: stops on its own time grid, e.g. a whole number of MD steps, may end a chunk slightly short).
+_EPS = 1e-3
 
 
 @dataclass(frozen=True)
@@ -279,6 +280,12 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
             break
         until = min(budget.max_time, (math.floor(t_now / budget.chunk + _EPS) + 1) * budget.chunk)
         engine.advance(until)
+        if engine.time() < until - tol:
+            raise RuntimeError(
+                f"the {engine.name} engine stopped at t = {engine.time():g} {engine.time_unit}, "
+                f"short of {until:g}: convergence.chunk ({budget.chunk:g}) and "
+                f"convergence.max_time ({budget.max_time:g}) must be whole numbers of the "
+                "engine's sample (frame) interval")
         if engine.time() >= budget.min_time - tol or engine.time() >= budget.max_time - tol:
             report, converged, needed = assess()
     if converged:

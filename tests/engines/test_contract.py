@@ -163,3 +163,11 @@ def test_engines_write_the_frames_of_the_fixed_length_drivers(tmp_path):
     tail = (tmp_path / "ed.dump").read_bytes()
     assert eng.frames_path.read_bytes().endswith(tail) and len(tail) > 0
     assert eng.frames_path.stat().st_size > len(tail)  # and the frames from the kick on
+
+
+def test_a_chunk_off_the_engine_time_grid_is_refused_naming_the_setting(tmp_path):
+    eng = open_engine("edmd", EDMD, tmp_path)  # samples every 0.25
+    with pytest.raises(RuntimeError, match=r"stopped at t = 0\.25.*convergence\.chunk \(0\.3\)"):
+        run_until_converged(eng, gate=lambda t, obs: _Never(),
+                            observables=lambda e: (np.array([]), None),
+                            budget=Budget(0.3, 0, 3.0, 1e6))
