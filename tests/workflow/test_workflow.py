@@ -257,6 +257,7 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
         test_config,
         cases={"rho0.5_T1": test_config["cases"]["rho0.5_T1"]},
         figures={"fig03": test_config["figures"]["fig03"]},
+        dynamics={**test_config["dynamics"], "cases": []},  # its chute case is not kept
     )
     cfg_dict["mc"] = {**cfg_dict["mc"], "checkpoint_interval": 200,
                       "convergence": {"chunk": 5000, "min_time": 20300, "max_time": 20300,
