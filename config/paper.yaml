@@ -1,6 +1,6 @@
 # Paper-length runs: `make report CONFIG=config/paper.yaml`.
-# Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs, five
-# times longer EDMD production, the extra 12- and 14-degree EDMD cases, the paper's 14 x 10 d DEM
+# Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs, about
+# eight times longer EDMD runs, the extra 12- and 14-degree EDMD cases, the paper's 14 x 10 d DEM
 # cross-section with 1000 grains (dt = t_c/50), and writes to a separate results folder, so the
 # default results are kept.
 results_dir: results_paper
@@ -10,9 +10,10 @@ mc:
   production_sweeps: 2000000
   frame_interval: 500
   checkpoint_interval: 50000
+  convergence: {chunk: 500000, min_time: 2020000, max_time: 4020000, max_wall_s: 7200}
 
-edmd:                       # the 25-degree lidded chutes of the default, five times longer
-  production_time: 10000.0
+edmd:                       # the 25-degree lidded chutes of the default, about eight times longer
+  convergence: {chunk: 1000.0, min_time: 10000.0, max_time: 20000.0, max_wall_s: 7200}
 
 dem:
   n1: 500                   # the paper's 1000 grains on 14 x 10 d (composition assumed 500 + 500)

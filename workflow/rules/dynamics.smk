@@ -46,8 +46,8 @@ rule widom:
             "case": wc.case,
             **species(case_of(wc)),
             "temperature": case_of(wc)["temperature"],
-            "box_width": mc_run(wc.case)["box_width"],
-            "lid_height": mc_run(wc.case)["lid_height"],
+            "box_width": engine_run(wc.case)["box_width"],
+            "lid_height": engine_run(wc.case)["lid_height"],
             **{k: WIDOM[k] for k in WIDOM if k != "cases"},
         },
     threads: 1
