@@ -173,6 +173,10 @@ def scan_dump(path: str | os.PathLike) -> DumpIndex:
                 raise DumpFormatError(path, "blank line where a frame should start", k, lineno)
             _expect(path, first, "ITEM: TIMESTEP", k, lineno)
             step = _int(path, fh.readline(), "the time step", k, lineno + 1)
+            if steps and step <= steps[-1]:
+                raise DumpFormatError(
+                    path, f"the time step {step} does not increase (previous frame: "
+                    f"{steps[-1]}); frames repeated or appended out of order", k, lineno + 1)
             _expect(path, fh.readline(), "ITEM: NUMBER OF ATOMS", k, lineno + 2)
             n = _int(path, fh.readline(), "the number of atoms", k, lineno + 3)
             if n_atoms < 0:
@@ -319,7 +323,8 @@ def read_frames(
     DumpFormatError
         If the file is corrupt or truncated, before any frame is yielded for structural damage
         (headers, atom counts, truncation) and at the broken frame for a malformed atom line or
-        a non-finite value. The message names the file, frame and line and says what to do.
+        a non-finite value, a repeated atom id or a non-positive radius; steps that do not
+        increase are structural damage. The message names the file, frame and line.
     """
     import MDAnalysis as mda
 
@@ -365,10 +370,19 @@ def read_frames(
                     and (v is None or np.isfinite(v).all())):
                 raise DumpFormatError(index.path, "non-finite position, radius or velocity "
                                       "(the simulation blew up?)", k, index.first_line(k))
+            ids = np.asarray(d["id"]).astype(np.int64)
+            if np.unique(ids).size != ids.size:
+                dup = int(ids[np.flatnonzero(np.diff(np.sort(ids)) == 0)[0]])
+                raise DumpFormatError(index.path, f"atom id {dup} appears more than once",
+                                      k, index.first_line(k))
+            if np.any(radius <= 0.0):
+                bad = float(radius[radius <= 0.0][0])
+                raise DumpFormatError(index.path, f"non-positive radius {bad:g}", k,
+                                      index.first_line(k))
             yield Frame(
                 step=int(index.steps[k]),
                 box=index.boxes[k] * length_scale,
-                ids=np.asarray(d["id"]).astype(np.int64),
+                ids=ids,
                 types=np.asarray(d["type"]).astype(np.int64),
                 radius=radius * length_scale,
                 pos=pos * length_scale,

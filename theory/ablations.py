@@ -21,6 +21,7 @@ import numpy as np
 import pandas as pd
 
 from hardspheres.checkpoint import atomic_write_json, atomic_write_text
+from theory._inputs import NU_EOS_MAX, require_finite, require_inclination
 from theory.equilibrium import chute_profile, slab_volume_fraction, solve_with_truncation
 from theory.fits import PolynomialTemperature
 from theory.thermo import volume_fraction
@@ -70,8 +71,8 @@ def densities_from_volume_fraction(nu: float, x1: float, radii: Sequence[float])
     >>> round(float(n.sum() * 4 * math.pi / 3), 12)
     0.3
     """
-    if not 0.0 < nu < 0.64:
-        raise ValueError(f"volume fraction nu0 = {nu} must lie in (0, 0.64)")
+    if not 0.0 < nu < NU_EOS_MAX:
+        raise ValueError(f"volume fraction nu0 = {nu} must lie in (0, {NU_EOS_MAX})")
     if not 0.0 < x1 < 1.0:
         raise ValueError(f"number fraction x0 = {x1} must lie in (0, 1)")
     r1, r2 = radii
@@ -281,6 +282,16 @@ def solve_chute_theory(
     pandas.DataFrame
         The profile table.
     """
+    where = "solve_chute_theory"
+    require_finite(
+        where, radius_ratio=radius_ratio, density_ratio=density_ratio, z0=z0, nu0=nu0, x0=x0,
+        temperature_coefficients=temperature_coefficients, z_min=z_min, z_max=z_max, dz=dz,
+    )
+    beta_deg = require_inclination(where, beta_deg)
+    if not z_min < z_max:
+        raise ValueError(f"{where}: z_min = {z_min} must be below z_max = {z_max}")
+    if not 0.0 < dz < z_max - z_min:
+        raise ValueError(f"{where}: dz = {dz} must lie in (0, z_max - z_min)")
     radii = [1.0, radius_ratio]
     masses = [1.0, density_ratio * radius_ratio**3]
     n0 = densities_from_volume_fraction(nu0, x0, radii)

@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from theory import thermo
+from theory._inputs import require_finite, require_inclination
 
 log = logging.getLogger(__name__)
 
@@ -56,6 +57,8 @@ __all__ = [
 
 NU_MAX_DEFAULT = 0.64
 """Default volume fraction at which a profile solve stops (random close packing, ~0.64)."""
+MAX_RHS_EVALUATIONS = 2_000_000
+"""Bound on the right-hand-side evaluations of one profile solve (a normal solve needs < 10⁴)."""
 
 _RTOL = 1e-10
 _ATOL = 1e-12  # on ln n_i, which are O(1..10): an absolute error of 1e-12 is ~1e-12 relative in n
@@ -368,6 +371,21 @@ def _integrate(
     close_packing.terminal = True  # type: ignore[attr-defined]
     close_packing.direction = 1.0  # type: ignore[attr-defined]
 
+    calls = [0]
+
+    def bounded(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        # a NaN derivative makes the step-size control shrink the step forever; stop instead
+        calls[0] += 1
+        if calls[0] > MAX_RHS_EVALUATIONS:
+            raise ValueError(
+                f"more than {MAX_RHS_EVALUATIONS} right-hand-side evaluations (stiff or "
+                f"singular profile near z = {zz:.6g}); restrict z or loosen rtol/atol"
+            )
+        dy = rhs(zz, y)
+        if not np.all(np.isfinite(dy)):
+            raise ValueError(f"the derivative is not finite at z = {zz:.6g}, ln n = {y.tolist()}")
+        return dy
+
     at_z0 = z == z0
     out[:, at_z0] = n0[:, None]
     for sign in (1.0, -1.0):
@@ -382,7 +400,7 @@ def _integrate(
         where = "up" if sign > 0 else "down"
         try:
             sol = solve_ivp(
-                rhs,
+                bounded,
                 (z0, end),
                 y0,
                 method="DOP853",
@@ -502,6 +520,7 @@ def isothermal_profile(
     KMO Eqs. 10-12; theory.md §2.
     """
     name = "isothermal_profile"
+    require_finite(name, T=T, nu_max=nu_max, rtol=rtol, atol=atol)
     z, z0, n0, radii, masses, nu0 = _validate_common(z, z0, n0, radii, masses, name)
     T = float(T)
     if not T > 0.0 or not np.isfinite(T):
@@ -637,6 +656,8 @@ def chute_profile(
     KMO Eqs. 23a, 24-30; theory.md §3.2-3.6.
     """
     name = "chute_profile"
+    beta_deg = require_inclination(name, beta_deg)
+    require_finite(name, nu_max=nu_max, rtol=rtol, atol=atol)
     z, z0, n0, radii, masses, nu0 = _validate_common(z, z0, n0, radii, masses, name)
     _check_start(name, z0, n0, nu0, nu_max)
     temp = _as_temperature(temperature)

@@ -96,7 +96,15 @@ def boundary_densities(
             )
         y = np.log(s[col].to_numpy())
         rel = (s[f"{col}_se"] / s[col]).to_numpy()
-        w = np.where(rel > 0, 1.0 / np.maximum(rel, 1e-12) ** 2, 1.0)
+        bad = ~(np.isfinite(rel) & (rel > 0.0))
+        if np.any(bad):
+            zb = float(s["z"].to_numpy()[bad][0])
+            raise ValueError(
+                f"boundary densities: {col}_se at z = {zb:g} R1 is "
+                f"{s[f'{col}_se'].to_numpy()[bad][0]!r}, not a positive finite standard error; "
+                "the profile's block errors are missing (rerun bin_profiles with more frames)"
+            )
+        w = 1.0 / rel**2
         x = s["z"].to_numpy() - z0
         degree = 2 if len(s) >= 5 else 1
         a = np.vander(x, degree + 1, increasing=True)

@@ -47,6 +47,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from theory._inputs import NU_EOS_MAX
+
 __all__ = [
     "moments",
     "volume_fraction",
@@ -102,15 +104,16 @@ def _as_state(n: ArrayLike, radii: ArrayLike) -> tuple[NDArray[np.float64], NDAr
 
 
 def _check_packing(nu: NDArray[np.float64], n: NDArray[np.float64]) -> None:
-    """Raise if any state reaches or exceeds nu = 1 (where BMCSL diverges)."""
-    if np.any(nu >= 1.0):
-        idx = np.argmax(nu >= 1.0) if nu.ndim else ()
+    """Raise if any state exceeds the fluid range nu <= NU_EOS_MAX (random close packing)."""
+    bad = nu > NU_EOS_MAX
+    if np.any(bad):
+        idx = np.argmax(bad) if nu.ndim else ()
         nu_bad = np.ravel(nu)[idx] if nu.ndim else float(nu)
         n_bad = n.reshape(-1, 2)[idx] if nu.ndim else n
         raise ValueError(
-            f"volume fraction nu = {float(nu_bad):.6g} >= 1 at n = {np.asarray(n_bad).tolist()}: "
-            "the BMCSL hard-sphere equation of state diverges at nu = 1 (and no hard-sphere "
-            "packing exceeds nu = 0.7405)"
+            f"volume fraction nu = {float(nu_bad):.6g} > {NU_EOS_MAX} at n = "
+            f"{np.asarray(n_bad).tolist()}: beyond random close packing, where the BMCSL fluid "
+            "equation of state ends (it diverges only at nu = 1, so the numbers there mean nothing)"
         )
 
 
@@ -653,8 +656,13 @@ def chemical_potential_jacobian_ideal(n: ArrayLike, T: ArrayLike) -> NDArray[np.
 def _check_nu_scalar(nu: NDArray[np.float64]) -> None:
     if np.any(nu < 0.0):
         raise ValueError("volume fraction must be non-negative")
-    if np.any(nu >= 1.0):
-        raise ValueError(f"volume fraction nu = {float(np.max(nu)):.6g} >= 1: CS/BMCSL diverge")
+    if not np.all(np.isfinite(nu)):
+        raise ValueError("volume fraction must be finite")
+    if np.any(nu > NU_EOS_MAX):
+        raise ValueError(
+            f"volume fraction nu = {float(np.max(nu)):.6g} > {NU_EOS_MAX}: beyond random close "
+            "packing, where the Carnahan-Starling fluid equation of state ends"
+        )
 
 
 def compressibility_carnahan_starling(nu: ArrayLike) -> NDArray[np.float64]:
