@@ -1,14 +1,42 @@
 # granseg: segregation of binary granular mixtures, kinetic theory vs particle simulations.
 # Table of contents only; rules live in workflow/rules/, physics in the packages.
-from snakemake.utils import min_version, validate
+import importlib.util
+import sys
+from pathlib import Path
+
+import yaml
+from snakemake.utils import min_version, update_config, validate
 
 min_version("9.0")
 
 
-configfile: "config/config.yaml"
+# `--configfile FILE` replaces the default config/config.yaml (a test or paper config stands
+# alone); a file that means to extend another names it under `extends:`.
+if not workflow.config_settings.configfiles:
+
+    configfile: "config/config.yaml"
 
 
-validate(config, "workflow/schemas/config.schema.yaml")
+_spec = importlib.util.spec_from_file_location(
+    "granseg_config_checks", Path(workflow.basedir) / "workflow" / "config_checks.py"
+)
+config_checks = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(config_checks)
+SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
+
+if "extends" in config:
+    _base = yaml.safe_load((Path(workflow.basedir) / config["extends"]).read_text())
+    if "extends" in _base:
+        sys.exit(f"config: extends: {config['extends']} has `extends:` itself; extend one level only")
+    update_config(_base, {k: v for k, v in config.items() if k != "extends"})
+    config.clear()
+    config.update(_base)
+
+try:
+    config_checks.check_schema(config, yaml.safe_load(SCHEMA.read_text()))
+except config_checks.ConfigError as err:
+    sys.exit(str(err))
+validate(config, str(SCHEMA))
 
 
 report: "workflow/report/workflow.rst"

@@ -85,12 +85,14 @@ import numpy as np
 from analysis.dump import Frame, write_frame
 from hardspheres import _edmd_kernels as K
 from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
+from hardspheres.packing import chute_lattice_top
 
 __all__ = [
     "EDMDSystem",
     "make_base",
     "chute_system",
     "run_edmd",
+    "check_settings",
     "carnahan_starling_z",
     "kolafa_z",
     "enskog_collision_rate",
@@ -704,7 +706,8 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
     z_top = float(lid_height) if lid_height is not None else max(bed + 20.0, 3.0 * bed)
     box = np.array([[0.0, box_width], [0.0, box_width], [z_floor, z_top]])
     if lid_height is not None and bed > lid_height:
-        raise ValueError("the initial lattice does not fit under the lid")
+        raise ValueError(f"the initial lattice (top {bed:.3f} R1) does not fit under "
+                         f"lid_height = {lid_height} R1: raise lid_height or box_width")
     return EDMDSystem(sites, vel, radius, mass, species, box, periodic=(True, True, False),
                       gravity=gravity, restitution=restitution,
                       restitution_base=restitution_base, restitution_lid=1.0,
@@ -739,8 +742,9 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
         if isinstance(v, bool) or not isinstance(v, int | float | np.floating | np.integer):
             raise TypeError(f"{name} must be a number, got {v!r}")
         v = float(v)
-        if not (lo < v if lo_open else lo <= v) or not v <= hi:
-            raise ValueError(f"{name}={v} out of range")
+        if not math.isfinite(v) or not (lo < v if lo_open else lo <= v) or not v <= hi:
+            raise ValueError(f"{name}={v} out of range (finite, {'>' if lo_open else '>='} {lo}"
+                             f"{'' if hi == math.inf else f', <= {hi}'})")
         return v
 
     q = dict(p)
@@ -783,7 +787,27 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
                                                "restitution_base").tolist()
     if q["frame_interval"] > q["production_time"] * (1 + 1e-12):
         raise ValueError("frame_interval must not exceed production_time")
+    if q["lid_height"] is not None:
+        top = chute_lattice_top(q["n1"], q["n2"], q["radius_ratio"], q["box_width"],
+                                q["base_bead_radius"], q["base_jitter"])
+        if top > q["lid_height"]:
+            raise ValueError(f"the initial lattice reaches z = {top:.3f} R1, above lid_height = "
+                             f"{q['lid_height']} R1: raise lid_height or box_width")
     return q
+
+
+def check_settings(**settings: Any) -> dict[str, Any]:
+    """Check the arguments of :func:`run_edmd` (all but the paths) without running anything.
+
+    The same checks :func:`run_edmd` makes first, for a configuration check before any job
+    runs. Returns the validated settings; raises ``TypeError``/``ValueError`` naming the argument.
+    """
+    keys = ("n1", "n2", "radius_ratio", "density_ratio", "restitution", "restitution_base",
+            "beta_deg", "box_width", "base_bead_radius", "base_layout", "lid_height",
+            "equilibration_time", "production_time", "frame_interval", "checkpoint_interval",
+            "seed", "base_spacing", "base_jitter", "tc", "jam_temperature", "jam_samples",
+            "max_collision_rate", "kick_angle", "kick_time")
+    return _validate({k: settings[k] for k in keys})
 
 
 def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,

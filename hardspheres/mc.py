@@ -61,8 +61,9 @@ import numpy as np
 from analysis.dump import Frame, write_frame
 from hardspheres import _mc_kernels as K
 from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
+from hardspheres.packing import MC_PACKING_LIMIT, mc_lattice_top
 
-__all__ = ["run_mc", "initial_lattice", "count_overlaps", "LID_MARGIN"]
+__all__ = ["run_mc", "check_settings", "initial_lattice", "count_overlaps", "LID_MARGIN"]
 
 #: The lid counts as "reached" if a sphere top came within this distance of it [R1].
 LID_MARGIN = 2.0
@@ -71,7 +72,7 @@ TUNE_INTERVAL = 10
 #: at most this many points in each centre-of-mass trace of the metadata.
 TRACE_POINTS = 1000
 _CKPT_VERSION = 1
-_PACKING_LIMIT = 0.5
+_PACKING_LIMIT = MC_PACKING_LIMIT
 
 
 # --------------------------------------------------------------------------- validation
@@ -133,7 +134,23 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     if nu > _PACKING_LIMIT:
         raise ValueError(f"the spheres fill {nu:.3f} of the box (limit {_PACKING_LIMIT}): "
                          f"raise lid_height or box_width")
+    top = mc_lattice_top(q["n1"], q["n2"], q["radius_ratio"], q["box_width"])
+    if top > q["lid_height"]:
+        raise ValueError(f"the initial lattice reaches z = {top:.3f}, above lid_height = "
+                         f"{q['lid_height']}: raise lid_height or box_width")
     return q
+
+
+def check_settings(**settings: Any) -> dict[str, Any]:
+    """Check the arguments of :func:`run_mc` (all but the paths) without running anything.
+
+    The same checks :func:`run_mc` makes first, for a configuration check before any job runs.
+    Returns the validated settings; raises ``TypeError``/``ValueError`` naming the argument.
+    """
+    keys = ("n1", "n2", "radius_ratio", "density_ratio", "temperature", "box_width",
+            "lid_height", "equilibration_sweeps", "production_sweeps", "frame_interval",
+            "checkpoint_interval", "swap_fraction", "target_acceptance", "seed")
+    return _validate({k: settings[k] for k in keys})
 
 
 # --------------------------------------------------------------------------- set-up helpers

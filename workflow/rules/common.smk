@@ -1,11 +1,9 @@
 import re
-from pathlib import Path
+import sys
 
-import jsonschema
 import yaml
 
 # Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
-from hardspheres.packing import check_mc_packing
 
 OUT = config["results_dir"]
 CASES = config["cases"]
@@ -19,60 +17,11 @@ wildcard_constraints:
 
 
 def _check_config():
-    """Cross-field checks the schema cannot express; each error names the field."""
-    clash = set(FIGURES) & set(config["chute_theory"])
-    if clash:
-        raise ValueError(
-            f"config: {', '.join(sorted(clash))} named under both `figures:` and `chute_theory:`; "
-            "figure names must be unique"
-        )
-    for name, fig in FIGURES.items():
-        for case in fig["cases"]:
-            if case not in CASES:
-                raise ValueError(
-                    f"config: figures.{name}.cases names '{case}', which is not under `cases:`; "
-                    f"known cases: {', '.join(CASES)}"
-                )
-    schema = yaml.safe_load(
-        (Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml").read_text()
-    )
-    for name, case in CASES.items():
-        engine = case["engine"]
-        block = schema["properties"][engine]
-        unknown = sorted(set(case["settings"]) - set(block["properties"]))
-        if unknown:
-            raise ValueError(
-                f"config: cases.{name}.settings has {', '.join(unknown)}, which the `{engine}:` "
-                f"block does not know; its keys are {', '.join(block['properties'])}"
-            )
-        try:
-            jsonschema.validate(engine_settings(name), block)
-        except jsonschema.ValidationError as err:
-            field = ".".join(str(p) for p in err.absolute_path)
-            raise ValueError(
-                f"config: cases.{name}.settings.{field}: {err.message} "
-                f"(schema of the `{engine}:` block)"
-            ) from None
-        if case["engine"] in ("edmd", "dem") and case["beta_deg"] is None:
-            raise ValueError(
-                f"config: cases.{name} uses the chute engine {case['engine']} but sets no beta_deg "
-                "(the chute inclination in degrees)"
-            )
-        if case["engine"] == "mc" and case["theory_temperature"] != "measured":
-            raise ValueError(
-                f"config: cases.{name}.theory_temperature applies to chute engines only; the MC is "
-                "isothermal at `temperature`"
-            )
-        if case["engine"] == "mc":
-            run = mc_run(name)
-            check_mc_packing(
-                n1=run["n1"],
-                n2=run["n2"],
-                radius_ratio=run["radius_ratio"],
-                box_width=run["box_width"],
-                lid_height=run["lid_height"],
-                where=f"cases.{name} with mc.n1/mc.n2/box_width/mc.lid_height",
-            )
+    """Cross-field and physical-range checks the schema cannot express; each error names the field."""
+    try:
+        config_checks.check_config(config, yaml.safe_load(SCHEMA.read_text()))
+    except config_checks.ConfigError as err:
+        sys.exit(str(err))
 
 
 def engine_settings(name):

@@ -9,6 +9,12 @@ additionalProperties: false
 required: [cases, figures]
 
 properties:
+  extends:
+    type: string
+    description: >
+      Another config file (path from the repository root) this one overlays, key by key; without
+      it a `--configfile` stands alone (config/config.yaml is read only when no --configfile is given).
+
   results_dir:
     type: string
     description: Folder for every output of the workflow (relative to the repository root).

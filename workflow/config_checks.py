@@ -1,0 +1,250 @@
+"""Start-up checks of the workflow configuration that the JSON schema cannot express.
+
+Called by ``workflow/rules/common.smk`` after the schema has filled in the defaults and before
+any job is planned, so a bad value stops the workflow with its field named instead of failing
+inside a job. The limits are the libraries' own: each engine's ``check_settings`` (the checks
+its ``run_*`` makes first), :mod:`hardspheres.packing` and :mod:`theory._inputs`.
+Pure Python, importable without Snakemake (the tests fuzz it).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import jsonschema
+import numpy as np
+
+__all__ = ["ConfigError", "check_schema", "check_config", "check_finite", "run_settings"]
+
+CHUTE_ENGINES = ("edmd", "dem")
+#: Figure kinds that draw a single case, and the engines each kind can draw.
+SINGLE_CASE_KINDS = ("number_density", "temperature")
+KIND_ENGINES = {"temperature": CHUTE_ENGINES}
+
+
+class ConfigError(ValueError):
+    """A configuration value that cannot run; the message starts with ``config: <field>``."""
+
+
+def check_finite(obj: Any, path: str = "") -> None:
+    """Raise :class:`ConfigError` naming the first NaN or ±inf number anywhere in ``obj``."""
+    if isinstance(obj, Mapping):
+        for key, value in obj.items():
+            check_finite(value, f"{path}.{key}" if path else str(key))
+    elif isinstance(obj, list | tuple):
+        for i, value in enumerate(obj):
+            check_finite(value, f"{path}[{i}]")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        raise ConfigError(
+            f"config: {path} = {obj} is not a finite number; every number in the "
+            "configuration must be finite"
+        )
+
+
+def check_schema(config: Mapping, schema: Mapping) -> None:
+    """Raise :class:`ConfigError` naming the field of the most relevant schema violation."""
+    check_finite(config)
+    validator = jsonschema.Draft202012Validator(schema)
+    error = jsonschema.exceptions.best_match(validator.iter_errors(config))
+    if error is not None:
+        field = ".".join(str(p) for p in error.absolute_path) or "(top level)"
+        raise ConfigError(f"config: {field}: {error.message}")
+
+
+def engine_settings(config: Mapping, name: str) -> dict[str, Any]:
+    """The engine block of case ``name`` with its ``settings:`` overrides."""
+    case = config["cases"][name]
+    return {**config[case["engine"]], **case["settings"]}
+
+
+def run_settings(config: Mapping, name: str) -> dict[str, Any]:
+    """The settings one case's simulation gets (as ``mc_run``/``edmd_run``/``dem_run``)."""
+    case = config["cases"][name]
+    block = engine_settings(config, name)
+    out = {
+        **block,
+        "radius_ratio": case["radius_ratio"],
+        "density_ratio": case["density_ratio"],
+        "seed": case["seed"],
+    }
+    if case["engine"] == "mc":
+        out["box_width"] = case["box_width"] or block["box_width"]
+        out["temperature"] = case["temperature"]
+    else:
+        out["n1"] = case["n1"] or block["n1"]
+        out["n2"] = case["n2"] if case["n2"] is not None else block["n2"]
+        out["beta_deg"] = case["beta_deg"]
+    return out
+
+
+def _library_check(where: str, check, settings: dict) -> None:
+    try:
+        check(**settings)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"config: {where}: {err}") from None
+
+
+def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
+    from hardspheres import edmd, mc
+    from hardspheres.packing import check_mc_packing
+    from theory._inputs import require_inclination
+
+    case = config["cases"][name]
+    engine = case["engine"]
+    block = schema["properties"][engine]
+    unknown = sorted(set(case["settings"]) - set(block["properties"]))
+    if unknown:
+        raise ConfigError(
+            f"config: cases.{name}.settings has {', '.join(unknown)}, which the `{engine}:` "
+            f"block does not know; its keys are {', '.join(block['properties'])}"
+        )
+    try:
+        jsonschema.validate(engine_settings(config, name), block)
+    except jsonschema.ValidationError as err:
+        field = ".".join(str(p) for p in err.absolute_path)
+        raise ConfigError(
+            f"config: cases.{name}.settings.{field}: {err.message} "
+            f"(schema of the `{engine}:` block)"
+        ) from None
+    if engine in CHUTE_ENGINES:
+        if case["beta_deg"] is None:
+            raise ConfigError(
+                f"config: cases.{name} uses the chute engine {engine} but sets no beta_deg "
+                "(the chute inclination in degrees)"
+            )
+        _library_check(f"cases.{name}.beta_deg", lambda b: require_inclination("chute", b),
+                       {"b": case["beta_deg"]})
+    elif case["theory_temperature"] != "measured":
+        raise ConfigError(
+            f"config: cases.{name}.theory_temperature applies to chute engines only; the MC is "
+            "isothermal at `temperature`"
+        )
+    if engine == "mc":
+        for key in ("n1", "n2"):
+            if case[key] is not None:
+                raise ConfigError(
+                    f"config: cases.{name}.{key} is not used by the mc engine; set mc.{key} or "
+                    f"cases.{name}.settings.{key}"
+                )
+    run = run_settings(config, name)
+    for species in ("n1", "n2"):
+        if run[species] < 1:
+            origin = f"cases.{name}.{species}" if case[species] is not None else (
+                f"{engine}.{species}")
+            raise ConfigError(
+                f"config: cases.{name}: {species} = {run[species]} (from {origin}); the theory "
+                "compares two species, so each needs at least one particle"
+            )
+    where = f"cases.{name} (the `{engine}:` block with the case's values)"
+    if engine == "mc":
+        _library_check(
+            f"cases.{name}", check_mc_packing,
+            {k: run[k] for k in ("n1", "n2", "radius_ratio", "box_width", "lid_height")}
+            | {"where": "with mc.n1/mc.n2/box_width/mc.lid_height"},
+        )
+        _library_check(where, mc.check_settings, run)
+    elif engine == "edmd":
+        _library_check(where, edmd.check_settings, run)
+
+    theory = config["theory"]
+    z0 = case["z0"] if case["z0"] is not None else theory["z0"]
+    z0_field = f"cases.{name}.z0" if case["z0"] is not None else "theory.z0"
+    z_max = config["profiles"]["z_max"]
+    top = run.get("lid_height") if engine != "dem" else None
+    if not 0.0 < z0 or z0 + theory["z0_window"] > z_max or (top is not None and z0 >= top):
+        raise ConfigError(
+            f"config: {z0_field} = {z0} R1 (case {name}) lies outside the binned bed: it must "
+            f"be above the floor (> 0) with z0 + theory.z0_window = {z0 + theory['z0_window']:g} "
+            f"R1 at most profiles.z_max = {z_max} R1"
+            + (f" and below the lid ({top} R1)" if top is not None else "")
+        )
+    height = (case["agreement_height"] if case["agreement_height"] is not None
+              else theory["agreement_height"])
+    if height >= z_max:
+        field = (f"cases.{name}.agreement_height" if case["agreement_height"] is not None
+                 else "theory.agreement_height")
+        raise ConfigError(
+            f"config: {field} = {height} R1 (case {name}) is not below profiles.z_max = "
+            f"{z_max} R1: nothing would be compared"
+        )
+
+
+def _check_figure(config: Mapping, name: str) -> None:
+    fig = config["figures"][name]
+    cases = config["cases"]
+    for case in fig["cases"]:
+        if case not in cases:
+            raise ConfigError(
+                f"config: figures.{name}.cases names '{case}', which is not under `cases:`; "
+                f"known cases: {', '.join(cases)}"
+            )
+    kind = fig["kind"]
+    if kind in SINGLE_CASE_KINDS and len(fig["cases"]) != 1:
+        raise ConfigError(
+            f"config: figures.{name}.cases lists {len(fig['cases'])} cases; a {kind} figure "
+            "draws exactly one"
+        )
+    allowed = KIND_ENGINES.get(kind)
+    if allowed:
+        for case in fig["cases"]:
+            engine = cases[case]["engine"]
+            if engine not in allowed:
+                raise ConfigError(
+                    f"config: figures.{name} is a {kind} figure of case '{case}', whose engine "
+                    f"{engine} has no {kind} profile; a {kind} figure needs a case of "
+                    f"engine {' or '.join(allowed)}"
+                )
+
+
+def _check_chute_theory(config: Mapping, name: str) -> None:
+    from theory._inputs import NU_EOS_MAX, require_inclination
+
+    fig = config["chute_theory"][name]
+    where = f"chute_theory.{name}"
+    _library_check(f"{where}.beta_deg", lambda b: require_inclination("chute", b),
+                   {"b": fig["beta_deg"]})
+    if not fig["z_min"] < fig["z_max"]:
+        raise ConfigError(
+            f"config: {where}.z_min = {fig['z_min']} R1 is not below {where}.z_max = "
+            f"{fig['z_max']} R1"
+        )
+    if not 0.0 < fig["nu0"] < NU_EOS_MAX:
+        raise ConfigError(
+            f"config: {where}.nu0 = {fig['nu0']} is outside (0, {NU_EOS_MAX}), the fluid range "
+            "of the equation of state"
+        )
+    z = np.linspace(min(fig["z_min"], fig["z0"]), max(fig["z_max"], fig["z0"]), 2001)
+    coef = np.asarray(fig["temperature_coefficients"], dtype=float)
+    t_min = float(np.polynomial.polynomial.polyval(z, coef).min())
+    if not t_min > 0.0:
+        raise ConfigError(
+            f"config: {where}.temperature_coefficients = {coef.tolist()} give T = {t_min:.3g} "
+            f"<= 0 on [{z[0]:g}, {z[-1]:g}] R1; the temperature must stay positive"
+        )
+
+
+def check_config(config: Mapping, schema: Mapping) -> None:
+    """Every check beyond the schema, in order; raise :class:`ConfigError` at the first failure.
+
+    Parameters
+    ----------
+    config : mapping
+        The configuration after schema validation with defaults filled in.
+    schema : mapping
+        The configuration schema (its engine blocks check the per-case ``settings``).
+    """
+    check_finite(config)
+    clash = set(config["figures"]) & set(config["chute_theory"])
+    if clash:
+        raise ConfigError(
+            f"config: {', '.join(sorted(clash))} named under both `figures:` and `chute_theory:`; "
+            "figure names must be unique"
+        )
+    for name in config["figures"]:
+        _check_figure(config, name)
+    for name in config["cases"]:
+        _check_case(config, schema, name)
+    for name in config["chute_theory"]:
+        _check_chute_theory(config, name)
