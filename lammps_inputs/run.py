@@ -28,6 +28,14 @@ short by a kill is rejected there) and picks the newest valid one. Then:
 * **fresh start** (no valid restart file): the declared log, dump and chunk files are
   removed first (they are appended to) and LAMMPS starts with ``-var resume 0``.
 
+The run directory also holds ``.run_lammps.json``: the fingerprint of the run (SHA-256 of the
+rendered input, which holds every setting, and the version of the ``lammps`` wheel) and whether
+it finished. Restart files are used only by a run with the same fingerprint whose predecessor
+did not finish (it was killed); otherwise they are deleted and the run starts fresh, with a
+line in the log saying why, so a forced rerun (``snakemake --forcerun``) of a finished run
+starts from scratch. Nothing is deleted before ``lmp`` (and ``mpirun``) are found. A run that
+dies without an ERROR line is reported with its signal, its log path and the last lines.
+
 Parallel runs
 -------------
 ``pair_style granular`` (the Hooke model) has no OpenMP variant, so OpenMP threads
@@ -39,6 +47,9 @@ paper run fastest serially.
 
 from __future__ import annotations
 
+import hashlib
+import json
+import logging
 import os
 import re
 import shutil
@@ -47,6 +58,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib import metadata
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -58,9 +70,13 @@ __all__ = [
     "find_lmp",
     "latest_restart",
     "restart_step",
+    "run_fingerprint",
     "run_lammps",
 ]
 
+_log = logging.getLogger(__name__)
+#: Fingerprint and completion of the last run, kept in the run directory next to the restarts.
+RUN_STATE = ".run_lammps.json"
 _DECL = re.compile(r"^#\s*@(\w+):\s*(.*?)\s*$")
 _ERROR = re.compile(r"^(ERROR.*|.*\bLost atoms\b.*)$", re.MULTILINE)
 _WARNING = re.compile(r"^WARNING.*$", re.MULTILINE)
@@ -139,20 +155,38 @@ def latest_restart(
 
 
 def _truncate_dump(path: Path, step: int) -> None:
-    """Cut every dump frame with TIMESTEP > step (written after the restart file)."""
+    """Keep the leading complete dump frames with TIMESTEP <= step; cut at a frame boundary.
+
+    A frame is kept only when its nine header lines and all its atom lines are present and end
+    in a newline; the first frame that is incomplete, unreadable or after ``step`` and everything
+    behind it are cut, so a dump killed anywhere (even inside ``ITEM: TIMESTEP``) ends on a whole
+    frame. The file is replaced atomically.
+    """
     if not path.exists():
         return
-    tmp = path.with_name(path.name + ".truncating")
-    with open(path) as src, open(tmp, "w") as dst:
-        for line in src:
-            if line.startswith("ITEM: TIMESTEP"):
-                nxt = src.readline()
-                if int(nxt) > step:
+    keep = 0
+    with open(path, "rb") as src:
+        while True:
+            head = [src.readline() for _ in range(9)]
+            if not all(line.endswith(b"\n") for line in head):
+                break
+            try:
+                if not head[0].startswith(b"ITEM: TIMESTEP") or int(head[1]) > step:
                     break
-                dst.write(line)
-                dst.write(nxt)
-                continue
-            dst.write(line)
+                n = int(head[3])
+            except ValueError:
+                break
+            atoms = [src.readline() for _ in range(n)]
+            if not all(line.endswith(b"\n") for line in atoms):
+                break
+            keep = src.tell()
+    if keep == path.stat().st_size:
+        return
+    tmp = path.with_name(path.name + ".truncating")
+    with open(path, "rb") as src, open(tmp, "wb") as dst:
+        dst.write(src.read(keep))
+        dst.flush()
+        os.fsync(dst.fileno())
     os.replace(tmp, path)
 
 
@@ -167,15 +201,78 @@ def _truncate_chunks(path: Path, step: int) -> None:
             if line.startswith("#"):
                 dst.write(line)
                 continue
+            if not line.endswith("\n"):
+                break
             if remaining == 0:
                 fields = line.split()
-                if int(fields[0]) > step:
+                try:
+                    if int(fields[0]) > step:
+                        break
+                    remaining = int(fields[1])
+                except (ValueError, IndexError):
                     break
-                remaining = int(fields[1])
             else:
                 remaining -= 1
             dst.write(line)
     os.replace(tmp, path)
+
+
+def run_fingerprint(input_path: str | PathLike) -> dict[str, str]:
+    """What a restart file must have been written by: the rendered input and the LAMMPS build.
+
+    The input holds every setting of the run (rendered from the configuration); the version of
+    the ``lammps`` wheel stands for the code.
+    """
+    try:
+        version = metadata.version("lammps")
+    except metadata.PackageNotFoundError:  # pragma: no cover - lmp from elsewhere
+        version = "unknown"
+    digest = hashlib.sha256(Path(input_path).read_bytes()).hexdigest()
+    return {"input_sha256": digest, "lammps": version}
+
+
+def _read_state(path: Path) -> dict | None:
+    try:
+        state = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return state if isinstance(state, dict) else None
+
+
+def _write_state(path: Path, state: dict) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w") as fh:
+        json.dump(state, fh)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _silent_death(rc: int, log_path: Path, screen_text: str) -> list[str]:
+    """Describe a run that stopped without an ERROR line: signal, log path, last lines."""
+    if rc < 0:
+        how = f"killed by signal {_signal_name(-rc)}"
+    elif rc > 128:
+        how = f"exit {rc} (128 + {rc - 128}: signal {_signal_name(rc - 128)} in a child?)"
+    else:
+        how = f"exit {rc}"
+    lines: list[str] = []
+    if log_path.exists():
+        with open(log_path, errors="replace") as fh:
+            lines = fh.read().strip().splitlines()[-15:]
+    screen = screen_text.strip().splitlines()[-15:]
+    out = [f"LAMMPS stopped without an ERROR line: {how}; log {log_path}"]
+    out += ["last lines of the log:", *lines] if lines else ["the log is empty"]
+    if screen and screen != lines:
+        out += ["last lines of the screen output:", *screen]
+    return out
+
+
+def _signal_name(num: int) -> str:
+    try:
+        return signal.Signals(num).name
+    except ValueError:
+        return str(num)
 
 
 def _kill_group(proc: subprocess.Popen) -> None:
@@ -258,7 +355,30 @@ def run_lammps(
     dumps = [in_workdir(n) for n in decl.get("dump_files", [])]
     chunks = [in_workdir(n) for n in decl.get("chunk_files", [])]
 
+    # preflight: nothing is deleted or truncated before the executables are known to exist
+    exe = find_lmp(lmp)
+    mpirun = None
+    if mpi_ranks > 1:
+        mpirun = shutil.which("mpirun", path=str(Path(sys.executable).parent))
+        if mpirun is None:
+            raise FileNotFoundError("mpirun of the bundled MPICH not found next to Python")
+
+    state_path = workdir / RUN_STATE
+    fingerprint = run_fingerprint(input_path)
     latest = latest_restart(restarts, lmp) if restarts else None
+    fresh_reason = None
+    if latest is not None:
+        state = _read_state(state_path)
+        if state is None or state.get("fingerprint") != fingerprint:
+            fresh_reason = (f"restart files {', '.join(p.name for p in restarts)} were written "
+                            "by other settings or another LAMMPS (fingerprint differs)")
+        elif state.get("completed"):
+            fresh_reason = "the previous run finished, so this rerun (e.g. --forcerun) starts fresh"
+        if fresh_reason:
+            _log.warning("%s: %s; starting fresh", input_path, fresh_reason)
+            for p in restarts:
+                p.unlink(missing_ok=True)
+            latest = None
     variables = ["-var", "resume", "0"]
     if latest is not None:
         restart_file, step = latest
@@ -276,19 +396,19 @@ def run_lammps(
         for p in dumps + chunks:
             p.unlink(missing_ok=True)
     log_path.parent.mkdir(parents=True, exist_ok=True)
+    if fresh_reason:
+        with open(log_path, "a") as fh:
+            fh.write(f"# granseg run_lammps: {fresh_reason}; starting fresh\n")
     log_offset = log_path.stat().st_size if log_path.exists() else 0
+    _write_state(state_path, {"fingerprint": fingerprint, "completed": False})
 
-    exe = find_lmp(lmp)
     cmd = [exe, "-in", str(input_path), "-nocite", *variables]
     cmd += ["-log", "none"] if declared_log else ["-log", str(log_path)]
     env = dict(os.environ)
     env["OMP_NUM_THREADS"] = str(int(omp_threads))
     if omp_threads > 1:
         cmd += ["-sf", "omp", "-pk", "omp", str(int(omp_threads))]
-    if mpi_ranks > 1:
-        mpirun = shutil.which("mpirun", path=str(Path(sys.executable).parent))
-        if mpirun is None:
-            raise FileNotFoundError("mpirun of the bundled MPICH not found next to Python")
+    if mpirun is not None:
         cmd = [mpirun, "-np", str(int(mpi_ranks)), *cmd]
 
     t0 = time.monotonic()
@@ -323,9 +443,9 @@ def run_lammps(
     errors = list(dict.fromkeys(_ERROR.findall(log_text) + _ERROR.findall(screen_text)))
     if rc != 0 or errors:
         if not errors:
-            tail = (log_text or screen_text).strip().splitlines()[-15:]
-            errors = ["no ERROR line; last output:", *tail]
+            errors = _silent_death(rc, log_path, screen_text)
         raise LammpsError("\n".join(errors), log_path, rc)
+    _write_state(state_path, {"fingerprint": fingerprint, "completed": True})
     return {
         "returncode": rc,
         "command": cmd,
@@ -335,4 +455,5 @@ def run_lammps(
         "warnings": list(dict.fromkeys(_WARNING.findall(log_text))),
         "performance": re.findall(r"^Performance:.*$", log_text, re.MULTILINE),
         "log_path": str(log_path),
+        "fresh_start_reason": fresh_reason,
     }

@@ -276,8 +276,11 @@ def test_invalid_states_raise(n, radii, match):
         thermo.contact_values(n, radii)
 
 
-def test_equal_size_forms_reject_nu_ge_1():
-    with pytest.raises(ValueError, match=">= 1"):
+def test_equal_size_forms_reject_nu_beyond_close_packing():
+    with pytest.raises(ValueError, match="> 0.64"):
         thermo.contact_value_equal_size(1.0)
-    with pytest.raises(ValueError, match=">= 1"):
+    with pytest.raises(ValueError, match="> 0.64"):
+        thermo.contact_value_equal_size(0.65)
+    with pytest.raises(ValueError, match="> 0.64"):
         thermo.pressure_carnahan_starling(0.3, 1.0, 1.0)
+    assert np.isfinite(thermo.contact_value_equal_size(0.64))
