@@ -115,17 +115,17 @@ def test_profiles_and_chunk_check(dem_run):
     assert bench.exists()
 
 
-def test_rerun_resumes_from_restart(dem_run):
+def test_forced_rerun_starts_fresh_and_reproduces_the_run(dem_run):
     out = dem_run / CONFIG["results_dir"] / CASE
-    # a forced rerun: Snakemake deletes the rule's outputs, never the run directory
+    first = (out / "dem" / "frames.dump").read_bytes()
+    # a forced rerun of a finished run: Snakemake deletes the rule's outputs, never the run
+    # directory; its restart files belong to a finished run, so it starts from scratch
     snakemake(dem_run, "--cores", "1", "--forcerun", "simulate_dem", *targets(dem_run))
     sim = json.loads((out / "dem" / "simulation.json").read_text())
-    # resumed from the newest restart file (in production): only the tail after it is rerun,
-    # and the frames are again every production frame, once
-    assert sim["resumed"] is True
-    assert sim["steps"]["end_flow"] < sim["restart_step"] <= sim["steps"]["end_production"]
-    assert sim["frames"] == (sim["steps"]["end_production"] - sim["steps"]["end_flow"]) // sim[
-        "steps"]["dump_every"] + 1
+    assert sim["resumed"] is False
+    assert (out / "dem" / "frames.dump").read_bytes() == first  # serial LAMMPS is deterministic
+    log = (dem_run / "logs" / "simulate_dem" / f"{CASE}.log").read_text()
+    assert "previous run finished" in log and "starting fresh" in log
     proc = snakemake(dem_run, "-n", *targets(dem_run))
     assert "Nothing to be done" in proc.stdout + proc.stderr
 
