@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis.atomic import atomic_figure_and_table  # noqa: E402
 from analysis.compare import ln_ratio_slope, region_agreement, well_measured  # noqa: E402
 from analysis.plotting import (  # noqa: E402
     plot_number_density,
@@ -148,9 +149,8 @@ def _annotate(ax, table: pd.DataFrame, what: str) -> None:
 
 
 def _save(fig, png: str, table: pd.DataFrame, csv: str) -> None:
-    fig.savefig(png, dpi=150, bbox_inches="tight")
+    atomic_figure_and_table(fig, png, table, csv)
     plt.close(fig)
-    table.to_csv(csv, index=False, float_format="%.6g")
 
 
 def figure_number_density(

@@ -26,6 +26,9 @@ True
 
 from __future__ import annotations
 
+import functools
+import hashlib
+import importlib.util
 import io
 import json
 import os
@@ -39,6 +42,8 @@ import numpy as np
 
 __all__ = [
     "CHECKPOINT_FORMAT",
+    "ENGINE_SOURCES",
+    "code_fingerprint",
     "atomic_write_bytes",
     "atomic_write_text",
     "atomic_write_json",
@@ -51,6 +56,34 @@ __all__ = [
 CHECKPOINT_FORMAT = "granseg-checkpoint-1"
 
 _JSON_KEY = "__json__"
+_CODE_KEY = "__code__"
+
+#: Modules whose source makes up each engine: a checkpoint records the SHA-256 of their files
+#: and is used only by the same code (any edit of the engine starts a fresh run).
+ENGINE_SOURCES: dict[str, tuple[str, ...]] = {
+    "hardspheres.mc": ("hardspheres.mc", "hardspheres._mc_kernels", "hardspheres.packing",
+                       "hardspheres.checkpoint", "analysis.dump"),
+    "hardspheres.edmd": ("hardspheres.edmd", "hardspheres._edmd_kernels",
+                         "hardspheres.packing", "hardspheres.checkpoint", "analysis.dump"),
+}
+
+
+@functools.cache
+def code_fingerprint(kind: str) -> str | None:
+    """SHA-256 over the source files of engine ``kind`` (:data:`ENGINE_SOURCES`), or None.
+
+    Computed once per process, so it describes the code that is running.
+    """
+    modules = ENGINE_SOURCES.get(kind)
+    if modules is None:
+        return None
+    digest = hashlib.sha256()
+    for name in modules:
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            return None
+        digest.update(name.encode() + b"\0" + Path(spec.origin).read_bytes())
+    return digest.hexdigest()
 
 
 def _fsync_dir(directory: Path) -> None:
@@ -90,11 +123,14 @@ def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(exc, OSError) and exc.errno is not None and exc.filename is None:
+            # e.g. ENOSPC from write/fsync: say which output could not be written
+            raise OSError(exc.errno, f"{exc.strerror} (while writing {path})") from exc
         raise
     _fsync_dir(directory)
 
@@ -142,8 +178,10 @@ def save_checkpoint(path: str | os.PathLike, state: dict[str, Any]) -> None:
     """
     arrays: dict[str, np.ndarray] = {}
     other: dict[str, Any] = {"__format__": CHECKPOINT_FORMAT}
+    if isinstance(state.get("kind"), str):
+        other[_CODE_KEY] = code_fingerprint(state["kind"])
     for key, value in state.items():
-        if not isinstance(key, str) or key in (_JSON_KEY, "__format__"):
+        if not isinstance(key, str) or key in (_JSON_KEY, "__format__", _CODE_KEY):
             raise TypeError(f"checkpoint key {key!r} must be a string other than reserved names")
         if isinstance(value, np.ndarray):
             if value.dtype == object:
@@ -182,7 +220,8 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any] | None:
         with np.load(path, allow_pickle=False) as npz:
             data = {key: npz[key] for key in npz.files}
         other = json.loads(data.pop(_JSON_KEY).tobytes().decode())
-    except (OSError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile,
+            UnicodeDecodeError) as exc:
         warnings.warn(f"ignoring unreadable checkpoint {path}: {exc}", RuntimeWarning,
                       stacklevel=2)
         return None
@@ -205,10 +244,12 @@ def load_matching_checkpoint(
 ) -> dict[str, Any] | None:
     """A checkpoint that can continue this very run, or None (with a warning saying why not).
 
-    Usable only if it was written by the same engine (``kind``) and checkpoint ``version``, with
-    parameters equal to ``params``, and the partial frames file it points into still holds at
-    least its recorded ``frames_bytes``. Any other checkpoint is ignored with a
-    :class:`RuntimeWarning` so that a changed parameter simply reruns afresh and a stale state is
+    Usable only if it was written by the same engine (``kind``) and checkpoint ``version``, by
+    the same source code (:func:`code_fingerprint`, stored by :func:`save_checkpoint` for a
+    state with a ``kind``), with parameters equal to ``params``, and the partial frames file it
+    points into still holds at least its recorded ``frames_bytes``. Any other checkpoint is
+    ignored with a :class:`RuntimeWarning` so that a changed parameter simply reruns afresh and
+    a stale state is
     never mixed into new output.
 
     Parameters
@@ -234,6 +275,9 @@ def load_matching_checkpoint(
     reason = None
     if ck.get("kind") != kind or ck.get("version") != version:
         reason = f"it was not written by this version of {kind}"
+    elif ck.get(_CODE_KEY) != code_fingerprint(kind):
+        reason = (f"it was written by other source code of {kind} (fingerprint "
+                  f"{str(ck.get(_CODE_KEY))[:12]}, now {str(code_fingerprint(kind))[:12]})")
     elif ck.get("params") != params:
         diff = sorted(k for k in params if ck.get("params", {}).get(k) != params[k])
         reason = f"its parameters differ from this call's ({', '.join(diff)})"
