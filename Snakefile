@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 import yaml
-from snakemake.utils import min_version, update_config, validate
+from snakemake.utils import min_version, update_config
 
 min_version("9.0")
 
@@ -36,7 +36,7 @@ try:
     config_checks.check_schema(config, yaml.safe_load(SCHEMA.read_text()))
 except config_checks.ConfigError as err:
     sys.exit(str(err))
-validate(config, str(SCHEMA))
+config_checks.fill_defaults(config, yaml.safe_load(SCHEMA.read_text()))
 
 
 report: "workflow/report/workflow.rst"

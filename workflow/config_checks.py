@@ -9,6 +9,7 @@ Pure Python, importable without Snakemake (the tests fuzz it).
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Mapping
 from typing import Any
@@ -16,7 +17,14 @@ from typing import Any
 import jsonschema
 import numpy as np
 
-__all__ = ["ConfigError", "check_schema", "check_config", "check_finite", "run_settings"]
+__all__ = [
+    "ConfigError",
+    "check_schema",
+    "fill_defaults",
+    "check_config",
+    "check_finite",
+    "run_settings",
+]
 
 CHUTE_ENGINES = ("edmd", "dem")
 #: Figure kinds that draw a single case, and the engines each kind can draw.
@@ -51,6 +59,28 @@ def check_schema(config: Mapping, schema: Mapping) -> None:
     if error is not None:
         field = ".".join(str(p) for p in error.absolute_path) or "(top level)"
         raise ConfigError(f"config: {field}: {error.message}")
+
+
+def _with_defaults(validator_class):
+    """A validator class that also writes each property's ``default`` into the instance."""
+    validate_properties = validator_class.VALIDATORS["properties"]
+
+    def set_defaults(validator, properties, instance, schema):
+        if isinstance(instance, dict):
+            for key, sub in properties.items():
+                if isinstance(sub, dict) and "default" in sub:
+                    instance.setdefault(key, copy.deepcopy(sub["default"]))
+        yield from validate_properties(validator, properties, instance, schema)
+
+    return jsonschema.validators.extend(validator_class, {"properties": set_defaults})
+
+
+_DefaultFiller = _with_defaults(jsonschema.Draft202012Validator)
+
+
+def fill_defaults(config: dict, schema: Mapping) -> None:
+    """Fill in every ``default`` of the schema, in place (after :func:`check_schema` passed)."""
+    _DefaultFiller(schema).validate(config)
 
 
 def engine_settings(config: Mapping, name: str) -> dict[str, Any]:

@@ -20,6 +20,8 @@ import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA_PATH = ROOT / "workflow" / "schemas" / "config.schema.yaml"
+SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text())
+BASE = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
 NAN, INF = math.nan, math.inf
 
 _spec = importlib.util.spec_from_file_location(
@@ -97,7 +99,7 @@ BAD_INPUTS = [
 
 
 def base_config() -> dict:
-    return yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
+    return copy.deepcopy(BASE)
 
 
 def edited(cfg: dict, edits) -> dict:
@@ -112,12 +114,18 @@ def edited(cfg: dict, edits) -> dict:
 
 def validate(cfg: dict) -> None:
     """What the Snakefile does at start-up: schema (field named), defaults, cross-field checks."""
-    from snakemake.utils import validate as fill_defaults
+    checks.check_schema(cfg, SCHEMA)
+    checks.fill_defaults(cfg, SCHEMA)
+    checks.check_config(cfg, SCHEMA)
 
-    schema = yaml.safe_load(SCHEMA_PATH.read_text())
-    checks.check_schema(cfg, schema)
-    fill_defaults(cfg, str(SCHEMA_PATH))
-    checks.check_config(cfg, schema)
+
+def test_defaults_are_those_snakemake_would_fill():
+    from snakemake.utils import validate as snakemake_validate
+
+    ours, theirs = copy.deepcopy(BASE), copy.deepcopy(BASE)
+    checks.fill_defaults(ours, SCHEMA)
+    snakemake_validate(theirs, str(SCHEMA_PATH))
+    assert ours == theirs and ours["edmd"]["lid_height"] is None and ours["chute_theory"]
 
 
 def test_the_test_config_passes():
