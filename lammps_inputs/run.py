@@ -103,7 +103,10 @@ def find_lmp(lmp: str = "lmp") -> str:
     venv_bin = str(Path(sys.executable).parent)
     found = shutil.which(lmp, path=venv_bin + os.pathsep + os.environ.get("PATH", ""))
     if found is None:
-        raise FileNotFoundError(f"LAMMPS executable {lmp!r} not found")
+        raise FileNotFoundError(
+            f"LAMMPS executable {lmp!r} not found next to Python ({venv_bin}) or on PATH; "
+            "install the project's dependencies (make setup installs the lammps wheel)"
+        )
     return found
 
 
@@ -252,8 +255,8 @@ def _silent_death(rc: int, log_path: Path, screen_text: str) -> list[str]:
     """Describe a run that stopped without an ERROR line: signal, log path, last lines."""
     if rc < 0:
         how = f"killed by signal {_signal_name(-rc)}"
-    elif rc > 128:
-        how = f"exit {rc} (128 + {rc - 128}: signal {_signal_name(rc - 128)} in a child?)"
+    elif 128 < rc <= 128 + 64 and _signal_name(rc - 128) != str(rc - 128):
+        how = f"exit {rc} (128 + {rc - 128}: a child killed by {_signal_name(rc - 128)}?)"
     else:
         how = f"exit {rc}"
     lines: list[str] = []

@@ -101,7 +101,8 @@ def boundary_densities(
             zb = float(s["z"].to_numpy()[bad][0])
             raise ValueError(
                 f"boundary densities: {col}_se at z = {zb:g} R1 is "
-                f"{s[f'{col}_se'].to_numpy()[bad][0]!r}, not a positive finite standard error; "
+                f"{float(s[f'{col}_se'].to_numpy()[bad][0])!r}, not a positive finite standard "
+                "error; "
                 "the profile's block errors are missing (rerun bin_profiles with more frames)"
             )
         w = 1.0 / rel**2

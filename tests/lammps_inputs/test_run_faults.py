@@ -69,10 +69,11 @@ def _setup(tmp_path: Path, run_body: str = 'echo "step done" >> log.lammps'):
     ("body", "expected"),
     [
         ('echo "Step 5 running" >> log.lammps\nkill -KILL $$', "killed by signal SIGKILL"),
-        ("exit 231", "exit 231 (128 + 103"),
+        ("exit 231", "without an ERROR line: exit 231; log"),
+        ("exit 137", "exit 137 (128 + 9: a child killed by SIGKILL?)"),
         ("exit 3", "exit 3; log"),
     ],
-    ids=["sigkill", "exit-231", "exit-3"],
+    ids=["sigkill", "exit-231", "exit-137", "exit-3"],
 )
 def test_a_silent_death_reports_signal_log_and_last_lines(tmp_path, body, expected):
     inp, exe = _setup(tmp_path, body)
