@@ -14,7 +14,7 @@ import os
 import signal
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from analysis.dump import Frame, write_frame
@@ -103,11 +103,13 @@ def test_a_damaged_dump_is_read_or_refused_naming_the_file(tmp_path, data):
     try:
         frames = list(read_frames(path, length_scale=2.0))
     except DumpFormatError as err:
+        event("refused")
         assert str(err).startswith(str(path)), str(err)
         return
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
+    event(f"read, {len(frames)} frames")
     steps = [f.step for f in frames]
     assert steps == sorted(set(steps))
     for f in frames:

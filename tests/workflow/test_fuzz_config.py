@@ -14,7 +14,7 @@ import re
 import signal
 from pathlib import Path
 
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 _here = Path(__file__).resolve().parent
@@ -80,7 +80,9 @@ def test_every_config_is_accepted_or_refused_with_a_field(edits):
     signal.alarm(LIMIT_S)
     try:
         bad_inputs.validate(cfg)
+        event("accepted")
     except bad_inputs.checks.ConfigError as err:
+        event("refused")
         assert FIELD.match(str(err)), str(err)
     finally:
         signal.alarm(0)
