@@ -1,8 +1,9 @@
 # Paper-length runs: `make report CONFIG=config/paper.yaml`.
-# Extends config/config.yaml (same cases and figures) with ten times longer Monte Carlo runs, about
+# Extends config/config.yaml (same cases and figures; `extends:` below) with ten times longer Monte Carlo runs, about
 # eight times longer EDMD runs, the extra 12- and 14-degree EDMD cases, the paper's 14 x 10 d DEM
 # cross-section with 1000 grains (dt = t_c/50), and writes to a separate results folder, so the
 # default results are kept.
+extends: config/config.yaml
 results_dir: results_paper
 
 mc:

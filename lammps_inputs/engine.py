@@ -278,6 +278,7 @@ class DEMEngine:
             workdir=self.workdir,
             timeout=self.timeout,
             variables={"end_step": end},
+            continue_finished=True,
             **self.launch,
         )
         latest = latest_restart(self._restart_paths())
