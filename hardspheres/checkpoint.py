@@ -61,10 +61,11 @@ _CODE_KEY = "__code__"
 #: Modules whose source makes up each engine: a checkpoint records the SHA-256 of their files
 #: and is used only by the same code (any edit of the engine starts a fresh run).
 ENGINE_SOURCES: dict[str, tuple[str, ...]] = {
-    "hardspheres.mc": ("hardspheres.mc", "hardspheres._mc_kernels", "hardspheres.packing",
-                       "hardspheres.checkpoint", "analysis.dump"),
-    "hardspheres.edmd": ("hardspheres.edmd", "hardspheres._edmd_kernels",
-                         "hardspheres.packing", "hardspheres.checkpoint", "analysis.dump"),
+    "hardspheres.mc": ("hardspheres.mc", "hardspheres._mc_kernels", "hardspheres._run",
+                       "hardspheres.packing", "hardspheres.checkpoint", "analysis.dump"),
+    "hardspheres.edmd": ("hardspheres.edmd", "hardspheres._edmd_kernels", "hardspheres._run",
+                         "hardspheres.mc", "hardspheres.packing", "hardspheres.checkpoint",
+                         "analysis.dump"),
 }
 
 

@@ -17,6 +17,7 @@ import warnings
 import numpy as np
 import pytest
 
+import hardspheres._run as chunked
 import hardspheres.checkpoint as ck
 import hardspheres.edmd as edmd
 import hardspheres.mc as mc
@@ -30,7 +31,7 @@ EDMD = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
             base_layout="square", lid_height=None, equilibration_time=0.5,
             production_time=2.0, frame_interval=0.25, checkpoint_interval=0.5, seed=5,
             progress=False)
-ENGINES = {"mc": (mc.run_mc, MC, "write_frame"), "edmd": (edmd.run_edmd, EDMD, "_append_frame")}
+ENGINES = {"mc": (mc.run_mc, MC, mc.MCEngine), "edmd": (edmd.run_edmd, EDMD, edmd.EDMDEngine)}
 
 
 def _paths(d):
@@ -53,11 +54,10 @@ def _die():
 
 
 def _child(engine: str, fault: str, d) -> None:
-    run, kw, writer = ENGINES[engine]
-    module = mc if engine == "mc" else edmd
+    run, kw, engine_cls = ENGINES[engine]
     count = {"n": 0}
     if fault == "after_checkpoint":
-        real_save = module.save_checkpoint
+        real_save = chunked.save_checkpoint
 
         def save(path, state):
             real_save(path, state)
@@ -65,9 +65,9 @@ def _child(engine: str, fault: str, d) -> None:
             if count["n"] == 3:
                 _die()
 
-        module.save_checkpoint = save
+        chunked.save_checkpoint = save
     elif fault == "mid_frame":
-        real = getattr(module, writer)
+        real = engine_cls._append
 
         def write(fh, frame_or_text):
             count["n"] += 1
@@ -86,7 +86,7 @@ def _child(engine: str, fault: str, d) -> None:
                 _die()
             real(fh, frame_or_text)
 
-        setattr(module, writer, write)
+        engine_cls._append = staticmethod(write)
     elif fault == "mid_checkpoint":
         real_replace = os.replace
 
@@ -126,8 +126,7 @@ def test_sigkill_then_rerun_gives_the_uninterrupted_frames(tmp_path, reference, 
 @pytest.mark.parametrize("engine", ["mc", "edmd"])
 @pytest.mark.parametrize("where", ["checkpoint", "frame"])
 def test_disk_full_keeps_a_resumable_state(tmp_path, reference, engine, where, monkeypatch):
-    run, kw, writer = ENGINES[engine]
-    module = mc if engine == "mc" else edmd
+    run, kw, engine_cls = ENGINES[engine]
     count = {"n": 0}
     if where == "checkpoint":
         real_fsync = os.fsync
@@ -142,15 +141,15 @@ def test_disk_full_keeps_a_resumable_state(tmp_path, reference, engine, where, m
         monkeypatch.setattr(ck.os, "fsync", fsync)
         match = r"No space left on device \(while writing .*frames\.dump\.ckpt\)"
     else:
-        real = getattr(module, writer)
+        real = engine_cls._append
 
-        def write(fh, frame):
+        def write(fh, text):
             count["n"] += 1
             if count["n"] == 9:
                 raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-            real(fh, frame)
+            real(fh, text)
 
-        monkeypatch.setattr(module, writer, write)
+        monkeypatch.setattr(engine_cls, "_append", staticmethod(write))
         match = "No space left on device"
     with pytest.raises(OSError, match=match):
         run(*_paths(tmp_path), **kw)

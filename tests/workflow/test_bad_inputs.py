@@ -164,12 +164,16 @@ def test_first_line_of_the_dry_run_is_the_message(tmp_path, row):
 
 
 def test_configfile_stands_alone(tmp_path):
-    # --configfile config/test.yaml without --replace-workflow-config: the test's own 21 jobs,
-    # not an overlay of config/config.yaml (which would plan its six DEM runs too)
+    # --configfile config/test.yaml without --replace-workflow-config: the test's own jobs (the
+    # same plan as with --replace-workflow-config), not an overlay of config/config.yaml (which
+    # would plan its six DEM runs too)
     rc, _, out = snakemake_first_line(tmp_path, base_config())
     assert rc == 0, out
     counts = [line.split() for line in out.splitlines() if line.startswith("total")]
-    assert counts and int(counts[0][1]) == 21
+    rc, _, alone = snakemake_first_line(tmp_path, base_config(), "--replace-workflow-config")
+    assert rc == 0, alone
+    expected = [line.split() for line in alone.splitlines() if line.startswith("total")]
+    assert counts and expected and int(counts[0][1]) == int(expected[0][1])
     assert "simulate_dem" not in out
 
 
@@ -180,7 +184,9 @@ def test_extends_overlays_its_base(tmp_path):
     rc, _, out = snakemake_first_line(tmp_path, cfg, "--printshellcmds")
     assert rc == 0, out
     counts = [line.split() for line in out.splitlines() if line.startswith("total")]
-    assert int(counts[0][1]) == 21
+    rc, _, base = snakemake_first_line(tmp_path, base_config(), "--replace-workflow-config")
+    expected = [line.split() for line in base.splitlines() if line.startswith("total")]
+    assert int(counts[0][1]) == int(expected[0][1])
     assert "results_x/rho0.5_T1/mc/frames.dump" in out
 
 
