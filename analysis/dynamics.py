@@ -347,6 +347,21 @@ def frame_times_of(simulation: dict, steps: NDArray) -> NDArray:
     return t
 
 
+def flow_start_of(simulation: dict) -> float:
+    r"""Start of the flow at the chute angle (the end of the kick) in :math:`\sqrt{R_1/g}`.
+
+    The DEM records it as ``details.kick_end_time`` [:math:`\sqrt{d/g}`, converted with
+    :math:`\sqrt 2`] and writes frames from the release of its filling at t = 0; the EDMD as
+    ``details.kick_time``, where its frames start. 0 when neither is recorded.
+    """
+    details = simulation.get("details") or {}
+    if details.get("kick_end_time") is not None:
+        t = float(details["kick_end_time"])
+        unit = str(simulation.get("time_unit", ""))
+        return t * math.sqrt(2.0) if simulation.get("engine") == "dem" or "d/g" in unit else t
+    return float(details.get("kick_time") or 0.0)
+
+
 def dynamics_case(
     frames_path,
     simulation_json,
@@ -370,7 +385,8 @@ def dynamics_case(
 ) -> dict:
     """Measured gap series of one chute case against the prediction; writes a JSON record.
 
-    Every ``frame_stride``-th frame is read (the gap of consecutive frames is correlated)."""
+    The series starts at the end of the kick (:func:`flow_start_of`); every
+    ``frame_stride``-th frame from there is used (the gap of consecutive frames is correlated)."""
     import json
     import os
 
@@ -379,7 +395,10 @@ def dynamics_case(
     sim = json.loads(open(simulation_json).read())
     frames = list(read_frames(frames_path, length_scale=length_scale))
     t = frame_times_of(sim, np.array([fr.step for fr in frames]))
-    frames, t = frames[::frame_stride], t[::frame_stride]
+    # the relaxation from the mixed start: frames from the end of the kick (a DEM dump begins
+    # with the settling of its filling under untilted gravity)
+    flowing = np.flatnonzero(t >= flow_start_of(sim) - 1e-9 * max(1.0, float(t[-1])))
+    frames, t = [frames[i] for i in flowing[::frame_stride]], t[flowing[::frame_stride]]
     _, gap = gap_series(frames, t)
     profiles = pd.read_csv(profiles_csv)
     try:

@@ -173,6 +173,7 @@ def chunk_profiles(
     start_step: int = 0,
     n_blocks: int = 10,
     z_origin: float = 0.0,
+    end_step: int | None = None,
 ) -> pd.DataFrame:
     """Per-species profiles from the two ``fix ave/chunk`` files, in the theory's units.
 
@@ -188,6 +189,8 @@ def chunk_profiles(
         Contiguous groups of chunk blocks for the standard errors.
     z_origin : float
         Height subtracted from the bin centres, in R1 (e.g. the base plane).
+    end_step : int, optional
+        Blocks after this timestep are dropped too (default: keep them to the end).
 
     Returns
     -------
@@ -202,8 +205,10 @@ def chunk_profiles(
     if not np.array_equal(b1.steps, b2.steps) or not np.allclose(b1.coord, b2.coord):
         raise ValueError("the two chunk files have different blocks or bins")
     keep = b1.steps >= start_step
+    if end_step is not None:
+        keep &= b1.steps <= end_step
     if not keep.any():
-        raise ValueError(f"no chunk blocks at or after step {start_step}")
+        raise ValueError(f"no chunk blocks between steps {start_step} and {end_step}")
     b1, b2 = (
         ChunkBlocks(
             b.steps[keep], b.coord, b.count[keep], {k: v[keep] for k, v in b.values.items()}

@@ -246,6 +246,11 @@ class DEMEngine:
         for p in self.chunk_paths:
             _truncate_chunks(p, self._step)
 
+    @property
+    def outputs(self) -> dict[str, Path]:
+        """Further rule outputs by name: the in-run chunk files of species 1 and 2."""
+        return {"chunks_1": self.chunk_paths[0], "chunks_2": self.chunk_paths[1]}
+
     # ------------------------------------------------------------------ the contract
     def time(self) -> float:
         """Flow time reached since the release of the filling [sqrt(d/g)]."""

@@ -1,20 +1,15 @@
-r"""Glue between the Snakemake DEM rules and the LAMMPS package (issue 5; theory.md §7-8, §11).
+r"""Glue between the DEM rules and the LAMMPS package (docs/theory.md §7-8, §11).
 
-Two functions, one per rule of ``workflow/rules/dem.smk``:
+The rule ``simulate_dem`` runs :class:`lammps_inputs.engine.DEMEngine` through the one loop
+(``workflow/scripts/simulate.py``); this module serves the rule ``check_dem_chunks``:
 
-:func:`simulate_dem_case`
-    One chute case of fixed length from the config's ``dem:`` block plus the case's
-    composition, ratios, angle and seed: :class:`lammps_inputs.engine.DEMEngine` advanced to
-    the end of ``t_production`` in one chunk (resuming from the newest restart file, so
-    rerunning the rule after a kill continues the run) → the production frames (from the end
-    of ``t_flow``), the two in-run chunk files and a JSON record, each written atomically.
 :func:`check_chunk_profiles`
     The in-run ``fix ave/chunk`` profiles (:func:`lammps_inputs.chunks.chunk_profiles`) against
-    the dump-based profiles of :func:`analysis.profiles.bin_profiles`, over the same steady
-    window; raises when they disagree beyond their errors.
+    the dump-based profiles of :func:`analysis.profiles.bin_profiles`, over the same analysed
+    window (the convergence gate's); raises when they disagree beyond their errors.
 
-Units: the dump and chunk files are in LAMMPS ``lj`` units (large diameter d, m1, g); the JSON
-record gives ``z_origin`` in R1 = d/2, the unit of the profiles (theory.md §0).
+Units: the dump and chunk files are in LAMMPS ``lj`` units (large diameter d, m1, g); the
+profiles are in R1 = d/2 (docs/theory.md §0).
 
 Base plane
 ----------
@@ -28,14 +23,11 @@ like. The measured highest bead centre and bead top are recorded next to it.
 
 from __future__ import annotations
 
-import logging
 import math
 import os
 import re
-import shutil
 import subprocess
 import tempfile
-import time
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -43,10 +35,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from hardspheres.checkpoint import atomic_write_json
-from lammps_inputs import contact
 from lammps_inputs.chunks import chunk_profiles
-from lammps_inputs.engine import DEMEngine
 from lammps_inputs.run import find_lmp
 
 __all__ = [
@@ -54,15 +43,10 @@ __all__ = [
     "ChunkCheckError",
     "check_chunk_profiles",
     "lammps_version",
-    "simulate_dem_case",
 ]
 
 #: Columns compared by :func:`check_chunk_profiles`.
 CHECK_COLUMNS = ("n1", "n2", "ux", "T")
-
-_log = logging.getLogger(__name__)
-
-_LJ_LENGTH = contact.LJ_TO_THEORY["length"]
 
 
 class ChunkCheckError(RuntimeError):
@@ -92,164 +76,18 @@ def lammps_version(lmp: str = "lmp") -> str | None:
     return m.group(0) if m else None
 
 
-def _atomic_copy(src: Path, dst: Path) -> None:
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
-    os.close(fd)
-    try:
-        shutil.copyfile(src, tmp)
-        os.replace(tmp, dst)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def _chunk_layout(simulation: dict[str, Any]) -> dict[str, Any]:
+    """The chunk block layout (``chunk_every``, ``chunk_repeat``) of a run record.
 
-
-def _export_frames(src: Path, dst: Path, first_step: int) -> int:
-    """Copy the frames of ``src`` with TIMESTEP >= ``first_step`` to ``dst`` atomically."""
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", dir=dst.parent)
-    kept = 0
-    try:
-        with open(src) as fin, os.fdopen(fd, "w") as fout:
-            keep = False
-            for line in fin:
-                if line.startswith("ITEM: TIMESTEP"):
-                    step_line = fin.readline()
-                    keep = int(step_line) >= first_step
-                    kept += keep
-                    if keep:
-                        fout.write(line)
-                        fout.write(step_line)
-                    continue
-                if keep:
-                    fout.write(line)
-        os.replace(tmp, dst)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return kept
-
-
-def _stage_steps(engine: DEMEngine, t_flow: float, t_production: float) -> tuple[int, int]:
-    """(end of flow, end of production) in steps: whole output blocks after the kick."""
-    end_flow = engine.end_kick + engine.step_for(t_flow)
-    return end_flow, end_flow + engine.step_for(t_production)
-
-
-def _legacy_record(meta: dict[str, Any], engine: DEMEngine, end_flow: int, frames: int,
-                   wall: float) -> dict[str, Any]:
-    """The ``simulation.json`` of the production window (z_origin and heights in R1)."""
-    det = meta["details"]
-    steps = {**det["steps"], "end_flow": end_flow, "end_production": det["steps"]["reached"]}
-    runs = det["runs"]
-    last = runs[-1] if runs else {}
-    return {
-        "engine": "dem",
-        "settings": meta["parameters"],
-        "seed": meta["seed"],
-        "dt": det["dt"],
-        "units": "lj: large diameter d, large mass m1, g (dump, chunk files); z_origin in R1",
-        "contact_table": det["contact_table"],
-        "inserted": det["inserted"],
-        "expected": {"n1": int(meta["parameters"]["n1"]), "n2": int(meta["parameters"]["n2"])},
-        "z_origin": det["z_origin_R1"],
-        "z_origin_definition": "plane bounding the base-bead centres from above",
-        "base_top_centre": det.get("base_top_centre", math.nan) * _LJ_LENGTH,
-        "base_top_surface": det.get("base_top_surface", math.nan) * _LJ_LENGTH,
-        "steps": steps,
-        "frames": frames,
-        "chunk_bin_width": det["chunk_bin_width_R1"],
-        "box": det["box"],
-        "initial_order": meta["initial_order"],
-        "engine_metadata": {k: v for k, v in meta.items() if k not in ("details", "frame_times")},
-        "template_params": det["template_params"],
-        "lammps_version": meta["versions"]["lammps"],
-        "lammps_command": last.get("command"),
-        "wall_time": wall,
-        # continued from a restart file: at opening (nothing may be left to run) or by a chunk
-        "resumed": engine.opened_at is not None
-        or any(r["resumed_from"] is not None for r in runs),
-        "resumed_from": last.get("resumed_from"),
-        "restart_step": last.get("restart_step", engine.opened_at),
-        "performance": last.get("performance", []),
-        "warnings": [w for r in runs for w in r["warnings"]],
-        "log_path": det["log_path"],
-        "workdir": det["workdir"],
-    }
-
-
-def simulate_dem_case(
-    frames_path: str | PathLike,
-    meta_path: str | PathLike,
-    chunk_paths: tuple[str | PathLike, str | PathLike] | list[str | PathLike],
-    *,
-    workdir: str | PathLike,
-    t_flow: float,
-    t_production: float,
-    log_path: str | PathLike | None = None,
-    bin_width: float = 0.5,
-    timeout: float | None = None,
-    **settings: Any,
-) -> dict[str, Any]:
-    r"""Run one DEM chute case for fixed stage lengths and write its production outputs.
-
-    :class:`lammps_inputs.engine.DEMEngine` runs the settle, the kick, ``t_flow`` and
-    ``t_production`` [sqrt(d/g)] in one chunk (resuming from the newest restart file, so a rerun
-    after a kill continues); the frames of the production window (from the end of the flow)
-    are copied to ``frames_path``, the in-run chunk files (every block from the start) to
-    ``chunk_paths`` and a JSON record to ``meta_path``, each atomically. The timestep is the
-    shortest force pulse over ``steps_per_contact`` (theory.md §8.1,
-    :func:`lammps_inputs.contact.pair_table`).
-
-    Parameters
-    ----------
-    frames_path, meta_path : str or os.PathLike
-        Outputs: the production ``dump custom`` (id type radius x y z vx vy vz, lj units; types
-        1, 2 and the frozen base beads 3) and the JSON record (``z_origin`` in R1).
-    chunk_paths : pair of str or os.PathLike
-        Outputs: the in-run ``fix ave/chunk`` files of species 1 and 2.
-    workdir : str or os.PathLike
-        LAMMPS run directory, kept between attempts.
-    t_flow, t_production : float
-        Flow after the kick and production window [sqrt(d/g)], each rounded up to whole blocks.
-    log_path : str or os.PathLike, optional
-        The LAMMPS log (default ``workdir/log.lammps``).
-    bin_width : float
-        Width of the in-run bins [R1] (the profiles' bin width).
-    timeout : float, optional
-        Wall-clock limit of the LAMMPS run [s].
-    **settings
-        The ``dem:`` block with the case's values (:meth:`DEMEngine.open`).
-
-    Returns
-    -------
-    dict
-        The record written to ``meta_path``.
-
-    Raises
-    ------
-    lammps_inputs.run.LammpsError
-        LAMMPS failed; the message holds its ERROR lines and the log path.
-    RuntimeError
-        Frames missing or other counts than ``n1``, ``n2`` in the dump.
+    The engine record (``simulation.json`` of the loop) keeps it under ``details.steps``.
     """
-    engine = DEMEngine.open(
-        {**settings, "bin_width": float(bin_width)},
-        Path(workdir),
-        log_path=Path(log_path) if log_path is not None else None,
-        timeout=timeout,
-    )
-    end_flow, end_production = _stage_steps(engine, float(t_flow), float(t_production))
-    t0 = time.monotonic()
-    engine.advance(end_production * engine.dt)
-    wall = time.monotonic() - t0
-    meta = engine.finalize()
-    frames = _export_frames(engine.frames_path, Path(frames_path), end_flow)
-    record = _legacy_record(meta, engine, end_flow, frames, wall)
-    for src, dst in zip(engine.chunk_paths, chunk_paths, strict=True):
-        _atomic_copy(src, Path(dst))
-    atomic_write_json(meta_path, record)
-    return record
+    steps = simulation.get("details", {}).get("steps") or simulation.get("steps")
+    if not steps or "chunk_repeat" not in steps or "chunk_every" not in steps:
+        raise ValueError(
+            "simulation.json: no chunk layout (details.steps.chunk_every, chunk_repeat); "
+            "rerun rule simulate_dem to write the engine record"
+        )
+    return steps
 
 
 def check_chunk_profiles(
@@ -270,8 +108,9 @@ def check_chunk_profiles(
     Both tables bin the same run in the same bins (the in-run bins start at z = 0 of the box,
     the dump bins at ``z_origin``, a multiple of the bin width); the chunk averages use every
     ``sample_interval`` sample, the dump one frame per ``dump_interval``. Over the blocks whose
-    samples all lie at or after the first dump frame used (``first_step_used`` of the
-    profiles' sidecar, the MSER window) the two estimate the same mean, so per bin and column
+    samples all lie in the window of dump frames used (``first_step_used`` to
+    ``last_step_used`` of the profiles' sidecar: the convergence gate's window, from its
+    ``t_start`` to the end of the run) the two estimate the same mean, so per bin and column
 
     .. math:: z_k = \frac{a_k - b_k}{\sqrt{\sigma_{a,k}^2 + \sigma_{b,k}^2}},\qquad
        \chi^2/\mathrm{bin} = \frac{1}{K}\sum_k z_k^2
@@ -287,9 +126,10 @@ def check_chunk_profiles(
     profiles_csv : path
         ``profiles.csv`` of :func:`analysis.profiles.bin_profiles`.
     profiles_meta : dict
-        Its JSON sidecar (``first_step_used``, ``z_origin``, ``bin_width``).
+        Its JSON sidecar (``first_step_used``, ``last_step_used``, ``frames_used``,
+        ``z_origin``, ``bin_width``).
     simulation : dict
-        The record of :func:`simulate_dem_case` (chunk block layout).
+        The run record ``simulation.json`` (chunk block layout under ``details.steps``).
     out_csv : path, optional
         Where to write the table (atomically).
     case : str
@@ -320,8 +160,9 @@ def check_chunk_profiles(
         case and the column).
     """
     where = f"case {case}: " if case else ""
-    steps = simulation["steps"]
+    steps = _chunk_layout(simulation)
     first_step = int(profiles_meta["first_step_used"])
+    last_step = profiles_meta.get("last_step_used")
     # block at step s averages samples s - (repeat - 1) every, ..., s
     lag = (int(steps["chunk_repeat"]) - 1) * int(steps["chunk_every"])
     start = first_step + lag
@@ -337,6 +178,7 @@ def check_chunk_profiles(
         start_step=start,
         n_blocks=n_blocks,
         z_origin=shift,
+        end_step=int(last_step) if last_step is not None else None,
     )
     width_c = float(np.median(chunk["z_hi"] - chunk["z_lo"]))
     width_d = float(profiles_meta["bin_width"])

@@ -1,9 +1,10 @@
 # LAMMPS DEM of inelastic frictional spheres down a rough chute (paper Sec. IV.B.2; issue 5).
-# render chute.in.j2 -> run lmp (resumes from its restart files) -> frames, chunk files, record;
-# then bin_profiles (profiles.smk) and the cross-check of the in-run chunk averages against it.
-# The LAMMPS run directory {OUT}/{case}/dem/run is deliberately not an output: Snakemake never
-# deletes it on failure, so a rerun after a kill resumes from its newest restart file. The
-# rule's log is the LAMMPS log itself (the rendered input appends to it).
+# simulate.py runs lammps_inputs.engine.DEMEngine chunk by chunk until the convergence gate passes
+# or dem.convergence's budget runs out (analysis.converge), then publishes the frames (every sphere
+# from the release at t = 0), the in-run chunk files and the record; then bin_profiles
+# (profiles.smk) and the cross-check of the in-run chunk averages against it. The LAMMPS run
+# directory {OUT}/{case}/dem/run is deliberately not an output: Snakemake never deletes it on
+# failure, so a rerun after a kill resumes from its newest restart file.
 rule simulate_dem:
     output:
         frames=f"{OUT}/{{case}}/dem/frames.dump",
@@ -17,16 +18,21 @@ rule simulate_dem:
     wildcard_constraints:
         case=cases_of_engine("dem"),
     params:
-        run=lambda wc: engine_run(wc.case),
-        workdir=lambda wc: f"{OUT}/{wc.case}/dem/run",
+        engine="dem",
         # in-run bins as wide as the profile bins, so the chunk check compares bin by bin
-        bin_width=config["profiles"]["bin_width"],
+        run=lambda wc: {**engine_run(wc.case), "bin_width": config["profiles"]["bin_width"]},
+        # the engine's own directory (restart files, dump and chunk files so far, the loop's
+        # history): not an output, so a killed or budget-limited run continues from it
+        workdir=lambda wc: f"{OUT}/{wc.case}/dem/run",
+        gate=gate_settings(),
+        # the LAMMPS log is the rule's log (every chunk appends to it)
+        options=lambda wc: {"log_path": f"logs/simulate_dem/{wc.case}.log"},
     threads: lambda wc: engine_run(wc.case)["mpi_ranks"] * engine_run(wc.case)["omp_threads"]
     # the DEM runs are the longest jobs (5-10 min each): start them first so that the shorter MC
     # and EDMD jobs fill the cores at the end instead of one DEM run trailing alone
     priority: 50
     script:
-        "../scripts/simulate_dem.py"
+        "../scripts/simulate.py"
 
 
 rule check_dem_chunks:
