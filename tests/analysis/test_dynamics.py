@@ -10,7 +10,14 @@ import pandas as pd
 import pytest
 
 from analysis.dump import Frame
-from analysis.dynamics import chute_bed, compare_dynamics, frame_times_of, gap_series, predict_gap
+from analysis.dynamics import (
+    chute_bed,
+    compare_dynamics,
+    flow_start_of,
+    frame_times_of,
+    gap_series,
+    predict_gap,
+)
 from theory.transient import equilibrium_for_inventory, uniform_grid
 
 
@@ -22,6 +29,15 @@ def test_frame_times_follow_the_engine_units():
     assert dem == pytest.approx(np.array([0.0, 1.0, 2.0]) * math.sqrt(2.0))  # sqrt(d/g) -> R1
     with pytest.raises(ValueError, match="frame times"):
         frame_times_of({"frame_times": [0.0]}, steps)
+
+
+def test_flow_starts_at_the_end_of_the_kick():
+    # DEM: frames from the release at t = 0, the kick ends at 15 sqrt(d/g) = 15 sqrt(2) sqrt(R1/g)
+    dem = {"engine": "dem", "time_unit": "sqrt(d/g)", "details": {"kick_end_time": 15.0}}
+    assert flow_start_of(dem) == pytest.approx(15.0 * math.sqrt(2.0))
+    # EDMD: in sqrt(R1/g) already (its frames start there); no kick recorded: 0
+    assert flow_start_of({"engine": "edmd", "details": {"kick_time": 20.0}}) == 20.0
+    assert flow_start_of({"engine": "edmd", "details": {}}) == 0.0
 
 
 def test_gap_series_of_frames():
