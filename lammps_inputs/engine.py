@@ -283,6 +283,7 @@ class DEMEngine:
             workdir=self.workdir,
             timeout=self.timeout,
             variables={"end_step": end},
+            continue_finished=True,
             **self.launch,
         )
         latest = latest_restart(self._restart_paths())
