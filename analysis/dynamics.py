@@ -435,7 +435,7 @@ def dynamics_case(
         masses=masses,
         first_frame_time=float(t[0]),
         note=(
-            f"first frame at t = {t[0]:.3g} (0 is the mixed start); the measured fit uses "
+            f"series from the end of the kick, t = {t[0]:.3g}; the measured fit uses "
             f"t >= {max(t_min, t[0]):.3g}"
         ),
     )
