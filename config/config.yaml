@@ -114,7 +114,11 @@ cases:
   # paper), the same 7 x 7 d cross-section and bed depth as the density cases.
   dem_R0.9: {engine: dem, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 24.0, seed: 501, n1: 175, n2: 240, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
   dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 175, n2: 510, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
-  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 175, n2: 1400, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
+  # R = 0.5 costs 1.6 CPU s per sqrt(d/g) (1575 grains + base): its relaxation (~6 tau ~ 1000+) does
+  # not fit the default budget, so it stops at 480 s of wall time and is reported NOT CONVERGED;
+  # config/paper.yaml runs it to convergence.
+  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 175, n2: 1400, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
+             settings: {convergence: {max_wall_s: 480}}}
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
