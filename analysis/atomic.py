@@ -1,41 +1,22 @@
 """Atomic writes of the analysis outputs (figures and tables).
 
-Each writer renders the whole file in memory, writes it to a temporary file in the destination's
-directory, flushes and ``fsync``-s it and ``os.replace``-s it over the destination, so a killed
-job or a full disk leaves either the old file or the new one, never a truncated figure.
+Each writer renders the whole file in memory and writes it with
+:func:`granseg.io.atomic_write_bytes` (temporary file in the destination's directory, fsync,
+``os.replace``), so a killed job or a full disk leaves either the old file or the new one,
+never a truncated figure.
 """
 
 from __future__ import annotations
 
 import io
 import os
-import tempfile
 from pathlib import Path
 
 import pandas as pd
 
-__all__ = ["atomic_write_bytes", "atomic_savefig", "atomic_figure_and_table"]
+from granseg.io import atomic_write_bytes
 
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically; an ``OSError`` names the destination."""
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError) and exc.errno is not None and exc.filename is None:
-            raise OSError(exc.errno, f"{exc.strerror} (while writing {path})") from exc
-        raise
+__all__ = ["atomic_savefig", "atomic_figure_and_table"]
 
 
 def atomic_savefig(fig, path: str | os.PathLike, **kwargs) -> None:

@@ -41,7 +41,7 @@ def gap_series(frames: Iterable, times: ArrayLike | None = None) -> tuple[NDArra
 
     Parameters
     ----------
-    frames : iterable of analysis.dump.Frame
+    frames : iterable of granseg.frames.Frame
         Frames in R1 units.
     times : array_like, optional
         Frame times; default the frames' ``step``.

@@ -23,7 +23,7 @@ or chute base), :math:`[z_0 + k\Delta z, z_0 + (k+1)\Delta z)`, and each frame c
   (the variance of a uniform height within the bin is :math:`\Delta z^2/12`), so bins must be
   thin where the shear is strong.
 
-Standard errors come from block averaging over frames (:mod:`analysis.blocking`): the used frames
+Standard errors come from block averaging over frames (:mod:`granseg.stats`): the used frames
 (the window of the convergence gate, :func:`analysis.steady.assess_convergence`) are split into
 ``n_blocks`` contiguous blocks, each at least ``block_taus`` correlation times of the slowest
 watched series long, each quantity is evaluated from each block's sums,
@@ -51,10 +51,10 @@ import numpy as np
 import pandas as pd
 from MDAnalysis.analysis.base import Results
 
-from analysis.blocking import block_index, block_se
-from analysis.dump import Frame
 from analysis.steady import frame_observables
-from hardspheres.checkpoint import atomic_write_text
+from granseg.frames import Frame
+from granseg.io import atomic_write_text, json_default
+from granseg.stats import block_index, block_se
 
 __all__ = [
     "PROFILE_COLUMNS",
@@ -478,7 +478,7 @@ def bin_profiles(
     Parameters
     ----------
     frames_path : str or os.PathLike
-        Dump file (:mod:`analysis.dump` format, any engine).
+        Dump file (:mod:`granseg.frames` format, any engine).
     csv_path, meta_path : str or os.PathLike
         Outputs, written atomically (temporary file + ``os.replace``).
     bin_width, z_max, z_origin : float
@@ -610,7 +610,7 @@ def bin_profiles(
         series = obs.assign(in_window=np.arange(len(obs)) >= discard)
         atomic_write_text(convergence_csv, series.to_csv(index=False, float_format="%.10g"))
     atomic_write_text(csv_path, table.to_csv(index=False, float_format="%.10g"))
-    atomic_write_text(meta_path, json.dumps(sidecar, indent=2, default=_json_default))
+    atomic_write_text(meta_path, json.dumps(sidecar, indent=2, default=json_default))
     return table
 
 
@@ -625,16 +625,6 @@ def _describe(col: str) -> str:
                 return PROFILE_COLUMNS[key].replace("species 1", f"species {num}").replace(
                     "species-1", f"species-{num}")
     return ""
-
-
-def _json_default(obj):
-    if isinstance(obj, np.integer):
-        return int(obj)
-    if isinstance(obj, np.floating):
-        return float(obj)
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"not JSON serialisable: {type(obj)}")
 
 
 def read_profiles(csv_path: str | os.PathLike,

@@ -1,8 +1,8 @@
 """Read particle frames from LAMMPS ``dump custom`` text files (every engine) through MDAnalysis.
 
 Every engine of the project (Monte Carlo, event-driven MD, LAMMPS DEM) writes its frames in the
-format of :mod:`analysis.dump`. :func:`read_frames` turns such a file into an iterator of
-:class:`analysis.dump.Frame` objects in the theory's dimensionless units (lengths in the large
+format of :mod:`granseg.frames`. :func:`read_frames` turns such a file into an iterator of
+:class:`granseg.frames.Frame` objects in the theory's dimensionless units (lengths in the large
 radius R1, velocities in sqrt(g R1)).
 
 How MDAnalysis 2.11 (``MDAnalysis.coordinates.LAMMPS.DumpReader``) treats a dump, and what this
@@ -13,7 +13,7 @@ module does about it:
   per frame as additional columns (types may change between frames, e.g. after identity swaps);
 - it stores ``positions`` and ``velocities`` as float32 (relative round-off 6e-8). The columns
   ``x y z vx vy vz`` are therefore also requested as additional columns, which MDAnalysis parses
-  into float64, so a frame keeps the 10 significant digits that :func:`analysis.dump.write_frame`
+  into float64, so a frame keeps the 10 significant digits that :func:`granseg.frames.write_frame`
   writes (cost: about 15 % more parse time);
 - it translates positions so that the box starts at the origin and keeps only the box lengths;
   for shrink-wrapped boundaries (``ss``, ``fs``, ``fm``, ...) the bounds change every frame. This
@@ -42,7 +42,7 @@ from itertools import islice
 
 import numpy as np
 
-from analysis.dump import Frame
+from granseg.frames import Frame
 
 __all__ = ["DumpFormatError", "DumpIndex", "count_frames", "read_frames", "scan_dump"]
 
@@ -301,7 +301,7 @@ def read_frames(
     Parameters
     ----------
     path : str or os.PathLike
-        Dump file written by :func:`analysis.dump.write_frame` or by LAMMPS ``dump custom``
+        Dump file written by :func:`granseg.frames.write_frame` or by LAMMPS ``dump custom``
         with at least the columns ``id type radius x y z`` (``vx vy vz`` optional).
     length_scale : float
         Factor converting file lengths to R1 [-].

@@ -21,7 +21,7 @@ building blocks:
    transient fills more than half of it is too short).
 2. **Stationarity: drift test.** Fit :math:`x_t = a + b\,t` by least squares to the retained data
    and compare the slope with its standard error, corrected for correlation with the statistical
-   inefficiency :math:`g` of the residuals (:func:`analysis.blocking.blocking_analysis`):
+   inefficiency :math:`g` of the residuals (:func:`granseg.stats.blocking_analysis`):
 
    .. math::
 
@@ -50,8 +50,8 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-from analysis.blocking import block_average, blocking_analysis, statistical_inefficiency
-from analysis.dump import Frame
+from granseg.frames import Frame
+from granseg.stats import block_average, blocking_analysis, statistical_inefficiency
 
 __all__ = [
     "OBSERVABLES",
@@ -527,7 +527,7 @@ def correlation_time(series: np.ndarray, dt: float = 1.0) -> tuple[float, bool]:
         \tau_{corr} = \frac{g - 1}{2}\,\Delta t, \qquad
         g = N\,\mathrm{Var}(\bar x)/s^2 \approx 1 + 2\sum_{k\ge 1}\rho_k ,
 
-    with :math:`g` from Flyvbjerg–Petersen blocking (:func:`analysis.blocking.blocking_analysis`)
+    with :math:`g` from Flyvbjerg–Petersen blocking (:func:`granseg.stats.blocking_analysis`)
     and :math:`\Delta t` the sampling interval (Allen & Tildesley 2017, §8.4).
 
     Parameters

@@ -23,7 +23,7 @@ exactly (layering included):
 
 which :func:`widom_profile` returns as ``mu_total`` (a check of the insertion and of the
 equilibrium of the run). Standard errors are block errors over frames
-(:mod:`analysis.blocking`); :math:`\mathrm{SE}(\mu^E) = T\,\mathrm{SE}(P)/P`.
+(:mod:`granseg.stats`); :math:`\mathrm{SE}(\mu^E) = T\,\mathrm{SE}(P)/P`.
 
 The overlap test uses a cell list (cells at least :math:`R_i + R_{max}` wide) in a compiled
 kernel; x and y are periodic, z is bounded by the floor (z = 0) and the lid (z = H).
@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from analysis.blocking import block_means, block_se
+from granseg.stats import block_means, block_se
 
 __all__ = ["WidomProfile", "insertion_successes", "widom_profile", "path_reversal_lhs"]
 
@@ -213,7 +213,7 @@ def widom_profile(
     seed: int,
     n_blocks: int = 10,
 ) -> WidomProfile:
-    r"""Widom insertion profile over an iterable of frames (:class:`analysis.dump.Frame`).
+    r"""Widom insertion profile over an iterable of frames (:class:`granseg.frames.Frame`).
 
     .. math::
 

@@ -22,7 +22,8 @@ from typing import Any
 import numba
 import numpy as np
 
-from hardspheres.checkpoint import atomic_write_json, load_matching_checkpoint, save_checkpoint
+from granseg.io import atomic_write_json
+from hardspheres.checkpoint import load_matching_checkpoint, save_checkpoint
 
 __all__ = ["ChunkedRun", "versions"]
 

@@ -1,9 +1,9 @@
-"""Atomic file writes and engine-agnostic checkpoints.
+"""Engine-agnostic checkpoints, written atomically.
 
 A simulation that can be killed at any moment must never leave a half-written output or
-checkpoint behind. Every writer here writes to a temporary file in the destination's
-directory, flushes and ``fsync``-s it, then ``os.replace``-s it over the destination (atomic
-on POSIX), so a reader sees either the old file or the new one, never a mixture.
+checkpoint behind. A checkpoint is written with :func:`granseg.io.atomic_write_bytes`
+(temporary file in the destination's directory, fsync, ``os.replace``, atomic on POSIX), so
+a reader sees either the old file or the new one, never a mixture.
 
 A checkpoint is a flat ``dict[str, value]`` where each value is a NumPy array (stored
 bit-exactly as an ``.npy`` member of an uncompressed ``.npz`` archive) or anything JSON can
@@ -32,7 +32,6 @@ import importlib.util
 import io
 import json
 import os
-import tempfile
 import warnings
 import zipfile
 from pathlib import Path
@@ -40,13 +39,12 @@ from typing import Any
 
 import numpy as np
 
+from granseg.io import atomic_write_bytes, json_default
+
 __all__ = [
     "CHECKPOINT_FORMAT",
     "ENGINE_SOURCES",
     "code_fingerprint",
-    "atomic_write_bytes",
-    "atomic_write_text",
-    "atomic_write_json",
     "save_checkpoint",
     "load_checkpoint",
     "load_matching_checkpoint",
@@ -62,10 +60,11 @@ _CODE_KEY = "__code__"
 #: and is used only by the same code (any edit of the engine starts a fresh run).
 ENGINE_SOURCES: dict[str, tuple[str, ...]] = {
     "hardspheres.mc": ("hardspheres.mc", "hardspheres._mc_kernels", "hardspheres._run",
-                       "hardspheres.packing", "hardspheres.checkpoint", "analysis.dump"),
+                       "hardspheres.packing", "hardspheres.checkpoint", "granseg.frames",
+                       "granseg.io"),
     "hardspheres.edmd": ("hardspheres.edmd", "hardspheres._edmd_kernels", "hardspheres._run",
                          "hardspheres.mc", "hardspheres.packing", "hardspheres.checkpoint",
-                         "analysis.dump"),
+                         "granseg.frames", "granseg.io"),
 }
 
 
@@ -85,79 +84,6 @@ def code_fingerprint(kind: str) -> str | None:
             return None
         digest.update(name.encode() + b"\0" + Path(spec.origin).read_bytes())
     return digest.hexdigest()
-
-
-def _fsync_dir(directory: Path) -> None:
-    """Flush a directory entry to disk (best effort: not every filesystem allows it)."""
-    try:
-        fd = os.open(directory, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
-
-
-def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temporary file, fsync, ``os.replace``).
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Destination; its directory must exist. An existing file is replaced.
-    data : bytes
-        The whole new content.
-    """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        # mkstemp creates 0600; give the file the permissions a plain open() would.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, path)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        if isinstance(exc, OSError) and exc.errno is not None and exc.filename is None:
-            # e.g. ENOSPC from write/fsync: say which output could not be written
-            raise OSError(exc.errno, f"{exc.strerror} (while writing {path})") from exc
-        raise
-    _fsync_dir(directory)
-
-
-def atomic_write_text(path: str | os.PathLike, text: str, encoding: str = "utf-8") -> None:
-    """Write ``text`` to ``path`` atomically; see :func:`atomic_write_bytes`."""
-    atomic_write_bytes(path, text.encode(encoding))
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"object of type {type(obj).__name__} is not JSON serialisable")
-
-
-def atomic_write_json(path: str | os.PathLike, obj: Any, indent: int | None = 2) -> None:
-    """Write ``obj`` as JSON to ``path`` atomically.
-
-    NumPy scalars and arrays are converted to Python numbers and lists, paths to strings.
-    """
-    text = json.dumps(obj, indent=indent, sort_keys=False, default=_json_default)
-    atomic_write_text(path, text + "\n")
 
 
 def save_checkpoint(path: str | os.PathLike, state: dict[str, Any]) -> None:
@@ -191,7 +117,7 @@ def save_checkpoint(path: str | os.PathLike, state: dict[str, Any]) -> None:
         else:
             other[key] = value
     try:
-        blob = json.dumps(other, default=_json_default)
+        blob = json.dumps(other, default=json_default)
     except TypeError as exc:
         raise TypeError(f"checkpoint state is not storable: {exc}") from exc
     buf = io.BytesIO()

@@ -48,7 +48,7 @@ Event prediction and scheduling are described in :mod:`hardspheres._edmd_kernels
 Output (:func:`run_edmd`)
 -------------------------
 Frames every ``frame_interval`` time units of the production period, in LAMMPS
-``dump custom`` text via :func:`analysis.dump.write_frame` (ids 1..N, types 1/2, radius,
+``dump custom`` text via :func:`granseg.frames.write_frame` (ids 1..N, types 1/2, radius,
 position, velocity in the chute frame; ``step`` is the number of collisions executed since
 the start; the frame times are in the metadata). Base beads are not in the frames (their
 number differs from N): their positions and radius are in the metadata under
@@ -87,8 +87,8 @@ from typing import Any
 
 import numpy as np
 
-from analysis.dump import Frame, write_frame
 from granseg.eos import carnahan_starling_contact_value
+from granseg.frames import Frame, write_frame
 from hardspheres import _edmd_kernels as K
 from hardspheres._run import ChunkedRun, versions
 from hardspheres.mc import check_initial_order, order_species

@@ -24,7 +24,7 @@ frozen, so production samples the exact Metropolis chain.
 Output
 ------
 Production frames every ``frame_interval`` sweeps in LAMMPS ``dump custom`` text
-(:func:`analysis.dump.write_frame`; ``step`` is the global sweep number counted from the start
+(:func:`granseg.frames.write_frame`; ``step`` is the global sweep number counted from the start
 of equilibration), and a JSON metadata file (every parameter, seed, versions, acceptance
 rates, final δ, highest sphere top vs the lid, speed, mean species heights with block
 errors and a thinned centre-of-mass trace for judging equilibration).
@@ -62,8 +62,8 @@ from typing import Any
 
 import numpy as np
 
-from analysis.dump import Frame, write_frame
 from granseg.engine import INITIAL_ORDERS
+from granseg.frames import Frame, write_frame
 from hardspheres import _mc_kernels as K
 from hardspheres._run import ChunkedRun, versions
 from hardspheres.packing import MC_PACKING_LIMIT, mc_lattice_top

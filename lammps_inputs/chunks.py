@@ -18,7 +18,7 @@ with :math:`S_{0,i}, S_{1,i,c}, S_{2,i,c}` the count-weighted sums of 1, :math:`
 of T̄ = 2T/(m1 g d) and √2 of the velocities from theory.md §0. T is taken about the
 mixture's mass-averaged mean velocity u(z) of the steady state, as in
 :mod:`analysis.profiles`. Standard errors come from ``n_blocks`` contiguous groups of chunk
-blocks (:mod:`analysis.blocking`).
+blocks (:mod:`granseg.stats`).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from os import PathLike
 import numpy as np
 import pandas as pd
 
-from analysis.blocking import block_index, block_se
+from granseg.stats import block_index, block_se
 from lammps_inputs.contact import LJ_TO_THEORY
 
 __all__ = ["ChunkBlocks", "chunk_profiles", "read_chunk_file", "stress_ratio"]

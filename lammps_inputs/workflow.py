@@ -115,7 +115,7 @@ def check_chunk_profiles(
     .. math:: z_k = \frac{a_k - b_k}{\sqrt{\sigma_{a,k}^2 + \sigma_{b,k}^2}},\qquad
        \chi^2/\mathrm{bin} = \frac{1}{K}\sum_k z_k^2
 
-    with the block standard errors σ (:mod:`analysis.blocking`). The chunk samples contain the
+    with the block standard errors σ (:mod:`granseg.stats`). The chunk samples contain the
     dump frames, so the two are positively correlated and these z are conservative (smaller
     than with the error of the difference).
 

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hardspheres.checkpoint import atomic_write_json, atomic_write_text
+from granseg.io import atomic_write_json, atomic_write_text
 from theory._inputs import NU_EOS_MAX, require_finite, require_inclination
 from theory.equilibrium import chute_profile, slab_volume_fraction, solve_with_truncation
 from theory.fits import PolynomialTemperature

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from hardspheres.checkpoint import atomic_write_json, atomic_write_text
+from granseg.io import atomic_write_json, atomic_write_text
 from theory.ablations import chute_variants
 from theory.equilibrium import (
     isothermal_profile,

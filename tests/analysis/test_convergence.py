@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from analysis.dump import Frame, write_frame
 from analysis.profiles import bin_profiles
 from analysis.steady import (
     assess_convergence,
@@ -21,6 +20,7 @@ from analysis.steady import (
     run_record_frames,
     segregation_slope,
 )
+from granseg.frames import Frame, write_frame
 
 
 def _ar1(rng, n, phi=0.8, sigma=1.0):

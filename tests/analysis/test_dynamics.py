@@ -9,7 +9,6 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.dump import Frame
 from analysis.dynamics import (
     chute_bed,
     compare_dynamics,
@@ -18,6 +17,7 @@ from analysis.dynamics import (
     gap_series,
     predict_gap,
 )
+from granseg.frames import Frame
 from theory.transient import equilibrium_for_inventory, uniform_grid
 
 

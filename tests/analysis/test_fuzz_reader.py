@@ -17,8 +17,8 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from analysis.dump import Frame, write_frame
 from analysis.reader import DumpFormatError, read_frames
+from granseg.frames import Frame, write_frame
 
 LIMIT_S = 10
 EXAMPLES = int(os.environ.get("GRANSEG_FUZZ_EXAMPLES", "80"))

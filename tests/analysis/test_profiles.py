@@ -11,7 +11,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import fixed_quad
 
-from analysis.dump import Frame, write_frame
 from analysis.profiles import (
     PROFILE_COLUMNS,
     ProfileBinner,
@@ -20,6 +19,7 @@ from analysis.profiles import (
     slab_volume_profile,
     sphere_slab_volume,
 )
+from granseg.frames import Frame, write_frame
 
 # -- sphere-slab intersection ---------------------------------------------------------------
 

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.dump import Frame, write_frame
 from analysis.reader import DumpFormatError, count_frames, read_frames, scan_dump
+from granseg.frames import Frame, write_frame
 
 
 def _frames(n_frames=4, n=30, vel=True, seed=0):

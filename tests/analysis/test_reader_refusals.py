@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.dump import Frame, write_frame
 from analysis.reader import DumpFormatError, read_frames
+from granseg.frames import Frame, write_frame
 
 
 def _frame(step, ids=(1, 2, 3), radius=(1.0, 1.0, 1.0)):

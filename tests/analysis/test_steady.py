@@ -8,8 +8,6 @@ import numpy as np
 import pandas as pd
 from scipy.signal import lfilter
 
-from analysis.blocking import blocking_analysis
-from analysis.dump import Frame, write_frame
 from analysis.profiles import bin_profiles
 from analysis.steady import (
     detect_steady_state,
@@ -18,6 +16,8 @@ from analysis.steady import (
     is_stationary,
     observable_series,
 )
+from granseg.frames import Frame, write_frame
+from granseg.stats import blocking_analysis
 
 
 def _ar1(rng, n, phi=0.5, sigma=1.0):

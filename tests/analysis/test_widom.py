@@ -8,7 +8,6 @@ import math
 import numpy as np
 import pytest
 
-from analysis.dump import Frame
 from analysis.widom import (
     exclusion_averaged_densities,
     insertion_successes,
@@ -16,6 +15,7 @@ from analysis.widom import (
     second_virial_excess,
     widom_profile,
 )
+from granseg.frames import Frame
 
 EDGES = np.arange(0.0, 30.01, 0.5)
 

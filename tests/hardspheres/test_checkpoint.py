@@ -1,4 +1,4 @@
-"""Tests of hardspheres.checkpoint: atomic writes and bit-exact checkpoint round trips."""
+"""Tests of granseg.io and hardspheres.checkpoint: atomic writes and bit-exact checkpoint round trips."""
 
 from __future__ import annotations
 
@@ -8,13 +8,14 @@ import os
 import numpy as np
 import pytest
 
+from granseg import io as gio
 from hardspheres import checkpoint as ck
 
 
 def test_atomic_write_replaces_and_leaves_no_temporaries(tmp_path):
     p = tmp_path / "out.txt"
-    ck.atomic_write_text(p, "old")
-    ck.atomic_write_text(p, "new content")
+    gio.atomic_write_text(p, "old")
+    gio.atomic_write_text(p, "new content")
     assert p.read_text() == "new content"
     # only the destination remains: the temporary file was renamed, not copied
     assert os.listdir(tmp_path) == ["out.txt"]
@@ -22,14 +23,14 @@ def test_atomic_write_replaces_and_leaves_no_temporaries(tmp_path):
 
 def test_atomic_write_failure_keeps_old_file(tmp_path, monkeypatch):
     p = tmp_path / "out.bin"
-    ck.atomic_write_bytes(p, b"old")
+    gio.atomic_write_bytes(p, b"old")
 
     def boom(src, dst):
         raise OSError("simulated crash before rename")
 
-    monkeypatch.setattr(ck.os, "replace", boom)
+    monkeypatch.setattr(gio.os, "replace", boom)
     with pytest.raises(OSError, match="simulated crash"):
-        ck.atomic_write_bytes(p, b"new")
+        gio.atomic_write_bytes(p, b"new")
     # invariant of atomicity: the old content survives and no temporary is left behind
     assert p.read_bytes() == b"old"
     assert os.listdir(tmp_path) == ["out.bin"]
@@ -37,7 +38,7 @@ def test_atomic_write_failure_keeps_old_file(tmp_path, monkeypatch):
 
 def test_atomic_write_json_converts_numpy(tmp_path):
     p = tmp_path / "meta.json"
-    ck.atomic_write_json(p, {"a": np.float64(1.5), "b": np.arange(3), "c": np.int64(7)})
+    gio.atomic_write_json(p, {"a": np.float64(1.5), "b": np.arange(3), "c": np.int64(7)})
     assert json.loads(p.read_text()) == {"a": 1.5, "b": [0, 1, 2], "c": 7}
 
 

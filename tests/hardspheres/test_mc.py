@@ -24,7 +24,7 @@ from hardspheres.mc import _cell_grid, count_overlaps, initial_lattice, run_mc
 
 # --------------------------------------------------------------------------- helpers
 def read_frames(path):
-    """Minimal reader of the dump text written by analysis.dump.write_frame (test-local)."""
+    """Minimal reader of the dump text written by granseg.frames.write_frame (test-local)."""
     frames = []
     with open(path) as fh:
         lines = fh.read().splitlines()

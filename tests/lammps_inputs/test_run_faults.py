@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.dump import Frame, write_frame
+from granseg.frames import Frame, write_frame
 from lammps_inputs.run import RUN_STATE, LammpsError, _truncate_dump, run_fingerprint, run_lammps
 
 HEADER = "# @log_file: log.lammps\n# @restart_files: restart.a\n# @dump_files: prod.dump\n"

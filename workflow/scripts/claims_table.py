@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 from analysis.claims import claims_html, claims_table, convergence_summary
-from hardspheres.checkpoint import atomic_write_text
+from granseg.io import atomic_write_text
 
 
 def main(

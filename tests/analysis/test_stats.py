@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import lfilter
 
-from analysis.blocking import (
+from granseg.stats import (
     block_average,
     block_index,
     block_means,
