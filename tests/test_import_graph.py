@@ -127,8 +127,7 @@ def test_longer_cycles_are_listed_once():
 
 
 def test_repository_graph_points_at_real_import_lines(capsys):
-    # The strict check of the repository is switched on once the refactors land; here the
-    # current graph is printed and every edge is checked against the source it cites.
+    # the graph is printed and every edge is checked against the source it cites
     imports = ig.collect_imports(REPO)
     assert imports, "the packages import each other somewhere"
     for imp in imports:
@@ -140,3 +139,13 @@ def test_repository_graph_points_at_real_import_lines(capsys):
     assert out.startswith("package import graph of ")
     for a, b in ig.package_graph(imports):
         assert f"  {a} -> {b}   [" in out
+
+
+def test_repository_has_no_cycle_and_no_forbidden_edge(capsys):
+    assert ig.main(["--root", str(REPO), "--check"]) == 0, capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "cycles: none" in out and "forbidden edges: none" in out
+    # theory is pure theory: it imports only theory and the neutral layer
+    graph = ig.package_graph(ig.collect_imports(REPO))
+    assert {b for a, b in graph if a == "theory"} <= {"granseg"}
+    assert not [b for a, b in graph if a == "granseg"]

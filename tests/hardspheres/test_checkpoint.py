@@ -1,4 +1,4 @@
-"""Tests of granseg.io and hardspheres.checkpoint: atomic writes and bit-exact checkpoint round trips."""
+"""Atomic writes (granseg.io) and bit-exact checkpoint round trips (hardspheres.checkpoint)."""
 
 from __future__ import annotations
 

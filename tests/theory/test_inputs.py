@@ -14,9 +14,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from analysis.predict import boundary_densities
 from theory import equilibrium, thermo, transport
 from theory.ablations import solve_chute_theory
-from theory.predict import boundary_densities
 
 Z = np.linspace(1.0, 12.0, 23)
 CHUTE = dict(z=Z, z0=4.0, n0=[0.03, 0.03], radii=[1.0, 1.0], masses=[1.0, 0.5], temperature=1.0)

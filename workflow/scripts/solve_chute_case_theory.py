@@ -1,9 +1,9 @@
-"""Rule solve_chute_case_theory: chute theory of one simulated case (theory.predict)."""
+"""Rule solve_chute_case_theory: chute theory of one simulated case (analysis.predict)."""
 
 import logging
 import sys
 
-from theory.predict import chute_prediction
+from analysis.predict import chute_prediction
 
 
 def main(profiles: str, csv: str, variants: str, meta: str, settings: dict) -> None:

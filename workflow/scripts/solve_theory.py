@@ -1,9 +1,9 @@
-"""Rule solve_theory: isothermal kinetic-theory profiles of one case (theory.predict)."""
+"""Rule solve_theory: isothermal kinetic-theory profiles of one case (analysis.predict)."""
 
 import logging
 import sys
 
-from theory.predict import isothermal_prediction
+from analysis.predict import isothermal_prediction
 
 
 def main(profiles: str, csv: str, meta: str, settings: dict) -> None:

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.compare import ln_ratio_slope, well_measured
 from granseg.io import atomic_write_json, atomic_write_text
 from theory.ablations import chute_variants
 from theory.equilibrium import (
@@ -266,8 +267,6 @@ def chute_prediction(
     pandas.DataFrame
         The main theory table.
     """
-    from analysis.compare import ln_ratio_slope, well_measured
-
     profiles = pd.read_csv(profiles_csv)
     # chute beds are layered throughout: average n_i over one large diameter around z0
     n0, n0_se = boundary_densities(profiles, z0, 1.0, method="layer_mean")

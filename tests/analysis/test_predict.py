@@ -1,4 +1,4 @@
-"""Tests of theory.predict: boundary densities from a profile table, isothermal prediction."""
+"""Tests of analysis.predict: boundary densities from a profile table, isothermal prediction."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from theory.predict import boundary_densities, isothermal_prediction
+from analysis.predict import boundary_densities, isothermal_prediction
 
 
 def barometric_table(n10: float, n20: float, m2: float, T: float, rel_se: float = 0.05):
@@ -88,7 +88,7 @@ def test_dense_bottom_is_truncated_not_failed(tmp_path):
 
 
 def test_slab_volume_fraction_uniform_and_exponential():
-    from theory.predict import slab_volume_fraction
+    from analysis.predict import slab_volume_fraction
 
     z = np.arange(0.0, 40.0, 0.01)
     # uniform centres: the smeared volume fraction equals (4 pi/3) sum n_i R_i^3 away from the ends
@@ -132,7 +132,7 @@ def _chute_table(a: float, b: float, rel_se: float = 0.02):
 
 
 def _predict(tmp_path, prof, radii, masses, mode):
-    from theory.predict import chute_prediction
+    from analysis.predict import chute_prediction
 
     prof.to_csv(tmp_path / "p.csv", index=False)
     main = chute_prediction(
@@ -159,7 +159,7 @@ def test_effective_linear_temperature_recovers_the_temperature_that_made_the_pro
 def test_effective_linear_fit_failure_is_reported_not_fatal(tmp_path, monkeypatch):
     # a bed the fluid theory cannot describe with any linear T (e.g. nu ~ 0.6 with strong
     # segregation) keeps its measured-T line, and the record says why the fit is missing
-    import theory.predict as predict
+    import analysis.predict as predict
 
     def failing(*args, **kwargs):
         raise ValueError("fit_linear_effective_temperature: a trial profile failed")
