@@ -27,9 +27,15 @@ def atomic_savefig(fig, path: str | os.PathLike, **kwargs) -> None:
     atomic_write_bytes(path, buf.getvalue())
 
 
-def atomic_figure_and_table(fig, png: str | os.PathLike, table: pd.DataFrame,
-                            csv: str | os.PathLike, *, dpi: int = 150,
-                            float_format: str = "%.6g") -> None:
+def atomic_figure_and_table(
+    fig,
+    png: str | os.PathLike,
+    table: pd.DataFrame,
+    csv: str | os.PathLike,
+    *,
+    dpi: int = 150,
+    float_format: str = "%.6g",
+) -> None:
     """Write a figure and its comparison table, each atomically."""
     atomic_savefig(fig, png, dpi=dpi, bbox_inches="tight")
     atomic_write_bytes(csv, table.to_csv(index=False, float_format=float_format).encode())

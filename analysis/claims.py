@@ -70,8 +70,16 @@ def _row(claim, paper, cases, finding, value, se, verdict, converged) -> dict:
 
 
 def _untestable(claim: str, paper: str, needs: str) -> dict:
-    return _row(claim, paper, [], f"no case of this run: needs {needs}", math.nan, math.nan,
-                "not testable here", [])
+    return _row(
+        claim,
+        paper,
+        [],
+        f"no case of this run: needs {needs}",
+        math.nan,
+        math.nan,
+        "not testable here",
+        [],
+    )
 
 
 def _sign_rows(claim, paper, cases, meta, sign, needs) -> list[dict]:
@@ -82,8 +90,18 @@ def _sign_rows(claim, paper, cases, meta, sign, needs) -> list[dict]:
         gap = (m.get("convergence") or {}).get("gap") or {}
         g, se = gap.get("mean"), gap.get("se")
         if g is None or se is None:
-            rows.append(_row(claim, paper, [c["case"]], "no gap recorded", math.nan, math.nan,
-                             "not testable here", [m.get("converged")]))
+            rows.append(
+                _row(
+                    claim,
+                    paper,
+                    [c["case"]],
+                    "no gap recorded",
+                    math.nan,
+                    math.nan,
+                    "not testable here",
+                    [m.get("converged")],
+                )
+            )
             continue
         z = g / se if se > 0 else math.copysign(math.inf, g)
         if sign * z > SIGN_Z:
@@ -92,9 +110,18 @@ def _sign_rows(claim, paper, cases, meta, sign, needs) -> list[dict]:
             verdict = f"differs: opposite sign at {abs(z):.1f} SE"
         else:
             verdict = f"differs: no significant segregation (|gap| = {abs(z):.1f} SE)"
-        rows.append(_row(claim, paper, [c["case"]],
-                         f"gap z̄1 − z̄2 = {_fmt(g, se)} R1", g, se, verdict,
-                         [m.get("converged")]))
+        rows.append(
+            _row(
+                claim,
+                paper,
+                [c["case"]],
+                f"gap z̄1 − z̄2 = {_fmt(g, se)} R1",
+                g,
+                se,
+                verdict,
+                [m.get("converged")],
+            )
+        )
     return rows or [_untestable(claim, paper, needs)]
 
 
@@ -158,37 +185,67 @@ def claims_table(
 
     # -- who goes where ----------------------------------------------------------------------
     dens = [c for c in sel(("mc", "edmd", "dem"), equal_size=True) if c["density_ratio"] < 1]
-    rows += _sign_rows("denser particles sink (are concentrated at lower levels)",
-                       "Figs. 3, 5, 9; Sec. VI", dens, meta, -1,
-                       "an equal-size case with rho < 1")
+    rows += _sign_rows(
+        "denser particles sink (are concentrated at lower levels)",
+        "Figs. 3, 5, 9; Sec. VI",
+        dens,
+        meta,
+        -1,
+        "an equal-size case with rho < 1",
+    )
     small_up = [c for c in sel(("mc", "edmd"), equal_density=True) if c["radius_ratio"] < 1]
-    rows += _sign_rows("elastic / slightly inelastic: small particles concentrate in the upper "
-                       "region", "Figs. 12, 15", small_up, meta, -1,
-                       "an MC or EDMD case with R < 1, rho = 1")
+    rows += _sign_rows(
+        "elastic / slightly inelastic: small particles concentrate in the upper region",
+        "Figs. 12, 15",
+        small_up,
+        meta,
+        -1,
+        "an MC or EDMD case with R < 1, rho = 1",
+    )
     small_low = [c for c in sel(("dem",), equal_density=True) if c["radius_ratio"] < 1]
-    rows += _sign_rows("inelastic frictional: small particles end up low (ln(n1/n2) rises with "
-                       "height)", "Figs. 19-20", small_low, meta, +1,
-                       "a DEM case with R < 1, rho = 1")
+    rows += _sign_rows(
+        "inelastic frictional: small particles end up low (ln(n1/n2) rises with height)",
+        "Figs. 19-20",
+        small_low,
+        meta,
+        +1,
+        "a DEM case with R < 1, rho = 1",
+    )
 
     nr = [t for t in figure_tables if t["kind"] == "number_ratio"]
-    slopes = [(t, r) for t, r in _figure_rows(nr, "slope of ln(n1/n2)")
-              if r["case"] in by_name]
+    slopes = [(t, r) for t, r in _figure_rows(nr, "slope of ln(n1/n2)") if r["case"] in by_name]
 
     # -- Eq. 22 for the isothermal MC ---------------------------------------------------------
-    eq22 = [(t, r) for t, r in slopes
-            if by_name[r["case"]]["engine"] == "mc" and by_name[r["case"]]["radius_ratio"] == 1]
+    eq22 = [
+        (t, r)
+        for t, r in slopes
+        if by_name[r["case"]]["engine"] == "mc" and by_name[r["case"]]["radius_ratio"] == 1
+    ]
     for t, r in eq22:
         dev = float(r["dev_from_eq22_in_se"])
         rel = (r["sim_slope"] - r["eq22_slope"]) / abs(r["eq22_slope"]) if r["eq22_slope"] else 0
         verdict = "reproduced" if abs(dev) < AGREE_Z else f"differs by {rel:+.1%} ({dev:+.1f} SE)"
-        rows.append(_row("isothermal equal sizes: ln(n1/n2) is a straight line of slope "
-                         "M = -(1 - rho)/T (Eq. 22)", f"Fig. {t['paper_figure']}; Eq. 22",
-                         [r["case"]], f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, Eq. 22 "
-                         f"{r['eq22_slope']:.4g}", r["sim_slope"], r["sim_slope_se"], verdict,
-                         [conv.get(r["case"])]))
+        rows.append(
+            _row(
+                "isothermal equal sizes: ln(n1/n2) is a straight line of slope "
+                "M = -(1 - rho)/T (Eq. 22)",
+                f"Fig. {t['paper_figure']}; Eq. 22",
+                [r["case"]],
+                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, Eq. 22 {r['eq22_slope']:.4g}",
+                r["sim_slope"],
+                r["sim_slope_se"],
+                verdict,
+                [conv.get(r["case"])],
+            )
+        )
     if not eq22:
-        rows.append(_untestable("isothermal equal sizes: slope M = -(1 - rho)/T (Eq. 22)",
-                                "Fig. 4; Eq. 22", "an MC number-ratio figure with R = 1"))
+        rows.append(
+            _untestable(
+                "isothermal equal sizes: slope M = -(1 - rho)/T (Eq. 22)",
+                "Fig. 4; Eq. 22",
+                "an MC number-ratio figure with R = 1",
+            )
+        )
 
     # -- MC number densities against Eq. 11 ---------------------------------------------------
     nd = [t for t in figure_tables if t["kind"] == "number_density"]
@@ -205,31 +262,63 @@ def claims_table(
             found = True
             chi = float(g["chi2_per_bin"].max())
             verdict = "reproduced" if chi <= 2.0 else f"differs: chi2/bin = {chi:.3g} (> 2)"
-            rows.append(_row("isothermal MC: Eq. 11 agrees very well with the number densities",
-                             f"Figs. {t['paper_figure']}", [case],
-                             f"largest bulk chi2/bin of n1, n2 = {chi:.3g}", chi, math.nan,
-                             verdict, [conv.get(case)]))
+            rows.append(
+                _row(
+                    "isothermal MC: Eq. 11 agrees very well with the number densities",
+                    f"Figs. {t['paper_figure']}",
+                    [case],
+                    f"largest bulk chi2/bin of n1, n2 = {chi:.3g}",
+                    chi,
+                    math.nan,
+                    verdict,
+                    [conv.get(case)],
+                )
+            )
     if not found:
-        rows.append(_untestable("isothermal MC: Eq. 11 agrees very well with the number "
-                                "densities", "Figs. 3, 12", "an MC number-density figure"))
+        rows.append(
+            _untestable(
+                "isothermal MC: Eq. 11 agrees very well with the number densities",
+                "Figs. 3, 12",
+                "an MC number-density figure",
+            )
+        )
 
     # -- frictionless chute: theory with the measured T, no adjustable parameter ---------------
-    free = [(t, r) for t, r in slopes if by_name[r["case"]]["engine"] == "edmd"
-            and not bool(r.get("theory_temperature_fitted", False))]
+    free = [
+        (t, r)
+        for t, r in slopes
+        if by_name[r["case"]]["engine"] == "edmd"
+        and not bool(r.get("theory_temperature_fitted", False))
+    ]
     for t, r in free:
         dev = float(r["dev_from_theory_in_se"])
         ratio = r["theory_slope"] / r["sim_slope"] if r["sim_slope"] else math.nan
-        verdict = ("reproduced" if abs(dev) < AGREE_Z else
-                   f"differs: theory/simulation slope = {ratio:.3g} ({dev:+.1f} SE)")
-        rows.append(_row("frictionless chute: the theory with the measured T agrees with "
-                         "ln(n1/n2) away from the base (no adjustable parameter)",
-                         f"Fig. {t['paper_figure']}", [r["case"]],
-                         f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory "
-                         f"{r['theory_slope']:.4g}", r["sim_slope"], r["sim_slope_se"], verdict,
-                         [conv.get(r["case"])]))
+        verdict = (
+            "reproduced"
+            if abs(dev) < AGREE_Z
+            else f"differs: theory/simulation slope = {ratio:.3g} ({dev:+.1f} SE)"
+        )
+        rows.append(
+            _row(
+                "frictionless chute: the theory with the measured T agrees with "
+                "ln(n1/n2) away from the base (no adjustable parameter)",
+                f"Fig. {t['paper_figure']}",
+                [r["case"]],
+                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory {r['theory_slope']:.4g}",
+                r["sim_slope"],
+                r["sim_slope_se"],
+                verdict,
+                [conv.get(r["case"])],
+            )
+        )
     if not free:
-        rows.append(_untestable("frictionless chute: theory with the measured T agrees with "
-                                "ln(n1/n2)", "Figs. 7, 16", "an EDMD number-ratio figure"))
+        rows.append(
+            _untestable(
+                "frictionless chute: theory with the measured T agrees with ln(n1/n2)",
+                "Figs. 7, 16",
+                "an EDMD number-ratio figure",
+            )
+        )
 
     # -- temperature diffusion and pressure diffusion (equal sizes) ---------------------------
     tdiff = []
@@ -242,49 +331,84 @@ def claims_table(
             continue
         if np.isfinite(no_t):
             rel = abs(no_t - full) / abs(full)
-            tdiff.append(_row(
-                "equal sizes: temperature diffusion does not play an important role",
-                f"Figs. 7-8 (case of Fig. {t['paper_figure']})", [r["case"]],
-                f"theory slope full {full:.4g}, without T diffusion {no_t:.4g}", rel, math.nan,
-                "reproduced" if rel < 0.1 else f"differs: T diffusion changes the slope by "
-                f"{rel:.0%}", [conv.get(r["case"])]))
+            tdiff.append(
+                _row(
+                    "equal sizes: temperature diffusion does not play an important role",
+                    f"Figs. 7-8 (case of Fig. {t['paper_figure']})",
+                    [r["case"]],
+                    f"theory slope full {full:.4g}, without T diffusion {no_t:.4g}",
+                    rel,
+                    math.nan,
+                    "reproduced"
+                    if rel < 0.1
+                    else f"differs: T diffusion changes the slope by {rel:.0%}",
+                    [conv.get(r["case"])],
+                )
+            )
         if np.isfinite(no_p):
             rel = abs(no_p) / abs(full)
-            tdiff.append(_row(
-                "equal sizes: without pressure diffusion there is no segregation",
-                f"Figs. 7-8 (case of Fig. {t['paper_figure']})", [r["case"]],
-                f"theory slope without p diffusion {no_p:.4g} vs full {full:.4g}", rel,
-                math.nan, "reproduced" if rel < 0.1 else
-                f"differs: |slope| without p diffusion is {rel:.0%} of the full one",
-                [conv.get(r["case"])]))
+            tdiff.append(
+                _row(
+                    "equal sizes: without pressure diffusion there is no segregation",
+                    f"Figs. 7-8 (case of Fig. {t['paper_figure']})",
+                    [r["case"]],
+                    f"theory slope without p diffusion {no_p:.4g} vs full {full:.4g}",
+                    rel,
+                    math.nan,
+                    "reproduced"
+                    if rel < 0.1
+                    else f"differs: |slope| without p diffusion is {rel:.0%} of the full one",
+                    [conv.get(r["case"])],
+                )
+            )
     for t in chute_theory_tables:
         if t.get("radius_ratio") != 1.0 or not Path(t["csv"]).exists():
             continue
         df = pd.read_csv(t["csv"])
         ch = df[(df["quantity"] == "change of ln(n1/n2)")]
         top = ch.groupby("variant")["z_to"].max()
-        val = {v: float(ch[(ch["variant"] == v) & (ch["z_to"] == top[v])]["value"].iloc[0])
-               for v in top.index}
+        val = {
+            v: float(ch[(ch["variant"] == v) & (ch["z_to"] == top[v])]["value"].iloc[0])
+            for v in top.index
+        }
         full = val.get("full")
         if not full:
             continue
         for v, claim, limit in (
-            ("no temperature diffusion",
-             "equal sizes: temperature diffusion does not play an important role", 0.1),
-            ("no pressure diffusion",
-             "equal sizes: without pressure diffusion there is no segregation", 0.1),
+            (
+                "no temperature diffusion",
+                "equal sizes: temperature diffusion does not play an important role",
+                0.1,
+            ),
+            (
+                "no pressure diffusion",
+                "equal sizes: without pressure diffusion there is no segregation",
+                0.1,
+            ),
         ):
             if v not in val:
                 continue
-            rel = (abs(val[v] - full) if v.startswith("no temperature") else abs(val[v]))
+            rel = abs(val[v] - full) if v.startswith("no temperature") else abs(val[v])
             rel /= abs(full)
-            tdiff.append(_row(
-                claim, f"Fig. {t['paper_figure']} (theory only, {t['name']})", [],
-                f"change of ln(n1/n2) over the bed: full {full:.4g}, {v} {val[v]:.4g}", rel,
-                math.nan, "reproduced" if rel < limit else f"differs by {rel:.0%}", []))
-    rows += tdiff or [_untestable("equal sizes: temperature diffusion does not play an "
-                                  "important role", "Figs. 7-8",
-                                  "a chute case with the measured T or a chute-theory figure")]
+            tdiff.append(
+                _row(
+                    claim,
+                    f"Fig. {t['paper_figure']} (theory only, {t['name']})",
+                    [],
+                    f"change of ln(n1/n2) over the bed: full {full:.4g}, {v} {val[v]:.4g}",
+                    rel,
+                    math.nan,
+                    "reproduced" if rel < limit else f"differs by {rel:.0%}",
+                    [],
+                )
+            )
+    rows += tdiff or [
+        _untestable(
+            "equal sizes: temperature diffusion does not play an important role",
+            "Figs. 7-8",
+            "a chute case with the measured T or a chute-theory figure",
+        )
+    ]
 
     # -- frictional chute: measured T gives slopes > 10x; effective temperatures ---------------
     fr = [(t, r) for t, r in slopes if by_name[r["case"]]["engine"] == "dem"]
@@ -299,11 +423,19 @@ def claims_table(
                 verdict = f"differs: factor {_fmt(f, fse)} (not > 10)"
             else:
                 verdict = f"inconclusive: factor {_fmt(f, fse)}"
-            factor_rows.append(_row(
-                "frictional chute: the theory with the measured T gives slopes more than 10x "
-                "too large", f"Sec. V A, Fig. {t['paper_figure']}", [r["case"]],
-                f"measured-T theory slope / DEM slope = {_fmt(f, fse)}", f, fse, verdict,
-                [conv.get(r["case"])]))
+            factor_rows.append(
+                _row(
+                    "frictional chute: the theory with the measured T gives slopes more than 10x "
+                    "too large",
+                    f"Sec. V A, Fig. {t['paper_figure']}",
+                    [r["case"]],
+                    f"measured-T theory slope / DEM slope = {_fmt(f, fse)}",
+                    f,
+                    fse,
+                    verdict,
+                    [conv.get(r["case"])],
+                )
+            )
         ratio = r.get("T_eff / T_measured", math.nan)
         rse = r.get("T_eff / T_measured se", math.nan)
         if np.isfinite(ratio):
@@ -318,35 +450,70 @@ def claims_table(
                     verdict = f"inconclusive: T_eff/T = {_fmt(ratio, rse)}"
             else:
                 verdict = "not testable here (the paper gives no value)"
-            teff_rows.append(_row(
-                "frictional chute: the temperature that fits the slope is far above the "
-                "measured one (fitted, agreement with the slope by construction)",
-                f"Figs. 9-10, 19-20 (Fig. {t['paper_figure']})", [r["case"]],
-                f"T̄_eff / T̄_measured = {_fmt(ratio, rse)} (T fitted to the DEM slope)", ratio,
-                rse, verdict, [conv.get(r["case"])]))
-    rows += factor_rows or [_untestable(
-        "frictional chute: the theory with the measured T gives slopes more than 10x too large",
-        "Sec. V A, Fig. 10", "a DEM number-ratio figure with theory_temperature "
-        "effective_constant")]
-    rows += teff_rows or [_untestable(
-        "frictional chute: effective temperature against the measured one", "Figs. 9-10, 19-20",
-        "a DEM case with an effective theory temperature")]
+            teff_rows.append(
+                _row(
+                    "frictional chute: the temperature that fits the slope is far above the "
+                    "measured one (fitted, agreement with the slope by construction)",
+                    f"Figs. 9-10, 19-20 (Fig. {t['paper_figure']})",
+                    [r["case"]],
+                    f"T̄_eff / T̄_measured = {_fmt(ratio, rse)} (T fitted to the DEM slope)",
+                    ratio,
+                    rse,
+                    verdict,
+                    [conv.get(r["case"])],
+                )
+            )
+    rows += factor_rows or [
+        _untestable(
+            "frictional chute: the theory with the measured T gives slopes more than 10x too large",
+            "Sec. V A, Fig. 10",
+            "a DEM number-ratio figure with theory_temperature effective_constant",
+        )
+    ]
+    rows += teff_rows or [
+        _untestable(
+            "frictional chute: effective temperature against the measured one",
+            "Figs. 9-10, 19-20",
+            "a DEM case with an effective theory temperature",
+        )
+    ]
 
-    lin = [c for c in cases if c["engine"] in ("edmd", "dem")
-           and (theo[c["case"]].get("effective_temperature") or {}).get("b") is not None]
+    lin = [
+        c
+        for c in cases
+        if c["engine"] in ("edmd", "dem")
+        and (theo[c["case"]].get("effective_temperature") or {}).get("b") is not None
+    ]
     for c in lin:
         eff = theo[c["case"]]["effective_temperature"]
         b, bse = float(eff["b"]), float(eff.get("b_se", math.nan))
-        verdict = ("reproduced" if b > 2 * bse else
-                   f"differs: dT_eff/dz = {_fmt(b, bse)}" if b + 2 * bse < 0 else
-                   f"inconclusive: dT_eff/dz = {_fmt(b, bse)}")
-        rows.append(_row("frictional size mixture: the linear effective temperature increases "
-                         "with height", "Figs. 19-20", [c["case"]],
-                         f"T_eff = {eff['a']:.3g} + ({_fmt(b, bse)}) z", b, bse, verdict,
-                         [conv.get(c["case"])]))
+        verdict = (
+            "reproduced"
+            if b > 2 * bse
+            else f"differs: dT_eff/dz = {_fmt(b, bse)}"
+            if b + 2 * bse < 0
+            else f"inconclusive: dT_eff/dz = {_fmt(b, bse)}"
+        )
+        rows.append(
+            _row(
+                "frictional size mixture: the linear effective temperature increases with height",
+                "Figs. 19-20",
+                [c["case"]],
+                f"T_eff = {eff['a']:.3g} + ({_fmt(b, bse)}) z",
+                b,
+                bse,
+                verdict,
+                [conv.get(c["case"])],
+            )
+        )
     if not lin:
-        rows.append(_untestable("frictional size mixture: linear effective T increases with "
-                                "height", "Figs. 19-20", "a DEM case with effective_linear"))
+        rows.append(
+            _untestable(
+                "frictional size mixture: linear effective T increases with height",
+                "Figs. 19-20",
+                "a DEM case with effective_linear",
+            )
+        )
 
     # -- linearity of the density-segregation number ratio -----------------------------------
     lin_rows = []
@@ -355,14 +522,25 @@ def claims_table(
         if c["radius_ratio"] != 1 or not np.isfinite(r.get("fit_chi2_per_dof", math.nan)):
             continue
         chi = float(r["fit_chi2_per_dof"])
-        lin_rows.append(_row("density segregation: ln(n1/n2) varies nearly linearly with height",
-                             f"Sec. VI; Fig. {t['paper_figure']}", [r["case"]],
-                             f"straight-line fit chi2/dof = {chi:.3g} ({int(r['n_bins'])} bins)",
-                             chi, math.nan,
-                             "reproduced" if chi <= 2 else f"differs: chi2/dof = {chi:.3g}",
-                             [conv.get(r["case"])]))
-    rows += lin_rows or [_untestable("density segregation: ln(n1/n2) nearly linear",
-                                     "Sec. VI", "a number-ratio figure with R = 1")]
+        lin_rows.append(
+            _row(
+                "density segregation: ln(n1/n2) varies nearly linearly with height",
+                f"Sec. VI; Fig. {t['paper_figure']}",
+                [r["case"]],
+                f"straight-line fit chi2/dof = {chi:.3g} ({int(r['n_bins'])} bins)",
+                chi,
+                math.nan,
+                "reproduced" if chi <= 2 else f"differs: chi2/dof = {chi:.3g}",
+                [conv.get(r["case"])],
+            )
+        )
+    rows += lin_rows or [
+        _untestable(
+            "density segregation: ln(n1/n2) nearly linear",
+            "Sec. VI",
+            "a number-ratio figure with R = 1",
+        )
+    ]
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
 
 
@@ -382,9 +560,11 @@ def claims_html(table: pd.DataFrame, convergence: pd.DataFrame) -> str:
     str
     """
     bad = convergence[convergence["converged"] == False]  # noqa: E712
-    style = ("<style>body{font-family:sans-serif;font-size:13px} table{border-collapse:collapse}"
-             " td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}"
-             " .bad{color:#a00;font-weight:bold}</style>")
+    style = (
+        "<style>body{font-family:sans-serif;font-size:13px} table{border-collapse:collapse}"
+        " td,th{border:1px solid #bbb;padding:3px 6px;vertical-align:top}"
+        " .bad{color:#a00;font-weight:bold}</style>"
+    )
     parts = [f"<html><head><meta charset='utf-8'>{style}</head><body>"]
     parts.append("<h2>Cases that did not converge</h2>")
     if bad.empty:
@@ -408,13 +588,22 @@ def convergence_summary(cases: Sequence[Mapping], profiles_meta: Mapping[str, st
         rep = m.get("convergence") or {}
         gap = rep.get("gap") or {}
         sl = rep.get("slope") or {}
-        rows.append({
-            "case": c["case"], "engine": c["engine"], "converged": m.get("converged"),
-            "tau_seg": rep.get("tau_seg"), "t_start": rep.get("t_start"),
-            "t_end": rep.get("t_end"), "needed_time": rep.get("needed_time"),
-            "gap": gap.get("mean"), "gap_se": gap.get("se"), "slope": sl.get("mean"),
-            "slope_se": sl.get("se"), "n_blocks": rep.get("n_blocks"),
-            "engine_record": m.get("convergence_agreement"),
-            "reasons": "; ".join(rep.get("reasons", [])),
-        })
+        rows.append(
+            {
+                "case": c["case"],
+                "engine": c["engine"],
+                "converged": m.get("converged"),
+                "tau_seg": rep.get("tau_seg"),
+                "t_start": rep.get("t_start"),
+                "t_end": rep.get("t_end"),
+                "needed_time": rep.get("needed_time"),
+                "gap": gap.get("mean"),
+                "gap_se": gap.get("se"),
+                "slope": sl.get("mean"),
+                "slope_se": sl.get("se"),
+                "n_blocks": rep.get("n_blocks"),
+                "engine_record": m.get("convergence_agreement"),
+                "reasons": "; ".join(rep.get("reasons", [])),
+            }
+        )
     return pd.DataFrame(rows)

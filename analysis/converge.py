@@ -42,8 +42,13 @@ import numpy as np
 
 from granseg.io import atomic_write_json
 
-__all__ = ["Budget", "run_until_converged", "frame_observables_of", "budget_from_settings",
-           "time_scale"]
+__all__ = [
+    "Budget",
+    "run_until_converged",
+    "frame_observables_of",
+    "budget_from_settings",
+    "time_scale",
+]
 
 #: Tolerance for comparing simulated times, as a fraction of the chunk length (an engine that
 #: stops on its own time grid, e.g. a whole number of MD steps, may end a chunk slightly short).
@@ -88,11 +93,15 @@ class Budget:
             if not (isinstance(v, int | float) and math.isfinite(v) and v >= 0):
                 raise ValueError(f"convergence.{name} must be a non-negative number, got {v!r}")
         if not (isinstance(self.max_time, int | float) and self.max_time >= self.chunk):
-            raise ValueError(f"convergence.max_time ({self.max_time!r}) must be at least "
-                             f"convergence.chunk ({self.chunk})")
+            raise ValueError(
+                f"convergence.max_time ({self.max_time!r}) must be at least "
+                f"convergence.chunk ({self.chunk})"
+            )
         if self.min_time > self.max_time:
-            raise ValueError(f"convergence.min_time ({self.min_time}) exceeds "
-                             f"convergence.max_time ({self.max_time})")
+            raise ValueError(
+                f"convergence.min_time ({self.min_time}) exceeds "
+                f"convergence.max_time ({self.max_time})"
+            )
 
 
 def budget_from_settings(block: Mapping[str, Any]) -> Budget:
@@ -137,8 +146,14 @@ def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
     if len(t) == 0:
         return t, None
     masses = {int(k): float(v) for k, v in meta["masses"].items()}
-    obs = observable_series(engine.frames_path, masses, length_scale=ls, velocity_scale=vs,
-                            z_origin=float(meta["z_origin"]) * ls, times=t)
+    obs = observable_series(
+        engine.frames_path,
+        masses,
+        length_scale=ls,
+        velocity_scale=vs,
+        z_origin=float(meta["z_origin"]) * ls,
+        times=t,
+    )
     return t, obs
 
 
@@ -179,8 +194,16 @@ def _decide(report, t: float, budget: Budget, tol: float) -> tuple[bool, float |
     return bool(report.converged) and t >= budget.min_time - tol, needed
 
 
-def _block(engine, budget: Budget, converged: bool, reason: str | None, report,
-           needed: float | None, history: list[dict], wall_before: float) -> dict[str, Any]:
+def _block(
+    engine,
+    budget: Budget,
+    converged: bool,
+    reason: str | None,
+    report,
+    needed: float | None,
+    history: list[dict],
+    wall_before: float,
+) -> dict[str, Any]:
     """The record's ``convergence`` block."""
     return {
         "converged": converged,
@@ -190,21 +213,30 @@ def _block(engine, budget: Budget, converged: bool, reason: str | None, report,
         "t_start": None if report is None else getattr(report, "t_start", None),
         "needed_time": needed,
         "report": None if report is None else report.to_dict(),
-        "budget": {"chunk": budget.chunk, "min_time": budget.min_time,
-                   "max_time": budget.max_time, "max_wall_s": budget.max_wall_s,
-                   "min_production_tau": budget.min_production_tau},
+        "budget": {
+            "chunk": budget.chunk,
+            "min_time": budget.min_time,
+            "max_time": budget.max_time,
+            "max_wall_s": budget.max_wall_s,
+            "min_production_tau": budget.min_production_tau,
+        },
         "wall_s_total": history[-1]["wall_s_total"] if history else wall_before,
         "history": history,
     }
 
 
-def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
-                        observables: Callable[[Any], tuple[np.ndarray, Any]] = frame_observables_of,
-                        gate_kwargs: Mapping[str, Any] | None = None,
-                        output_path: str | Path | None = None,
-                        history_path: str | Path | None = None,
-                        clock: Callable[[], float] = _time.monotonic,
-                        log: Callable[[str], None] | None = None) -> dict[str, Any]:
+def run_until_converged(
+    engine,
+    *,
+    gate: Callable[..., Any],
+    budget: Budget,
+    observables: Callable[[Any], tuple[np.ndarray, Any]] = frame_observables_of,
+    gate_kwargs: Mapping[str, Any] | None = None,
+    output_path: str | Path | None = None,
+    history_path: str | Path | None = None,
+    clock: Callable[[], float] = _time.monotonic,
+    log: Callable[[str], None] | None = None,
+) -> dict[str, Any]:
     """Advance ``engine`` chunk by chunk until ``gate`` passes or the budget runs out.
 
     Parameters
@@ -252,22 +284,33 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
         if history and abs(history[-1]["time"] - t_now) <= tol:
             return report, converged, needed  # assessed before an interruption
         wall = wall_before + (clock() - start)
-        history.append({"time": t_now, "wall_s_total": wall,
-                        "gate_converged": bool(report.converged),
-                        "t_start": getattr(report, "t_start", None), "needed_time": needed,
-                        "stop": converged})
+        history.append(
+            {
+                "time": t_now,
+                "wall_s_total": wall,
+                "gate_converged": bool(report.converged),
+                "t_start": getattr(report, "t_start", None),
+                "needed_time": needed,
+                "stop": converged,
+            }
+        )
         atomic_write_json(hpath, {"history": history})
         if log is not None:
-            log(f"t = {t_now:g}: gate {'passes' if report.converged else 'refuses'} "
+            log(
+                f"t = {t_now:g}: gate {'passes' if report.converged else 'refuses'} "
                 f"(t_start {getattr(report, 't_start', None)}, needed {needed}); "
-                f"wall {wall:.1f} s")
+                f"wall {wall:.1f} s"
+            )
         return report, converged, needed
 
     report, reason, converged, needed = None, None, False, None
     t_now = engine.time()
     k = t_now / budget.chunk
-    if t_now >= budget.min_time - tol and t_now > tol and (abs(k - round(k)) <= _EPS
-                                                          or t_now >= budget.max_time - tol):
+    if (
+        t_now >= budget.min_time - tol
+        and t_now > tol
+        and (abs(k - round(k)) <= _EPS or t_now >= budget.max_time - tol)
+    ):
         # resumed at a chunk boundary (killed before or after its assessment)
         report, converged, needed = assess()
     while not converged:
@@ -285,14 +328,16 @@ def run_until_converged(engine, *, gate: Callable[..., Any], budget: Budget,
                 f"the {engine.name} engine stopped at t = {engine.time():g} {engine.time_unit}, "
                 f"short of {until:g}: convergence.chunk ({budget.chunk:g}) and "
                 f"convergence.max_time ({budget.max_time:g}) must be whole numbers of the "
-                "engine's sample (frame) interval")
+                "engine's sample (frame) interval"
+            )
         if engine.time() >= budget.min_time - tol or engine.time() >= budget.max_time - tol:
             report, converged, needed = assess()
     if converged:
         reason = "converged"
     meta = dict(engine.finalize())
-    meta["convergence"] = _block(engine, budget, converged, reason, report, needed, history,
-                                 wall_before)
+    meta["convergence"] = _block(
+        engine, budget, converged, reason, report, needed, history, wall_before
+    )
     if output_path is not None:
         atomic_write_json(output_path, meta)
     return meta

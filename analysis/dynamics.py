@@ -6,7 +6,7 @@ evolves the same mixed start with :func:`theory.transient.prescribed_bed_transie
 measured volume fraction :math:`\nu(z)` (centre densities of the steady profile) is held, the
 temperature is the quadratic fit of the measured :math:`\bar T(\bar z)`, and the composition
 moves with the revised-Enskog fluxes (:math:`D_{12} = [D_{12}]_2`, :math:`k_T`, :math:`B_i`;
-theory.md §3.4-3.6, §4). Both series are fitted with
+docs/theory.md §3.4-3.6, §4). Both series are fitted with
 :math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}`
 (:func:`theory.transient.fit_relaxation_time`);
 the ratio :math:`\tau_{pred}/\tau_{meas}` says by what factor the Enskog :math:`D_{12}`

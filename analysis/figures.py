@@ -86,16 +86,33 @@ def _mark_not_converged(ax, bad: list[str]) -> None:
         return
     ax.add_patch(
         matplotlib.patches.Rectangle(
-            (0, 0), 1, 1, transform=ax.transAxes, fill=False, hatch="///", ec="0.8", lw=0,
+            (0, 0),
+            1,
+            1,
+            transform=ax.transAxes,
+            fill=False,
+            hatch="///",
+            ec="0.8",
+            lw=0,
             zorder=0.5,
         )
     )
     ax.text(
-        0.5, 0.5, NOT_CONVERGED, transform=ax.transAxes, ha="center", va="center",
-        fontsize=26, color="0.6", alpha=0.5, rotation=25, zorder=0.6,
+        0.5,
+        0.5,
+        NOT_CONVERGED,
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        fontsize=26,
+        color="0.6",
+        alpha=0.5,
+        rotation=25,
+        zorder=0.6,
     )
-    ax.set_title(f"{ax.get_title()}\n{NOT_CONVERGED}: {', '.join(bad)}", fontsize=9,
-                 color="darkred")
+    ax.set_title(
+        f"{ax.get_title()}\n{NOT_CONVERGED}: {', '.join(bad)}", fontsize=9, color="darkred"
+    )
 
 
 def _converged_column(table: pd.DataFrame, data, cases) -> pd.DataFrame:
@@ -323,8 +340,7 @@ def _ylim_to_points(ax, profiles: list[pd.DataFrame], max_relative_error: float)
         ok = well_measured(prof, max_relative_error) & np.isfinite(prof["ln_ratio"]).to_numpy()
         if ok.any():
             y = prof["ln_ratio"].to_numpy()[ok]
-            se = np.nan_to_num(prof["ln_ratio_se"].to_numpy()[ok]) if "ln_ratio_se" in prof \
-                else 0.0
+            se = np.nan_to_num(prof["ln_ratio_se"].to_numpy()[ok]) if "ln_ratio_se" in prof else 0.0
             lo, hi = min(lo, float(np.min(y - se))), max(hi, float(np.max(y + se)))
     if math.isfinite(lo):
         pad = 0.25 * (hi - lo) + 0.25
@@ -688,22 +704,38 @@ def figure_convergence(
     win = series["in_window"].to_numpy(dtype=bool)
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     ax = axes[0]
-    ax.plot(t, series["gap"], ".", ms=2, color="0.5" if not meta["converged"] else "C0",
-            label="per frame")
+    ax.plot(
+        t,
+        series["gap"],
+        ".",
+        ms=2,
+        color="0.5" if not meta["converged"] else "C0",
+        label="per frame",
+    )
     if win.any():
         for a in axes[:2]:
-            a.axvspan(t[win][0], t[win][-1], color="C2", alpha=0.12, lw=0,
-                      label="analysed window")
+            a.axvspan(t[win][0], t[win][-1], color="C2", alpha=0.12, lw=0, label="analysed window")
     fit = rep.get("fit") or {}
     if fit.get("resolved"):
         tt = np.linspace(0.0, t.max(), 400)
-        ax.plot(tt, fit["g_inf"] + (fit["g0"] - fit["g_inf"]) * np.exp(-tt / fit["tau"]), "k-",
-                lw=1.2, label=f"fit, τ_seg = {fit['tau']:.3g} ± {fit['tau_se']:.2g}")
+        ax.plot(
+            tt,
+            fit["g_inf"] + (fit["g0"] - fit["g_inf"]) * np.exp(-tt / fit["tau"]),
+            "k-",
+            lw=1.2,
+            label=f"fit, τ_seg = {fit['tau']:.3g} ± {fit['tau_se']:.2g}",
+        )
     gap = rep.get("gap") or {}
     if gap.get("mean") is not None and win.any():
         se = gap.get("se") or 0.0
-        ax.hlines(gap["mean"], t[win][0], t[win][-1], colors="C3", lw=1.5,
-                  label=f"window mean {gap['mean']:.3g} ± {se:.2g}")
+        ax.hlines(
+            gap["mean"],
+            t[win][0],
+            t[win][-1],
+            colors="C3",
+            lw=1.5,
+            label=f"window mean {gap['mean']:.3g} ± {se:.2g}",
+        )
     ax.set_xlabel("t (from the mixed start)")
     ax.set_ylabel(r"$\bar z_1 - \bar z_2$ [R1]")
     ax.legend(fontsize=6, loc="best")
@@ -711,8 +743,14 @@ def figure_convergence(
     ax.plot(t, series["slope"], ".", ms=2, color="0.5" if not meta["converged"] else "C1")
     sl = rep.get("slope") or {}
     if sl.get("mean") is not None and win.any():
-        ax.hlines(sl["mean"], t[win][0], t[win][-1], colors="C3", lw=1.5,
-                  label=f"window mean {sl['mean']:.3g} ± {(sl.get('se') or 0):.2g}")
+        ax.hlines(
+            sl["mean"],
+            t[win][0],
+            t[win][-1],
+            colors="C3",
+            lw=1.5,
+            label=f"window mean {sl['mean']:.3g} ± {(sl.get('se') or 0):.2g}",
+        )
         ax.legend(fontsize=6, loc="best")
     ax.set_xlabel("t (from the mixed start)")
     ax.set_ylabel(r"per-frame slope of $\ln(n_1/n_2)$ [1/R1]")
@@ -722,8 +760,13 @@ def figure_convergence(
         pl = pd.DataFrame(plateau)
         ax.plot(pl["block_length"], pl["se"], "o-", ms=3, label="SE of the gap's window mean")
         if rep.get("block_length"):
-            ax.axvline(rep["block_length"], color="C3", ls="--", lw=1,
-                       label=f"profile blocks: {rep['n_blocks']} × {rep['block_length']:.3g}")
+            ax.axvline(
+                rep["block_length"],
+                color="C3",
+                ls="--",
+                lw=1,
+                label=f"profile blocks: {rep['n_blocks']} × {rep['block_length']:.3g}",
+            )
         tc = (rep.get("tau_corr") or {}).get("gap")
         if tc:
             ax.axvline(tc, color="0.4", ls=":", lw=1, label=f"τ_corr(gap) = {tc:.3g}")
@@ -743,16 +786,39 @@ def figure_convergence(
     fig.suptitle(head, fontsize=8, color="darkred" if not meta["converged"] else "black")
     rows = []
     for name, st in (rep.get("series") or {}).items():
-        rows.append({"case": case["case"], "converged": meta["converged"], "series": name,
-                     **{k: st.get(k) for k in ("mean", "drift", "drift_z", "thirds_z",
-                                               "tau_corr", "mser_at_cap", "stationary")}})
+        rows.append(
+            {
+                "case": case["case"],
+                "converged": meta["converged"],
+                "series": name,
+                **{
+                    k: st.get(k)
+                    for k in (
+                        "mean",
+                        "drift",
+                        "drift_z",
+                        "thirds_z",
+                        "tau_corr",
+                        "mser_at_cap",
+                        "stationary",
+                    )
+                },
+            }
+        )
     summary = {
-        "case": case["case"], "converged": meta["converged"], "series": "case",
-        "tau_seg": rep.get("tau_seg"), "t_start": rep.get("t_start"), "t_end": rep.get("t_end"),
-        "needed_time": rep.get("needed_time"), "n_blocks": rep.get("n_blocks"),
+        "case": case["case"],
+        "converged": meta["converged"],
+        "series": "case",
+        "tau_seg": rep.get("tau_seg"),
+        "t_start": rep.get("t_start"),
+        "t_end": rep.get("t_end"),
+        "needed_time": rep.get("needed_time"),
+        "n_blocks": rep.get("n_blocks"),
         "block_length": rep.get("block_length"),
-        "gap": gap.get("mean"), "gap_se": gap.get("se"),
-        "slope": sl.get("mean"), "slope_se": sl.get("se"),
+        "gap": gap.get("mean"),
+        "gap_se": gap.get("se"),
+        "slope": sl.get("mean"),
+        "slope_se": sl.get("se"),
         "reasons": "; ".join(rep.get("reasons", [])),
         "engine_record_agreement": meta.get("convergence_agreement"),
     }
@@ -765,7 +831,14 @@ def figure_convergence(
 def _mark_not_converged_quiet(ax) -> None:
     ax.add_patch(
         matplotlib.patches.Rectangle(
-            (0, 0), 1, 1, transform=ax.transAxes, fill=False, hatch="///", ec="0.85", lw=0,
+            (0, 0),
+            1,
+            1,
+            transform=ax.transAxes,
+            fill=False,
+            hatch="///",
+            ec="0.85",
+            lw=0,
             zorder=0.5,
         )
     )

@@ -4,7 +4,7 @@ Simulation data are points with error bars (block standard errors), theory is li
 :math:`\bar z = z/R_1` is the abscissa. Each function draws on the given ``ax`` or, when it is
 None, on a new :class:`matplotlib.figure.Figure` (no pyplot, so no global figure state leaks), and
 returns the Axes. Theory may be one DataFrame or a dict ``label -> DataFrame`` of variants (e.g.
-full / no T-diffusion / no p-diffusion, theory.md §3.6), drawn with different line styles.
+full / no T-diffusion / no p-diffusion, docs/theory.md §3.6), drawn with different line styles.
 
 Artists carry a ``gid``: ``"simulation"`` for the error-bar data lines and ``"theory"`` or
 ``"fit"`` for lines, so callers and tests can find them.

@@ -8,7 +8,7 @@ or chute base), :math:`[z_0 + k\Delta z, z_0 + (k+1)\Delta z)`, and each frame c
   counting; a sphere spans several thin bins), :math:`\nu = \sum_j V(j\cap\text{slab})/(L_xL_y
   \Delta z)`, see :func:`sphere_slab_volume`;
 - with velocities: the mass-averaged velocity :math:`\mathbf u(z) = \sum m\mathbf c/\sum m` and
-  the granular temperature about it (theory.md §0), total and per species,
+  the granular temperature about it (docs/theory.md §0), total and per species,
 
   .. math::
 
@@ -255,16 +255,19 @@ class ProfileBinner:
         self.results = Results()
 
     # -- AnalysisBase interface ------------------------------------------------------------
-    def run(self, start: int | None = None, stop: int | None = None,
-            step: int | None = None) -> ProfileBinner:
+    def run(
+        self, start: int | None = None, stop: int | None = None, step: int | None = None
+    ) -> ProfileBinner:
         """Bin the frames ``range(n_frames)[start:stop:step]``; returns ``self``."""
         used = range(self._n_total)[slice(start, stop, step)]
         self.n_frames = len(used)
         if self.n_frames < 1:
             raise ValueError("no frames to bin")
         if self.n_frames < self.n_blocks or self.n_blocks < 2:
-            raise ValueError(f"need 2 <= n_blocks <= frames used, got n_blocks={self.n_blocks}"
-                             f" with {self.n_frames} frames")
+            raise ValueError(
+                f"need 2 <= n_blocks <= frames used, got n_blocks={self.n_blocks}"
+                f" with {self.n_frames} frames"
+            )
         self._block_of = block_index(self.n_frames, self.n_blocks)
         self._prepare()
         first = used.start
@@ -286,12 +289,12 @@ class ProfileBinner:
     def _prepare(self) -> None:
         nb, K, S = self.n_blocks, self.n_bins, len(self.species)
         self._frames_in_block = np.bincount(self._block_of, minlength=nb).astype(float)
-        self._dens = np.zeros((nb, S, K))     # sum over frames of N_i/V_slab
-        self._count = np.zeros((nb, S, K))    # sum over frames of N_i
-        self._vol = np.zeros((nb, K))         # sum over frames of V_solid/V_slab
-        self._mass = np.zeros((nb, S, K))     # sum of m
-        self._mom = np.zeros((nb, S, 3, K))   # sum of m c
-        self._ke2 = np.zeros((nb, S, K))      # sum of m |c|^2
+        self._dens = np.zeros((nb, S, K))  # sum over frames of N_i/V_slab
+        self._count = np.zeros((nb, S, K))  # sum over frames of N_i
+        self._vol = np.zeros((nb, K))  # sum over frames of V_solid/V_slab
+        self._mass = np.zeros((nb, S, K))  # sum of m
+        self._mom = np.zeros((nb, S, 3, K))  # sum of m c
+        self._ke2 = np.zeros((nb, S, K))  # sum of m |c|^2
         self._has_vel: bool | None = None
         self._steps: list[int] = []
         self._obs: list[dict[str, float]] = []
@@ -307,8 +310,7 @@ class ProfileBinner:
                 if missing:
                     raise ValueError(f"masses missing for species {missing}")
         elif has_vel != self._has_vel:
-            raise ValueError(f"frame at step {frame.step}: velocities present in some frames "
-                             "only")
+            raise ValueError(f"frame at step {frame.step}: velocities present in some frames only")
         box = np.asarray(frame.box, dtype=float)
         area = (box[0, 1] - box[0, 0]) * (box[1, 1] - box[1, 0])
         vslab = area * dz
@@ -328,15 +330,14 @@ class ProfileBinner:
                 self._mass[b, si] += m * cnt
                 for d in range(3):
                     self._mom[b, si, d] += m * np.bincount(ks, weights=c[:, d], minlength=K)
-                self._ke2[b, si] += m * np.bincount(ks, weights=(c * c).sum(axis=1),
-                                                    minlength=K)
+                self._ke2[b, si] += m * np.bincount(ks, weights=(c * c).sum(axis=1), minlength=K)
         nsel = np.isin(types, self.nu_species)
-        self._vol[b] += slab_volume_profile(z[nsel], frame.radius[nsel], self.z_origin, dz,
-                                            K) / vslab
+        self._vol[b] += (
+            slab_volume_profile(z[nsel], frame.radius[nsel], self.z_origin, dz, K) / vslab
+        )
         self._steps.append(int(frame.step))
         if self.masses and all(s in self.masses for s in self.species):
-            self._obs.append(frame_observables(frame, self.masses, self.species,
-                                               self.z_origin))
+            self._obs.append(frame_observables(frame, self.masses, self.species, self.z_origin))
 
     def _conclude(self) -> None:
         res = self.results
@@ -348,8 +349,8 @@ class ProfileBinner:
         res.steps = np.asarray(self._steps)
         res.has_velocities = bool(self._has_vel)
         # number densities: block means and their covariance
-        n_blk = self._dens / fb[:, None, None]                    # (nb, S, K)
-        n_mean = self._dens.sum(axis=0) / nf                      # (S, K)
+        n_blk = self._dens / fb[:, None, None]  # (nb, S, K)
+        n_mean = self._dens.sum(axis=0) / nf  # (S, K)
         res.n = {s: n_mean[i] for i, s in enumerate(self.species)}
         res.n_se = {s: block_se(n_blk[:, i]) for i, s in enumerate(self.species)}
         res.counts = {s: self._count.sum(axis=0)[i] for i, s in enumerate(self.species)}
@@ -368,8 +369,9 @@ class ProfileBinner:
             res.ln_ratio_se = np.where(ok, np.sqrt(np.maximum(var, 0.0)), np.nan)
         if self._has_vel:
             self._conclude_velocities(res, S)
-        res.observables = pd.DataFrame(self._obs, columns=["step", "ke", "ux", "z_com", "gap",
-                                                           "slope"])
+        res.observables = pd.DataFrame(
+            self._obs, columns=["step", "ke", "ux", "z_com", "gap", "slope"]
+        )
         res.table = self._table()
 
     @staticmethod
@@ -379,12 +381,12 @@ class ProfileBinner:
         count, mass, ke2: (..., S, K); mom: (..., S, 3, K).
         """
         with np.errstate(divide="ignore", invalid="ignore"):
-            mtot = mass.sum(axis=-2)                              # (..., K)
-            u = mom.sum(axis=-3) / mtot[..., None, :]             # (..., 3, K)
+            mtot = mass.sum(axis=-2)  # (..., K)
+            u = mom.sum(axis=-3) / mtot[..., None, :]  # (..., 3, K)
             # sum_i m|c-u|^2 = K2 - 2 u.P + |u|^2 M, per species
-            up = (u[..., None, :, :] * mom).sum(axis=-2)          # (..., S, K)
-            u2 = (u * u).sum(axis=-2)[..., None, :]               # (..., 1, K)
-            pec = np.maximum(ke2 - 2 * up + u2 * mass, 0.0)       # clamp round-off
+            up = (u[..., None, :, :] * mom).sum(axis=-2)  # (..., S, K)
+            u2 = (u * u).sum(axis=-2)[..., None, :]  # (..., 1, K)
+            pec = np.maximum(ke2 - 2 * up + u2 * mass, 0.0)  # clamp round-off
             t_i = pec / (3 * count)
             t = pec.sum(axis=-2) / (3 * count.sum(axis=-2))
             ux_i = mom[..., 0, :] / mass
@@ -403,8 +405,7 @@ class ProfileBinner:
 
     def _table(self) -> pd.DataFrame:
         r = self.results
-        cols: dict[str, np.ndarray] = {"z": r.z, "z_lo": r.bin_edges[:-1],
-                                       "z_hi": r.bin_edges[1:]}
+        cols: dict[str, np.ndarray] = {"z": r.z, "z_lo": r.bin_edges[:-1], "z_hi": r.bin_edges[1:]}
         for s in self.species:
             cols[f"n{s}"] = r.n[s]
             cols[f"n{s}_se"] = r.n_se[s]
@@ -424,8 +425,13 @@ class ProfileBinner:
 
 def _git_describe() -> str | None:
     try:
-        out = subprocess.run(["git", "describe", "--always", "--dirty"], capture_output=True,
-                             text=True, timeout=10, cwd=Path(__file__).resolve().parent)
+        out = subprocess.run(
+            ["git", "describe", "--always", "--dirty"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parent,
+        )
     except (OSError, subprocess.SubprocessError):
         return None
     if out.returncode != 0:
@@ -531,11 +537,18 @@ def bin_profiles(
 
     index = scan_dump(frames_path)
     n_total = index.n_frames
-    obs = observable_series(frames_path, masses, species, length_scale, velocity_scale,
-                            z_origin=z_origin, times=times)
+    obs = observable_series(
+        frames_path, masses, species, length_scale, velocity_scale, z_origin=z_origin, times=times
+    )
     gate_kw = {"min_blocks": int(n_blocks), **dict(convergence or {})}
-    report = assess_convergence(obs["t"].to_numpy(), obs, z_max=stationarity_z_max,
-                                rel_tol=stationarity_rel_tol, t_min=t_min, **gate_kw)
+    report = assess_convergence(
+        obs["t"].to_numpy(),
+        obs,
+        z_max=stationarity_z_max,
+        rel_tol=stationarity_rel_tol,
+        t_min=t_min,
+        **gate_kw,
+    )
     auto = discard_frames == "auto"
     if auto:
         discard = report.index_start
@@ -547,24 +560,37 @@ def bin_profiles(
         t_all = obs["t"].to_numpy()
         if 0 <= discard < n_total:
             span = t_all[-1] - t_all[discard] + (t_all[1] - t_all[0] if n_total > 1 else 0.0)
-            fit = int(span // report.details["min_block_length"]) if report.details.get(
-                "min_block_length") else blocks
+            fit = (
+                int(span // report.details["min_block_length"])
+                if report.details.get("min_block_length")
+                else blocks
+            )
             blocks = max(2, min(blocks, fit))
     if not 0 <= discard < n_total:
-        raise ValueError(f"{frames_path}: discard_frames={discard} leaves no frames of "
-                         f"{n_total}")
+        raise ValueError(f"{frames_path}: discard_frames={discard} leaves no frames of {n_total}")
     blocks = max(2, min(blocks, n_total - discard))
-    frames = read_frames(frames_path, length_scale=length_scale,
-                         velocity_scale=velocity_scale, start=discard)
-    binner = ProfileBinner(frames, bin_width=float(bin_width), z_max=z_max, masses=masses,
-                           n_blocks=blocks, z_origin=z_origin, species=species,
-                           nu_species=nu_species, n_frames=n_total - discard).run()
+    frames = read_frames(
+        frames_path, length_scale=length_scale, velocity_scale=velocity_scale, start=discard
+    )
+    binner = ProfileBinner(
+        frames,
+        bin_width=float(bin_width),
+        z_max=z_max,
+        masses=masses,
+        n_blocks=blocks,
+        z_origin=z_origin,
+        species=species,
+        nu_species=nu_species,
+        n_frames=n_total - discard,
+    ).run()
     table = binner.results.table
     conv = report.to_dict()
     conv["window_source"] = "gate" if auto else f"fixed discard_frames = {discard}"
     if not auto:
-        conv["note"] = ("the analysed window is fixed by discard_frames; the gate's own "
-                        f"window would start at t = {report.t_start:.6g}")
+        conv["note"] = (
+            "the analysed window is fixed by discard_frames; the gate's own "
+            f"window would start at t = {report.t_start:.6g}"
+        )
     sidecar = {
         **dict(meta or {}),
         "source": os.fspath(frames_path),
@@ -588,9 +614,13 @@ def bin_profiles(
         "length_scale": length_scale,
         "velocity_scale": velocity_scale,
         "has_velocities": binner.results.has_velocities,
-        "steady_state": {"discard": discard, "criterion": "convergence gate "
-                         "(analysis.steady.assess_convergence)" if auto else
-                         "fixed discard_frames", "converged": report.converged},
+        "steady_state": {
+            "discard": discard,
+            "criterion": "convergence gate (analysis.steady.assess_convergence)"
+            if auto
+            else "fixed discard_frames",
+            "converged": report.converged,
+        },
         "columns": {c: PROFILE_COLUMNS.get(c, _describe(c)) for c in table.columns},
         "code_version": code_version(),
     }
@@ -600,9 +630,11 @@ def bin_profiles(
         if "converged" in loop_conv:
             agree = bool(loop_conv["converged"]) == report.converged
             sidecar["convergence_agreement"] = (
-                "engine record and gate agree" if agree else
-                f"DISAGREE: engine record converged = {bool(loop_conv['converged'])}, gate on "
-                f"the frames converged = {report.converged}")
+                "engine record and gate agree"
+                if agree
+                else f"DISAGREE: engine record converged = {bool(loop_conv['converged'])}, gate on "
+                f"the frames converged = {report.converged}"
+            )
     outs = [csv_path, meta_path] + ([convergence_csv] if convergence_csv is not None else [])
     for path in outs:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -618,17 +650,21 @@ def _describe(col: str) -> str:
     """Description of a column of a species other than 1 and 2 (e.g. n3)."""
     for base in ("n", "count", "T", "ux"):
         if col.startswith(base):
-            rest = col[len(base):]
+            rest = col[len(base) :]
             num = rest.removesuffix("_se")
             if num.isdigit():
-                key = base + "1" + rest[len(num):]
-                return PROFILE_COLUMNS[key].replace("species 1", f"species {num}").replace(
-                    "species-1", f"species-{num}")
+                key = base + "1" + rest[len(num) :]
+                return (
+                    PROFILE_COLUMNS[key]
+                    .replace("species 1", f"species {num}")
+                    .replace("species-1", f"species-{num}")
+                )
     return ""
 
 
-def read_profiles(csv_path: str | os.PathLike,
-                  meta_path: str | os.PathLike | None = None) -> pd.DataFrame:
+def read_profiles(
+    csv_path: str | os.PathLike, meta_path: str | os.PathLike | None = None
+) -> pd.DataFrame:
     """Read a ``profiles.csv`` written by :func:`bin_profiles`.
 
     Parameters

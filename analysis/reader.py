@@ -23,7 +23,7 @@ module does about it:
   truncated last frame would be dropped silently. :func:`scan_dump` checks the structure of every
   frame first and raises :class:`DumpFormatError` naming the file, the frame and the line.
 
-Unit conversion (theory.md §0): LAMMPS runs use ``units lj`` with the large *diameter* d as the
+Unit conversion (docs/theory.md §0): LAMMPS runs use ``units lj`` with the large *diameter* d as the
 length unit, so ``length_scale = 2`` gives z̄ = 2 z/d and ``velocity_scale = sqrt(2)`` gives
 v̄ = v/sqrt(g R1) = sqrt(2) v/sqrt(g d). Masses need no conversion (m1 = 1 in both).
 
@@ -57,8 +57,13 @@ _HINT = (
 class DumpFormatError(ValueError):
     """A dump file that cannot be read: names the file, the frame and the line."""
 
-    def __init__(self, path: str | os.PathLike, problem: str, frame: int | None = None,
-                 line: int | None = None) -> None:
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        problem: str,
+        frame: int | None = None,
+        line: int | None = None,
+    ) -> None:
         where = str(path)
         if frame is not None:
             where += f", frame {frame}"
@@ -118,7 +123,7 @@ def _expect(path, line: bytes, item: str, frame: int, lineno: int) -> str:
         raise DumpFormatError(path, f"file ends where '{item}' was expected", frame, lineno)
     if not text.startswith(item):
         raise DumpFormatError(path, f"expected '{item}', found {text[:60]!r}", frame, lineno)
-    return text[len(item):].strip()
+    return text[len(item) :].strip()
 
 
 def _int(path, line: bytes, what: str, frame: int, lineno: int) -> int:
@@ -175,16 +180,24 @@ def scan_dump(path: str | os.PathLike) -> DumpIndex:
             step = _int(path, fh.readline(), "the time step", k, lineno + 1)
             if steps and step <= steps[-1]:
                 raise DumpFormatError(
-                    path, f"the time step {step} does not increase (previous frame: "
-                    f"{steps[-1]}); frames repeated or appended out of order", k, lineno + 1)
+                    path,
+                    f"the time step {step} does not increase (previous frame: "
+                    f"{steps[-1]}); frames repeated or appended out of order",
+                    k,
+                    lineno + 1,
+                )
             _expect(path, fh.readline(), "ITEM: NUMBER OF ATOMS", k, lineno + 2)
             n = _int(path, fh.readline(), "the number of atoms", k, lineno + 3)
             if n_atoms < 0:
                 n_atoms = n
             elif n != n_atoms:
                 raise DumpFormatError(
-                    path, f"the number of atoms changes from {n_atoms} to {n} (atoms lost or "
-                    "inserted); MDAnalysis needs a constant number", k, lineno + 3)
+                    path,
+                    f"the number of atoms changes from {n_atoms} to {n} (atoms lost or "
+                    "inserted); MDAnalysis needs a constant number",
+                    k,
+                    lineno + 3,
+                )
             flags = _expect(path, fh.readline(), "ITEM: BOX BOUNDS", k, lineno + 4)
             box = []
             for d in range(3):
@@ -192,7 +205,8 @@ def scan_dump(path: str | os.PathLike) -> DumpIndex:
                 vals = raw.split()
                 if len(vals) not in (2, 3):
                     raise DumpFormatError(
-                        path, f"bad box bounds line {raw[:60]!r}", k, lineno + 5 + d)
+                        path, f"bad box bounds line {raw[:60]!r}", k, lineno + 5 + d
+                    )
                 try:
                     box.append([float(vals[0]), float(vals[1])])
                 except ValueError:
@@ -201,36 +215,49 @@ def scan_dump(path: str | os.PathLike) -> DumpIndex:
                     ) from None
                 if len(vals) == 3:
                     raise DumpFormatError(
-                        path, "triclinic boxes are not supported by the profile code", k,
-                        lineno + 5 + d)
+                        path,
+                        "triclinic boxes are not supported by the profile code",
+                        k,
+                        lineno + 5 + d,
+                    )
             cols = _expect(path, fh.readline(), "ITEM: ATOMS", k, lineno + 8).split()
             if not columns:
                 missing = [c for c in _REQUIRED if c not in cols]
                 if missing:
                     raise DumpFormatError(
-                        path, f"required columns {missing} missing from 'ITEM: ATOMS "
-                        f"{' '.join(cols)}' (unscaled x y z and radius are needed)", k,
-                        lineno + 8)
+                        path,
+                        f"required columns {missing} missing from 'ITEM: ATOMS "
+                        f"{' '.join(cols)}' (unscaled x y z and radius are needed)",
+                        k,
+                        lineno + 8,
+                    )
                 columns = cols
             elif cols != columns:
                 raise DumpFormatError(path, f"columns change to {cols}", k, lineno + 8)
             atoms = list(islice(fh, n))
             if len(atoms) < n:
                 raise DumpFormatError(
-                    path, f"truncated: only {len(atoms)} of {n} atom lines in the last frame",
-                    k, lineno + 9 + len(atoms))
+                    path,
+                    f"truncated: only {len(atoms)} of {n} atom lines in the last frame",
+                    k,
+                    lineno + 9 + len(atoms),
+                )
             if n and not atoms[-1].endswith(b"\n"):
-                raise DumpFormatError(path, "truncated in the middle of a line", k,
-                                      lineno + 8 + n)
+                raise DumpFormatError(path, "truncated in the middle of a line", k, lineno + 8 + n)
             lineno += 8 + n
             steps.append(step)
             boxes.append(box)
             bounds.append(flags)
     if not steps:
         raise DumpFormatError(path, "empty file: no frames")
-    return DumpIndex(path=path, n_atoms=n_atoms, columns=columns,
-                     steps=np.asarray(steps, dtype=np.int64),
-                     boxes=np.asarray(boxes, dtype=float), boundary=bounds)
+    return DumpIndex(
+        path=path,
+        n_atoms=n_atoms,
+        columns=columns,
+        steps=np.asarray(steps, dtype=np.int64),
+        boxes=np.asarray(boxes, dtype=float),
+        boundary=bounds,
+    )
 
 
 def count_frames(path: str | os.PathLike) -> int:
@@ -271,10 +298,15 @@ def _diagnose(index: DumpIndex, frame: int, exc: Exception) -> DumpFormatError:
                     bad = True
             if bad:
                 return DumpFormatError(
-                    index.path, f"malformed atom line {raw[:80]!r} (expected {ncol} numbers: "
-                    f"{' '.join(index.columns)})", frame, start + 9 + j)
-    return DumpFormatError(index.path, f"MDAnalysis could not parse the frame ({exc})", frame,
-                           start)
+                    index.path,
+                    f"malformed atom line {raw[:80]!r} (expected {ncol} numbers: "
+                    f"{' '.join(index.columns)})",
+                    frame,
+                    start + 9 + j,
+                )
+    return DumpFormatError(
+        index.path, f"MDAnalysis could not parse the frame ({exc})", frame, start
+    )
 
 
 def read_frames(
@@ -296,7 +328,7 @@ def read_frames(
         \bar z = s_L\, z, \qquad \bar R = s_L\, R, \qquad \bar{\mathbf c} = s_v\,\mathbf c,
 
     e.g. :math:`s_L = 2` and :math:`s_v = \sqrt 2` for LAMMPS dumps written in large-diameter
-    units (theory.md §0: z̄ = 2z/d).
+    units (docs/theory.md §0: z̄ = 2z/d).
 
     Parameters
     ----------
@@ -343,15 +375,22 @@ def read_frames(
         # neither is used here (masses come from the caller, steps from the dump).
         warnings.simplefilter("ignore", UserWarning)
         try:
-            u = mda.Universe(index.path, format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                             additional_columns=cols, lammps_coordinate_convention="unscaled")
+            u = mda.Universe(
+                index.path,
+                format="LAMMPSDUMP",
+                topology_format="LAMMPSDUMP",
+                additional_columns=cols,
+                lammps_coordinate_convention="unscaled",
+            )
         except Exception as exc:  # noqa: BLE001 - re-raised with the location of the damage
             raise _diagnose(index, 0, exc) from exc
     traj = u.trajectory
     try:
         if traj.n_frames != index.n_frames:
-            raise DumpFormatError(index.path, f"MDAnalysis finds {traj.n_frames} frames, the "
-                                  f"header scan {index.n_frames}")
+            raise DumpFormatError(
+                index.path,
+                f"MDAnalysis finds {traj.n_frames} frames, the header scan {index.n_frames}",
+            )
         for k in frames:
             with warnings.catch_warnings():  # not held across the yield below
                 warnings.simplefilter("ignore", UserWarning)
@@ -364,21 +403,34 @@ def read_frames(
             v = np.column_stack([d["vx"], d["vy"], d["vz"]]) if vel else None
             radius = np.array(d["radius"], dtype=float)
             if int(d["step"]) != index.steps[k]:
-                raise DumpFormatError(index.path, "MDAnalysis and the header scan disagree on "
-                                      "the time step", k, index.first_line(k))
-            if not (np.isfinite(pos).all() and np.isfinite(radius).all()
-                    and (v is None or np.isfinite(v).all())):
-                raise DumpFormatError(index.path, "non-finite position, radius or velocity "
-                                      "(the simulation blew up?)", k, index.first_line(k))
+                raise DumpFormatError(
+                    index.path,
+                    "MDAnalysis and the header scan disagree on the time step",
+                    k,
+                    index.first_line(k),
+                )
+            if not (
+                np.isfinite(pos).all()
+                and np.isfinite(radius).all()
+                and (v is None or np.isfinite(v).all())
+            ):
+                raise DumpFormatError(
+                    index.path,
+                    "non-finite position, radius or velocity (the simulation blew up?)",
+                    k,
+                    index.first_line(k),
+                )
             ids = np.asarray(d["id"]).astype(np.int64)
             if np.unique(ids).size != ids.size:
                 dup = int(ids[np.flatnonzero(np.diff(np.sort(ids)) == 0)[0]])
-                raise DumpFormatError(index.path, f"atom id {dup} appears more than once",
-                                      k, index.first_line(k))
+                raise DumpFormatError(
+                    index.path, f"atom id {dup} appears more than once", k, index.first_line(k)
+                )
             if np.any(radius <= 0.0):
                 bad = float(radius[radius <= 0.0][0])
-                raise DumpFormatError(index.path, f"non-positive radius {bad:g}", k,
-                                      index.first_line(k))
+                raise DumpFormatError(
+                    index.path, f"non-positive radius {bad:g}", k, index.first_line(k)
+                )
             yield Frame(
                 step=int(index.steps[k]),
                 box=index.boxes[k] * length_scale,

@@ -30,7 +30,7 @@ building blocks:
 
    the series is stationary when :math:`z < z_{max}` (default 4: a false refusal rate of about
    1e-4 for a Gaussian statistic, so a refusal means a real drift such as the growing mean
-   velocity of a runaway chute flow, theory.md §11), or when the total drift over the window is
+   velocity of a runaway chute flow, docs/theory.md §11), or when the total drift over the window is
    below a relative tolerance that the caller may allow. The drift test looks for trends over
    the whole window; a transient that decays early in a long series is MSER's job, and the
    drift test alone may not see it.
@@ -80,7 +80,9 @@ class NonStationaryError(RuntimeError):
 
 
 def segregation_slope(
-    z: np.ndarray, is_first: np.ndarray, window: tuple[float, float] | None = None,
+    z: np.ndarray,
+    is_first: np.ndarray,
+    window: tuple[float, float] | None = None,
     max_iter: int = 50,
 ) -> float:
     r"""ln(n1/n2) slope of one frame by logistic regression of the species label on height.
@@ -144,7 +146,7 @@ def segregation_slope(
         except np.linalg.LinAlgError:
             return float("nan")
         a, b = a + step[0], b + step[1]
-        if abs(b) > 50.0:           # separated labels: the likelihood has no finite maximum
+        if abs(b) > 50.0:  # separated labels: the likelihood has no finite maximum
             return float("nan")
         if np.abs(step).max() < 1e-10:
             return float(b / scale)
@@ -152,8 +154,11 @@ def segregation_slope(
 
 
 def frame_observables(
-    frame: Frame, masses: Mapping[int, float], species: Iterable[int] = (1, 2),
-    z_origin: float = 0.0, slope_window: tuple[float, float] | None = None,
+    frame: Frame,
+    masses: Mapping[int, float],
+    species: Iterable[int] = (1, 2),
+    z_origin: float = 0.0,
+    slope_window: tuple[float, float] | None = None,
 ) -> dict[str, float]:
     r"""Per-frame scalars that show the transient: KE, u_x, centre of mass, species gap, slope.
 
@@ -262,8 +267,10 @@ def observable_series(
 
         frames = read_frames(frames, length_scale=length_scale, velocity_scale=velocity_scale)
     species = tuple(species)
-    df = pd.DataFrame([frame_observables(f, masses, species, z_origin, slope_window)
-                       for f in frames], columns=["step", *OBSERVABLES])
+    df = pd.DataFrame(
+        [frame_observables(f, masses, species, z_origin, slope_window) for f in frames],
+        columns=["step", *OBSERVABLES],
+    )
     if times is None:
         t = df["step"].to_numpy(dtype=float)
     else:
@@ -305,8 +312,10 @@ def frame_times(simulation: Mapping, steps: np.ndarray, time_scale: float = 1.0)
         t = np.asarray(listed, dtype=float)
         if t.size == steps.size:
             return t * time_scale
-        raise ValueError(f"simulation record lists {t.size} frame times for {steps.size} frames "
-                         "in the dump: the dump and simulation.json are from different runs")
+        raise ValueError(
+            f"simulation record lists {t.size} frame times for {steps.size} frames "
+            "in the dump: the dump and simulation.json are from different runs"
+        )
     if simulation.get("dt") is not None:
         return steps * float(simulation["dt"]) * time_scale
     return steps * time_scale
@@ -314,18 +323,16 @@ def frame_times(simulation: Mapping, steps: np.ndarray, time_scale: float = 1.0)
 
 def _mser(x: np.ndarray, max_fraction: float) -> int:
     n = x.size
-    tail = np.cumsum(x[::-1])[::-1]           # sum_{t>=d} x_t
-    tail2 = np.cumsum((x * x)[::-1])[::-1]    # sum_{t>=d} x_t^2
+    tail = np.cumsum(x[::-1])[::-1]  # sum_{t>=d} x_t
+    tail2 = np.cumsum((x * x)[::-1])[::-1]  # sum_{t>=d} x_t^2
     m = n - np.arange(n)
     ss = np.maximum(tail2 - tail * tail / m, 0.0)
     crit = ss / m**2
     dmax = max(1, int(np.floor(max_fraction * n)))
-    return int(np.argmin(crit[:dmax + 1]))
+    return int(np.argmin(crit[: dmax + 1]))
 
 
-def detect_steady_state(
-    series: np.ndarray, batch_size: int = 5, max_fraction: float = 0.5
-) -> int:
+def detect_steady_state(series: np.ndarray, batch_size: int = 5, max_fraction: float = 0.5) -> int:
     """Index where a time series becomes stationary, by MSER-``batch_size`` (see module doc).
 
     Parameters
@@ -428,7 +435,7 @@ def drift_test(series: np.ndarray) -> DriftTest:
     r = x - x.mean() - b * tc
     s2 = r @ r / (n - 2)
     scale = max(np.abs(x).max(), 1e-300)
-    if s2 <= (1e-13 * scale) ** 2:        # noiseless: any resolvable slope is a drift
+    if s2 <= (1e-13 * scale) ** 2:  # noiseless: any resolvable slope is a drift
         g = 1.0
         se = 0.0
         z = 0.0 if abs(b) * n <= 1e-12 * scale else np.inf
@@ -443,8 +450,15 @@ def drift_test(series: np.ndarray) -> DriftTest:
         g = max(n * var_mean / r.var(ddof=1), 1.0)
         se = float(np.sqrt(g * s2 / stt))
         z = abs(b) / se
-    return DriftTest(slope=float(b), slope_se=se, z=float(z), statistical_inefficiency=float(g),
-                     drift=float(b * (n - 1)), mean=float(x.mean()), n=n)
+    return DriftTest(
+        slope=float(b),
+        slope_se=se,
+        z=float(z),
+        statistical_inefficiency=float(g),
+        drift=float(b * (n - 1)),
+        mean=float(x.mean()),
+        n=n,
+    )
 
 
 def is_stationary(series: np.ndarray, z_max: float = 4.0, rel_tol: float = 0.0) -> bool:
@@ -485,8 +499,9 @@ def is_stationary(series: np.ndarray, z_max: float = 4.0, rel_tol: float = 0.0) 
 RELATIVE_OK = ("ke", "ux", "z_com")
 
 
-def mser_truncation(series: np.ndarray, batch_size: int = 5,
-                    max_fraction: float = 0.5) -> tuple[int, bool]:
+def mser_truncation(
+    series: np.ndarray, batch_size: int = 5, max_fraction: float = 0.5
+) -> tuple[int, bool]:
     """MSER-``batch_size`` truncation index and whether it sits at its cap.
 
     A minimum of the MSER statistic at the largest truncation allowed (``max_fraction`` of the
@@ -644,12 +659,16 @@ def fit_relaxation(t: np.ndarray, x: np.ndarray, z_amplitude: float = 4.0) -> Re
 
     best = None
     for tau0 in (0.05 * span, 0.2 * span, 0.5 * span):
-        amp0 = (x[:max(3, x.size // 20)].mean() - g_inf0) / max(np.exp(-t[0] / tau0), 1e-12)
+        amp0 = (x[: max(3, x.size // 20)].mean() - g_inf0) / max(np.exp(-t[0] / tau0), 1e-12)
         try:
-            p, cov = curve_fit(model, t, x, p0=(g_inf0, amp0, tau0),
-                               bounds=([-np.inf, -np.inf, 1e-6 * span], [np.inf, np.inf,
-                                                                          100.0 * span]),
-                               maxfev=5000)
+            p, cov = curve_fit(
+                model,
+                t,
+                x,
+                p0=(g_inf0, amp0, tau0),
+                bounds=([-np.inf, -np.inf, 1e-6 * span], [np.inf, np.inf, 100.0 * span]),
+                maxfev=5000,
+            )
         except (RuntimeError, ValueError):
             continue
         rss = float(np.sum((x - model(t, *p)) ** 2))
@@ -663,15 +682,33 @@ def fit_relaxation(t: np.ndarray, x: np.ndarray, z_amplitude: float = 4.0) -> Re
     se = np.sqrt(np.maximum(np.diag(cov), 0.0) * max(g, 1.0))
     g_inf, amp, tau = (float(v) for v in p)
     if not np.isfinite(se).all():
-        return RelaxationFit(g_inf, g_inf + amp, None, None, False,
-                             "fit covariance undefined (no measurable relaxation)")
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            "fit covariance undefined (no measurable relaxation)",
+        )
     if abs(amp) < z_amplitude * se[1]:
-        return RelaxationFit(g_inf, g_inf + amp, None, None, False,
-                             f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved")
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved",
+        )
     if tau > span:
-        return RelaxationFit(g_inf, g_inf + amp, None, None, False,
-                             f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still "
-                             "relaxing, no plateau to fit")
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still "
+            "relaxing, no plateau to fit",
+        )
     return RelaxationFit(g_inf, g_inf + amp, tau, float(se[2]), True, "ok")
 
 
@@ -721,12 +758,18 @@ class ConvergenceReport:
 
     def to_dict(self) -> dict:
         """JSON-safe dictionary of the report (NaN and inf become None)."""
-        return _json_safe({
-            "converged": self.converged, "t_start": self.t_start, "t_end": self.t_end,
-            "reasons": list(self.reasons), "tau_seg": self.tau_seg,
-            "tau_corr": dict(self.tau_corr), "needed_time": self.needed_time,
-            **self.details,
-        })
+        return _json_safe(
+            {
+                "converged": self.converged,
+                "t_start": self.t_start,
+                "t_end": self.t_end,
+                "reasons": list(self.reasons),
+                "tau_seg": self.tau_seg,
+                "tau_corr": dict(self.tau_corr),
+                "needed_time": self.needed_time,
+                **self.details,
+            }
+        )
 
 
 def _json_safe(obj):
@@ -850,19 +893,37 @@ def assess_convergence(
     t = t[finite]
     cols = {c: x[finite] for c, x in cols.items()}
     n = t.size
-    details: dict = {"watched": list(cols), "not_watched": unwatched,
-                     "frames_dropped": dropped, "t_min": t_min, "n_frames": n,
-                     "criteria": {"min_production_taus": min_production_taus,
-                                  "max_truncation": max_truncation, "z_max": z_max,
-                                  "rel_tol": rel_tol, "rel_tol_applies_to": list(RELATIVE_OK),
-                                  "transient_taus": transient_taus, "block_taus": block_taus,
-                                  "min_blocks": min_blocks}}
+    details: dict = {
+        "watched": list(cols),
+        "not_watched": unwatched,
+        "frames_dropped": dropped,
+        "t_min": t_min,
+        "n_frames": n,
+        "criteria": {
+            "min_production_taus": min_production_taus,
+            "max_truncation": max_truncation,
+            "z_max": z_max,
+            "rel_tol": rel_tol,
+            "rel_tol_applies_to": list(RELATIVE_OK),
+            "transient_taus": transient_taus,
+            "block_taus": block_taus,
+            "min_blocks": min_blocks,
+        },
+    }
     if n < 40 or not cols:
         reasons.append(f"only {n} usable frames (need 40)")
         details.update(index_start=0, n_blocks=min_blocks, block_length=None)
         span = float(t[-1] - t[0]) if n > 1 else 0.0
-        return ConvergenceReport(False, float(t[0]) if n else 0.0, float(t[-1]) if n else 0.0,
-                                 reasons, None, {}, span if span > 0 else None, details)
+        return ConvergenceReport(
+            False,
+            float(t[0]) if n else 0.0,
+            float(t[-1]) if n else 0.0,
+            reasons,
+            None,
+            {},
+            span if span > 0 else None,
+            details,
+        )
     dt = float(np.median(np.diff(t)))
 
     # 1. window start: MSER per series, then the relaxation of the gap from t = 0
@@ -873,8 +934,10 @@ def assess_convergence(
         series[c] = {"mser_index": d, "mser_at_cap": at_cap}
         d_mser = max(d_mser, d)
         if at_cap:
-            reasons.append(f"{c}: MSER truncation at its cap ({max_truncation:.0%} of the run): "
-                           "no steady state yet")
+            reasons.append(
+                f"{c}: MSER truncation at its cap ({max_truncation:.0%} of the run): "
+                "no steady state yet"
+            )
     fit = fit_relaxation(t, cols["gap"], z_amplitude=z_max) if "gap" in cols else None
     tau_seg = fit.tau if fit is not None and fit.resolved else None
     i_start = d_mser
@@ -882,15 +945,27 @@ def assess_convergence(
     if tau_seg is not None:
         t_relaxed = transient_taus * tau_seg
         if t_relaxed > t_cap:
-            reasons.append(f"gap: {transient_taus:g} tau_seg = {t_relaxed:.4g} lies beyond the "
-                           f"largest truncation ({t_cap:.4g}): run too short")
+            reasons.append(
+                f"gap: {transient_taus:g} tau_seg = {t_relaxed:.4g} lies beyond the "
+                f"largest truncation ({t_cap:.4g}): run too short"
+            )
         i_start = max(i_start, int(np.searchsorted(t, t_relaxed)))
     i_start = min(i_start, int(np.searchsorted(t, t_cap, side="right")) - 1, n - 40)
     t_start, t_end = float(t[i_start]), float(t[-1])
     window = slice(i_start, n)
     details["index_start"] = int(np.flatnonzero(finite)[i_start])
-    details["fit"] = {"g_inf": fit.g_inf, "g0": fit.g0, "tau": fit.tau, "tau_se": fit.tau_se,
-                      "resolved": fit.resolved, "message": fit.message} if fit else None
+    details["fit"] = (
+        {
+            "g_inf": fit.g_inf,
+            "g0": fit.g0,
+            "tau": fit.tau,
+            "tau_se": fit.tau_se,
+            "resolved": fit.resolved,
+            "message": fit.message,
+        }
+        if fit
+        else None
+    )
 
     # 2. stationarity in the window, and correlation times
     tau_corr: dict[str, float] = {}
@@ -902,13 +977,21 @@ def assess_convergence(
         tau_corr[c] = tau_c
         rel_ok = c in RELATIVE_OK and abs(dtest.drift) < rel_tol * abs(dtest.mean)
         ok_drift = dtest.z < z_max or rel_ok
-        series[c].update(mean=dtest.mean, drift=dtest.drift, drift_z=dtest.z,
-                         thirds_z=zth, tau_corr=tau_c, tau_corr_resolved=resolved,
-                         relative_tolerance_used=bool(rel_ok and dtest.z >= z_max),
-                         stationary=bool(ok_drift))
+        series[c].update(
+            mean=dtest.mean,
+            drift=dtest.drift,
+            drift_z=dtest.z,
+            thirds_z=zth,
+            tau_corr=tau_c,
+            tau_corr_resolved=resolved,
+            relative_tolerance_used=bool(rel_ok and dtest.z >= z_max),
+            stationary=bool(ok_drift),
+        )
         if not ok_drift:
-            reasons.append(f"{c}: drifts by {dtest.drift:.4g} over the window "
-                           f"(|b|/SE = {dtest.z:.3g} >= {z_max:g})")
+            reasons.append(
+                f"{c}: drifts by {dtest.drift:.4g} over the window "
+                f"(|b|/SE = {dtest.z:.3g} >= {z_max:g})"
+            )
         if not resolved:
             reasons.append(f"{c}: correlation time not resolved by blocking (window too short)")
     details["series"] = series
@@ -918,10 +1001,13 @@ def assess_convergence(
     need_end = t_end
     if tau_seg is not None:
         if length < min_production_taus * tau_seg:
-            reasons.append(f"window {length:.4g} < {min_production_taus:g} tau_seg = "
-                           f"{min_production_taus * tau_seg:.4g}")
-        need_end = max(need_end, max(t_start, transient_taus * tau_seg)
-                       + min_production_taus * tau_seg)
+            reasons.append(
+                f"window {length:.4g} < {min_production_taus:g} tau_seg = "
+                f"{min_production_taus * tau_seg:.4g}"
+            )
+        need_end = max(
+            need_end, max(t_start, transient_taus * tau_seg) + min_production_taus * tau_seg
+        )
 
     # 4. blocks longer than the slowest correlation time
     slowest = max(tau_corr.values()) if tau_corr else 0.0
@@ -929,27 +1015,36 @@ def assess_convergence(
     n_fit = int(np.floor((length + dt) / block_len))
     if n_fit >= min_blocks:
         n_blocks = n_fit
-        details["blocking"] = (f"{n_blocks} blocks of >= {block_taus:g} x the slowest "
-                               f"tau_corr ({slowest:.3g})")
+        details["blocking"] = (
+            f"{n_blocks} blocks of >= {block_taus:g} x the slowest tau_corr ({slowest:.3g})"
+        )
     else:
         n_blocks = min_blocks
-        details["blocking"] = (f"window holds {n_fit} blocks of {block_taus:g} tau_corr "
-                               f"({slowest:.3g}); fell back to {min_blocks} blocks (errors "
-                               "underestimated)")
-        reasons.append(f"window holds only {n_fit} blocks of {block_taus:g} x tau_corr "
-                       f"= {block_len:.3g} (need {min_blocks})")
+        details["blocking"] = (
+            f"window holds {n_fit} blocks of {block_taus:g} tau_corr "
+            f"({slowest:.3g}); fell back to {min_blocks} blocks (errors "
+            "underestimated)"
+        )
+        reasons.append(
+            f"window holds only {n_fit} blocks of {block_taus:g} x tau_corr "
+            f"= {block_len:.3g} (need {min_blocks})"
+        )
         need_end = max(need_end, t_start + min_blocks * block_len)
     n_win = n - i_start
     n_blocks = min(n_blocks, n_win // 2)
-    details.update(n_blocks=n_blocks, block_length=length / n_blocks if n_blocks else None,
-                   min_block_length=block_len,
-                   slowest_series=max(tau_corr, key=tau_corr.get) if tau_corr else None)
+    details.update(
+        n_blocks=n_blocks,
+        block_length=length / n_blocks if n_blocks else None,
+        min_block_length=block_len,
+        slowest_series=max(tau_corr, key=tau_corr.get) if tau_corr else None,
+    )
     for c in ("gap", "slope"):
         if c in cols:
             w = cols[c][window]
-            details[c] = {"mean": float(w.mean()),
-                          "se": float(block_average(w, n_blocks)[1]) if n_blocks >= 2
-                          else None}
+            details[c] = {
+                "mean": float(w.mean()),
+                "se": float(block_average(w, n_blocks)[1]) if n_blocks >= 2 else None,
+            }
     if "gap" in cols:
         curve = block_se_curve(cols["gap"][window], dt)
         details["block_se_plateau"] = curve.to_dict(orient="list")
@@ -963,12 +1058,12 @@ def assess_convergence(
         # drifting or truncated at the cap without a resolved tau: no model of the approach;
         # doubling the run is the usual step
         needed = t_end - float(t[0]) if t_end > t[0] else None
-    return ConvergenceReport(converged, t_start, t_end, reasons, tau_seg, tau_corr,
-                             needed, details)
+    return ConvergenceReport(converged, t_start, t_end, reasons, tau_seg, tau_corr, needed, details)
 
 
-def run_record_frames(simulation: Mapping, steps: np.ndarray, length_scale: float = 1.0,
-                      velocity_scale: float = 1.0) -> dict:
+def run_record_frames(
+    simulation: Mapping, steps: np.ndarray, length_scale: float = 1.0, velocity_scale: float = 1.0
+) -> dict:
     """Origin, frame times and earliest analysable time from an engine's run record, in R1 units.
 
     Two record layouts are read: the engine contract's (``length_scale`` present: ``z_origin``
@@ -997,5 +1092,8 @@ def run_record_frames(simulation: Mapping, steps: np.ndarray, length_scale: floa
     if contract:
         z0 *= float(simulation["length_scale"])
     start = simulation.get("analysis_start")
-    return {"z_origin": z0, "times": frame_times(simulation, steps, time_scale),
-            "t_min": float(start) * time_scale if start is not None else None}
+    return {
+        "z_origin": z0,
+        "times": frame_times(simulation, steps, time_scale),
+        "t_min": float(start) * time_scale if start is not None else None,
+    }

@@ -1,6 +1,6 @@
 r"""Widom test-particle insertion in horizontal slabs of stored Monte Carlo frames.
 
-KMO Eq. 60 (theory.md §5): the excess chemical potential of species i at height z is
+KMO Eq. 60 (docs/theory.md §5): the excess chemical potential of species i at height z is
 
 .. math::
 

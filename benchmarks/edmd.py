@@ -49,13 +49,39 @@ def _dynamo_rate(bindir: Path, layout: list[str], n_events: int, work: Path) -> 
     rho = 0.3 * 6.0 / math.pi
     init, eq = work / "init.xml.bz2", work / "eq.xml.bz2"
     run = dict(check=True, capture_output=True, text=True, cwd=work)
-    subprocess.run([str(bindir / "dynamod"), "-m", "0", *layout, "-d", f"{rho:.7f}", "-s", "1",
-                    "-o", str(init)], **run)
-    subprocess.run([str(bindir / "dynarun"), str(init), "-c", "1000000", "-E", "-s", "2",
-                    "-o", str(eq)], **run)
-    out = subprocess.run([str(bindir / "dynarun"), str(eq), "-c", str(n_events), "-s", "3",
-                          "-o", str(work / "end.xml.bz2"), "--out-data-file",
-                          str(work / "out.xml.bz2")], **run).stdout
+    subprocess.run(
+        [
+            str(bindir / "dynamod"),
+            "-m",
+            "0",
+            *layout,
+            "-d",
+            f"{rho:.7f}",
+            "-s",
+            "1",
+            "-o",
+            str(init),
+        ],
+        **run,
+    )
+    subprocess.run(
+        [str(bindir / "dynarun"), str(init), "-c", "1000000", "-E", "-s", "2", "-o", str(eq)], **run
+    )
+    out = subprocess.run(
+        [
+            str(bindir / "dynarun"),
+            str(eq),
+            "-c",
+            str(n_events),
+            "-s",
+            "3",
+            "-o",
+            str(work / "end.xml.bz2"),
+            "--out-data-file",
+            str(work / "out.xml.bz2"),
+        ],
+        **run,
+    ).stdout
     m = re.findall(r"Avg\. events/s\s+([0-9.eE+-]+)", out)
     if not m:
         raise RuntimeError(f"no 'Avg. events/s' line in DynamO's output:\n{out[-2000:]}")
@@ -72,14 +98,20 @@ def _box_rate(n: int, n_events: int) -> float:
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--events", type=int, default=2_000_000, help="collisions per measurement")
-    ap.add_argument("--dynamo", type=Path, metavar="DIR",
-                    help="directory with dynamod and dynarun of a DynamO build: time the peer "
-                         "on the same elastic boxes, side by side")
+    ap.add_argument(
+        "--dynamo",
+        type=Path,
+        metavar="DIR",
+        help="directory with dynamod and dynarun of a DynamO build: time the peer "
+        "on the same elastic boxes, side by side",
+    )
     args = ap.parse_args(argv)
 
     if args.dynamo is not None:
-        for n, layout in ((10976, ["-C", "14"]),
-                          (600, ["-x", "6", "-y", "5", "-z", "5", "--rectangular-box"])):
+        for n, layout in (
+            (10976, ["-C", "14"]),
+            (600, ["-x", "6", "-y", "5", "-z", "5", "--rectangular-box"]),
+        ):
             with tempfile.TemporaryDirectory() as tmp:
                 peer = _dynamo_rate(args.dynamo, layout, args.events, Path(tmp))
             ours = _box_rate(n, args.events)
@@ -87,9 +119,18 @@ def main(argv: list[str] | None = None) -> None:
             print(f"edmd_box_N{n}_nu0.3: {ours:.4g} events/s", flush=True)
             print(f"edmd/dynamo_box_N{n}: {ours / peer:.3g} ratio", flush=True)
 
-    common = dict(n1=300, n2=300, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
-                  restitution_base=0.9, box_width=30.0, base_bead_radius=0.5, lid_height=None,
-                  seed=1)
+    common = dict(
+        n1=300,
+        n2=300,
+        radius_ratio=1.0,
+        density_ratio=0.5,
+        restitution=0.9,
+        restitution_base=0.9,
+        box_width=30.0,
+        base_bead_radius=0.5,
+        lid_height=None,
+        seed=1,
+    )
     chute = chute_system(beta_deg=12.0, base_layout="square", base_spacing=1.5, **common)
     chute.run(n_events=1000)  # compile
     chute.run(t_stop=100.0)

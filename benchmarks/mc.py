@@ -24,16 +24,40 @@ from pathlib import Path
 from hardspheres.mc import run_mc
 
 
-def _measure(tmp: Path, name: str, *, n1: int, n2: int, temperature: float, lid: float,
-             density_ratio: float, swap: float, equil: int, prod: int) -> float:
+def _measure(
+    tmp: Path,
+    name: str,
+    *,
+    n1: int,
+    n2: int,
+    temperature: float,
+    lid: float,
+    density_ratio: float,
+    swap: float,
+    equil: int,
+    prod: int,
+) -> float:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # lid warnings are not the point here
-        meta = run_mc(tmp / f"{name}.dump", tmp / f"{name}.json", n1=n1, n2=n2,
-                      radius_ratio=1.0, density_ratio=density_ratio, temperature=temperature,
-                      box_width=50.0, lid_height=lid, equilibration_sweeps=equil,
-                      production_sweeps=prod, frame_interval=prod,
-                      checkpoint_interval=10 * (equil + prod), swap_fraction=swap,
-                      target_acceptance=0.4, seed=1, progress=False)
+        meta = run_mc(
+            tmp / f"{name}.dump",
+            tmp / f"{name}.json",
+            n1=n1,
+            n2=n2,
+            radius_ratio=1.0,
+            density_ratio=density_ratio,
+            temperature=temperature,
+            box_width=50.0,
+            lid_height=lid,
+            equilibration_sweeps=equil,
+            production_sweeps=prod,
+            frame_interval=prod,
+            checkpoint_interval=10 * (equil + prod),
+            swap_fraction=swap,
+            target_acceptance=0.4,
+            seed=1,
+            progress=False,
+        )
     return meta["moves_per_s_production"], meta["moves_per_cpu_s_production"]
 
 
@@ -42,16 +66,46 @@ def main(quick: bool = False) -> None:
     with tempfile.TemporaryDirectory() as d:
         tmp = Path(d)
         # warm-up: compile or load the numba kernels outside the timings
-        _measure(tmp, "warm", n1=10, n2=10, temperature=1.0, lid=20.0, density_ratio=0.5,
-                 swap=0.1, equil=10, prod=10)
-        v, c = _measure(tmp, "n600", n1=300, n2=300, temperature=1.0, lid=100.0,
-                     density_ratio=0.5, swap=0.1, equil=int(3000 * f), prod=int(10000 * f))
+        _measure(
+            tmp,
+            "warm",
+            n1=10,
+            n2=10,
+            temperature=1.0,
+            lid=20.0,
+            density_ratio=0.5,
+            swap=0.1,
+            equil=10,
+            prod=10,
+        )
+        v, c = _measure(
+            tmp,
+            "n600",
+            n1=300,
+            n2=300,
+            temperature=1.0,
+            lid=100.0,
+            density_ratio=0.5,
+            swap=0.1,
+            equil=int(3000 * f),
+            prod=int(10000 * f),
+        )
         print(f"mc_N600: {v:.4g} moves/s", flush=True)
         print(f"mc_N600_cpu: {c:.4g} moves/s", flush=True)
         n = 10_000
-        lid = n * 4.0 / 3.0 * math.pi / (0.3 * 50.0 ** 2)  # nu = 0.3 in a 50 x 50 box
-        v, c = _measure(tmp, "n10000", n1=n, n2=0, temperature=1e6, lid=lid, density_ratio=1.0,
-                     swap=0.0, equil=int(300 * f), prod=int(500 * f))
+        lid = n * 4.0 / 3.0 * math.pi / (0.3 * 50.0**2)  # nu = 0.3 in a 50 x 50 box
+        v, c = _measure(
+            tmp,
+            "n10000",
+            n1=n,
+            n2=0,
+            temperature=1e6,
+            lid=lid,
+            density_ratio=1.0,
+            swap=0.0,
+            equil=int(300 * f),
+            prod=int(500 * f),
+        )
         print(f"mc_N10000_nu0.3: {v:.4g} moves/s", flush=True)
         print(f"mc_N10000_nu0.3_cpu: {c:.4g} moves/s", flush=True)
 

@@ -107,8 +107,14 @@ def main() -> None:
 
     def solve() -> None:
         transient.segregation_transient(
-            grid, np.full((2, 40), 0.04), radii, masses, fits.PolynomialTemperature((2.0, -0.08)),
-            beta_deg=25.0, t_end=300.0, t_eval=[0.0, 300.0],
+            grid,
+            np.full((2, 40), 0.04),
+            radii,
+            masses,
+            fits.PolynomialTemperature((2.0, -0.08)),
+            beta_deg=25.0,
+            t_end=300.0,
+            t_eval=[0.0, 300.0],
         )
 
     print(f"transient_solve_R0.7_chute: {median_ms(solve, 1) / 1e3:.2f} s", flush=True)

@@ -8,7 +8,7 @@
 
 results_dir: results
 
-mc:                         # Metropolis MC settings shared by all `engine: mc` cases (theory.md §6)
+mc:                         # Metropolis MC settings shared by all `engine: mc` cases (docs/theory.md §6)
   n1: 300                   # heavy/large particles (paper: 600 in all; composition assumed 300 + 300)
   n2: 300                   # light/small particles
   box_width: 50.0           # R1 = 25 large diameters, periodic in x and y
@@ -42,15 +42,15 @@ edmd:                       # event-driven MD chute settings shared by all `engi
 dem:                        # LAMMPS DEM chute settings shared by all `engine: dem` cases (lj units: d, m1, g)
   n1: 175                   # 7 x 7 d holds the paper's bed depth (1000 grains on 14 x 10 d) with 175 + 175
   n2: 175
-  model: hooke              # pair granular hooke + coeff_restitution: velocity-independent e (theory.md §8.1)
+  model: hooke              # pair granular hooke + coeff_restitution: velocity-independent e (docs/theory.md §8.1)
   limit_damping: true       # the normal force never pulls (coeff_restitution 0.6792 realises e = 0.7)
-  k_n: 10000.0              # m1 g/d (paper k1 = 1e4; its unit is uncertain, theory.md §8.1)
+  k_n: 10000.0              # m1 g/d (paper k1 = 1e4; its unit is uncertain, docs/theory.md §8.1)
   e: 0.7
   mu: 0.5
   kt_ratio: 0.8
   lx: 7.0                   # d, flow direction (paper 14 x 10: config/paper.yaml); the segregation time is
   ly: 7.0                   #   set by the bed depth, the cost by the grains (README: sensitivity table)
-  kick_angle: 30.0          # a short kick unjams the settled pile (theory.md §11)
+  kick_angle: 30.0          # a short kick unjams the settled pile (docs/theory.md §11)
   t_settle: 5.0             # sqrt(d/g)
   t_kick: 10.0
   t_flow: 750.0             # fixed-length runs: about 3 tau_seg of relaxation from the mixed start ...

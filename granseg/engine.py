@@ -26,8 +26,15 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["Engine", "ENGINES", "METADATA_KEYS", "INITIAL_ORDERS", "engine_class", "open_engine",
-           "check_metadata"]
+__all__ = [
+    "Engine",
+    "ENGINES",
+    "METADATA_KEYS",
+    "INITIAL_ORDERS",
+    "engine_class",
+    "open_engine",
+    "check_metadata",
+]
 
 #: Registry: engine name -> ``"module:attribute"`` of its class (imported lazily).
 ENGINES: dict[str, str] = {
@@ -38,9 +45,22 @@ ENGINES: dict[str, str] = {
 
 #: Top-level keys of :meth:`Engine.metadata`, identical for every engine.
 METADATA_KEYS: tuple[str, ...] = (
-    "engine", "parameters", "seed", "length_unit", "length_scale", "velocity_scale",
-    "time_unit", "z_origin", "masses", "analysis_start", "time", "n_frames", "frame_times",
-    "initial_order", "versions", "details",
+    "engine",
+    "parameters",
+    "seed",
+    "length_unit",
+    "length_scale",
+    "velocity_scale",
+    "time_unit",
+    "z_origin",
+    "masses",
+    "analysis_start",
+    "time",
+    "n_frames",
+    "frame_times",
+    "initial_order",
+    "versions",
+    "details",
 )
 
 #: Values of the ``initial_order`` setting: random species (``mixed``), species 1 below species
@@ -120,8 +140,14 @@ def engine_class(name: str, *, field: str = "engine") -> type:
     return getattr(importlib.import_module(module), attr)
 
 
-def open_engine(name: str, settings: Mapping[str, Any], workdir: str | Path, *,
-                field: str = "engine", **options: Any) -> Engine:
+def open_engine(
+    name: str,
+    settings: Mapping[str, Any],
+    workdir: str | Path,
+    *,
+    field: str = "engine",
+    **options: Any,
+) -> Engine:
     """Open (resume or start) the engine ``name`` for one case in ``workdir``.
 
     Parameters

@@ -247,14 +247,23 @@ def blocking_analysis(x: np.ndarray, quantile: float = 0.99) -> BlockingResult:
         # (a level's own mean differs from it once odd elements have been dropped)
         s0 = np.mean(y * y)
         g1 = np.sum(y[:-1] * y[1:]) / m
-        rows.append((len(rows), size, m, c0 / (m - 1), c0 / (m - 1) * np.sqrt(2.0 / (m - 1)),
-                     m * (g1 / s0) ** 2 if s0 > 0 else 0.0))
+        rows.append(
+            (
+                len(rows),
+                size,
+                m,
+                c0 / (m - 1),
+                c0 / (m - 1) * np.sqrt(2.0 / (m - 1)),
+                m * (g1 / s0) ** 2 if s0 > 0 else 0.0,
+            )
+        )
         if m % 2:
             y = y[:-1]
         y = 0.5 * (y[0::2] + y[1::2])
         size *= 2
-    levels = pd.DataFrame(rows, columns=["level", "block_size", "n_blocks", "var_mean",
-                                         "var_mean_err", "term"])
+    levels = pd.DataFrame(
+        rows, columns=["level", "block_size", "n_blocks", "var_mean", "var_mean_err", "term"]
+    )
     terms = levels["term"].to_numpy()
     M = np.cumsum(terms[::-1])[::-1]
     df = np.arange(1, len(terms) + 1)
@@ -270,9 +279,14 @@ def blocking_analysis(x: np.ndarray, quantile: float = 0.99) -> BlockingResult:
     var_mean = float(levels["var_mean"].iloc[j])
     s2 = x.var(ddof=1)
     g = n * var_mean / s2 if s2 > 0 else 1.0
-    return BlockingResult(mean=float(mu), se=float(np.sqrt(var_mean)),
-                          statistical_inefficiency=float(g), level=j, converged=converged,
-                          levels=levels)
+    return BlockingResult(
+        mean=float(mu),
+        se=float(np.sqrt(var_mean)),
+        statistical_inefficiency=float(g),
+        level=j,
+        converged=converged,
+        levels=levels,
+    )
 
 
 def statistical_inefficiency(x: np.ndarray) -> float:

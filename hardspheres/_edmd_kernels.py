@@ -69,10 +69,29 @@ import numpy as np
 from numba import njit
 
 __all__ = [
-    "K_NONE", "K_PAIR", "K_BEAD", "K_FLOOR", "K_LID",
-    "S_PAIR", "S_BEAD", "S_FLOOR", "S_LID", "S_CROSS", "S_STALE", "S_TC", "S_OVERLAP",
-    "S_GRAZE", "N_STATS", "F_VIRIAL", "F_ELOSS", "F_MAXOVER", "N_FSTATS",
-    "run_events", "rebuild", "sync_all", "overlap_report",
+    "K_NONE",
+    "K_PAIR",
+    "K_BEAD",
+    "K_FLOOR",
+    "K_LID",
+    "S_PAIR",
+    "S_BEAD",
+    "S_FLOOR",
+    "S_LID",
+    "S_CROSS",
+    "S_STALE",
+    "S_TC",
+    "S_OVERLAP",
+    "S_GRAZE",
+    "N_STATS",
+    "F_VIRIAL",
+    "F_ELOSS",
+    "F_MAXOVER",
+    "N_FSTATS",
+    "run_events",
+    "rebuild",
+    "sync_all",
+    "overlap_report",
 ]
 
 INF = np.inf
@@ -85,21 +104,21 @@ K_FLOOR = 2
 K_LID = 3
 
 # integer statistics
-S_PAIR = 0      # executed pair collisions
-S_BEAD = 1      # executed particle-bead collisions
-S_FLOOR = 2     # executed floor collisions
-S_LID = 3       # executed lid collisions
-S_CROSS = 4     # cell crossings
-S_STALE = 5     # stale (invalidated) pair events popped
-S_TC = 6        # collisions made elastic by the TC rule
-S_OVERLAP = 7   # collisions executed with a relative overlap > 1e-9
-S_GRAZE = 8     # pair/bead events found receding at execution (no impulse)
+S_PAIR = 0  # executed pair collisions
+S_BEAD = 1  # executed particle-bead collisions
+S_FLOOR = 2  # executed floor collisions
+S_LID = 3  # executed lid collisions
+S_CROSS = 4  # cell crossings
+S_STALE = 5  # stale (invalidated) pair events popped
+S_TC = 6  # collisions made elastic by the TC rule
+S_OVERLAP = 7  # collisions executed with a relative overlap > 1e-9
+S_GRAZE = 8  # pair/bead events found receding at execution (no impulse)
 N_STATS = 9
 
 # float statistics
-F_VIRIAL = 0    # sum over pair collisions of r_ij . Delta p_i  [m1 R1^2 / t]
-F_ELOSS = 1     # kinetic energy dissipated in collisions [m1 g R1]
-F_MAXOVER = 2   # largest relative overlap 1 - r/sigma met at an execution
+F_VIRIAL = 0  # sum over pair collisions of r_ij . Delta p_i  [m1 R1^2 / t]
+F_ELOSS = 1  # kinetic energy dissipated in collisions [m1 g R1]
+F_MAXOVER = 2  # largest relative overlap 1 - r/sigma met at an execution
 N_FSTATS = 3
 
 # float geometry layout: L(3) lo(3) w(3) a(3) z_floor z_lid t_c bead_radius
@@ -445,8 +464,9 @@ def _advance(i, t, P, V, TL, geo):
 
 # ----------------------------------------------------------------------------- scans
 @njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, best_t, best_p,
-               P, V, TL, RAD, LASTP, HEAD, NXT, geo, igeo):
+def _scan_cell(
+    i, c, t, xi, yi, zi, vxi, vyi, vzi, best_t, best_p, P, V, TL, RAD, LASTP, HEAD, NXT, geo, igeo
+):
     k = HEAD[c]
     Lx = geo[G_L]
     Ly = geo[G_L + 1]
@@ -465,8 +485,11 @@ def _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, best_t, best_p,
             sig = ri + RAD[k]
             # mutual last partners still at contact are separating (linear relative motion):
             # skip them so that roundoff cannot make them collide again
-            if not (li == k and LASTP[k] == i
-                    and dx * dx + dy * dy + dz * dz <= sig * sig * (1.0 + 2e-6)):
+            if not (
+                li == k
+                and LASTP[k] == i
+                and dx * dx + dy * dy + dz * dz <= sig * sig * (1.0 + 2e-6)
+            ):
                 tt = _pair_time(dx, dy, dz, vxi - vxk, vyi - vyk, vzi - vzk, sig)
                 if tt < best_t:
                     best_t = tt
@@ -476,8 +499,9 @@ def _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, best_t, best_p,
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tau, best_t, best_b,
-                RAD, CELL, BP, BSTART, BLIST, geo, igeo):
+def _scan_beads(
+    i, t, xi, yi, zi, vxi, vyi, vzi, tau, best_t, best_b, RAD, CELL, BP, BSTART, BLIST, geo, igeo
+):
     """Scan the beads of the 9 columns around particle i for contacts within [t, t+tau]."""
     ncx = igeo[I_NC]
     ncy = igeo[I_NC + 1]
@@ -528,9 +552,30 @@ def _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND):
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def _full_scan(i, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
-               CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-               BP, BSTART, BLIST, geo, igeo):
+def _full_scan(
+    i,
+    t,
+    P,
+    V,
+    TL,
+    RAD,
+    CNT,
+    LASTP,
+    CELL,
+    HEAD,
+    NXT,
+    CAND_T,
+    CAND_K,
+    CAND_P,
+    CAND_C,
+    CROSS_T,
+    CROSS_S,
+    BP,
+    BSTART,
+    BLIST,
+    geo,
+    igeo,
+):
     """Predict every event of particle i from time t: faces, planes, pairs, beads."""
     xi, yi, zi, vxi, vyi, vzi = _state(i, t, P, V, TL, geo)
     tmin_cross = INF
@@ -583,15 +628,53 @@ def _full_scan(i, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
                 if jz < 0:
                     continue
                 c = (jx * ncy + jy) * ncz + jz
-                pt, pp = _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, pt, pp,
-                                    P, V, TL, RAD, LASTP, HEAD, NXT, geo, igeo)
+                pt, pp = _scan_cell(
+                    i,
+                    c,
+                    t,
+                    xi,
+                    yi,
+                    zi,
+                    vxi,
+                    vyi,
+                    vzi,
+                    pt,
+                    pp,
+                    P,
+                    V,
+                    TL,
+                    RAD,
+                    LASTP,
+                    HEAD,
+                    NXT,
+                    geo,
+                    igeo,
+                )
     if t + pt < best_t:
         best_t = t + pt
         best_k = K_PAIR
         best_p = pp
     if BSTART.shape[0] > 1 and cz <= 1 and not perz:
-        bt, bb = _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tmin_cross - t, best_t, -1,
-                             RAD, CELL, BP, BSTART, BLIST, geo, igeo)
+        bt, bb = _scan_beads(
+            i,
+            t,
+            xi,
+            yi,
+            zi,
+            vxi,
+            vyi,
+            vzi,
+            tmin_cross - t,
+            best_t,
+            -1,
+            RAD,
+            CELL,
+            BP,
+            BSTART,
+            BLIST,
+            geo,
+            igeo,
+        )
         if bb >= 0:
             best_t = bt
             best_k = K_BEAD
@@ -630,9 +713,32 @@ def _list_insert(i, c, HEAD, NXT, PRV):
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def _do_cross(i, d, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT, PRV,
-              CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-              BP, BSTART, BLIST, geo, igeo):
+def _do_cross(
+    i,
+    d,
+    t,
+    P,
+    V,
+    TL,
+    RAD,
+    CNT,
+    LASTP,
+    CELL,
+    HEAD,
+    NXT,
+    PRV,
+    CAND_T,
+    CAND_K,
+    CAND_P,
+    CAND_C,
+    CROSS_T,
+    CROSS_S,
+    BP,
+    BSTART,
+    BLIST,
+    geo,
+    igeo,
+):
     """Move particle i into the next cell along axis d and scan the newly adjacent cells."""
     s = CROSS_S[i, d]
     nc = igeo[I_NC + d]
@@ -693,8 +799,28 @@ def _do_cross(i, d, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT, PRV,
                     cf = _cell_flat(j2, slab, j1, igeo)
                 else:
                     cf = _cell_flat(j1, j2, slab, igeo)
-                pt, pp = _scan_cell(i, cf, t, xi, yi, zi, vxi, vyi, vzi, pt, pp,
-                                    P, V, TL, RAD, LASTP, HEAD, NXT, geo, igeo)
+                pt, pp = _scan_cell(
+                    i,
+                    cf,
+                    t,
+                    xi,
+                    yi,
+                    zi,
+                    vxi,
+                    vyi,
+                    vzi,
+                    pt,
+                    pp,
+                    P,
+                    V,
+                    TL,
+                    RAD,
+                    LASTP,
+                    HEAD,
+                    NXT,
+                    geo,
+                    igeo,
+                )
     if t + pt < best_t:
         best_t = t + pt
         CAND_T[i] = best_t
@@ -702,8 +828,26 @@ def _do_cross(i, d, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT, PRV,
         CAND_P[i] = pp
         CAND_C[i] = CNT[pp]
     if BSTART.shape[0] > 1 and CELL[i, 2] <= 1 and igeo[I_PER + 2] == 0:
-        bt, bb = _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tmin_cross - t, best_t, -1,
-                             RAD, CELL, BP, BSTART, BLIST, geo, igeo)
+        bt, bb = _scan_beads(
+            i,
+            t,
+            xi,
+            yi,
+            zi,
+            vxi,
+            vyi,
+            vzi,
+            tmin_cross - t,
+            best_t,
+            -1,
+            RAD,
+            CELL,
+            BP,
+            BSTART,
+            BLIST,
+            geo,
+            igeo,
+        )
         if bb >= 0:
             CAND_T[i] = bt
             CAND_K[i] = K_BEAD
@@ -722,10 +866,43 @@ def _tc_restitution(e, t, i, j, TCOLL, tc):
 
 # ----------------------------------------------------------------------------- main loop
 @njit(cache=True, _nrt=False, error_model="numpy")
-def run_events(t_stop, max_coll, P, V, TL, TCOLL, RAD, MASS, SP, CNT, LASTP,
-               CELL, HEAD, NXT, PRV, CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-               EV_T, EV_KIND, HEAP, HPOS, BP, BSTART, BLIST, EPP, EB, EL,
-               geo, igeo, STATS, FSTATS):
+def run_events(
+    t_stop,
+    max_coll,
+    P,
+    V,
+    TL,
+    TCOLL,
+    RAD,
+    MASS,
+    SP,
+    CNT,
+    LASTP,
+    CELL,
+    HEAD,
+    NXT,
+    PRV,
+    CAND_T,
+    CAND_K,
+    CAND_P,
+    CAND_C,
+    CROSS_T,
+    CROSS_S,
+    EV_T,
+    EV_KIND,
+    HEAP,
+    HPOS,
+    BP,
+    BSTART,
+    BLIST,
+    EPP,
+    EB,
+    EL,
+    geo,
+    igeo,
+    STATS,
+    FSTATS,
+):
     """Process events in time order until the next one is later than ``t_stop`` or
     ``max_coll`` collisions have been executed.
 
@@ -754,9 +931,32 @@ def run_events(t_stop, max_coll, P, V, TL, TCOLL, RAD, MASS, SP, CNT, LASTP,
         kind = EV_KIND[i]
         if kind >= 0:
             STATS[S_CROSS] += 1
-            _do_cross(i, kind, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT, PRV,
-                      CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-                      BP, BSTART, BLIST, geo, igeo)
+            _do_cross(
+                i,
+                kind,
+                t,
+                P,
+                V,
+                TL,
+                RAD,
+                CNT,
+                LASTP,
+                CELL,
+                HEAD,
+                NXT,
+                PRV,
+                CAND_T,
+                CAND_K,
+                CAND_P,
+                CAND_C,
+                CROSS_T,
+                CROSS_S,
+                BP,
+                BSTART,
+                BLIST,
+                geo,
+                igeo,
+            )
             _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
             _heap_update(HEAP, HPOS, EV_T, i)
             continue
@@ -765,9 +965,30 @@ def run_events(t_stop, max_coll, P, V, TL, TCOLL, RAD, MASS, SP, CNT, LASTP,
             j = CAND_P[i]
             if CNT[j] != CAND_C[i]:
                 STATS[S_STALE] += 1
-                _full_scan(i, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
-                           CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-                           BP, BSTART, BLIST, geo, igeo)
+                _full_scan(
+                    i,
+                    t,
+                    P,
+                    V,
+                    TL,
+                    RAD,
+                    CNT,
+                    LASTP,
+                    CELL,
+                    HEAD,
+                    NXT,
+                    CAND_T,
+                    CAND_K,
+                    CAND_P,
+                    CAND_C,
+                    CROSS_T,
+                    CROSS_S,
+                    BP,
+                    BSTART,
+                    BLIST,
+                    geo,
+                    igeo,
+                )
                 _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
                 _heap_update(HEAP, HPOS, EV_T, i)
                 continue
@@ -794,7 +1015,7 @@ def run_events(t_stop, max_coll, P, V, TL, TCOLL, RAD, MASS, SP, CNT, LASTP,
                 mi = MASS[i]
                 mj = MASS[j]
                 mu = mi * mj / (mi + mj)
-                J = (1.0 + e) * mu * vn        # impulse magnitude (negative)
+                J = (1.0 + e) * mu * vn  # impulse magnitude (negative)
                 V[i, 0] -= J / mi * nx
                 V[i, 1] -= J / mi * ny
                 V[i, 2] -= J / mi * nz
@@ -813,14 +1034,56 @@ def run_events(t_stop, max_coll, P, V, TL, TCOLL, RAD, MASS, SP, CNT, LASTP,
             LASTP[i] = j
             LASTP[j] = i
             n_coll += 1
-            _full_scan(i, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
-                       CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-                       BP, BSTART, BLIST, geo, igeo)
+            _full_scan(
+                i,
+                t,
+                P,
+                V,
+                TL,
+                RAD,
+                CNT,
+                LASTP,
+                CELL,
+                HEAD,
+                NXT,
+                CAND_T,
+                CAND_K,
+                CAND_P,
+                CAND_C,
+                CROSS_T,
+                CROSS_S,
+                BP,
+                BSTART,
+                BLIST,
+                geo,
+                igeo,
+            )
             _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
             _heap_update(HEAP, HPOS, EV_T, i)
-            _full_scan(j, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
-                       CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-                       BP, BSTART, BLIST, geo, igeo)
+            _full_scan(
+                j,
+                t,
+                P,
+                V,
+                TL,
+                RAD,
+                CNT,
+                LASTP,
+                CELL,
+                HEAD,
+                NXT,
+                CAND_T,
+                CAND_K,
+                CAND_P,
+                CAND_C,
+                CROSS_T,
+                CROSS_S,
+                BP,
+                BSTART,
+                BLIST,
+                geo,
+                igeo,
+            )
             _set_event(j, CAND_T, CROSS_T, EV_T, EV_KIND)
             _heap_update(HEAP, HPOS, EV_T, j)
             continue
@@ -869,9 +1132,30 @@ def run_events(t_stop, max_coll, P, V, TL, TCOLL, RAD, MASS, SP, CNT, LASTP,
         CNT[i] += 1
         LASTP[i] = -1
         n_coll += 1
-        _full_scan(i, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
-                   CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-                   BP, BSTART, BLIST, geo, igeo)
+        _full_scan(
+            i,
+            t,
+            P,
+            V,
+            TL,
+            RAD,
+            CNT,
+            LASTP,
+            CELL,
+            HEAD,
+            NXT,
+            CAND_T,
+            CAND_K,
+            CAND_P,
+            CAND_C,
+            CROSS_T,
+            CROSS_S,
+            BP,
+            BSTART,
+            BLIST,
+            geo,
+            igeo,
+        )
         _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
         _heap_update(HEAP, HPOS, EV_T, i)
     return t_last, n_coll
@@ -895,9 +1179,34 @@ def sync_all(t, P, V, TL, geo, igeo):
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def rebuild(t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT, PRV,
-            CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-            EV_T, EV_KIND, HEAP, HPOS, BP, BSTART, BLIST, geo, igeo):
+def rebuild(
+    t,
+    P,
+    V,
+    TL,
+    RAD,
+    CNT,
+    LASTP,
+    CELL,
+    HEAD,
+    NXT,
+    PRV,
+    CAND_T,
+    CAND_K,
+    CAND_P,
+    CAND_C,
+    CROSS_T,
+    CROSS_S,
+    EV_T,
+    EV_KIND,
+    HEAP,
+    HPOS,
+    BP,
+    BSTART,
+    BLIST,
+    geo,
+    igeo,
+):
     """Assign cells from positions (all base states at time t) and predict every event."""
     n = P.shape[0]
     HEAD[:] = -1
@@ -912,9 +1221,30 @@ def rebuild(t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT, PRV,
             CELL[i, d] = c
         _list_insert(i, _cell_flat(CELL[i, 0], CELL[i, 1], CELL[i, 2], igeo), HEAD, NXT, PRV)
     for i in range(n):
-        _full_scan(i, t, P, V, TL, RAD, CNT, LASTP, CELL, HEAD, NXT,
-                   CAND_T, CAND_K, CAND_P, CAND_C, CROSS_T, CROSS_S,
-                   BP, BSTART, BLIST, geo, igeo)
+        _full_scan(
+            i,
+            t,
+            P,
+            V,
+            TL,
+            RAD,
+            CNT,
+            LASTP,
+            CELL,
+            HEAD,
+            NXT,
+            CAND_T,
+            CAND_K,
+            CAND_P,
+            CAND_C,
+            CROSS_T,
+            CROSS_S,
+            BP,
+            BSTART,
+            BLIST,
+            geo,
+            igeo,
+        )
         _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
     for i in range(n):
         HEAP[i] = i

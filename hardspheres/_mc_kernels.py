@@ -91,8 +91,9 @@ def _cell_insert(i, c, head, nxt, prv, cell_of):
 
 
 @njit(cache=True)
-def _overlaps_at(x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz,
-                 wx, wy, wz, box_l):
+def _overlaps_at(
+    x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
+):
     """True if a sphere of radius ri at (x, y, z) overlaps any particle but skip1, skip2."""
     half = 0.5 * box_l
     cx, cy, cz = cell_coords(x, y, z, ncx, ncy, ncz, wx, wy, wz)
@@ -154,11 +155,13 @@ def _overlaps_at(x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, nc
 
 
 @njit(cache=True)
-def overlaps_at(x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz,
-                wx, wy, wz, box_l):
+def overlaps_at(
+    x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
+):
     """Public-to-the-package wrapper of the cell-list overlap query (used by tests)."""
-    return _overlaps_at(x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz,
-                        wx, wy, wz, box_l)
+    return _overlaps_at(
+        x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
+    )
 
 
 @njit(cache=True)
@@ -191,15 +194,40 @@ def count_overlaps_bruteforce(pos, radius, box_l):
 
 
 @njit(cache=True)
-def mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, box_l, lid_h, temperature,
-              swap_fraction, n_sweeps, head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz,
-              rng, stats, top, ztrace):
+def mc_sweeps(
+    pos,
+    radius,
+    species,
+    masses,
+    delta,
+    idx1,
+    idx2,
+    box_l,
+    lid_h,
+    temperature,
+    swap_fraction,
+    n_sweeps,
+    head,
+    nxt,
+    prv,
+    cell_of,
+    ncx,
+    ncy,
+    ncz,
+    wx,
+    wy,
+    wz,
+    rng,
+    stats,
+    top,
+    ztrace,
+):
     r"""Run ``n_sweeps`` sweeps of N trial moves each, in place.
 
     Each trial is, with probability ``swap_fraction`` (when both species are present), an
     identity swap of a uniformly chosen unlike pair (i in species 1, k in species 2, which
     exchange positions), otherwise a displacement of a uniformly chosen particle by a uniform
-    vector in the cube [-delta_s, delta_s]^3. Acceptance (theory.md §6, Eqs. 56a, 56b):
+    vector in the cube [-delta_s, delta_s]^3. Acceptance (docs/theory.md §6, Eqs. 56a, 56b):
 
     .. math::
 
@@ -248,11 +276,45 @@ def mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, box_l, lid_h, tem
                         continue
                 if ri != rk:
                     # the i-k distance is unchanged by the exchange; check both against others
-                    if _overlaps_at(pos[k, 0], pos[k, 1], zk, ri, i, k, pos, radius, head, nxt,
-                                    ncx, ncy, ncz, wx, wy, wz, box_l):
+                    if _overlaps_at(
+                        pos[k, 0],
+                        pos[k, 1],
+                        zk,
+                        ri,
+                        i,
+                        k,
+                        pos,
+                        radius,
+                        head,
+                        nxt,
+                        ncx,
+                        ncy,
+                        ncz,
+                        wx,
+                        wy,
+                        wz,
+                        box_l,
+                    ):
                         continue
-                    if _overlaps_at(pos[i, 0], pos[i, 1], zi, rk, i, k, pos, radius, head, nxt,
-                                    ncx, ncy, ncz, wx, wy, wz, box_l):
+                    if _overlaps_at(
+                        pos[i, 0],
+                        pos[i, 1],
+                        zi,
+                        rk,
+                        i,
+                        k,
+                        pos,
+                        radius,
+                        head,
+                        nxt,
+                        ncx,
+                        ncy,
+                        ncz,
+                        wx,
+                        wy,
+                        wz,
+                        box_l,
+                    ):
                         continue
                 # accept: exchange positions and cells
                 for d in range(3):
@@ -305,8 +367,9 @@ def mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, box_l, lid_h, tem
                     yn += box_l
                 if yn >= box_l:
                     yn = 0.0
-                if _overlaps_at(xn, yn, zn, ri, i, i, pos, radius, head, nxt,
-                                ncx, ncy, ncz, wx, wy, wz, box_l):
+                if _overlaps_at(
+                    xn, yn, zn, ri, i, i, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
+                ):
                     continue
                 pos[i, 0] = xn
                 pos[i, 1] = yn
@@ -329,4 +392,3 @@ def mc_sweeps(pos, radius, species, masses, delta, idx1, idx2, box_l, lid_h, tem
                 s1 += pos[j, 2]
         ztrace[sweep, 0] = s0 / n1 if n1 > 0 else np.nan
         ztrace[sweep, 1] = s1 / n2 if n2 > 0 else np.nan
-

@@ -34,8 +34,12 @@ def versions() -> dict[str, str]:
         granseg = _metadata.version("granseg")
     except _metadata.PackageNotFoundError:  # pragma: no cover - source tree not installed
         granseg = "unknown"
-    return {"granseg": granseg, "numpy": np.__version__, "numba": numba.__version__,
-            "python": platform.python_version()}
+    return {
+        "granseg": granseg,
+        "numpy": np.__version__,
+        "numba": numba.__version__,
+        "python": platform.python_version(),
+    }
 
 
 class ChunkedRun:
@@ -63,9 +67,13 @@ class ChunkedRun:
 
     def _resume(self) -> None:
         """Restore the newest matching checkpoint (if any) and truncate the frames to it."""
-        ck = load_matching_checkpoint(self.checkpoint_path, kind=self.kind,
-                                      version=self.version, params=self._match_params(),
-                                      partial_path=self.frames_path)
+        ck = load_matching_checkpoint(
+            self.checkpoint_path,
+            kind=self.kind,
+            version=self.version,
+            params=self._match_params(),
+            partial_path=self.frames_path,
+        )
         if ck is not None:
             self.frames_bytes = int(ck["frames_bytes"])
             self.frame_times = [float(t) for t in ck["frame_times"]]
@@ -78,10 +86,18 @@ class ChunkedRun:
         """Flush the frames and write the checkpoint atomically."""
         fh.flush()
         os.fsync(fh.fileno())
-        save_checkpoint(self.checkpoint_path, {
-            "kind": self.kind, "version": self.version, "params": self._match_params(),
-            "frames_bytes": self.frames_bytes, "frame_times": self.frame_times,
-            "n_frames": len(self.frame_times), **self._state()})
+        save_checkpoint(
+            self.checkpoint_path,
+            {
+                "kind": self.kind,
+                "version": self.version,
+                "params": self._match_params(),
+                "frames_bytes": self.frames_bytes,
+                "frame_times": self.frame_times,
+                "n_frames": len(self.frame_times),
+                **self._state(),
+            },
+        )
 
     def _emit(self, fh, text: str, t: float) -> None:
         """Append one formatted frame taken at time ``t``."""
@@ -104,13 +120,21 @@ class ChunkedRun:
         """The engine-neutral record (:data:`granseg.engine.METADATA_KEYS`)."""
         m = self._masses()
         return {
-            "engine": self.name, "parameters": self.params, "seed": self.params["seed"],
-            "length_unit": "R1", "length_scale": 1.0, "velocity_scale": 1.0,
-            "time_unit": self.time_unit, "z_origin": self._z_origin(),
+            "engine": self.name,
+            "parameters": self.params,
+            "seed": self.params["seed"],
+            "length_unit": "R1",
+            "length_scale": 1.0,
+            "velocity_scale": 1.0,
+            "time_unit": self.time_unit,
+            "z_origin": self._z_origin(),
             "masses": {"1": float(m[0]), "2": float(m[1])},
-            "analysis_start": self._analysis_start(), "time": self.time(),
-            "n_frames": len(self.frame_times), "frame_times": list(self.frame_times),
-            "initial_order": self.params["initial_order"], "versions": versions(),
+            "analysis_start": self._analysis_start(),
+            "time": self.time(),
+            "n_frames": len(self.frame_times),
+            "frame_times": list(self.frame_times),
+            "initial_order": self.params["initial_order"],
+            "versions": versions(),
             "details": self.details(),
         }
 

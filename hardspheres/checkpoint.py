@@ -59,12 +59,25 @@ _CODE_KEY = "__code__"
 #: Modules whose source makes up each engine: a checkpoint records the SHA-256 of their files
 #: and is used only by the same code (any edit of the engine starts a fresh run).
 ENGINE_SOURCES: dict[str, tuple[str, ...]] = {
-    "hardspheres.mc": ("hardspheres.mc", "hardspheres._mc_kernels", "hardspheres._run",
-                       "hardspheres.packing", "hardspheres.checkpoint", "granseg.frames",
-                       "granseg.io"),
-    "hardspheres.edmd": ("hardspheres.edmd", "hardspheres._edmd_kernels", "hardspheres._run",
-                         "hardspheres.mc", "hardspheres.packing", "hardspheres.checkpoint",
-                         "granseg.frames", "granseg.io"),
+    "hardspheres.mc": (
+        "hardspheres.mc",
+        "hardspheres._mc_kernels",
+        "hardspheres._run",
+        "hardspheres.packing",
+        "hardspheres.checkpoint",
+        "granseg.frames",
+        "granseg.io",
+    ),
+    "hardspheres.edmd": (
+        "hardspheres.edmd",
+        "hardspheres._edmd_kernels",
+        "hardspheres._run",
+        "hardspheres.mc",
+        "hardspheres.packing",
+        "hardspheres.checkpoint",
+        "granseg.frames",
+        "granseg.io",
+    ),
 }
 
 
@@ -147,15 +160,16 @@ def load_checkpoint(path: str | os.PathLike) -> dict[str, Any] | None:
         with np.load(path, allow_pickle=False) as npz:
             data = {key: npz[key] for key in npz.files}
         other = json.loads(data.pop(_JSON_KEY).tobytes().decode())
-    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile,
-            UnicodeDecodeError) as exc:
-        warnings.warn(f"ignoring unreadable checkpoint {path}: {exc}", RuntimeWarning,
-                      stacklevel=2)
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, UnicodeDecodeError) as exc:
+        warnings.warn(f"ignoring unreadable checkpoint {path}: {exc}", RuntimeWarning, stacklevel=2)
         return None
     fmt = other.pop("__format__", None)
     if fmt != CHECKPOINT_FORMAT:
-        warnings.warn(f"ignoring checkpoint {path} of format {fmt!r} "
-                      f"(expected {CHECKPOINT_FORMAT!r})", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"ignoring checkpoint {path} of format {fmt!r} (expected {CHECKPOINT_FORMAT!r})",
+            RuntimeWarning,
+            stacklevel=2,
+        )
         return None
     data.update(other)
     return data
@@ -203,15 +217,18 @@ def load_matching_checkpoint(
     if ck.get("kind") != kind or ck.get("version") != version:
         reason = f"it was not written by this version of {kind}"
     elif ck.get(_CODE_KEY) != code_fingerprint(kind):
-        reason = (f"it was written by other source code of {kind} (fingerprint "
-                  f"{str(ck.get(_CODE_KEY))[:12]}, now {str(code_fingerprint(kind))[:12]})")
+        reason = (
+            f"it was written by other source code of {kind} (fingerprint "
+            f"{str(ck.get(_CODE_KEY))[:12]}, now {str(code_fingerprint(kind))[:12]})"
+        )
     elif ck.get("params") != params:
         diff = sorted(k for k in params if ck.get("params", {}).get(k) != params[k])
         reason = f"its parameters differ from this call's ({', '.join(diff)})"
     elif not partial_path.exists() or partial_path.stat().st_size < ck["frames_bytes"]:
         reason = f"its partial frames file {partial_path} is missing or too short"
     if reason is not None:
-        warnings.warn(f"ignoring checkpoint {path}: {reason}; starting afresh",
-                      RuntimeWarning, stacklevel=3)
+        warnings.warn(
+            f"ignoring checkpoint {path}: {reason}; starting afresh", RuntimeWarning, stacklevel=3
+        )
         return None
     return ck

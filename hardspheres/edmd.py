@@ -1,6 +1,6 @@
 """Event-driven molecular dynamics (EDMD) of inelastic, frictionless hard spheres.
 
-The middle level of realism of Khakhar, McCarthy & Ottino (1999), Sec. IV.B.1 (theory.md §7,
+The middle level of realism of Khakhar, McCarthy & Ottino (1999), Sec. IV.B.1 (docs/theory.md §7,
 "EDMD, inelastic frictionless"): binary spheres flowing down a rough inclined chute, plus a
 periodic box without gravity for validation. Dimensionless units R1 = m1 = g = 1: species 1
 has radius 1 and mass 1, species 2 radius R̄ and mass m̄ = ρ̄ R̄³; time in √(R1/g).
@@ -23,7 +23,7 @@ falls through the base). Layouts (:func:`make_base`):
   with pockets, rougher than the lattices).
 
 ``base_jitter`` displaces every bead vertically by a uniform random amount in
-:math:`[-j r_b, j r_b]`: the roughness knob (theory.md §11: roughness decides whether a
+:math:`[-j r_b, j r_b]`: the roughness knob (docs/theory.md §11: roughness decides whether a
 frictionless flow reaches a steady state at all). The bead positions go into the metadata.
 A hard lid at ``lid_height`` or none (``lid_height=None``).
 
@@ -38,7 +38,7 @@ i at contact and :math:`v_n = (\\mathbf v_i-\\mathbf v_j)\\cdot\\hat n < 0`,
     \\mathbf v_j' = \\mathbf v_j + (1+e)\\,\\frac{m_i}{m_i+m_j}\\,v_n\\hat n,
 
 so :math:`v_n' = -e v_n`, the tangential relative velocity is unchanged and momentum is
-conserved (theory.md §7). A fixed bead has infinite mass; floor and lid reverse
+conserved (docs/theory.md §7). A fixed bead has infinite mass; floor and lid reverse
 :math:`v_z` times e. e is given per species pair (``restitution``), per species against the
 base (``restitution_base``, also the floor) and against the lid (elastic by default).
 Inelastic collapse is prevented by the TC model (Luding & McNamara 1998): a collision is
@@ -123,9 +123,20 @@ class ChuteStopped(RuntimeError):
         super().__init__(message)
         self.time = time
         self.reason = reason
+
+
 _CKPT_VERSION = 2
-_STAT_NAMES = ("pair", "bead", "floor", "lid", "cell_crossing", "stale", "tc_elastic",
-               "overlap_executions", "receding_at_execution")
+_STAT_NAMES = (
+    "pair",
+    "bead",
+    "floor",
+    "lid",
+    "cell_crossing",
+    "stale",
+    "tc_elastic",
+    "overlap_executions",
+    "receding_at_execution",
+)
 
 
 # --------------------------------------------------------------------------- theory helpers
@@ -148,17 +159,18 @@ def kolafa_z(nu: float) -> float:
     >>> round(kolafa_z(0.0), 12)
     1.0
     """
-    return (1.0 + nu + nu * nu - 2.0 / 3.0 * nu ** 3 * (1.0 + nu)) / (1.0 - nu) ** 3
+    return (1.0 + nu + nu * nu - 2.0 / 3.0 * nu**3 * (1.0 + nu)) / (1.0 - nu) ** 3
 
 
-def enskog_collision_rate(n: float, sigma: float, temperature: float, mass: float = 1.0,
-                          nu: float | None = None) -> float:
+def enskog_collision_rate(
+    n: float, sigma: float, temperature: float, mass: float = 1.0, nu: float | None = None
+) -> float:
     """Enskog collision frequency of one particle in a monodisperse hard-sphere fluid.
 
     .. math:: \\omega_E = 4 n \\sigma^2 g(\\sigma) \\sqrt{\\pi T/m},\\qquad
               g(\\sigma) = \\frac{1-\\nu/2}{(1-\\nu)^3}
 
-    (Chapman & Cowling; g from Carnahan–Starling, theory.md §1).
+    (Chapman & Cowling; g from Carnahan–Starling, docs/theory.md §1).
 
     Parameters
     ----------
@@ -180,13 +192,14 @@ def enskog_collision_rate(n: float, sigma: float, temperature: float, mass: floa
     True
     """
     if nu is None:
-        nu = math.pi / 6.0 * n * sigma ** 3
+        nu = math.pi / 6.0 * n * sigma**3
     g = carnahan_starling_contact_value(nu)
-    return 4.0 * n * sigma ** 2 * g * math.sqrt(math.pi * temperature / mass)
+    return 4.0 * n * sigma**2 * g * math.sqrt(math.pi * temperature / mass)
 
 
-def haff_temperature(t: np.ndarray | float, t0: float, omega0: float,
-                     restitution: float) -> np.ndarray | float:
+def haff_temperature(
+    t: np.ndarray | float, t0: float, omega0: float, restitution: float
+) -> np.ndarray | float:
     """Haff's law for a homogeneously cooling gas of inelastic hard spheres.
 
     .. math:: T(t) = \\frac{T_0}{(1+t/\\tau)^2},\\qquad
@@ -212,7 +225,7 @@ def haff_temperature(t: np.ndarray | float, t0: float, omega0: float,
     >>> float(haff_temperature(0.0, 2.0, 1.0, 0.9))
     2.0
     """
-    return t0 / (1.0 + np.asarray(t) * (1.0 - restitution ** 2) * omega0 / 6.0) ** 2
+    return t0 / (1.0 + np.asarray(t) * (1.0 - restitution**2) * omega0 / 6.0) ** 2
 
 
 # --------------------------------------------------------------------------- the system
@@ -273,11 +286,30 @@ class EDMDSystem:
         resuming (defaults: zeros, −1, −inf).
     """
 
-    def __init__(self, pos, vel, radius, mass, species, box, *, periodic=(True, True, True),
-                 gravity=(0.0, 0.0, 0.0), restitution=1.0, restitution_base=1.0,
-                 restitution_lid=1.0, floor_z: float | None = None, lid_z: float | None = None,
-                 beads=None, bead_radius: float = 0.5, tc: float = 0.0, time: float = 0.0,
-                 counters=None, last_partner=None, last_collision=None) -> None:
+    def __init__(
+        self,
+        pos,
+        vel,
+        radius,
+        mass,
+        species,
+        box,
+        *,
+        periodic=(True, True, True),
+        gravity=(0.0, 0.0, 0.0),
+        restitution=1.0,
+        restitution_base=1.0,
+        restitution_lid=1.0,
+        floor_z: float | None = None,
+        lid_z: float | None = None,
+        beads=None,
+        bead_radius: float = 0.5,
+        tc: float = 0.0,
+        time: float = 0.0,
+        counters=None,
+        last_partner=None,
+        last_collision=None,
+    ) -> None:
         self.pos = np.ascontiguousarray(pos, dtype=np.float64).copy()
         n = self.pos.shape[0]
         if self.pos.shape != (n, 3) or n < 1:
@@ -286,8 +318,12 @@ class EDMDSystem:
         self.radius = np.ascontiguousarray(radius, dtype=np.float64).copy()
         self.mass = np.ascontiguousarray(mass, dtype=np.float64).copy()
         self.species = np.ascontiguousarray(species, dtype=np.int64).copy()
-        if self.vel.shape != (n, 3) or self.radius.shape != (n,) or self.mass.shape != (n,) \
-                or self.species.shape != (n,):
+        if (
+            self.vel.shape != (n, 3)
+            or self.radius.shape != (n,)
+            or self.mass.shape != (n,)
+            or self.species.shape != (n,)
+        ):
             raise ValueError("vel, radius, mass and species must match pos")
         if np.any(self.radius <= 0) or np.any(self.mass <= 0):
             raise ValueError("radii and masses must be positive")
@@ -307,8 +343,11 @@ class EDMDSystem:
         self.floor_z = floor_z
         self.lid_z = lid_z
         self.bead_radius = float(bead_radius)
-        self.beads = (np.zeros((0, 3)) if beads is None
-                      else np.ascontiguousarray(beads, dtype=np.float64).copy())
+        self.beads = (
+            np.zeros((0, 3))
+            if beads is None
+            else np.ascontiguousarray(beads, dtype=np.float64).copy()
+        )
         self.tc = float(tc)
         self.time = float(time)
         if self.periodic[2] and (floor_z is not None or lid_z is not None or len(self.beads)):
@@ -327,17 +366,17 @@ class EDMDSystem:
                 raise ValueError(f"box length along axis {d} must be at least {2 * reach}")
         w = L / nc
         self.geo = np.zeros(16)
-        self.geo[K.G_L:K.G_L + 3] = L
-        self.geo[K.G_LO:K.G_LO + 3] = box[:, 0]
-        self.geo[K.G_W:K.G_W + 3] = w
-        self.geo[K.G_A:K.G_A + 3] = self.gravity
+        self.geo[K.G_L : K.G_L + 3] = L
+        self.geo[K.G_LO : K.G_LO + 3] = box[:, 0]
+        self.geo[K.G_W : K.G_W + 3] = w
+        self.geo[K.G_A : K.G_A + 3] = self.gravity
         self.geo[K.G_ZF] = -np.inf if floor_z is None else float(floor_z)
         self.geo[K.G_ZL] = np.inf if lid_z is None else float(lid_z)
         self.geo[K.G_TC] = self.tc
         self.geo[K.G_RB] = self.bead_radius
         self.igeo = np.zeros(8, dtype=np.int64)
-        self.igeo[K.I_NC:K.I_NC + 3] = nc
-        self.igeo[K.I_PER:K.I_PER + 3] = [int(p) for p in self.periodic]
+        self.igeo[K.I_NC : K.I_NC + 3] = nc
+        self.igeo[K.I_PER : K.I_PER + 3] = [int(p) for p in self.periodic]
         self.igeo[K.I_FLOOR] = int(floor_z is not None)
         self.igeo[K.I_LID] = int(lid_z is not None)
         self.n_cells = nc.copy()
@@ -346,27 +385,39 @@ class EDMDSystem:
         nb = len(self.beads)
         if nb:
             if np.any(self.beads[:, 2] >= box[2, 0] + w[2]) or (
-                    np.any(self.beads[:, 2] - self.bead_radius < floor_z - 1e-12)):
+                np.any(self.beads[:, 2] - self.bead_radius < floor_z - 1e-12)
+            ):
                 raise ValueError("beads must lie above the floor, in the lowest cell layer")
-            col = (np.clip(np.floor((self.beads[:, 0] - box[0, 0]) / w[0]), 0, nc[0] - 1)
-                   .astype(np.int64) * nc[1]
-                   + np.clip(np.floor((self.beads[:, 1] - box[1, 0]) / w[1]), 0, nc[1] - 1)
-                   .astype(np.int64))
+            col = np.clip(np.floor((self.beads[:, 0] - box[0, 0]) / w[0]), 0, nc[0] - 1).astype(
+                np.int64
+            ) * nc[1] + np.clip(
+                np.floor((self.beads[:, 1] - box[1, 0]) / w[1]), 0, nc[1] - 1
+            ).astype(np.int64)
             order = np.argsort(col, kind="stable")
             self._blist = order.astype(np.int64)
-            self._bstart = np.searchsorted(col[order], np.arange(nc[0] * nc[1] + 1)) \
-                .astype(np.int64)
+            self._bstart = np.searchsorted(col[order], np.arange(nc[0] * nc[1] + 1)).astype(
+                np.int64
+            )
         else:
             self._blist = np.zeros(0, dtype=np.int64)
             self._bstart = np.zeros(1, dtype=np.int64)
 
         self.tl = np.full(n, self.time)
-        self.tcoll = (np.full(n, -np.inf) if last_collision is None
-                      else np.asarray(last_collision, dtype=np.float64).copy())
-        self.cnt = (np.zeros(n, dtype=np.int64) if counters is None
-                    else np.asarray(counters, dtype=np.int64).copy())
-        self.lastp = (np.full(n, -1, dtype=np.int64) if last_partner is None
-                      else np.asarray(last_partner, dtype=np.int64).copy())
+        self.tcoll = (
+            np.full(n, -np.inf)
+            if last_collision is None
+            else np.asarray(last_collision, dtype=np.float64).copy()
+        )
+        self.cnt = (
+            np.zeros(n, dtype=np.int64)
+            if counters is None
+            else np.asarray(counters, dtype=np.int64).copy()
+        )
+        self.lastp = (
+            np.full(n, -1, dtype=np.int64)
+            if last_partner is None
+            else np.asarray(last_partner, dtype=np.int64).copy()
+        )
         self.cell = np.zeros((n, 3), dtype=np.int64)
         self.head = np.full(int(np.prod(nc)), -1, dtype=np.int64)
         self.nxt = np.full(n, -1, dtype=np.int64)
@@ -401,11 +452,34 @@ class EDMDSystem:
     def synchronize(self) -> None:
         """Bring every particle to ``self.time`` and predict all events afresh."""
         K.sync_all(self.time, self.pos, self.vel, self.tl, self.geo, self.igeo)
-        K.rebuild(self.time, self.pos, self.vel, self.tl, self.radius, self.cnt, self.lastp,
-                  self.cell, self.head, self.nxt, self.prv, self.cand_t, self.cand_k,
-                  self.cand_p, self.cand_c, self.cross_t, self.cross_s, self.ev_t,
-                  self.ev_kind, self.heap, self.hpos, self.beads, self._bstart, self._blist,
-                  self.geo, self.igeo)
+        K.rebuild(
+            self.time,
+            self.pos,
+            self.vel,
+            self.tl,
+            self.radius,
+            self.cnt,
+            self.lastp,
+            self.cell,
+            self.head,
+            self.nxt,
+            self.prv,
+            self.cand_t,
+            self.cand_k,
+            self.cand_p,
+            self.cand_c,
+            self.cross_t,
+            self.cross_s,
+            self.ev_t,
+            self.ev_kind,
+            self.heap,
+            self.hpos,
+            self.beads,
+            self._bstart,
+            self._blist,
+            self.geo,
+            self.igeo,
+        )
 
     def run(self, n_events: int | None = None, t_stop: float | None = None) -> int:
         """Execute collisions in time order.
@@ -431,12 +505,42 @@ class EDMDSystem:
         if ts < self.time:
             raise ValueError("t_stop lies in the past")
         t_last, n_coll = K.run_events(
-            ts, max_coll, self.pos, self.vel, self.tl, self.tcoll, self.radius, self.mass,
-            self.species, self.cnt, self.lastp, self.cell, self.head, self.nxt, self.prv,
-            self.cand_t, self.cand_k, self.cand_p, self.cand_c, self.cross_t, self.cross_s,
-            self.ev_t, self.ev_kind, self.heap, self.hpos, self.beads, self._bstart,
-            self._blist, self.epp, self.eb, self.el, self.geo, self.igeo, self.stats,
-            self.fstats)
+            ts,
+            max_coll,
+            self.pos,
+            self.vel,
+            self.tl,
+            self.tcoll,
+            self.radius,
+            self.mass,
+            self.species,
+            self.cnt,
+            self.lastp,
+            self.cell,
+            self.head,
+            self.nxt,
+            self.prv,
+            self.cand_t,
+            self.cand_k,
+            self.cand_p,
+            self.cand_c,
+            self.cross_t,
+            self.cross_s,
+            self.ev_t,
+            self.ev_kind,
+            self.heap,
+            self.hpos,
+            self.beads,
+            self._bstart,
+            self._blist,
+            self.epp,
+            self.eb,
+            self.el,
+            self.geo,
+            self.igeo,
+            self.stats,
+            self.fstats,
+        )
         if n_coll >= max_coll:  # stopped by the count: the clock is at the last event
             self.time = max(self.time, float(t_last))
         elif t_stop is not None:
@@ -455,7 +559,7 @@ class EDMDSystem:
             raise ValueError("beads need downward gravity (bounded search window)")
         K.sync_all(self.time, self.pos, self.vel, self.tl, self.geo, self.igeo)
         self.gravity = g
-        self.geo[K.G_A:K.G_A + 3] = g
+        self.geo[K.G_A : K.G_A + 3] = g
         self.synchronize()
 
     def set_restitution(self, restitution, restitution_base=None) -> None:
@@ -534,16 +638,28 @@ class EDMDSystem:
         ``min_floor_gap`` (min of z − (z_f + r), −inf... none without a floor).
         """
         pos, _ = self.state_at_time()
-        worst, count, fgap = K.overlap_report(pos, self.radius, self.beads, self.bead_radius,
-                                              self.geo, self.igeo)
-        return {"max_relative_overlap": float(worst), "n_overlaps": int(count),
-                "min_floor_gap": float(fgap) if math.isfinite(fgap) else None}
+        worst, count, fgap = K.overlap_report(
+            pos, self.radius, self.beads, self.bead_radius, self.geo, self.igeo
+        )
+        return {
+            "max_relative_overlap": float(worst),
+            "n_overlaps": int(count),
+            "min_floor_gap": float(fgap) if math.isfinite(fgap) else None,
+        }
 
     # ------------------------------------------------------------------ construction
     @classmethod
-    def random_box(cls, n: int, density: float, seed: int, *, temperature: float = 1.0,
-                   radius: float = 1.0, restitution: float = 1.0, tc: float = 0.0
-                   ) -> EDMDSystem:
+    def random_box(
+        cls,
+        n: int,
+        density: float,
+        seed: int,
+        *,
+        temperature: float = 1.0,
+        radius: float = 1.0,
+        restitution: float = 1.0,
+        tc: float = 0.0,
+    ) -> EDMDSystem:
         """Monodisperse spheres in a cubic periodic box without gravity.
 
         Sites of a simple cubic lattice (spacing > σ) are drawn at random and velocities
@@ -568,24 +684,39 @@ class EDMDSystem:
         """
         rng = np.random.default_rng(seed)
         sigma = 2.0 * radius
-        L = (n * sigma ** 3 / density) ** (1.0 / 3.0)
+        L = (n * sigma**3 / density) ** (1.0 / 3.0)
         m = int(math.ceil(n ** (1.0 / 3.0) - 1e-9))
         a = L / m
         if a <= sigma * (1.0 + 1e-6):
             raise ValueError("density too high for the lattice start")
-        sites = rng.choice(m ** 3, size=n, replace=False)
+        sites = rng.choice(m**3, size=n, replace=False)
         ijk = np.stack(np.unravel_index(np.sort(sites), (m, m, m)), axis=1)
         pos = (ijk + 0.5) * a
         vel = rng.normal(size=(n, 3)) * math.sqrt(temperature)
         vel -= vel.mean(axis=0)
         vel *= math.sqrt(3.0 * n * temperature / np.sum(vel * vel))
         box = np.array([[0.0, L]] * 3)
-        return cls(pos, vel, np.full(n, radius), np.ones(n), np.zeros(n, dtype=np.int64), box,
-                   periodic=(True, True, True), restitution=restitution, tc=tc)
+        return cls(
+            pos,
+            vel,
+            np.full(n, radius),
+            np.ones(n),
+            np.zeros(n, dtype=np.int64),
+            box,
+            periodic=(True, True, True),
+            restitution=restitution,
+            tc=tc,
+        )
 
 
-def make_base(layout: str, box_width: float, bead_radius: float, rng: np.random.Generator,
-              spacing: float = 1.0, jitter: float = 0.0) -> np.ndarray:
+def make_base(
+    layout: str,
+    box_width: float,
+    bead_radius: float,
+    rng: np.random.Generator,
+    spacing: float = 1.0,
+    jitter: float = 0.0,
+) -> np.ndarray:
     """Centres of the fixed base beads, shape (M, 3), x, y in [0, box_width), z near 0.
 
     Parameters
@@ -619,8 +750,9 @@ def make_base(layout: str, box_width: float, bead_radius: float, rng: np.random.
         dy = L / my
         if dx < a * (1 - 1e-9) or math.hypot(0.5 * dx, dy) < a * (1 - 1e-9):
             raise ValueError("hex base does not fit the box")
-        pts = [((i + 0.5 + 0.5 * (j % 2)) * dx, (j + 0.5) * dy)
-               for j in range(my) for i in range(mx)]
+        pts = [
+            ((i + 0.5 + 0.5 * (j % 2)) * dx, (j + 0.5) * dy) for j in range(my) for i in range(mx)
+        ]
         xy = np.array(pts)
     elif layout == "random":
         # random sequential addition to saturation on a grid of candidate points
@@ -655,17 +787,35 @@ def make_base(layout: str, box_width: float, bead_radius: float, rng: np.random.
         xy = np.array(pts)
     else:
         raise ValueError(f"base_layout must be one of {BASE_LAYOUTS}, got {layout!r}")
-    z = rng.uniform(-1.0, 1.0, size=len(xy)) * jitter * bead_radius if jitter > 0 \
+    z = (
+        rng.uniform(-1.0, 1.0, size=len(xy)) * jitter * bead_radius
+        if jitter > 0
         else np.zeros(len(xy))
+    )
     return np.column_stack([xy, z])
 
 
-def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
-                 restitution, restitution_base, beta_deg: float, box_width: float,
-                 base_bead_radius: float, base_layout: str, lid_height: float | None,
-                 seed: int, base_spacing: float = 1.0, base_jitter: float = 0.0,
-                 tc: float = 1e-5, initial_temperature: float = 0.5,
-                 initial_order: str = "mixed", restitution_lid=1.0) -> EDMDSystem:
+def chute_system(
+    *,
+    n1: int,
+    n2: int,
+    radius_ratio: float,
+    density_ratio: float,
+    restitution,
+    restitution_base,
+    beta_deg: float,
+    box_width: float,
+    base_bead_radius: float,
+    base_layout: str,
+    lid_height: float | None,
+    seed: int,
+    base_spacing: float = 1.0,
+    base_jitter: float = 0.0,
+    tc: float = 1e-5,
+    initial_temperature: float = 0.5,
+    initial_order: str = "mixed",
+    restitution_lid=1.0,
+) -> EDMDSystem:
     """Build the chute at t = 0 from a seed (see the module docstring for the geometry).
 
     The particles start on a square lattice (spacing 2.1 × the largest radius) in layers
@@ -678,7 +828,7 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
     n = n1 + n2
     rr = float(radius_ratio)
     radii_s = np.array([1.0, rr])
-    masses_s = np.array([1.0, density_ratio * rr ** 3])
+    masses_s = np.array([1.0, density_ratio * rr**3])
     r_max = max(1.0 if n1 else 0.0, rr if n2 else 0.0)
     beads = make_base(base_layout, box_width, base_bead_radius, rng, base_spacing, base_jitter)
     z_floor = float(beads[:, 2].min()) - base_bead_radius
@@ -697,13 +847,28 @@ def chute_system(*, n1: int, n2: int, radius_ratio: float, density_ratio: float,
     z_top = float(lid_height) if lid_height is not None else max(bed + 20.0, 3.0 * bed)
     box = np.array([[0.0, box_width], [0.0, box_width], [z_floor, z_top]])
     if lid_height is not None and bed > lid_height:
-        raise ValueError(f"the initial lattice (top {bed:.3f} R1) does not fit under "
-                         f"lid_height = {lid_height} R1: raise lid_height or box_width")
-    return EDMDSystem(sites, vel, radius, mass, species, box, periodic=(True, True, False),
-                      gravity=gravity, restitution=restitution,
-                      restitution_base=restitution_base, restitution_lid=restitution_lid,
-                      floor_z=z_floor, lid_z=lid_height, beads=beads,
-                      bead_radius=base_bead_radius, tc=tc)
+        raise ValueError(
+            f"the initial lattice (top {bed:.3f} R1) does not fit under "
+            f"lid_height = {lid_height} R1: raise lid_height or box_width"
+        )
+    return EDMDSystem(
+        sites,
+        vel,
+        radius,
+        mass,
+        species,
+        box,
+        periodic=(True, True, False),
+        gravity=gravity,
+        restitution=restitution,
+        restitution_base=restitution_base,
+        restitution_lid=restitution_lid,
+        floor_z=z_floor,
+        lid_z=lid_height,
+        beads=beads,
+        bead_radius=base_bead_radius,
+        tc=tc,
+    )
 
 
 # --------------------------------------------------------------------------- the run
@@ -725,8 +890,10 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
             raise TypeError(f"{name} must be a number, got {v!r}")
         v = float(v)
         if not math.isfinite(v) or not (lo < v if lo_open else lo <= v) or not v <= hi:
-            raise ValueError(f"{name}={v} out of range (finite, {'>' if lo_open else '>='} {lo}"
-                             f"{'' if hi == math.inf else f', <= {hi}'})")
+            raise ValueError(
+                f"{name}={v} out of range (finite, {'>' if lo_open else '>='} {lo}"
+                f"{'' if hi == math.inf else f', <= {hi}'})"
+            )
         return v
 
     q = dict(p)
@@ -752,8 +919,9 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
         q["kick_angle"] = num("kick_angle", 0.0, 90.0, lo_open=False)
     q["kick_time"] = num("kick_time", 0.0, lo_open=False)
     if q["kick_time"] > q["equilibration_time"] * (1 + 1e-12):
-        raise ValueError("kick_time must not exceed equilibration_time (frames are taken at "
-                         "beta_deg only)")
+        raise ValueError(
+            "kick_time must not exceed equilibration_time (frames are taken at beta_deg only)"
+        )
     kicks = q["kick_time"] / q["frame_interval"]
     if q["kick_angle"] is not None and abs(kicks - round(kicks)) > 1e-9:
         raise ValueError("kick_time must be a whole number of frame intervals")
@@ -766,17 +934,24 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     if q["lid_height"] is not None:
         q["lid_height"] = num("lid_height", 0.0)
     q["restitution"] = _as_pair_matrix(p["restitution"], "restitution").tolist()
-    q["restitution_base"] = _as_species_vector(p["restitution_base"],
-                                               "restitution_base").tolist()
+    q["restitution_base"] = _as_species_vector(p["restitution_base"], "restitution_base").tolist()
     q["restitution_lid"] = _as_species_vector(p["restitution_lid"], "restitution_lid").tolist()
     if q["frame_interval"] > q["production_time"] * (1 + 1e-12):
         raise ValueError("frame_interval must not exceed production_time")
     if q["lid_height"] is not None:
-        top = chute_lattice_top(q["n1"], q["n2"], q["radius_ratio"], q["box_width"],
-                                q["base_bead_radius"], q["base_jitter"])
+        top = chute_lattice_top(
+            q["n1"],
+            q["n2"],
+            q["radius_ratio"],
+            q["box_width"],
+            q["base_bead_radius"],
+            q["base_jitter"],
+        )
         if top > q["lid_height"]:
-            raise ValueError(f"the initial lattice reaches z = {top:.3f} R1, above lid_height = "
-                             f"{q['lid_height']} R1: raise lid_height or box_width")
+            raise ValueError(
+                f"the initial lattice reaches z = {top:.3f} R1, above lid_height = "
+                f"{q['lid_height']} R1: raise lid_height or box_width"
+            )
     return q
 
 
@@ -786,11 +961,34 @@ def check_settings(**settings: Any) -> dict[str, Any]:
     The same checks :func:`run_edmd` makes first, for a configuration check before any job
     runs. Returns the validated settings; raises ``TypeError``/``ValueError`` naming the argument.
     """
-    keys = ("n1", "n2", "radius_ratio", "density_ratio", "restitution", "restitution_base",
-            "beta_deg", "box_width", "base_bead_radius", "base_layout", "lid_height",
-            "equilibration_time", "production_time", "frame_interval", "checkpoint_interval",
-            "seed", "base_spacing", "base_jitter", "tc", "jam_temperature", "jam_samples",
-            "max_collision_rate", "kick_angle", "kick_time", "initial_order", "restitution_lid")
+    keys = (
+        "n1",
+        "n2",
+        "radius_ratio",
+        "density_ratio",
+        "restitution",
+        "restitution_base",
+        "beta_deg",
+        "box_width",
+        "base_bead_radius",
+        "base_layout",
+        "lid_height",
+        "equilibration_time",
+        "production_time",
+        "frame_interval",
+        "checkpoint_interval",
+        "seed",
+        "base_spacing",
+        "base_jitter",
+        "tc",
+        "jam_temperature",
+        "jam_samples",
+        "max_collision_rate",
+        "kick_angle",
+        "kick_time",
+        "initial_order",
+        "restitution_lid",
+    )
     return _validate(_with_defaults({k: settings[k] for k in keys if k in settings}))
 
 
@@ -810,8 +1008,15 @@ class EDMDEngine(ChunkedRun):
     version = _CKPT_VERSION
     RUN_LENGTH_KEYS = ("production_time", "checkpoint_interval", "equilibration_time")
 
-    def __init__(self, params: dict[str, Any], frames_path, checkpoint_path, *,
-                 frames_start: float, progress: bool = False) -> None:
+    def __init__(
+        self,
+        params: dict[str, Any],
+        frames_path,
+        checkpoint_path,
+        *,
+        frames_start: float,
+        progress: bool = False,
+    ) -> None:
         self.params = params
         self.progress = progress
         self.frames_start = float(frames_start)
@@ -828,8 +1033,12 @@ class EDMDEngine(ChunkedRun):
         """Resume or start the chute of ``settings`` (the workflow's ``edmd`` settings)."""
         params = _validate(_with_defaults(cls._settings(settings)))
         kick = params["kick_time"] if params["kick_angle"] is not None else 0.0
-        return cls(params, Path(workdir) / "frames.dump", Path(workdir) / "checkpoint.npz",
-                   frames_start=kick)
+        return cls(
+            params,
+            Path(workdir) / "frames.dump",
+            Path(workdir) / "checkpoint.npz",
+            frames_start=kick,
+        )
 
     def _match_params(self) -> dict[str, Any]:
         return {**super()._match_params(), "frames_start": self.frames_start}
@@ -837,13 +1046,24 @@ class EDMDEngine(ChunkedRun):
     def _fresh_state(self) -> None:
         p = self.params
         self.sys = chute_system(
-            n1=p["n1"], n2=p["n2"], radius_ratio=p["radius_ratio"],
-            density_ratio=p["density_ratio"], restitution=p["restitution"],
-            restitution_base=p["restitution_base"], beta_deg=p["beta_deg"],
-            box_width=p["box_width"], base_bead_radius=p["base_bead_radius"],
-            base_layout=p["base_layout"], lid_height=p["lid_height"], seed=p["seed"],
-            base_spacing=p["base_spacing"], base_jitter=p["base_jitter"], tc=p["tc"],
-            initial_order=p["initial_order"], restitution_lid=p["restitution_lid"])
+            n1=p["n1"],
+            n2=p["n2"],
+            radius_ratio=p["radius_ratio"],
+            density_ratio=p["density_ratio"],
+            restitution=p["restitution"],
+            restitution_base=p["restitution_base"],
+            beta_deg=p["beta_deg"],
+            box_width=p["box_width"],
+            base_bead_radius=p["base_bead_radius"],
+            base_layout=p["base_layout"],
+            lid_height=p["lid_height"],
+            seed=p["seed"],
+            base_spacing=p["base_spacing"],
+            base_jitter=p["base_jitter"],
+            tc=p["tc"],
+            initial_order=p["initial_order"],
+            restitution_lid=p["restitution_lid"],
+        )
         self.gravity_flow = self.sys.gravity.copy()
         self.kicking = p["kick_angle"] is not None and p["kick_time"] > 0.0
         if self.kicking:
@@ -852,8 +1072,15 @@ class EDMDEngine(ChunkedRun):
         self.k_kick_end = int(round(p["kick_time"] / self.dt_f)) if self.kicking else 0
         self.k = 0
         self.frame_steps: list[int] = []
-        self.series: dict[str, list] = {"t": [], "ke": [], "ux": [], "uz": [], "zcm": [],
-                                        "T": [], "collisions": []}
+        self.series: dict[str, list] = {
+            "t": [],
+            "ke": [],
+            "ux": [],
+            "uz": [],
+            "zcm": [],
+            "T": [],
+            "collisions": [],
+        }
         self.n_coll_total = 0
         self.t_last_ckpt = 0.0
         L = p["box_width"]
@@ -861,10 +1088,21 @@ class EDMDEngine(ChunkedRun):
 
     def _state(self) -> dict[str, Any]:
         s = self.sys
-        return {"time": s.time, "pos": s.pos, "vel": s.vel, "tcoll": s.tcoll, "cnt": s.cnt,
-                "lastp": s.lastp, "stats": s.stats, "fstats": s.fstats, "k": self.k,
-                "frame_steps": self.frame_steps, "series": self.series,
-                "n_coll_total": self.n_coll_total, "t_last_ckpt": self.t_last_ckpt}
+        return {
+            "time": s.time,
+            "pos": s.pos,
+            "vel": s.vel,
+            "tcoll": s.tcoll,
+            "cnt": s.cnt,
+            "lastp": s.lastp,
+            "stats": s.stats,
+            "fstats": s.fstats,
+            "k": self.k,
+            "frame_steps": self.frame_steps,
+            "series": self.series,
+            "n_coll_total": self.n_coll_total,
+            "t_last_ckpt": self.t_last_ckpt,
+        }
 
     def _restore(self, ck: dict[str, Any]) -> None:
         s = self.sys
@@ -885,8 +1123,7 @@ class EDMDEngine(ChunkedRun):
 
     def _overlaps(self, when: str) -> dict[str, Any]:
         rep = self.sys.overlap_report()
-        if rep["n_overlaps"] or (rep["min_floor_gap"] is not None
-                                 and rep["min_floor_gap"] < -1e-9):
+        if rep["n_overlaps"] or (rep["min_floor_gap"] is not None and rep["min_floor_gap"] < -1e-9):
             raise RuntimeError(f"invalid state {when}: {rep}")
         return rep
 
@@ -928,19 +1165,30 @@ class EDMDEngine(ChunkedRun):
                 if self.kicking and self.k == self.k_kick_end:
                     s.set_gravity(self.gravity_flow)
                 if t_k >= self.frames_start - 1e-9 * dt_f:
-                    text = _frame_text(Frame(step=self.n_coll_total, box=self.box,
-                                             ids=np.arange(1, s.n + 1), types=s.species + 1,
-                                             radius=s.radius, pos=s.pos, vel=s.vel))
+                    text = _frame_text(
+                        Frame(
+                            step=self.n_coll_total,
+                            box=self.box,
+                            ids=np.arange(1, s.n + 1),
+                            types=s.species + 1,
+                            radius=s.radius,
+                            pos=s.pos,
+                            vel=s.vel,
+                        )
+                    )
                     self._emit(fh, text, t_k)
                     self.frame_steps.append(self.n_coll_total)
-                if t_k - self.t_last_ckpt >= self.params["checkpoint_interval"] - 1e-9 * dt_f \
-                        and self.k < n_until:
+                if (
+                    t_k - self.t_last_ckpt >= self.params["checkpoint_interval"] - 1e-9 * dt_f
+                    and self.k < n_until
+                ):
                     self.t_last_ckpt = t_k
                     self._save(fh)
                 if bar is not None:
                     bar.n = round(t_k, 6)
-                    bar.set_postfix_str(f"{self.coll_run / max(self.kernel_time, 1e-9):.3g} "
-                                        "events/s", refresh=True)
+                    bar.set_postfix_str(
+                        f"{self.coll_run / max(self.kernel_time, 1e-9):.3g} events/s", refresh=True
+                    )
         finally:
             self.wall += time.perf_counter() - w_start
             if bar is not None:
@@ -955,10 +1203,14 @@ class EDMDEngine(ChunkedRun):
             return None
         from tqdm.auto import tqdm
 
-        return tqdm(total=round(n_until * self.dt_f, 6), initial=round(self.time(), 6),
-                    unit="t", desc="EDMD", dynamic_ncols=True,
-                    bar_format="{l_bar}{bar}| t={n:.1f}/{total:.1f} "
-                    "[{elapsed}<{remaining}{postfix}]")
+        return tqdm(
+            total=round(n_until * self.dt_f, 6),
+            initial=round(self.time(), 6),
+            unit="t",
+            desc="EDMD",
+            dynamic_ncols=True,
+            bar_format="{l_bar}{bar}| t={n:.1f}/{total:.1f} [{elapsed}<{remaining}{postfix}]",
+        )
 
     def _check_end(self) -> None:
         self.rep_end = self._overlaps("at the end")
@@ -977,57 +1229,108 @@ class EDMDEngine(ChunkedRun):
         s, p = self.sys, self.params
         tt = np.asarray(self.series["t"])
         prod = tt >= self._analysis_start() - 1e-9 * self.dt_f
-        drift = {key: _drift(tt[prod], np.asarray(self.series[key])[prod])
-                 for key in ("ux", "ke", "zcm")}
+        drift = {
+            key: _drift(tt[prod], np.asarray(self.series[key])[prod]) for key in ("ux", "ke", "zcm")
+        }
         stationary = all(v is not None and abs(v) < 0.1 for v in drift.values())
         return {
-            "units": "R1 = m1 = g = 1; time sqrt(R1/g)", "versions": versions(), "n": s.n,
-            "species_counts": [p["n1"], p["n2"]], "radius": [1.0, p["radius_ratio"]],
-            "mass": self._masses().tolist(), "gravity": s.gravity.tolist(),
-            "floor_z": s.floor_z, "cells": s.n_cells.tolist(),
+            "units": "R1 = m1 = g = 1; time sqrt(R1/g)",
+            "versions": versions(),
+            "n": s.n,
+            "species_counts": [p["n1"], p["n2"]],
+            "radius": [1.0, p["radius_ratio"]],
+            "mass": self._masses().tolist(),
+            "gravity": s.gravity.tolist(),
+            "floor_z": s.floor_z,
+            "cells": s.n_cells.tolist(),
             "base_beads": {"radius": s.bead_radius, "positions": s.beads.tolist()},
             "kick_time": p["kick_time"] if self.kicking else 0.0,
-            "frames": {"n": len(self.frame_times), "times": list(self.frame_times),
-                       "steps": list(self.frame_steps),
-                       "step_meaning": "collisions executed since t = 0"},
-            "events": s.event_counts(), "collisions_total": self.n_coll_total, "tc": p["tc"],
+            "frames": {
+                "n": len(self.frame_times),
+                "times": list(self.frame_times),
+                "steps": list(self.frame_steps),
+                "step_meaning": "collisions executed since t = 0",
+            },
+            "events": s.event_counts(),
+            "collisions_total": self.n_coll_total,
+            "tc": p["tc"],
             "tc_triggers": int(s.stats[K.S_TC]),
             "energy_dissipated": float(s.fstats[K.F_ELOSS]),
-            "overlap_checks": {"at_start": self.rep0, "at_end": getattr(self, "rep_end", None),
-                               "max_relative_overlap_at_collisions":
-                                   float(s.fstats[K.F_MAXOVER]),
-                               "collisions_with_overlap": int(s.stats[K.S_OVERLAP])},
+            "overlap_checks": {
+                "at_start": self.rep0,
+                "at_end": getattr(self, "rep_end", None),
+                "max_relative_overlap_at_collisions": float(s.fstats[K.F_MAXOVER]),
+                "collisions_with_overlap": int(s.stats[K.S_OVERLAP]),
+            },
             "timeseries": self.series,
-            "stationarity": {"relative_drift_over_production": drift, "stationary": stationary,
-                             "criterion": "|slope x production_time / mean| < 0.1 for the "
-                                          "mean u_x, kinetic energy per particle and z_cm"},
-            "resumed_from_time": self.resumed_from, "wall_seconds": self.wall,
+            "stationarity": {
+                "relative_drift_over_production": drift,
+                "stationary": stationary,
+                "criterion": "|slope x production_time / mean| < 0.1 for the "
+                "mean u_x, kinetic energy per particle and z_cm",
+            },
+            "resumed_from_time": self.resumed_from,
+            "wall_seconds": self.wall,
             "kernel_seconds": self.kernel_time,
-            "events_per_second": (self.coll_run / self.kernel_time if self.kernel_time > 0
-                                  else None),
+            "events_per_second": (
+                self.coll_run / self.kernel_time if self.kernel_time > 0 else None
+            ),
             "checkpoint_path": str(self.checkpoint_path),
         }
 
 
-_RUN_DEFAULTS = dict(base_spacing=1.0, base_jitter=0.0, tc=1e-5, jam_temperature=5e-3,
-                     jam_samples=10, max_collision_rate=1e4, kick_angle=None, kick_time=0.0,
-                     initial_order="mixed", lid_height=None, restitution_lid=1.0)
+_RUN_DEFAULTS = dict(
+    base_spacing=1.0,
+    base_jitter=0.0,
+    tc=1e-5,
+    jam_temperature=5e-3,
+    jam_samples=10,
+    max_collision_rate=1e4,
+    kick_angle=None,
+    kick_time=0.0,
+    initial_order="mixed",
+    lid_height=None,
+    restitution_lid=1.0,
+)
 
 
 def _with_defaults(settings: dict[str, Any]) -> dict[str, Any]:
     return {**_RUN_DEFAULTS, **settings}
 
 
-def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
-             density_ratio: float, restitution, restitution_base, beta_deg: float,
-             box_width: float, base_bead_radius: float, base_layout: str,
-             lid_height: float | None, equilibration_time: float, production_time: float,
-             frame_interval: float, checkpoint_interval: float, seed: int,
-             checkpoint_path=None, progress: bool = True, base_spacing: float = 1.0,
-             base_jitter: float = 0.0, tc: float = 1e-5, jam_temperature: float = 5e-3,
-             jam_samples: int = 10, max_collision_rate: float = 1e4,
-             kick_angle: float | None = None, kick_time: float = 0.0,
-             initial_order: str = "mixed", restitution_lid=1.0) -> dict:
+def run_edmd(
+    frames_path,
+    meta_path,
+    *,
+    n1: int,
+    n2: int,
+    radius_ratio: float,
+    density_ratio: float,
+    restitution,
+    restitution_base,
+    beta_deg: float,
+    box_width: float,
+    base_bead_radius: float,
+    base_layout: str,
+    lid_height: float | None,
+    equilibration_time: float,
+    production_time: float,
+    frame_interval: float,
+    checkpoint_interval: float,
+    seed: int,
+    checkpoint_path=None,
+    progress: bool = True,
+    base_spacing: float = 1.0,
+    base_jitter: float = 0.0,
+    tc: float = 1e-5,
+    jam_temperature: float = 5e-3,
+    jam_samples: int = 10,
+    max_collision_rate: float = 1e4,
+    kick_angle: float | None = None,
+    kick_time: float = 0.0,
+    initial_order: str = "mixed",
+    restitution_lid=1.0,
+) -> dict:
     """Run the inelastic hard-sphere chute and write frames and metadata.
 
     :class:`EDMDEngine` run to ``equilibration_time + production_time`` with frames from
@@ -1086,7 +1389,7 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     kick_angle : float or None
         Inclination [degrees] of a start-up stage of ``kick_time`` time units before the flow
         runs at ``beta_deg`` (a bed started at rest can jam at an angle where a flowing bed
-        keeps flowing; the kick starts it, as for the DEM, theory.md §11). None: no kick.
+        keeps flowing; the kick starts it, as for the DEM, docs/theory.md §11). None: no kick.
     kick_time : float
         Duration of the kick [√(R1/g)], a whole number of frame intervals, at most
         ``equilibration_time``.
@@ -1110,29 +1413,60 @@ def run_edmd(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
         The bed jammed or collapsed (see ``jam_temperature``, ``max_collision_rate``): no
         steady flow exists at this angle on this base; the message says what to change.
     """
-    params = _validate(dict(
-        n1=n1, n2=n2, radius_ratio=radius_ratio, density_ratio=density_ratio,
-        restitution=restitution, restitution_base=restitution_base, beta_deg=beta_deg,
-        box_width=box_width, base_bead_radius=base_bead_radius, base_layout=base_layout,
-        lid_height=lid_height, equilibration_time=equilibration_time,
-        production_time=production_time, frame_interval=frame_interval,
-        checkpoint_interval=checkpoint_interval, seed=seed, base_spacing=base_spacing,
-        base_jitter=base_jitter, tc=tc, jam_temperature=jam_temperature,
-        jam_samples=jam_samples, max_collision_rate=max_collision_rate,
-        kick_angle=kick_angle, kick_time=kick_time, initial_order=initial_order,
-        restitution_lid=restitution_lid))
+    params = _validate(
+        dict(
+            n1=n1,
+            n2=n2,
+            radius_ratio=radius_ratio,
+            density_ratio=density_ratio,
+            restitution=restitution,
+            restitution_base=restitution_base,
+            beta_deg=beta_deg,
+            box_width=box_width,
+            base_bead_radius=base_bead_radius,
+            base_layout=base_layout,
+            lid_height=lid_height,
+            equilibration_time=equilibration_time,
+            production_time=production_time,
+            frame_interval=frame_interval,
+            checkpoint_interval=checkpoint_interval,
+            seed=seed,
+            base_spacing=base_spacing,
+            base_jitter=base_jitter,
+            tc=tc,
+            jam_temperature=jam_temperature,
+            jam_samples=jam_samples,
+            max_collision_rate=max_collision_rate,
+            kick_angle=kick_angle,
+            kick_time=kick_time,
+            initial_order=initial_order,
+            restitution_lid=restitution_lid,
+        )
+    )
     frames_path, meta_path = Path(frames_path), Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
         raise ValueError("frames_path and meta_path must differ")
     meta_path.parent.mkdir(parents=True, exist_ok=True)
-    ckpt = (Path(checkpoint_path) if checkpoint_path is not None
-            else frames_path.with_name(frames_path.name + ".ckpt"))
-    eng = EDMDEngine(params, frames_path.with_name(frames_path.name + ".partial"), ckpt,
-                     frames_start=params["equilibration_time"], progress=progress)
+    ckpt = (
+        Path(checkpoint_path)
+        if checkpoint_path is not None
+        else frames_path.with_name(frames_path.name + ".ckpt")
+    )
+    eng = EDMDEngine(
+        params,
+        frames_path.with_name(frames_path.name + ".partial"),
+        ckpt,
+        frames_start=params["equilibration_time"],
+        progress=progress,
+    )
     eng.advance(params["equilibration_time"] + params["production_time"])
     meta = eng.finalize()
-    legacy = {"engine": "hardspheres.edmd", "params": params, "seed": params["seed"],
-              **meta["details"]}
+    legacy = {
+        "engine": "hardspheres.edmd",
+        "params": params,
+        "seed": params["seed"],
+        **meta["details"],
+    }
     eng.publish(frames_path, meta_path, legacy)
     return legacy
 
@@ -1165,7 +1499,9 @@ def _advance_guarded(sys_: EDMDSystem, t_stop: float, max_rate: float) -> int:
                 f"per unit time (max_collision_rate = {max_rate:.3g}); the bed has come to rest. "
                 "No flow at this angle on this base: raise beta_deg or make the base smoother "
                 "(smaller base_spacing), or start from a flowing state.",
-                time=sys_.time, reason="collapse")
+                time=sys_.time,
+                reason="collapse",
+            )
 
 
 def _check_jam(temps: list, t: float, params: dict[str, Any]) -> None:
@@ -1181,7 +1517,9 @@ def _check_jam(temps: list, t: float, params: dict[str, Any]) -> None:
             f"for {m} frame intervals up to t = {t:.4g} (last {recent[-1]:.3g}). No flow at "
             f"beta_deg = {params['beta_deg']} on this base: raise beta_deg or make the base "
             "smoother (smaller base_spacing).",
-            time=t, reason="jammed")
+            time=t,
+            reason="jammed",
+        )
 
 
 def _frame_text(frame: Frame) -> str:

@@ -1,7 +1,7 @@
 r"""Metropolis Monte Carlo of a binary mixture of elastic hard spheres in gravity.
 
 The isothermal elastic case of Khakhar, McCarthy & Ottino (1999), Sec. IV.A; acceptance
-rules of theory.md §6. Dimensionless units R1 = m1 = g = 1: species 1 has radius 1 and mass
+rules of docs/theory.md §6. Dimensionless units R1 = m1 = g = 1: species 1 has radius 1 and mass
 1, species 2 radius R̄ and mass m̄ = ρ̄ R̄³; T̄ = T/(m1 g R1).
 
 Box: x, y in [0, L) periodic, a hard floor (z_i >= R_i) and a hard lid (z_i <= H - R_i).
@@ -68,8 +68,14 @@ from hardspheres import _mc_kernels as K
 from hardspheres._run import ChunkedRun, versions
 from hardspheres.packing import MC_PACKING_LIMIT, mc_lattice_top
 
-__all__ = ["run_mc", "MCEngine", "check_settings", "initial_lattice", "count_overlaps",
-           "LID_MARGIN"]
+__all__ = [
+    "run_mc",
+    "MCEngine",
+    "check_settings",
+    "initial_lattice",
+    "count_overlaps",
+    "LID_MARGIN",
+]
 
 #: The lid counts as "reached" if a sphere top came within this distance of it [R1].
 LID_MARGIN = 2.0
@@ -90,8 +96,15 @@ def _check_int(name: str, value: Any, minimum: int) -> int:
     return int(value)
 
 
-def _check_float(name: str, value: Any, *, lo: float, hi: float = math.inf,
-                 lo_open: bool = True, hi_open: bool = True) -> float:
+def _check_float(
+    name: str,
+    value: Any,
+    *,
+    lo: float,
+    hi: float = math.inf,
+    lo_open: bool = True,
+    hi_open: bool = True,
+) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise TypeError(f"{name} must be a real number, got {value!r}")
     v = float(value)
@@ -119,13 +132,17 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
     q["production_sweeps"] = _check_int("production_sweeps", p["production_sweeps"], 1)
     q["frame_interval"] = _check_int("frame_interval", p["frame_interval"], 1)
     if q["frame_interval"] > q["production_sweeps"]:
-        raise ValueError(f"frame_interval ({q['frame_interval']}) must not exceed "
-                         f"production_sweeps ({q['production_sweeps']}): no frame would be written")
+        raise ValueError(
+            f"frame_interval ({q['frame_interval']}) must not exceed "
+            f"production_sweeps ({q['production_sweeps']}): no frame would be written"
+        )
     q["checkpoint_interval"] = _check_int("checkpoint_interval", p["checkpoint_interval"], 1)
-    q["swap_fraction"] = _check_float("swap_fraction", p["swap_fraction"], lo=0.0, hi=1.0,
-                                      lo_open=False)
-    q["target_acceptance"] = _check_float("target_acceptance", p["target_acceptance"],
-                                          lo=0.0, hi=1.0)
+    q["swap_fraction"] = _check_float(
+        "swap_fraction", p["swap_fraction"], lo=0.0, hi=1.0, lo_open=False
+    )
+    q["target_acceptance"] = _check_float(
+        "target_acceptance", p["target_acceptance"], lo=0.0, hi=1.0
+    )
     q["seed"] = _check_int("seed", p["seed"], 0)
     q["initial_order"] = check_initial_order(p.get("initial_order", "mixed"))
     unknown = sorted(set(p) - set(q))
@@ -134,20 +151,27 @@ def _validate(p: dict[str, Any]) -> dict[str, Any]:
 
     r_max = max(1.0 if q["n1"] else 0.0, q["radius_ratio"] if q["n2"] else 0.0)
     if q["box_width"] < 4.0 * r_max:
-        raise ValueError(f"box_width ({q['box_width']}) must be at least 4 x the largest radius "
-                         f"({4.0 * r_max}) for the periodic minimum image to be unique")
+        raise ValueError(
+            f"box_width ({q['box_width']}) must be at least 4 x the largest radius "
+            f"({4.0 * r_max}) for the periodic minimum image to be unique"
+        )
     if q["lid_height"] <= 2.0 * r_max:
-        raise ValueError(f"lid_height ({q['lid_height']}) must exceed the largest diameter "
-                         f"({2.0 * r_max})")
+        raise ValueError(
+            f"lid_height ({q['lid_height']}) must exceed the largest diameter ({2.0 * r_max})"
+        )
     vol = 4.0 / 3.0 * math.pi * (q["n1"] + q["n2"] * q["radius_ratio"] ** 3)
     nu = vol / (q["box_width"] ** 2 * q["lid_height"])
     if nu > _PACKING_LIMIT:
-        raise ValueError(f"the spheres fill {nu:.3f} of the box (limit {_PACKING_LIMIT}): "
-                         f"raise lid_height or box_width")
+        raise ValueError(
+            f"the spheres fill {nu:.3f} of the box (limit {_PACKING_LIMIT}): "
+            f"raise lid_height or box_width"
+        )
     top = mc_lattice_top(q["n1"], q["n2"], q["radius_ratio"], q["box_width"])
     if top > q["lid_height"]:
-        raise ValueError(f"the initial lattice reaches z = {top:.3f}, above lid_height = "
-                         f"{q['lid_height']}: raise lid_height or box_width")
+        raise ValueError(
+            f"the initial lattice reaches z = {top:.3f}, above lid_height = "
+            f"{q['lid_height']}: raise lid_height or box_width"
+        )
     return q
 
 
@@ -157,9 +181,22 @@ def check_settings(**settings: Any) -> dict[str, Any]:
     The same checks :func:`run_mc` makes first, for a configuration check before any job runs.
     Returns the validated settings; raises ``TypeError``/``ValueError`` naming the argument.
     """
-    keys = ("n1", "n2", "radius_ratio", "density_ratio", "temperature", "box_width",
-            "lid_height", "equilibration_sweeps", "production_sweeps", "frame_interval",
-            "checkpoint_interval", "swap_fraction", "target_acceptance", "seed")
+    keys = (
+        "n1",
+        "n2",
+        "radius_ratio",
+        "density_ratio",
+        "temperature",
+        "box_width",
+        "lid_height",
+        "equilibration_sweeps",
+        "production_sweeps",
+        "frame_interval",
+        "checkpoint_interval",
+        "swap_fraction",
+        "target_acceptance",
+        "seed",
+    )
     return _validate({k: settings[k] for k in keys})
 
 
@@ -167,8 +204,7 @@ def check_settings(**settings: Any) -> dict[str, Any]:
 def check_initial_order(order: Any) -> str:
     """``order`` if it is one of :data:`granseg.engine.INITIAL_ORDERS`, else a ValueError."""
     if order not in INITIAL_ORDERS:
-        raise ValueError(f"initial_order must be one of {', '.join(INITIAL_ORDERS)}, "
-                         f"got {order!r}")
+        raise ValueError(f"initial_order must be one of {', '.join(INITIAL_ORDERS)}, got {order!r}")
     return str(order)
 
 
@@ -186,9 +222,16 @@ def order_species(n1: int, n2: int, order: str, rng: np.random.Generator) -> np.
     return species if order == "sorted" else species[::-1].copy()
 
 
-def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid_height: float,
-                    rng: np.random.Generator, nu_start: float = 0.25, order: str = "mixed"
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def initial_lattice(
+    n1: int,
+    n2: int,
+    radius_ratio: float,
+    box_width: float,
+    lid_height: float,
+    rng: np.random.Generator,
+    nu_start: float = 0.25,
+    order: str = "mixed",
+) -> tuple[np.ndarray, np.ndarray]:
     r"""Non-overlapping start: a square-lattice stack of layers filled from the floor up.
 
     In-plane spacing s = L/p with the largest p such that s >= a = 2 R_max (1 + 1e-9).
@@ -238,10 +281,12 @@ def initial_lattice(n1: int, n2: int, radius_ratio: float, box_width: float, lid
     spacing = box_width / per_row
     top = r_max + (layers - 1) * a + r_max
     if top > lid_height:
-        raise ValueError(f"the initial lattice ({layers} layers, top {top:.3f}) does not fit "
-                         f"under lid_height={lid_height}: raise lid_height or box_width")
-    v_mean = 4.0 / 3.0 * math.pi * (n1 + n2 * radius_ratio ** 3) / n
-    a_z = max(a, v_mean / (spacing ** 2 * nu_start))
+        raise ValueError(
+            f"the initial lattice ({layers} layers, top {top:.3f}) does not fit "
+            f"under lid_height={lid_height}: raise lid_height or box_width"
+        )
+    v_mean = 4.0 / 3.0 * math.pi * (n1 + n2 * radius_ratio**3) / n
+    a_z = max(a, v_mean / (spacing**2 * nu_start))
     if layers > 1:
         a_z = max(a, min(a_z, (lid_height - 2.0 * r_max) / (layers - 1)))
     k = np.arange(n)
@@ -259,19 +304,33 @@ def count_overlaps(pos: np.ndarray, radius: np.ndarray, box_width: float) -> int
 
     Independent of the cell list used by the moves, so it checks them.
     """
-    return int(K.count_overlaps_bruteforce(np.ascontiguousarray(pos, dtype=np.float64),
-                                           np.ascontiguousarray(radius, dtype=np.float64),
-                                           float(box_width)))
+    return int(
+        K.count_overlaps_bruteforce(
+            np.ascontiguousarray(pos, dtype=np.float64),
+            np.ascontiguousarray(radius, dtype=np.float64),
+            float(box_width),
+        )
+    )
 
 
 def _assert_valid_state(pos, radius, box_width, lid_height, when: str) -> None:
     n_ov = count_overlaps(pos, radius, box_width)
     x, y, z = pos[:, 0], pos[:, 1], pos[:, 2]
-    outside = int(np.count_nonzero((x < 0) | (x >= box_width) | (y < 0) | (y >= box_width)
-                                   | (z < radius) | (z > lid_height - radius)))
+    outside = int(
+        np.count_nonzero(
+            (x < 0)
+            | (x >= box_width)
+            | (y < 0)
+            | (y >= box_width)
+            | (z < radius)
+            | (z > lid_height - radius)
+        )
+    )
     if n_ov or outside:
-        raise RuntimeError(f"invalid hard-sphere state {when}: {n_ov} overlapping pairs, "
-                           f"{outside} particles outside the box")
+        raise RuntimeError(
+            f"invalid hard-sphere state {when}: {n_ov} overlapping pairs, "
+            f"{outside} particles outside the box"
+        )
 
 
 def _cell_grid(box_width: float, lid_height: float, r_max: float, n: int):
@@ -291,9 +350,11 @@ def _rates(stats: np.ndarray) -> dict[str, float | None]:
     def r(acc, tri):
         return float(acc / tri) if tri else None
 
-    return {"displacement_1": r(stats[K.ST_DISP_ACC], stats[K.ST_DISP_TRIAL]),
-            "displacement_2": r(stats[K.ST_DISP_ACC + 1], stats[K.ST_DISP_TRIAL + 1]),
-            "swap": r(stats[K.ST_SWAP_ACC], stats[K.ST_SWAP_TRIAL])}
+    return {
+        "displacement_1": r(stats[K.ST_DISP_ACC], stats[K.ST_DISP_TRIAL]),
+        "displacement_2": r(stats[K.ST_DISP_ACC + 1], stats[K.ST_DISP_TRIAL + 1]),
+        "swap": r(stats[K.ST_SWAP_ACC], stats[K.ST_SWAP_TRIAL]),
+    }
 
 
 def _block_stats(trace: np.ndarray, n_blocks: int = 20) -> tuple[list, list]:
@@ -307,8 +368,9 @@ def _block_stats(trace: np.ndarray, n_blocks: int = 20) -> tuple[list, list]:
     ses: list = []
     trace = np.asarray(trace, dtype=float)
     if trace.size == 0:
-        return [None] * (trace.shape[1] if trace.ndim == 2 else 1), \
-            [None] * (trace.shape[1] if trace.ndim == 2 else 1)
+        return [None] * (trace.shape[1] if trace.ndim == 2 else 1), [None] * (
+            trace.shape[1] if trace.ndim == 2 else 1
+        )
     for col in trace.reshape(len(trace), -1).T:
         if len(col) == 0 or not np.all(np.isfinite(col)):
             means.append(None)
@@ -319,7 +381,7 @@ def _block_stats(trace: np.ndarray, n_blocks: int = 20) -> tuple[list, list]:
         if nb < 2:
             ses.append(None)
             continue
-        blocks = col[len(col) - (len(col) // nb) * nb:].reshape(nb, -1).mean(axis=1)
+        blocks = col[len(col) - (len(col) // nb) * nb :].reshape(nb, -1).mean(axis=1)
         ses.append(float(blocks.std(ddof=1) / math.sqrt(nb)))
     return means, ses
 
@@ -339,16 +401,21 @@ class MCEngine(ChunkedRun):
     version = _CKPT_VERSION
     RUN_LENGTH_KEYS = ("production_sweeps", "checkpoint_interval")
 
-    def __init__(self, params: dict[str, Any], frames_path, checkpoint_path, *,
-                 progress: bool = False) -> None:
+    def __init__(
+        self, params: dict[str, Any], frames_path, checkpoint_path, *, progress: bool = False
+    ) -> None:
         self.params = params
         self.progress = progress
         self._init_files(frames_path, checkpoint_path)
         self._fresh_state()
         self._resume()
-        _assert_valid_state(self.pos, self.radius, self.L, self.H,
-                            "at start" if self.resumed_from is None
-                            else f"on resume at sweep {self.resumed_from}")
+        _assert_valid_state(
+            self.pos,
+            self.radius,
+            self.L,
+            self.H,
+            "at start" if self.resumed_from is None else f"on resume at sweep {self.resumed_from}",
+        )
         self.checks = ["start" if self.resumed_from is None else f"resume@{self.resumed_from}"]
         self._build_cells()
         self._warm_up()
@@ -365,12 +432,13 @@ class MCEngine(ChunkedRun):
         self.n = self.n1 + self.n2
         rr = p["radius_ratio"]
         self.L, self.H, self.T = p["box_width"], p["lid_height"], p["temperature"]
-        self.masses = np.array([1.0, p["density_ratio"] * rr ** 3])
+        self.masses = np.array([1.0, p["density_ratio"] * rr**3])
         self.radii_s = np.array([1.0, rr])
         self.E = p["equilibration_sweeps"]
         self.rng = np.random.default_rng(p["seed"])
-        self.pos, self.species = initial_lattice(self.n1, self.n2, rr, self.L, self.H, self.rng,
-                                                 order=p["initial_order"])
+        self.pos, self.species = initial_lattice(
+            self.n1, self.n2, rr, self.L, self.H, self.rng, order=p["initial_order"]
+        )
         self.radius = self.radii_s[self.species]
         self.delta = 0.1 * self.radii_s.copy()
         self.sweep = 0
@@ -390,27 +458,39 @@ class MCEngine(ChunkedRun):
 
     def _state(self) -> dict[str, Any]:
         return {
-            "pos": self.pos, "species": self.species, "delta": self.delta, "sweep": self.sweep,
-            "rng_state": self.rng.bit_generator.state, "stats": self.stats,
+            "pos": self.pos,
+            "species": self.species,
+            "delta": self.delta,
+            "sweep": self.sweep,
+            "rng_state": self.rng.bit_generator.state,
+            "stats": self.stats,
             "stats_tune": self.stats_tune,
             "stats_equil": None if self.stats_equil is None else self.stats_equil.tolist(),
-            "top": float(self.top[0]), "top_p": float(self.top_p[0]),
-            "trace_e": self.trace_e, "trace_p": self.trace_p, "blk_sum": self.blk_sum,
-            "blk_cnt": self.blk_cnt, "blk_e": self.blk_e, "blk_p": self.blk_p,
+            "top": float(self.top[0]),
+            "top_p": float(self.top_p[0]),
+            "trace_e": self.trace_e,
+            "trace_p": self.trace_p,
+            "blk_sum": self.blk_sum,
+            "blk_cnt": self.blk_cnt,
+            "blk_e": self.blk_e,
+            "blk_p": self.blk_p,
         }
 
     def _restore(self, ck: dict[str, Any]) -> None:
         if not np.array_equal(ck["species"], self.species):
-            raise RuntimeError(f"checkpoint {self.checkpoint_path} has a species assignment "
-                               "that the seed does not give: the file is inconsistent")
+            raise RuntimeError(
+                f"checkpoint {self.checkpoint_path} has a species assignment "
+                "that the seed does not give: the file is inconsistent"
+            )
         self.pos = np.ascontiguousarray(ck["pos"], dtype=np.float64)
         self.delta = np.array(ck["delta"], dtype=np.float64)
         self.sweep = int(ck["sweep"])
         self.rng.bit_generator.state = ck["rng_state"]
         self.stats = np.array(ck["stats"], dtype=np.int64)
         self.stats_tune = np.array(ck["stats_tune"], dtype=np.int64)
-        self.stats_equil = (None if ck["stats_equil"] is None
-                            else np.array(ck["stats_equil"], dtype=np.int64))
+        self.stats_equil = (
+            None if ck["stats_equil"] is None else np.array(ck["stats_equil"], dtype=np.int64)
+        )
         self.top = np.array([float(ck["top"])])
         self.top_p = np.array([float(ck["top_p"])])
         self.trace_e, self.trace_p = ck["trace_e"], ck["trace_p"]
@@ -433,10 +513,29 @@ class MCEngine(ChunkedRun):
 
     def _sweeps(self, m: int, top: np.ndarray) -> None:
         """``m`` sweeps of the kernel (Eqs. 56a, 56b), the z trace into ``ztrace_buf``."""
-        K.mc_sweeps(self.pos, self.radius, self.species, self.masses, self.delta, self.idx1,
-                    self.idx2, self.L, self.H, self.T, self.params["swap_fraction"], m,
-                    self.head, self.nxt, self.prv, self.cell_of, *self.grid, self.rng,
-                    self.stats, top, self.ztrace_buf)
+        K.mc_sweeps(
+            self.pos,
+            self.radius,
+            self.species,
+            self.masses,
+            self.delta,
+            self.idx1,
+            self.idx2,
+            self.L,
+            self.H,
+            self.T,
+            self.params["swap_fraction"],
+            m,
+            self.head,
+            self.nxt,
+            self.prv,
+            self.cell_of,
+            *self.grid,
+            self.rng,
+            self.stats,
+            top,
+            self.ztrace_buf,
+        )
 
     def _warm_up(self) -> None:
         """Compile or load the kernel now, so that the timings measure the moves only."""
@@ -480,8 +579,10 @@ class MCEngine(ChunkedRun):
             self.blk_cnt += 1
             blk = self.blk_e if s_now <= self.E else self.blk_p
             if self.blk_cnt == blk or s_now == self.E or s_now == until:
-                row = [s_now] + [None if not math.isfinite(v) else v
-                                 for v in (self.blk_sum / self.blk_cnt).tolist()]
+                row = [s_now] + [
+                    None if not math.isfinite(v) else v
+                    for v in (self.blk_sum / self.blk_cnt).tolist()
+                ]
                 (self.trace_e if s_now <= self.E else self.trace_p).append(row)
                 self.blk_sum[:] = 0.0
                 self.blk_cnt = 0
@@ -499,8 +600,7 @@ class MCEngine(ChunkedRun):
                 if tri > 0:
                     acc = d[K.ST_DISP_ACC + s] / tri
                     f = math.sqrt(min(2.0, max(0.5, acc / self.params["target_acceptance"])))
-                    self.delta[s] = min(delta_max,
-                                        max(1e-6 * self.radii_s[s], self.delta[s] * f))
+                    self.delta[s] = min(delta_max, max(1e-6 * self.radii_s[s], self.delta[s] * f))
             self.stats_tune = self.stats.copy()
         if sweep == E and self.stats_equil is None:
             self.stats_equil = self.stats.copy()
@@ -523,10 +623,13 @@ class MCEngine(ChunkedRun):
                 self._frame_or_checkpoint(fh, until)
                 if bar is not None:
                     bar.update(self.sweep - bar.n)
-                    rates = _rates(self.stats - (self.stats_equil if self.stats_equil is not None
-                                                 else 0))
-                    bar.set_postfix({k: "-" if v is None else f"{v:.2f}"
-                                     for k, v in rates.items()}, refresh=False)
+                    rates = _rates(
+                        self.stats - (self.stats_equil if self.stats_equil is not None else 0)
+                    )
+                    bar.set_postfix(
+                        {k: "-" if v is None else f"{v:.2f}" for k, v in rates.items()},
+                        refresh=False,
+                    )
         finally:
             if bar is not None:
                 bar.close()
@@ -536,8 +639,14 @@ class MCEngine(ChunkedRun):
             return None
         from tqdm.auto import tqdm
 
-        return tqdm(total=until, initial=self.sweep, unit="sweep", desc="MC", smoothing=0.1,
-                    dynamic_ncols=True)
+        return tqdm(
+            total=until,
+            initial=self.sweep,
+            unit="sweep",
+            desc="MC",
+            smoothing=0.1,
+            dynamic_ncols=True,
+        )
 
     def _frame_or_checkpoint(self, fh, until: int) -> None:
         sweep, E = self.sweep, self.E
@@ -545,9 +654,18 @@ class MCEngine(ChunkedRun):
             self.top_p[0] = float(np.max(self.pos[:, 2] + self.radius))
         if sweep > E and (sweep - E) % self.params["frame_interval"] == 0:
             buf = io.StringIO()
-            write_frame(buf, Frame(step=sweep, box=self.box, ids=np.arange(1, self.n + 1),
-                                   types=self.species + 1, radius=self.radius, pos=self.pos,
-                                   vel=None))
+            write_frame(
+                buf,
+                Frame(
+                    step=sweep,
+                    box=self.box,
+                    ids=np.arange(1, self.n + 1),
+                    types=self.species + 1,
+                    radius=self.radius,
+                    pos=self.pos,
+                    vel=None,
+                ),
+            )
             self._emit(fh, buf.getvalue(), sweep)
         if sweep % self.params["checkpoint_interval"] == 0 and sweep < until:
             self._save(fh)
@@ -580,22 +698,32 @@ class MCEngine(ChunkedRun):
         kt, kp, kc = self.kernel_time, self.kernel_time_p, self.kernel_cpu_p
         return {
             "checkpoint_path": str(self.checkpoint_path),
-            "masses": self.masses.tolist(), "radii": self.radii_s.tolist(),
+            "masses": self.masses.tolist(),
+            "radii": self.radii_s.tolist(),
             "n_frames": len(self.frame_times),
             "frame_steps": [int(t) for t in self.frame_times],
             "versions": versions(),
-            "acceptance_production": _rates(prod), "acceptance_equilibration": _rates(se),
-            "trials_production": {"displacement_1": int(prod[K.ST_DISP_TRIAL]),
-                                  "displacement_2": int(prod[K.ST_DISP_TRIAL + 1]),
-                                  "swap": int(prod[K.ST_SWAP_TRIAL])},
+            "acceptance_production": _rates(prod),
+            "acceptance_equilibration": _rates(se),
+            "trials_production": {
+                "displacement_1": int(prod[K.ST_DISP_TRIAL]),
+                "displacement_2": int(prod[K.ST_DISP_TRIAL + 1]),
+                "swap": int(prod[K.ST_SWAP_TRIAL]),
+            },
             "delta_final": self.delta.tolist(),
-            "highest_top": float(top), "highest_top_production": float(self.top_p[0]),
-            "lid_height": self.H, "lid_margin": LID_MARGIN, "lid_reached": lid_reached,
-            "warning": (f"a sphere top reached {top:.3f} >= lid - {LID_MARGIN}"
-                        if lid_reached else None),
-            "mean_height_production": mean_h, "mean_height_production_se": mean_h_se,
+            "highest_top": float(top),
+            "highest_top_production": float(self.top_p[0]),
+            "lid_height": self.H,
+            "lid_margin": LID_MARGIN,
+            "lid_reached": lid_reached,
+            "warning": (
+                f"a sphere top reached {top:.3f} >= lid - {LID_MARGIN}" if lid_reached else None
+            ),
+            "mean_height_production": mean_h,
+            "mean_height_production_se": mean_h_se,
             "trace_block_sweeps": {"equilibration": self.blk_e, "production": self.blk_p},
-            "trace_equilibration": self.trace_e, "trace_production": self.trace_p,
+            "trace_equilibration": self.trace_e,
+            "trace_production": self.trace_p,
             "resumed_from_sweep": None if self.resumed_from is None else int(self.resumed_from),
             "sweeps_this_invocation": self.sweeps_run,
             "kernel_seconds_this_invocation": kt,
@@ -609,16 +737,33 @@ class MCEngine(ChunkedRun):
 
 
 # --------------------------------------------------------------------------- the run
-def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
-           density_ratio: float, temperature: float, box_width: float, lid_height: float,
-           equilibration_sweeps: int, production_sweeps: int, frame_interval: int,
-           checkpoint_interval: int, swap_fraction: float, target_acceptance: float,
-           seed: int, checkpoint_path=None, progress: bool = True,
-           initial_order: str = "mixed", _stop_after_sweeps: int | None = None) -> dict:
+def run_mc(
+    frames_path,
+    meta_path,
+    *,
+    n1: int,
+    n2: int,
+    radius_ratio: float,
+    density_ratio: float,
+    temperature: float,
+    box_width: float,
+    lid_height: float,
+    equilibration_sweeps: int,
+    production_sweeps: int,
+    frame_interval: int,
+    checkpoint_interval: int,
+    swap_fraction: float,
+    target_acceptance: float,
+    seed: int,
+    checkpoint_path=None,
+    progress: bool = True,
+    initial_order: str = "mixed",
+    _stop_after_sweeps: int | None = None,
+) -> dict:
     r"""Run equilibration then production Monte Carlo and write frames and metadata.
 
     The chain samples :math:`\pi \propto \exp(-\sum_i \bar m_i \bar z_i/\bar T)` over
-    non-overlapping configurations with the moves of theory.md §6 (Eqs. 56a, 56b; paper
+    non-overlapping configurations with the moves of docs/theory.md §6 (Eqs. 56a, 56b; paper
     Sec. IV.A); see the module docstring for the moves, output and resume rules. This is
     :class:`MCEngine` run for ``equilibration_sweeps + production_sweeps`` sweeps.
 
@@ -671,24 +816,39 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     RuntimeError
         If an overlap or a particle outside the box is found at the start or end of the run.
     """
-    params = _validate(dict(n1=n1, n2=n2, radius_ratio=radius_ratio,
-                            density_ratio=density_ratio, temperature=temperature,
-                            box_width=box_width, lid_height=lid_height,
-                            equilibration_sweeps=equilibration_sweeps,
-                            production_sweeps=production_sweeps, frame_interval=frame_interval,
-                            checkpoint_interval=checkpoint_interval, swap_fraction=swap_fraction,
-                            target_acceptance=target_acceptance, seed=seed,
-                            initial_order=initial_order))
+    params = _validate(
+        dict(
+            n1=n1,
+            n2=n2,
+            radius_ratio=radius_ratio,
+            density_ratio=density_ratio,
+            temperature=temperature,
+            box_width=box_width,
+            lid_height=lid_height,
+            equilibration_sweeps=equilibration_sweeps,
+            production_sweeps=production_sweeps,
+            frame_interval=frame_interval,
+            checkpoint_interval=checkpoint_interval,
+            swap_fraction=swap_fraction,
+            target_acceptance=target_acceptance,
+            seed=seed,
+            initial_order=initial_order,
+        )
+    )
     if not isinstance(progress, bool):
         raise TypeError(f"progress must be a bool, got {progress!r}")
     frames_path, meta_path = Path(frames_path), Path(meta_path)
     if frames_path.resolve() == meta_path.resolve():
         raise ValueError("frames_path and meta_path must differ")
     meta_path.parent.mkdir(parents=True, exist_ok=True)
-    ckpt = (Path(checkpoint_path) if checkpoint_path is not None
-            else frames_path.with_name(frames_path.name + ".ckpt"))
-    eng = MCEngine(params, frames_path.with_name(frames_path.name + ".partial"), ckpt,
-                   progress=progress)
+    ckpt = (
+        Path(checkpoint_path)
+        if checkpoint_path is not None
+        else frames_path.with_name(frames_path.name + ".ckpt")
+    )
+    eng = MCEngine(
+        params, frames_path.with_name(frames_path.name + ".partial"), ckpt, progress=progress
+    )
     total = params["equilibration_sweeps"] + params["production_sweeps"]
     if _stop_after_sweeps is not None:  # private test hook: behave as if killed here
         with open(eng.frames_path, "ab") as fh:
@@ -698,17 +858,25 @@ def run_mc(frames_path, meta_path, *, n1: int, n2: int, radius_ratio: float,
     eng.advance(total)
     meta = _legacy_metadata(eng.finalize())
     if meta["lid_reached"]:
-        warnings.warn(f"a sphere top reached {meta['highest_top']:.3f}, within {LID_MARGIN} of "
-                      f"the lid at {params['lid_height']}: the lid may bias the profile; raise "
-                      "lid_height", RuntimeWarning, stacklevel=2)
+        warnings.warn(
+            f"a sphere top reached {meta['highest_top']:.3f}, within {LID_MARGIN} of "
+            f"the lid at {params['lid_height']}: the lid may bias the profile; raise "
+            "lid_height",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     eng.publish(frames_path, meta_path, meta)
     return meta
 
 
 def _legacy_metadata(meta: dict[str, Any]) -> dict[str, Any]:
     """The flat record of :func:`run_mc`: the engine's details beside its parameters."""
-    return {"engine": "hardspheres.mc", "parameters": meta["parameters"], "seed": meta["seed"],
-            **meta["details"]}
+    return {
+        "engine": "hardspheres.mc",
+        "parameters": meta["parameters"],
+        "seed": meta["seed"],
+        **meta["details"],
+    }
 
 
 def _load_meta(path) -> dict:

@@ -3,7 +3,7 @@
 :func:`chute_params` turns a chute case (composition, size and density ratios, angle,
 contact model, stage durations) into the full parameter dict of ``chute.in.j2``: material
 densities, base beads, filling region, timestep checked against the shortest contact
-(theory.md §8: dt <= t_c/50), stage lengths in steps aligned with the output intervals.
+(docs/theory.md §8: dt <= t_c/50), stage lengths in steps aligned with the output intervals.
 :func:`collision_params` does the same for ``collision.in.j2``, and
 :func:`read_collision_trace` measures the restitution coefficient and the contact duration
 from that input's trace file.
@@ -61,11 +61,12 @@ def _model_params(
         "k_n": float(k_n),
         "k_t": kt_ratio * float(k_n),
         "e": float(e),
-        # the coeff_restitution value that realises e (below e with limit_damping, theory.md §8.1)
+        # the coeff_restitution value that realises e (below e with limit_damping;
+        # docs/theory.md §8.1)
         "e_coeff": contact.hooke_coefficient(e, limit_damping) if model == "hooke" else float(e),
         "limit_damping": bool(limit_damping),
         "mu": float(mu),
-        "x_gamma_t": 0.0,  # no tangential dashpot, as in Walton-Braun (theory.md §8.1)
+        "x_gamma_t": 0.0,  # no tangential dashpot, as in Walton-Braun (docs/theory.md §8.1)
     }
     if model == "hertz":
         p["gamma_n"] = float(gamma_n)
@@ -116,7 +117,7 @@ def chute_params(
     """Parameters of ``chute.in.j2`` for one chute case (lj units: d, m1, g).
 
     Species 1 has diameter 1 and mass 1 (density 6/π); species 2 has diameter
-    ``size_ratio`` = R̄ and mass m̄ = ρ̄ R̄³ (theory.md §0, §8). The timestep is
+    ``size_ratio`` = R̄ and mass m̄ = ρ̄ R̄³ (docs/theory.md §0, §8). The timestep is
     t_c,min / ``steps_per_contact`` over all pairs (:func:`lammps_inputs.contact.pair_table`),
     or ``dt`` if given, which is then checked (``ValueError`` if dt > t_c,min/50).
 
@@ -132,7 +133,7 @@ def chute_params(
         R̄ = d2/d1 and ρ̄ = ρ_s2/ρ_s1 [-].
     chute_angle, kick_angle : float
         Inclination of the flow and of the short kick that unjams the settled pile [deg]
-        (theory.md §11).
+        (docs/theory.md §11).
     model : {"hooke", "hertz"}
         ``pair_style granular`` Hooke + coeff_restitution, or ``gran/hertz/history``.
     k_n : float
@@ -151,12 +152,12 @@ def chute_params(
     dt : float, optional
         Timestep [sqrt(d/g)]; derived when None.
     lx, ly : float
-        Periodic cross-section [d] (default 10 × 14, theory.md §7).
+        Periodic cross-section [d] (default 10 × 14, docs/theory.md §7).
     diameter_base : float, optional
         Base-bead diameter [d]; default 1 for equal sizes (density cases), 1/4 otherwise.
     base_method : {"pile", "rsa"}
         ``"pile"``: settle an untilted pile of ``base_pile_layers`` layers of beads and keep
-        the beads whose centres lie below ``base_layer_cut`` bead diameters (theory.md §11);
+        the beads whose centres lie below ``base_layer_cut`` bead diameters (docs/theory.md §11);
         ``"rsa"``: random sequential adsorption of a bead monolayer on the floor.
     fill_method : {"random", "lattice"}
         Random insertion at ``fill_number_density`` [1/d³], or a simple-cubic lattice of

@@ -15,7 +15,7 @@ names and units, lengths in R1), so the workflow can cross-check the two:
 
 with :math:`S_{0,i}, S_{1,i,c}, S_{2,i,c}` the count-weighted sums of 1, :math:`v_c`,
 :math:`v_c^2` over the used blocks (the ``Ncount`` column weights each block), the factor 2
-of T̄ = 2T/(m1 g d) and √2 of the velocities from theory.md §0. T is taken about the
+of T̄ = 2T/(m1 g d) and √2 of the velocities from docs/theory.md §0. T is taken about the
 mixture's mass-averaged mean velocity u(z) of the steady state, as in
 :mod:`analysis.profiles`. Standard errors come from ``n_blocks`` contiguous groups of chunk
 blocks (:mod:`granseg.stats`).

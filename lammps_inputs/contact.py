@@ -1,19 +1,19 @@
 """Contact models of the DEM chute: damping, contact times, timestep and unit conversion.
 
-Two normal-force models are used (theory.md §8):
+Two normal-force models are used (docs/theory.md §8):
 
-* **Hooke + coeff_restitution** (``pair_style granular``, theory.md §8.1): a linear spring
+* **Hooke + coeff_restitution** (``pair_style granular``, docs/theory.md §8.1): a linear spring
   :math:`k_n\\delta` with the dashpot :math:`\\eta_n\\dot\\delta` chosen per pair so that the
   restitution coefficient is exactly ``e`` at every impact speed, like the Walton–Braun model
   of the paper (Eq. 57).
-* **Hertz** (``pair_style gran/hertz/history``, theory.md §8.2):
+* **Hertz** (``pair_style gran/hertz/history``, docs/theory.md §8.2):
   :math:`F = \\sqrt{\\delta R_\\mathrm{eff}}\\,(k_n\\delta - m_\\mathrm{eff}\\gamma_n v_n)`, whose
   restitution coefficient depends on the impact speed; ``gamma_n`` is calibrated so that
   ``e`` takes the configured value at a reference speed :math:`v^*`.
 
 All quantities here are in LAMMPS ``units lj`` with the large diameter ``d``, the large mass
-``m1`` and ``g`` as units (theory.md §8); :data:`LJ_TO_THEORY` converts to the theory's units
-(R1, m1, g; theory.md §0).
+``m1`` and ``g`` as units (docs/theory.md §8); :data:`LJ_TO_THEORY` converts to the theory's units
+(R1, m1, g; docs/theory.md §0).
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ __all__ = [
 ]
 
 #: Multiply a LAMMPS ``lj`` quantity (units d, m1, g) by this factor to get the theory's
-#: dimensionless value (units R1 = d/2, m1, g; theory.md §0):
+#: dimensionless value (units R1 = d/2, m1, g; docs/theory.md §0):
 #: z̄ = 2z/d, t̄ = t·√2, v̄ = v·√2, T̄ = 2T/(m1 g d), n̄ = n d³/8, p̄ = p/4, k̄ = k/2.
 LJ_TO_THEORY: dict[str, float] = {
     "length": 2.0,  # z̄ = z / R1 = 2 z / d
@@ -80,7 +80,7 @@ def lj_to_theory(quantity: str, value: float | np.ndarray) -> float | np.ndarray
     Returns
     -------
     float or numpy.ndarray
-        The value in theory units (theory.md §0, last line).
+        The value in theory units (docs/theory.md §0, last line).
 
     Examples
     --------
@@ -99,7 +99,7 @@ def stiffness_from_theory(k_bar: float) -> float:
 
     .. math:: k_{lj} = k\\,\\frac{d}{R_1}\\cdot\\frac{1}{1} = 2\\bar k
 
-    The paper's :math:`k_1 = 10^4` may be per radius or per diameter (theory.md §8.1,
+    The paper's :math:`k_1 = 10^4` may be per radius or per diameter (docs/theory.md §8.1,
     §10 item 7); if it is per radius, use ``stiffness_from_theory(1e4) = 2e4``.
     """
     return k_bar / LJ_TO_THEORY["stiffness"]
@@ -110,7 +110,7 @@ def sphere_density(diameter: float, mass: float) -> float:
 
     .. math:: \\rho_s = \\frac{6 m}{\\pi d^3}
 
-    With d = m1 = 1 the large species has density 6/π (theory.md §8).
+    With d = m1 = 1 the large species has density 6/π (docs/theory.md §8).
     """
     return 6.0 * mass / (math.pi * diameter**3)
 
@@ -121,7 +121,7 @@ def effective_mass(m_i: float, m_j: float | None) -> float:
     .. math:: m_\\mathrm{eff} = \\frac{m_i m_j}{m_i + m_j}
 
     Against a ``fix freeze`` partner LAMMPS uses the mobile sphere's mass,
-    :math:`m_\\mathrm{eff} = m_i` (measured, theory.md §11).
+    :math:`m_\\mathrm{eff} = m_i` (measured, docs/theory.md §11).
     """
     if m_j is None:
         return float(m_i)
@@ -129,7 +129,7 @@ def effective_mass(m_i: float, m_j: float | None) -> float:
 
 
 def effective_radius(r_i: float, r_j: float) -> float:
-    """Reduced radius :math:`R_\\mathrm{eff} = R_iR_j/(R_i+R_j)` of Hertz (theory.md §8.2)."""
+    """Reduced radius :math:`R_\\mathrm{eff} = R_iR_j/(R_i+R_j)` of Hertz (docs/theory.md §8.2)."""
     return r_i * r_j / (r_i + r_j)
 
 
@@ -138,7 +138,7 @@ def hooke_damping(k_n: float, e: float, m_eff: float) -> float:
 
     .. math:: \\eta_n = \\sqrt{\\frac{4 m_\\mathrm{eff} k_n}{1 + (\\pi/\\ln e)^2}}
 
-    Source: theory.md §8.1 (LAMMPS ``pair_granular`` docs, normal damping models).
+    Source: docs/theory.md §8.1 (LAMMPS ``pair_granular`` docs, normal damping models).
 
     Parameters
     ----------
@@ -175,7 +175,7 @@ def hooke_limited_restitution(e_coeff: float) -> float:
        \\qquad s = -\\ln e_c/\\pi
 
     (from :math:`\\delta(t) = (v/\\omega_d)e^{-s\\omega_d t}\\sin\\omega_d t`; docs/theory.md §8.1).
-    e_c = 0.7 gives e = 0.7182 (theory.md §11: 0.718 measured).
+    e_c = 0.7 gives e = 0.7182 (docs/theory.md §11: 0.718 measured).
 
     Examples
     --------
@@ -223,7 +223,7 @@ def hooke_contact_time(k_n: float, e: float, m_eff: float) -> float:
 
     .. math:: t_c = \\sqrt{\\pi^2 + \\ln^2 e}\\,\\sqrt{m_\\mathrm{eff}/k_n}
 
-    (half a period of the damped oscillator; theory.md §8.1). For e = 0.7, m_eff = 1/2,
+    (half a period of the damped oscillator; docs/theory.md §8.1). For e = 0.7, m_eff = 1/2,
     k_n = 1e4 it is 0.0224 √(d/g).
 
     Examples
@@ -236,7 +236,7 @@ def hooke_contact_time(k_n: float, e: float, m_eff: float) -> float:
 
 
 # --- Hertz -------------------------------------------------------------------------------
-# Dimensionless Hertz collision (theory.md §8.2). With the scales
+# Dimensionless Hertz collision (docs/theory.md §8.2). With the scales
 #   δ_s = (m_eff v*² / (k_n √R_eff))^(2/5),   τ = δ_s / v*,
 # the overlap x = δ/δ_s obeys  x'' = -x^{3/2} - Γ x^{1/2} x',  x(0) = 0, x'(0) = 1,
 # with Γ = √R_eff δ_s^{3/2} γ_n / v*. The collision ends when x returns to 0 (no clipping), or
@@ -253,7 +253,8 @@ def hertz_collision(gamma: float, limit_damping: bool = False) -> tuple[float, f
     ----------
     gamma : float
         Dimensionless damping [-],
-        :math:`\\Gamma = \\sqrt{R_\\mathrm{eff}}\\,\\delta_s^{3/2}\\gamma_n/v^*` (theory.md §8.2).
+        :math:`\\Gamma = \\sqrt{R_\\mathrm{eff}}\\,\\delta_s^{3/2}\\gamma_n/v^*`
+        (docs/theory.md §8.2).
     limit_damping : bool
         End the contact when the normal force would become attractive (LAMMPS
         ``limit_damping``) instead of when the overlap vanishes.
@@ -305,7 +306,7 @@ def hertz_restitution(
        \\gamma_n}{v} \\propto v^{1/5},\\quad
        \\delta_s = \\left(\\frac{m_\\mathrm{eff} v^2}{k_n\\sqrt{R_\\mathrm{eff}}}\\right)^{2/5}
 
-    (theory.md §8.2). Parameters in lj units: ``k_n`` [m1 g/d²], ``gamma_n``
+    (docs/theory.md §8.2). Parameters in lj units: ``k_n`` [m1 g/d²], ``gamma_n``
     [sqrt(g/d)/d], ``m_eff`` [m1], ``r_eff`` [d], ``v`` [sqrt(g d)].
     """
     vs = np.atleast_1d(np.asarray(v, dtype=float))
@@ -344,9 +345,9 @@ def hertz_gamma_n(
     .. math:: \\gamma_n = \\frac{\\Gamma(e)\\,v^*}{\\sqrt{R_\\mathrm{eff}}\\,\\delta_s^{3/2}}
 
     with :math:`\\Gamma(e)` the root of :func:`hertz_collision` (Γ = 0.3181 for e = 0.7,
-    0.3309 with ``limit_damping``; theory.md §8.2). Choose :math:`v^* \\approx \\sqrt{3T/m}`
+    0.3309 with ``limit_damping``; docs/theory.md §8.2). Choose :math:`v^* \\approx \\sqrt{3T/m}`
     from the flow's temperature. The calibration holds for one pair (``m_eff``, ``r_eff``);
-    other pairs and other speeds get other restitution coefficients (theory.md §11), which
+    other pairs and other speeds get other restitution coefficients (docs/theory.md §11), which
     :func:`pair_table` reports.
     """
     _check_e(e)
@@ -365,7 +366,7 @@ def hertz_stiffness_matching_hooke(k_hooke: float, r_eff: float, delta_ref: floa
     .. math:: \\frac{dF}{d\\delta} = \\tfrac32 K_n\\sqrt{R_\\mathrm{eff}\\delta^*} = k_1
        \\;\\Rightarrow\\; K_n = \\frac{k_1}{1.5\\sqrt{R_\\mathrm{eff}\\delta^*}}
 
-    (theory.md §8.2).
+    (docs/theory.md §8.2).
     """
     return k_hooke / (1.5 * math.sqrt(r_eff * delta_ref))
 
@@ -395,7 +396,7 @@ class PairContact:
     name : str
         ``"1-1"``, ``"1-2"``, ``"2-2"``, ``"1-base"``, ``"2-base"``, ``"base-base"``.
     m_eff : float
-        Reduced mass [m1]; a frozen base partner counts as infinitely heavy (theory.md §11).
+        Reduced mass [m1]; a frozen base partner counts as infinitely heavy (docs/theory.md §11).
     r_eff : float
         Reduced radius [d].
     contact_time : float
@@ -426,7 +427,7 @@ def pair_table(
 ) -> list[PairContact]:
     """Contact properties of every pair of the binary chute.
 
-    Hooke (theory.md §8.1): :math:`t_c = \\sqrt{\\pi^2+\\ln^2 e}\\sqrt{m_\\mathrm{eff}/k_n}`
+    Hooke (docs/theory.md §8.1): :math:`t_c = \\sqrt{\\pi^2+\\ln^2 e}\\sqrt{m_\\mathrm{eff}/k_n}`
     (with ``limit_damping``: the shorter force pulse of :func:`hooke_force_duration` for the
     coefficient :func:`hooke_coefficient` that realises ``e``);
     Hertz (§8.2): :math:`t_c = s_c(\\Gamma)\\delta_s/v` at ``v_max`` and e(Γ) at ``v_ref``.
@@ -492,7 +493,7 @@ def timestep_from_contact_time(contact_time: float, steps_per_contact: float = 5
 
     .. math:: \\Delta t = t_{c,\\min}/50
 
-    dt = t_c/50 reproduces the restitution coefficient within 0.6 % (theory.md §11).
+    dt = t_c/50 reproduces the restitution coefficient within 0.6 % (docs/theory.md §11).
     """
     if contact_time <= 0 or steps_per_contact <= 0:
         raise ValueError("contact_time and steps_per_contact must be positive")

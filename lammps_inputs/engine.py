@@ -322,7 +322,7 @@ class DEMEngine:
         return 0.5 * float(p["diameter_base"])
 
     def masses(self) -> tuple[float, float]:
-        """(m1, m2) [m1], m2 = ρ̄R̄³ (theory.md §0)."""
+        """(m1, m2) [m1], m2 = ρ̄R̄³ (docs/theory.md §0)."""
         s = self.settings
         return 1.0, float(s.get("density_ratio", 1.0)) * float(s.get("radius_ratio", 1.0)) ** 3
 

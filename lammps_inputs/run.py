@@ -2,7 +2,7 @@
 
 :func:`run_lammps` starts the PyPI wheel's ``lmp`` (serial by default; OpenMP threads or
 ``mpirun -np N`` from the bundled MPICH on request) in its own process group, so a timeout
-or an interrupt stops the wrapper *and* the real binary it forks (theory.md §11). A LAMMPS
+or an interrupt stops the wrapper *and* the real binary it forks (docs/theory.md §11). A LAMMPS
 error (an ``ERROR`` line, lost atoms, bad syntax, a missing style, a non-zero exit) raises
 :class:`LammpsError` with the LAMMPS message and the log path.
 
@@ -381,8 +381,10 @@ def run_lammps(
     if latest is not None:
         state = _read_state(state_path)
         if state is None or state.get("fingerprint") != fingerprint:
-            fresh_reason = (f"restart files {', '.join(p.name for p in restarts)} were written "
-                            "by other settings or another LAMMPS (fingerprint differs)")
+            fresh_reason = (
+                f"restart files {', '.join(p.name for p in restarts)} were written "
+                "by other settings or another LAMMPS (fingerprint differs)"
+            )
         elif state.get("completed") and not continue_finished:
             fresh_reason = "the previous run finished, so this rerun (e.g. --forcerun) starts fresh"
         if fresh_reason:

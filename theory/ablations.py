@@ -284,8 +284,16 @@ def solve_chute_theory(
     """
     where = "solve_chute_theory"
     require_finite(
-        where, radius_ratio=radius_ratio, density_ratio=density_ratio, z0=z0, nu0=nu0, x0=x0,
-        temperature_coefficients=temperature_coefficients, z_min=z_min, z_max=z_max, dz=dz,
+        where,
+        radius_ratio=radius_ratio,
+        density_ratio=density_ratio,
+        z0=z0,
+        nu0=nu0,
+        x0=x0,
+        temperature_coefficients=temperature_coefficients,
+        z_min=z_min,
+        z_max=z_max,
+        dz=dz,
     )
     beta_deg = require_inclination(where, beta_deg)
     if not z_min < z_max:

@@ -1,6 +1,6 @@
 r"""Transient one-dimensional segregation of a binary mixture from the diffusion fluxes.
 
-theory.md §4 (KMO Sec. III.C, Eqs. 24-25, 31-53): species conservation
+docs/theory.md §4 (KMO Sec. III.C, Eqs. 24-25, 31-53): species conservation
 
 .. math::
 
@@ -27,13 +27,13 @@ diffusion becomes exactly
     d_1 + k_T\,\partial_z\ln T = \frac{1}{nT}\bigl(n_1X_1 - w_1F\bigr)
         = \frac{n_1n_2}{nT\rho}\bigl(m_2X_1 - m_1X_2\bigr),\qquad w_1 = \rho_1/\rho ,
 
-so the mass flux of species 1 in the mass-averaged frame (theory.md §4) is
+so the mass flux of species 1 in the mass-averaged frame (docs/theory.md §4) is
 
 .. math::
 
     j_1 = -\frac{n^2m_1m_2}{\rho}D_{12}\bigl[d_1 + k_T\,\partial_z\ln T\bigr] = -j_2 .
 
-**Mechanical equilibrium.** theory.md §4 suggests evolving the composition with p(z)
+**Mechanical equilibrium.** docs/theory.md §4 suggests evolving the composition with p(z)
 re-equilibrated hydrostatically (Eq. 23a) at each step. Here the same limit is taken in the
 equivalent overdamped form: the mass-averaged velocity is slaved to the hydrostatic imbalance,
 
@@ -49,7 +49,7 @@ The lab-frame number fluxes are :math:`J_1 = n_1u + j_1/m_1`, :math:`J_2 = n_2u 
 At a steady state :math:`J_i \equiv 0` (1D, closed walls), hence :math:`\rho u = 0` and
 :math:`j_1 = 0`, i.e. :math:`X_1 = X_2 = 0`: **the steady state is the equilibrium ODE of
 §3.6 (Eqs. 27-30)**, for any :math:`\kappa`. The mass-averaged velocity is thus kept (not
-neglected, cf. theory.md §10 item 8); only its dynamics is the overdamped limit.
+neglected, cf. docs/theory.md §10 item 8); only its dynamics is the overdamped limit.
 
 **Discretisation.** Cell averages at the centres :math:`z_k`; at a face the isothermal
 gradient term is the difference :math:`T_f[\mu_i(n^{k+1})/T - \mu_i(n^k)/T]/\Delta z` (hard
@@ -63,7 +63,7 @@ discrete steady state is then the exact equilibrium at the centres
 is not the theory's hydrostatic one (the frictional DEM bed), the measured :math:`\nu(z)` is held
 fixed and only the composition evolves, by volume-conserving interdiffusion
 (:math:`V_1J_1 + V_2J_2 = 0`, :math:`V_i = 4\pi R_i^3/3`). The flux is the (p, T, f) form of
-theory.md §4, :math:`j_1 = j_1^p + j_1^T + j_1^f` (:func:`theory.fluxes.flux_components`), with
+docs/theory.md §4, :math:`j_1 = j_1^p + j_1^T + j_1^f` (:func:`theory.fluxes.flux_components`), with
 the real pressure gradient hydrostatic, :math:`\partial_zp = -\rho g\cos\beta` (Eq. 23a), the
 measured :math:`\partial_zT` and the evolving :math:`\partial_zf`: the bed's weight drives
 pressure diffusion whether or not the theory's equation of state would hold the measured
@@ -81,7 +81,7 @@ nonzero eigenvalue in magnitude (the conserved inventories give exact zero eigen
 :func:`fit_relaxation_time` fits :math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}` to a
 gap series (simulated or predicted).
 
-Units are the project's dimensionless ones (theory.md §0: :math:`R_1 = m_1 = g = 1`, time in
+Units are the project's dimensionless ones (docs/theory.md §0: :math:`R_1 = m_1 = g = 1`, time in
 :math:`\sqrt{R_1/g}`).
 
 References
@@ -478,7 +478,7 @@ def segregation_transient(
         j_1 = -\frac{n m_1m_2D_{12}}{\rho}\frac{n_1n_2}{T\rho}(m_2X_1 - m_1X_2),\qquad
         u = -\kappa\frac{D_{12}}{\Lambda}(n_1X_1 + n_2X_2),
 
-    with :math:`X_i` the Eq. 27 force (theory.md §3.6, §4). The steady state is the §3.6
+    with :math:`X_i` the Eq. 27 force (docs/theory.md §3.6, §4). The steady state is the §3.6
     equilibrium profile with the same inventories (:func:`equilibrium_for_inventory`).
 
     Parameters
@@ -603,7 +603,7 @@ def prescribed_bed_transient(
 
         \partial_t n_1 + \partial_z J_1 = 0,\qquad
         J_1 = \frac{V_2\rho}{m_1m_2\nu}\,j_1,\qquad
-        j_1 = j_1^p + j_1^T + j_1^f\ \text{(theory.md §4)},\qquad
+        j_1 = j_1^p + j_1^T + j_1^f\ \text{(docs/theory.md §4)},\qquad
         \partial_zp = -\rho g\cos\beta,\qquad n_2 = (\nu - V_1n_1)/V_2,
 
     with volume-conserving interdiffusion (:math:`V_1J_1 + V_2J_2 = 0`, so :math:`\nu` stays as

@@ -148,8 +148,11 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
                 f"config: cases.{name} uses the chute engine {engine} but sets no beta_deg "
                 "(the chute inclination in degrees)"
             )
-        _library_check(f"cases.{name}.beta_deg", lambda b: require_inclination("chute", b),
-                       {"b": case["beta_deg"]})
+        _library_check(
+            f"cases.{name}.beta_deg",
+            lambda b: require_inclination("chute", b),
+            {"b": case["beta_deg"]},
+        )
     elif case["theory_temperature"] != "measured":
         raise ConfigError(
             f"config: cases.{name}.theory_temperature applies to chute engines only; the MC is "
@@ -165,8 +168,9 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
     run = run_settings(config, name)
     for species in ("n1", "n2"):
         if run[species] < 1:
-            origin = f"cases.{name}.{species}" if case[species] is not None else (
-                f"{engine}.{species}")
+            origin = (
+                f"cases.{name}.{species}" if case[species] is not None else (f"{engine}.{species}")
+            )
             raise ConfigError(
                 f"config: cases.{name}: {species} = {run[species]} (from {origin}); the theory "
                 "compares two species, so each needs at least one particle"
@@ -174,7 +178,8 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
     where = f"cases.{name} (the `{engine}:` block with the case's values)"
     if engine == "mc":
         _library_check(
-            f"cases.{name}", check_mc_packing,
+            f"cases.{name}",
+            check_mc_packing,
             {k: run[k] for k in ("n1", "n2", "radius_ratio", "box_width", "lid_height")}
             | {"where": "with mc.n1/mc.n2/box_width/mc.lid_height"},
         )
@@ -194,11 +199,17 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
             f"R1 at most profiles.z_max = {z_max} R1"
             + (f" and below the lid ({top} R1)" if top is not None else "")
         )
-    height = (case["agreement_height"] if case["agreement_height"] is not None
-              else theory["agreement_height"])
+    height = (
+        case["agreement_height"]
+        if case["agreement_height"] is not None
+        else theory["agreement_height"]
+    )
     if height >= z_max:
-        field = (f"cases.{name}.agreement_height" if case["agreement_height"] is not None
-                 else "theory.agreement_height")
+        field = (
+            f"cases.{name}.agreement_height"
+            if case["agreement_height"] is not None
+            else "theory.agreement_height"
+        )
         raise ConfigError(
             f"config: {field} = {height} R1 (case {name}) is not below profiles.z_max = "
             f"{z_max} R1: nothing would be compared"
@@ -237,8 +248,9 @@ def _check_chute_theory(config: Mapping, name: str) -> None:
 
     fig = config["chute_theory"][name]
     where = f"chute_theory.{name}"
-    _library_check(f"{where}.beta_deg", lambda b: require_inclination("chute", b),
-                   {"b": fig["beta_deg"]})
+    _library_check(
+        f"{where}.beta_deg", lambda b: require_inclination("chute", b), {"b": fig["beta_deg"]}
+    )
     if not fig["z_min"] < fig["z_max"]:
         raise ConfigError(
             f"config: {where}.z_min = {fig['z_min']} R1 is not below {where}.z_max = "

@@ -10,55 +10,117 @@ from analysis.claims import claims_html, claims_table, convergence_summary
 
 
 def _case(name, engine, r=1.0, rho=0.5, mode="measured"):
-    return {"case": name, "engine": engine, "radius_ratio": r, "density_ratio": rho,
-            "theory_temperature": mode, "label": name}
+    return {
+        "case": name,
+        "engine": engine,
+        "radius_ratio": r,
+        "density_ratio": rho,
+        "theory_temperature": mode,
+        "label": name,
+    }
 
 
 def _profiles(tmp_path, name, gap, se, converged=True):
     p = tmp_path / name / "profiles.json"
     p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps({"converged": converged, "convergence": {
-        "gap": {"mean": gap, "se": se}, "slope": {"mean": -0.4, "se": 0.01},
-        "reasons": [] if converged else ["gap: drifts"], "tau_seg": 50.0}}))
+    p.write_text(
+        json.dumps(
+            {
+                "converged": converged,
+                "convergence": {
+                    "gap": {"mean": gap, "se": se},
+                    "slope": {"mean": -0.4, "se": 0.01},
+                    "reasons": [] if converged else ["gap: drifts"],
+                    "tau_seg": 50.0,
+                },
+            }
+        )
+    )
     return str(p)
 
 
 def test_verdicts_are_computed_from_the_numbers(tmp_path):
-    cases = [_case("mc_ok", "mc"), _case("mc_bad", "mc"), _case("dem", "dem", mode=
-             "effective_constant"), _case("dem_small", "dem", r=0.7, rho=1.0),
-             _case("dem_nc", "dem", mode="effective_constant")]
+    cases = [
+        _case("mc_ok", "mc"),
+        _case("mc_bad", "mc"),
+        _case("dem", "dem", mode="effective_constant"),
+        _case("dem_small", "dem", r=0.7, rho=1.0),
+        _case("dem_nc", "dem", mode="effective_constant"),
+    ]
     prof = {
         "mc_ok": _profiles(tmp_path, "mc_ok", -2.0, 0.1),
         "mc_bad": _profiles(tmp_path, "mc_bad", -2.0, 0.1),
         "dem": _profiles(tmp_path, "dem", -1.3, 0.05),
-        "dem_small": _profiles(tmp_path, "dem_small", -0.5, 0.05),   # small particles high
+        "dem_small": _profiles(tmp_path, "dem_small", -0.5, 0.05),  # small particles high
         "dem_nc": _profiles(tmp_path, "dem_nc", -1.0, 0.05, converged=False),
     }
     slope = {"quantity": "slope of ln(n1/n2)", "fit_chi2_per_dof": 1.1, "n_bins": 12}
-    fig04 = pd.DataFrame([
-        {**slope, "case": "mc_ok", "sim_slope": -0.49, "sim_slope_se": 0.01,
-         "eq22_slope": -0.5, "dev_from_eq22_in_se": 1.0, "theory_slope": -0.5,
-         "dev_from_theory_in_se": 1.0},
-        {**slope, "case": "mc_bad", "sim_slope": -0.40, "sim_slope_se": 0.01,
-         "eq22_slope": -0.5, "dev_from_eq22_in_se": 10.0, "theory_slope": -0.5,
-         "dev_from_theory_in_se": 10.0},
-    ])
-    fig10 = pd.DataFrame([
-        {**slope, "case": "dem", "sim_slope": -0.4, "sim_slope_se": 0.02,
-         "measured-T slope / simulated slope": 25.0, "measured-T slope / simulated slope se": 2.0,
-         "T_eff / T_measured": 24.0, "T_eff / T_measured se": 2.0,
-         "theory_temperature_fitted": True},
-        {**slope, "case": "dem_nc", "sim_slope": -0.4, "sim_slope_se": 0.02,
-         "measured-T slope / simulated slope": 8.0, "measured-T slope / simulated slope se": 0.5,
-         "T_eff / T_measured": 8.0, "T_eff / T_measured se": 0.5,
-         "theory_temperature_fitted": True},
-    ])
+    fig04 = pd.DataFrame(
+        [
+            {
+                **slope,
+                "case": "mc_ok",
+                "sim_slope": -0.49,
+                "sim_slope_se": 0.01,
+                "eq22_slope": -0.5,
+                "dev_from_eq22_in_se": 1.0,
+                "theory_slope": -0.5,
+                "dev_from_theory_in_se": 1.0,
+            },
+            {
+                **slope,
+                "case": "mc_bad",
+                "sim_slope": -0.40,
+                "sim_slope_se": 0.01,
+                "eq22_slope": -0.5,
+                "dev_from_eq22_in_se": 10.0,
+                "theory_slope": -0.5,
+                "dev_from_theory_in_se": 10.0,
+            },
+        ]
+    )
+    fig10 = pd.DataFrame(
+        [
+            {
+                **slope,
+                "case": "dem",
+                "sim_slope": -0.4,
+                "sim_slope_se": 0.02,
+                "measured-T slope / simulated slope": 25.0,
+                "measured-T slope / simulated slope se": 2.0,
+                "T_eff / T_measured": 24.0,
+                "T_eff / T_measured se": 2.0,
+                "theory_temperature_fitted": True,
+            },
+            {
+                **slope,
+                "case": "dem_nc",
+                "sim_slope": -0.4,
+                "sim_slope_se": 0.02,
+                "measured-T slope / simulated slope": 8.0,
+                "measured-T slope / simulated slope se": 0.5,
+                "T_eff / T_measured": 8.0,
+                "T_eff / T_measured se": 0.5,
+                "theory_temperature_fitted": True,
+            },
+        ]
+    )
     fig04.to_csv(tmp_path / "fig04.csv", index=False)
     fig10.to_csv(tmp_path / "fig10.csv", index=False)
-    figs = [{"name": "fig04", "kind": "number_ratio", "paper_figure": 4,
-             "csv": str(tmp_path / "fig04.csv")},
-            {"name": "fig10", "kind": "number_ratio", "paper_figure": 10,
-             "csv": str(tmp_path / "fig10.csv")}]
+    figs = [
+        {
+            "name": "fig04",
+            "kind": "number_ratio",
+            "paper_figure": 4,
+            "csv": str(tmp_path / "fig04.csv"),
+        },
+        {
+            "name": "fig10",
+            "kind": "number_ratio",
+            "paper_figure": 10,
+            "csv": str(tmp_path / "fig10.csv"),
+        },
+    ]
     t = claims_table(cases, prof, {}, figs)
     v = {(r.claim.split(":")[0][:40], r.cases): r.verdict for r in t.itertuples()}
 
@@ -69,7 +131,7 @@ def test_verdicts_are_computed_from_the_numbers(tmp_path):
 
     assert verdict("isothermal equal sizes", "mc_ok") == "reproduced"
     assert verdict("isothermal equal sizes", "mc_bad").startswith("differs by +20.0%")
-    assert verdict("frictional chute", "dem") == "reproduced"       # factor 25 ± 2 > 10
+    assert verdict("frictional chute", "dem") == "reproduced"  # factor 25 ± 2 > 10
     assert verdict("denser particles sink", "mc_ok") == "reproduced"  # gap -20 SE
     # a refused run keeps its would-be verdict, marked
     nc = t[(t["cases"] == "dem_nc") & t["claim"].str.contains("10x")]["verdict"].iloc[0]

@@ -78,7 +78,7 @@ def test_gate_passes_a_run_whose_segregation_has_relaxed():
     d = rep.to_dict()
     assert d["block_length"] >= 5 * max(rep.tau_corr.values()) and d["n_blocks"] >= 5
     assert max(rep.tau_corr.values()) == pytest.approx(8.0, rel=0.4)
-    json.dumps(d, allow_nan=False)                  # JSON-safe
+    json.dumps(d, allow_nan=False)  # JSON-safe
 
 
 def test_gate_passes_stationary_runs_without_false_refusals():
@@ -106,7 +106,7 @@ def test_window_too_short_for_blocks_of_the_correlation_time_is_not_converged():
     t = np.arange(n, dtype=float)
     obs = {c: _ar1(rng, n, phi=0.995) for c in ("ke", "ux", "z_com", "slope")}
     obs["gap"] = _ar1(rng, n, phi=0.8)
-    rep = assess_convergence(t, obs, z_max=1e9)     # drift tests off: blocking only
+    rep = assess_convergence(t, obs, z_max=1e9)  # drift tests off: blocking only
     assert not rep.converged
     assert any("blocks" in r or "correlation time" in r for r in rep.reasons)
     assert rep.n_blocks == 5 and rep.needed_time > 0
@@ -132,7 +132,7 @@ def test_relaxation_fit_and_correlation_time_of_known_series():
     fit = fit_relaxation(t, x)
     assert fit.resolved and abs(fit.tau - 120.0) < 3 * fit.tau_se
     assert fit.g_inf == pytest.approx(2.0, abs=0.02) and fit.g0 == pytest.approx(0.5, abs=0.05)
-    assert not fit_relaxation(t, 0.05 * _ar1(rng, t.size)).resolved   # nothing to fit
+    assert not fit_relaxation(t, 0.05 * _ar1(rng, t.size)).resolved  # nothing to fit
     # AR(1): g = (1 + phi)/(1 - phi) = 9, tau_int = (g - 1)/2 = 4 samples
     tau, resolved = correlation_time(_ar1(rng, 40000, phi=0.8), dt=0.5)
     assert resolved and tau == pytest.approx(2.0, rel=0.15)
@@ -146,8 +146,8 @@ def test_block_se_rises_to_the_correlated_plateau():
     se = curve.set_index("block_frames")["se"]
     sigma = 1 / math.sqrt(1 - phi**2)
     plateau = math.sqrt((1 + phi) / (1 - phi)) * sigma / math.sqrt(n)
-    assert se[1] == pytest.approx(sigma / math.sqrt(n), rel=0.05)       # naive error
-    assert se[256] == pytest.approx(plateau, rel=0.2)                    # 128 blocks
+    assert se[1] == pytest.approx(sigma / math.sqrt(n), rel=0.05)  # naive error
+    assert se[256] == pytest.approx(plateau, rel=0.2)  # 128 blocks
     assert se[1] < se[8] < se[64]
 
 
@@ -162,14 +162,23 @@ def test_segregation_slope_is_the_ln_ratio_slope_of_barometric_species():
     # a window keeps the slope (the ratio is exactly exponential at every height)
     assert segregation_slope(z, lab, (1.0, 6.0)) == pytest.approx(-0.25, abs=0.02)
     # separated labels have no finite maximum-likelihood slope
-    assert math.isnan(segregation_slope(np.r_[np.zeros(10), np.ones(10) + 5],
-                                        np.r_[np.ones(10, bool), np.zeros(10, bool)]))
+    assert math.isnan(
+        segregation_slope(
+            np.r_[np.zeros(10), np.ones(10) + 5], np.r_[np.ones(10, bool), np.zeros(10, bool)]
+        )
+    )
 
 
 def test_gap_and_centre_of_mass_are_measured_from_the_base():
-    f = Frame(step=3, box=np.zeros((3, 2)), ids=np.arange(4), types=np.array([1, 1, 2, 2]),
-              radius=np.ones(4), pos=np.array([[0, 0, 11.0], [0, 0, 13.0], [0, 0, 15.0],
-                                               [0, 0, 19.0]]), vel=None)
+    f = Frame(
+        step=3,
+        box=np.zeros((3, 2)),
+        ids=np.arange(4),
+        types=np.array([1, 1, 2, 2]),
+        radius=np.ones(4),
+        pos=np.array([[0, 0, 11.0], [0, 0, 13.0], [0, 0, 15.0], [0, 0, 19.0]]),
+        vel=None,
+    )
     obs = frame_observables(f, {1: 1.0, 2: 0.5}, z_origin=10.0)
     assert obs["gap"] == pytest.approx(2.0 - 7.0)
     assert obs["z_com"] == pytest.approx((1 + 3 + 0.5 * 5 + 0.5 * 9) / 3)
@@ -177,18 +186,22 @@ def test_gap_and_centre_of_mass_are_measured_from_the_base():
 
 def test_run_record_frames_reads_both_record_layouts():
     steps = np.array([100, 200, 300])
-    contract = {"length_scale": 2.0, "z_origin": 1.5, "frame_times": [1.0, 2.0, 3.0],
-                "analysis_start": 2.0}
+    contract = {
+        "length_scale": 2.0,
+        "z_origin": 1.5,
+        "frame_times": [1.0, 2.0, 3.0],
+        "analysis_start": 2.0,
+    }
     r = run_record_frames(contract, steps, 2.0, math.sqrt(2.0))
     assert r["z_origin"] == 3.0 and r["t_min"] == pytest.approx(2 * math.sqrt(2))
     assert r["times"] == pytest.approx(np.array([1.0, 2.0, 3.0]) * math.sqrt(2))
-    dem = {"z_origin": 3.0, "dt": 0.01}                 # z_origin already in R1
+    dem = {"z_origin": 3.0, "dt": 0.01}  # z_origin already in R1
     r = run_record_frames(dem, steps, 2.0, math.sqrt(2.0))
     assert r["z_origin"] == 3.0 and r["t_min"] is None
     assert r["times"] == pytest.approx(steps * 0.01 * math.sqrt(2))
     edmd = {"frames": {"times": [300.0, 302.0, 304.0]}}
     assert run_record_frames(edmd, steps)["times"].tolist() == [300.0, 302.0, 304.0]
-    assert run_record_frames({}, steps)["times"].tolist() == [100.0, 200.0, 300.0]   # MC sweeps
+    assert run_record_frames({}, steps)["times"].tolist() == [100.0, 200.0, 300.0]  # MC sweeps
     with pytest.raises(ValueError, match="different runs"):
         run_record_frames({"frame_times": [1.0]}, steps)
 
@@ -201,13 +214,26 @@ def test_bin_profiles_records_the_engine_decision_and_flags_disagreement(tmp_pat
         for k in range(120):
             z = 1.0 + rng.exponential(3.0, n)
             pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
-            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
-                                  ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
-                                  radius=np.ones(n), pos=pos, vel=rng.normal(size=(n, 3))))
-    kw = dict(bin_width=1.0, z_max=30.0, masses={1: 1.0, 2: 0.5}, n_blocks=5,
-              discard_frames="auto")
-    bin_profiles(path, tmp_path / "a.csv", tmp_path / "a.json", **kw,
-                 loop_convergence={"converged": False, "reason": "budget"})
+            write_frame(
+                fh,
+                Frame(
+                    step=k,
+                    box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                    ids=np.arange(1, n + 1),
+                    types=1 + np.arange(n) % 2,
+                    radius=np.ones(n),
+                    pos=pos,
+                    vel=rng.normal(size=(n, 3)),
+                ),
+            )
+    kw = dict(bin_width=1.0, z_max=30.0, masses={1: 1.0, 2: 0.5}, n_blocks=5, discard_frames="auto")
+    bin_profiles(
+        path,
+        tmp_path / "a.csv",
+        tmp_path / "a.json",
+        **kw,
+        loop_convergence={"converged": False, "reason": "budget"},
+    )
     meta = json.loads((tmp_path / "a.json").read_text())
     assert meta["converged"] is True
     assert meta["convergence_engine"]["reason"] == "budget"
@@ -223,18 +249,40 @@ def test_convergence_panel_of_a_refused_run(tmp_path):
         for k in range(150):
             types = 1 + np.arange(n) % 2
             z = 1.0 + rng.exponential(3.0, n)
-            z[types == 1] *= 1.0 - 0.003 * k                 # species 1 creeps down
+            z[types == 1] *= 1.0 - 0.003 * k  # species 1 creeps down
             pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
-            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
-                                  ids=np.arange(1, n + 1), types=types, radius=np.ones(n),
-                                  pos=pos, vel=rng.normal(size=(n, 3))))
-    bin_profiles(path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=1.0, z_max=30.0,
-                 masses={1: 1.0, 2: 0.5}, n_blocks=5, discard_frames="auto",
-                 convergence_csv=tmp_path / "c.csv")
+            write_frame(
+                fh,
+                Frame(
+                    step=k,
+                    box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                    ids=np.arange(1, n + 1),
+                    types=types,
+                    radius=np.ones(n),
+                    pos=pos,
+                    vel=rng.normal(size=(n, 3)),
+                ),
+            )
+    bin_profiles(
+        path,
+        tmp_path / "p.csv",
+        tmp_path / "p.json",
+        bin_width=1.0,
+        z_max=30.0,
+        masses={1: 1.0, 2: 0.5},
+        n_blocks=5,
+        discard_frames="auto",
+        convergence_csv=tmp_path / "c.csv",
+    )
     from analysis.figures import figure_convergence
 
-    table = figure_convergence(tmp_path / "c.csv", tmp_path / "p.json", tmp_path / "f.png",
-                               tmp_path / "f.csv", case={"case": "sink", "label": "sinking"})
+    table = figure_convergence(
+        tmp_path / "c.csv",
+        tmp_path / "p.json",
+        tmp_path / "f.png",
+        tmp_path / "f.csv",
+        case={"case": "sink", "label": "sinking"},
+    )
     case_row = table[table["series"] == "case"].iloc[0]
     assert not case_row["converged"] and "gap" in case_row["reasons"]
     gap_row = table[table["series"] == "gap"].iloc[0]

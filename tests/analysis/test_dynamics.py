@@ -42,8 +42,14 @@ def test_flow_starts_at_the_end_of_the_kick():
 
 def test_gap_series_of_frames():
     pos = np.array([[0, 0, 1.0], [0, 0, 3.0], [0, 0, 4.0]])
-    fr = Frame(step=7, box=np.zeros((3, 2)), ids=np.arange(3), types=np.array([1, 2, 2]),
-               radius=np.ones(3), pos=pos)
+    fr = Frame(
+        step=7,
+        box=np.zeros((3, 2)),
+        ids=np.arange(3),
+        types=np.array([1, 2, 2]),
+        radius=np.ones(3),
+        pos=pos,
+    )
     t, g = gap_series([fr])
     assert t.tolist() == [7.0] and g[0] == pytest.approx(1.0 - 3.5)
 
@@ -54,8 +60,16 @@ def synthetic_bed():
     grid = uniform_grid(0.0, 6.0, 12)
     eq = equilibrium_for_inventory(grid, [0.15, 0.15], [1.0, 1.0], [1.0, 0.5], 0.8)
     nu = 4 * np.pi / 3 * eq.sum(axis=0)
-    return pd.DataFrame({"z": grid.centres, "n1": eq[0], "n2": eq[1], "nu": nu,
-                         "T": np.full(12, 0.8), "T_se": np.full(12, 0.01)})
+    return pd.DataFrame(
+        {
+            "z": grid.centres,
+            "n1": eq[0],
+            "n2": eq[1],
+            "nu": nu,
+            "T": np.full(12, 0.8),
+            "T_se": np.full(12, 0.01),
+        }
+    )
 
 
 def test_bed_keeps_the_inventory_and_fits_the_temperature(synthetic_bed):
@@ -69,8 +83,17 @@ def test_a_theory_made_series_gives_tau_ratio_one(synthetic_bed):
     bed = chute_bed(synthetic_bed, [1.0, 1.0], smoothing=0.0)
     t = np.linspace(0.0, 60.0, 61)
     made = predict_gap(bed, [1.0, 1.0], [1.0, 0.5], 0.0, t)
-    out = compare_dynamics(t, made["gap"], synthetic_bed, [1.0, 1.0], [1.0, 0.5], 0.0,
-                           smoothing=0.0, prediction_times=61, prediction_span=0.0)
+    out = compare_dynamics(
+        t,
+        made["gap"],
+        synthetic_bed,
+        [1.0, 1.0],
+        [1.0, 0.5],
+        0.0,
+        smoothing=0.0,
+        prediction_times=61,
+        prediction_span=0.0,
+    )
     assert out["ratio"] == pytest.approx(1.0, rel=1e-3)
     # the long-time prediction on the equilibrium bed is that bed's own gap
     z = synthetic_bed["z"].to_numpy()

@@ -29,33 +29,44 @@ def _valid_dump() -> bytes:
     buf = io.StringIO()
     for step in (100, 200, 300):
         n = 5
-        write_frame(buf, Frame(step=step, box=np.array([[0.0, 10.0], [0.0, 10.0], [0.0, 20.0]]),
-                               ids=np.arange(1, n + 1), types=np.array([1, 2, 1, 2, 1]),
-                               radius=np.array([1.0, 0.5, 1.0, 0.5, 1.0]),
-                               pos=rng.uniform(1.0, 9.0, (n, 3)),
-                               vel=rng.normal(size=(n, 3))))
+        write_frame(
+            buf,
+            Frame(
+                step=step,
+                box=np.array([[0.0, 10.0], [0.0, 10.0], [0.0, 20.0]]),
+                ids=np.arange(1, n + 1),
+                types=np.array([1, 2, 1, 2, 1]),
+                radius=np.array([1.0, 0.5, 1.0, 0.5, 1.0]),
+                pos=rng.uniform(1.0, 9.0, (n, 3)),
+                vel=rng.normal(size=(n, 3)),
+            ),
+        )
     return buf.getvalue().encode()
 
 
 VALID = _valid_dump()
 BYTES = st.binary(min_size=1, max_size=6) | st.sampled_from(
-    [b"\n", b" ", b"-1", b"nan", b"inf", b"ITEM: TIMESTEP\n", b"0", b"e", b"\x00", b"\xff"])
+    [b"\n", b" ", b"-1", b"nan", b"inf", b"ITEM: TIMESTEP\n", b"0", b"e", b"\x00", b"\xff"]
+)
 
 
 @st.composite
 def damaged(draw) -> bytes:
     data = bytearray(VALID)
     for _ in range(draw(st.integers(1, 3))):
-        kind = draw(st.sampled_from(["replace", "insert", "delete", "cut", "dup_line",
-                                     "drop_line", "swap_lines"]))
+        kind = draw(
+            st.sampled_from(
+                ["replace", "insert", "delete", "cut", "dup_line", "drop_line", "swap_lines"]
+            )
+        )
         pos = draw(st.integers(0, max(len(data) - 1, 0)))
         if kind == "replace":
             chunk = draw(BYTES)
-            data[pos:pos + len(chunk)] = chunk
+            data[pos : pos + len(chunk)] = chunk
         elif kind == "insert":
             data[pos:pos] = draw(BYTES)
         elif kind == "delete":
-            del data[pos:pos + draw(st.integers(1, 40))]
+            del data[pos : pos + draw(st.integers(1, 40))]
         elif kind == "cut":
             del data[pos:]
         else:
@@ -92,8 +103,11 @@ def test_the_undamaged_dump_reads():
         assert [f.step for f in read_frames(path)] == [100, 200, 300]
 
 
-@settings(max_examples=EXAMPLES, deadline=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 @given(data=damaged())
 def test_a_damaged_dump_is_read_or_refused_naming_the_file(tmp_path, data):
     path = tmp_path / "frames.dump"

@@ -124,11 +124,23 @@ def _chute_table(a: float, b: float, rel_se: float = 0.02):
     radii, masses = [1.0, 0.7], [1.0, 0.343]
     n = chute_profile(z, 6.0, [0.02, 0.04], radii, masses, LinearTemperature(a, b), beta_deg=24.0)
     t = a + b * z
-    return pd.DataFrame({
-        "z": z, "n1": n[0], "n2": n[1], "n1_se": rel_se * n[0], "n2_se": rel_se * n[1],
-        "ln_ratio": np.log(n[0] / n[1]), "ln_ratio_se": np.full(z.size, rel_se * np.sqrt(2.0)),
-        "T": t, "T_se": 0.01 * t,
-    }), radii, masses
+    return (
+        pd.DataFrame(
+            {
+                "z": z,
+                "n1": n[0],
+                "n2": n[1],
+                "n1_se": rel_se * n[0],
+                "n2_se": rel_se * n[1],
+                "ln_ratio": np.log(n[0] / n[1]),
+                "ln_ratio_se": np.full(z.size, rel_se * np.sqrt(2.0)),
+                "T": t,
+                "T_se": 0.01 * t,
+            }
+        ),
+        radii,
+        masses,
+    )
 
 
 def _predict(tmp_path, prof, radii, masses, mode):
@@ -136,9 +148,19 @@ def _predict(tmp_path, prof, radii, masses, mode):
 
     prof.to_csv(tmp_path / "p.csv", index=False)
     main = chute_prediction(
-        tmp_path / "p.csv", tmp_path / "t.csv", tmp_path / "v.csv", tmp_path / "t.json",
-        radii=radii, masses=masses, density_ratio=1.0, beta_deg=24.0, temperature_mode=mode,
-        z0=6.0, z_max=14.0, max_relative_error=0.3, fit_z_min=2.0,
+        tmp_path / "p.csv",
+        tmp_path / "t.csv",
+        tmp_path / "v.csv",
+        tmp_path / "t.json",
+        radii=radii,
+        masses=masses,
+        density_ratio=1.0,
+        beta_deg=24.0,
+        temperature_mode=mode,
+        z0=6.0,
+        z_max=14.0,
+        max_relative_error=0.3,
+        fit_z_min=2.0,
     )
     return main, json.loads((tmp_path / "t.json").read_text()), pd.read_csv(tmp_path / "v.csv")
 

@@ -44,7 +44,7 @@ def test_slab_volumes_sum_to_total_sphere_volume():
         n_bins = int(np.ceil(20 / width))
         v = slab_volume_profile(z, r, 0.0, width, n_bins)
         total = np.sum(4 / 3 * np.pi * r**3)
-        assert abs(v.sum() / total - 1) < 1e-12       # telescoping sum: round-off only
+        assert abs(v.sum() / total - 1) < 1e-12  # telescoping sum: round-off only
         assert np.all(v >= -1e-15)
 
 
@@ -59,30 +59,41 @@ def _lattice(kind: str, cells: int, layers: int, R: float = 1.0):
         a = 2 * np.sqrt(2) * R
         basis = np.array([[0, 0, 0], [0.5, 0.5, 0], [0.5, 0, 0.5], [0, 0.5, 0.5]])
     zcells = layers if kind == "sc" else layers // 2
-    g = np.stack(np.meshgrid(np.arange(cells), np.arange(cells), np.arange(zcells),
-                             indexing="ij"), -1).reshape(-1, 3)
+    g = np.stack(
+        np.meshgrid(np.arange(cells), np.arange(cells), np.arange(zcells), indexing="ij"), -1
+    ).reshape(-1, 3)
     pos = ((g[:, None, :] + basis[None]) * a).reshape(-1, 3)
-    pos[:, 2] += R                                   # bottom layer touches z = 0
+    pos[:, 2] += R  # bottom layer touches z = 0
     n = len(pos)
     box = np.array([[0, cells * a], [0, cells * a], [0, zcells * a + 2 * R]])
-    frame = Frame(step=0, box=box, ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
-                  radius=np.full(n, R), pos=pos)
-    period = a if kind == "sc" else a / 2           # layer spacing along z
+    frame = Frame(
+        step=0,
+        box=box,
+        ids=np.arange(1, n + 1),
+        types=1 + np.arange(n) % 2,
+        radius=np.full(n, R),
+        pos=pos,
+    )
+    period = a if kind == "sc" else a / 2  # layer spacing along z
     return frame, a, period
 
 
-@pytest.mark.parametrize("kind, packing, per_cell", [
-    ("sc", np.pi / 6, 1),                             # 0.5236
-    ("fcc", np.pi / (3 * np.sqrt(2)), 4),             # 0.7405
-])
+@pytest.mark.parametrize(
+    "kind, packing, per_cell",
+    [
+        ("sc", np.pi / 6, 1),  # 0.5236
+        ("fcc", np.pi / (3 * np.sqrt(2)), 4),  # 0.7405
+    ],
+)
 def test_lattice_volume_fraction_and_density(kind, packing, per_cell):
     R = 1.0
     frame, a, period = _lattice(kind, cells=4, layers=12, R=R)
-    q = 8                                            # bins per layer period (commensurate)
+    q = 8  # bins per layer period (commensurate)
     dz = period / q
     z_top = frame.pos[:, 2].max() + R
-    b = ProfileBinner([frame, frame], bin_width=dz, z_max=z_top, n_blocks=2,
-                      masses={1: 1.0, 2: 1.0}).run()
+    b = ProfileBinner(
+        [frame, frame], bin_width=dz, z_max=z_top, n_blocks=2, masses={1: 1.0, 2: 1.0}
+    ).run()
     res = b.results
     area = (4 * a) ** 2
     # all sphere volume is counted: sum over bins of nu * V_slab = N 4 pi R^3/3 (round-off)
@@ -100,25 +111,36 @@ def test_lattice_volume_fraction_and_density(kind, packing, per_cell):
     nu = res.nu[window].reshape(4, q)
     assert nu.max() - nu.min() > 0.05
     np.testing.assert_allclose(nu, np.broadcast_to(nu[0], nu.shape), atol=1e-12)
-    assert np.all(res.nu_se[window] == 0)           # identical frames: zero block scatter
+    assert np.all(res.nu_se[window] == 0)  # identical frames: zero block scatter
 
 
 def test_base_beads_only_in_nu_when_asked():
     rng = np.random.default_rng(5)
     n, nb = 200, 100
-    pos = np.column_stack([rng.uniform(0, 10, n + nb), rng.uniform(0, 10, n + nb),
-                           np.r_[rng.uniform(2, 8, n), np.zeros(nb)]])
+    pos = np.column_stack(
+        [
+            rng.uniform(0, 10, n + nb),
+            rng.uniform(0, 10, n + nb),
+            np.r_[rng.uniform(2, 8, n), np.zeros(nb)],
+        ]
+    )
     types = np.r_[rng.integers(1, 3, n), np.full(nb, 3)]
     radius = np.where(types == 3, 0.5, 1.0)
-    f = Frame(step=0, box=np.array([[0, 10.0], [0, 10], [-1, 20]]), ids=np.arange(n + nb),
-              types=types, radius=radius, pos=pos)
+    f = Frame(
+        step=0,
+        box=np.array([[0, 10.0], [0, 10], [-1, 20]]),
+        ids=np.arange(n + nb),
+        types=types,
+        radius=radius,
+        pos=pos,
+    )
     kw = dict(bin_width=0.25, z_max=10.0, z_origin=-1.0, n_blocks=2, masses={1: 1, 2: 0.5})
     r12 = ProfileBinner([f, f], **kw).run().results
     r123 = ProfileBinner([f, f], nu_species=(1, 2, 3), **kw).run().results
     beads = slab_volume_profile(pos[n:, 2], radius[n:], -1.0, 0.25, r12.nu.size) / (100 * 0.25)
     np.testing.assert_allclose(r123.nu - r12.nu, beads, atol=1e-14)
     assert abs(beads.sum() * 100 * 0.25 - nb * 4 / 3 * np.pi * 0.125) < 1e-10
-    assert r12.counts[1].sum() + r12.counts[2].sum() == 2 * n      # beads never counted
+    assert r12.counts[1].sum() + r12.counts[2].sum() == 2 * n  # beads never counted
 
 
 # -- barometric sample through the dump file ------------------------------------------------
@@ -147,7 +169,7 @@ def _wls_slope(z, y, se):
 
 
 def test_barometric_sample_slopes(tmp_path):
-    # ideal gas in gravity (theory.md §2, Eqs. 14-16): n_i ∝ exp(-m_i z/T); heights above the
+    # ideal gas in gravity (docs/theory.md §2, Eqs. 14-16): n_i ∝ exp(-m_i z/T); heights above the
     # floor contact R are exponential with scale T/m_i
     T, masses, n_per, n_frames = 1.0, {1: 1.0, 2: 0.5}, 1500, 40
     rng = np.random.default_rng(6)
@@ -156,33 +178,51 @@ def test_barometric_sample_slopes(tmp_path):
         for k in range(n_frames):
             types = np.repeat([1, 2], n_per)
             z = 1.0 + rng.exponential(T / np.where(types == 1, masses[1], masses[2]))
-            pos = np.column_stack([rng.uniform(0, 20, 2 * n_per), rng.uniform(0, 20, 2 * n_per),
-                                   z])
+            pos = np.column_stack([rng.uniform(0, 20, 2 * n_per), rng.uniform(0, 20, 2 * n_per), z])
             order = rng.permutation(2 * n_per)
-            write_frame(fh, Frame(step=k, box=np.array([[0, 20.0], [0, 20], [0, 200]]),
-                                  ids=order + 1, types=types[order], radius=np.ones(2 * n_per),
-                                  pos=pos[order]))
-    df = bin_profiles(path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=0.5, z_max=11.0,
-                      masses=masses, n_blocks=40, z_origin=1.0, meta={"case": "baro"})
+            write_frame(
+                fh,
+                Frame(
+                    step=k,
+                    box=np.array([[0, 20.0], [0, 20], [0, 200]]),
+                    ids=order + 1,
+                    types=types[order],
+                    radius=np.ones(2 * n_per),
+                    pos=pos[order],
+                ),
+            )
+    df = bin_profiles(
+        path,
+        tmp_path / "p.csv",
+        tmp_path / "p.json",
+        bin_width=0.5,
+        z_max=11.0,
+        masses=masses,
+        n_blocks=40,
+        z_origin=1.0,
+        meta={"case": "baro"},
+    )
     # frames are independent draws, so one frame per block is legitimate; 40 blocks keep the
     # SE estimates (and the weights of the fits below) within ~11 %
     for s in (1, 2):
-        ok = df[f"count{s}"] >= 200                 # bins with a usable count
+        ok = df[f"count{s}"] >= 200  # bins with a usable count
         y = np.log(df[f"n{s}"][ok])
-        slope, se, chi2 = _wls_slope(df["z"][ok].to_numpy(), y.to_numpy(),
-                                     (df[f"n{s}_se"] / df[f"n{s}"])[ok].to_numpy())
+        slope, se, chi2 = _wls_slope(
+            df["z"][ok].to_numpy(), y.to_numpy(), (df[f"n{s}_se"] / df[f"n{s}"])[ok].to_numpy()
+        )
         assert abs(slope - (-masses[s] / T)) < 3 * se, (s, slope, se)
-        assert 0.2 < chi2 < 3.0                     # block SEs consistent with the scatter
+        assert 0.2 < chi2 < 3.0  # block SEs consistent with the scatter
         # number density is absolute: n(z) = N/(A T/m) exp(-m (z-1)/T) for z >= 1
         z = df["z"][ok].to_numpy()
         lam = masses[s] / T
-        bin_avg = np.sinh(lam * 0.25) / (lam * 0.25)       # mean of exp over a bin
+        bin_avg = np.sinh(lam * 0.25) / (lam * 0.25)  # mean of exp over a bin
         expect = n_per * lam / 400 * np.exp(-lam * (z - 1)) * bin_avg
         _check_pulls((df[f"n{s}"][ok] - expect) / df[f"n{s}_se"][ok])
     ok = (df["count1"] >= 200) & (df["count2"] >= 200)
-    slope, se, _ = _wls_slope(df["z"][ok].to_numpy(), df["ln_ratio"][ok].to_numpy(),
-                              df["ln_ratio_se"][ok].to_numpy())
-    assert abs(slope - (-(masses[1] - masses[2]) / T)) < 3 * se      # Eq. 21-22
+    slope, se, _ = _wls_slope(
+        df["z"][ok].to_numpy(), df["ln_ratio"][ok].to_numpy(), df["ln_ratio_se"][ok].to_numpy()
+    )
+    assert abs(slope - (-(masses[1] - masses[2]) / T)) < 3 * se  # Eq. 21-22
     # the sidecar and read_profiles
     meta = json.loads((tmp_path / "p.json").read_text())
     assert meta["case"] == "baro" and meta["frames_used"] == n_frames
@@ -191,10 +231,11 @@ def test_barometric_sample_slopes(tmp_path):
     back = read_profiles(tmp_path / "p.csv")
     np.testing.assert_allclose(back["n1"], df["n1"], rtol=1e-9)
     assert back.attrs["meta"]["frames_total"] == n_frames
-    assert not list(tmp_path.glob(".*.tmp"))        # atomic writes leave no temporary files
-    assert set(("z", "n1", "n2", "n1_se", "n2_se", "nu", "nu_se", "ln_ratio",
-                "ln_ratio_se")) <= set(df.columns)
-    assert "T" not in df.columns                    # no velocities in an MC-like dump
+    assert not list(tmp_path.glob(".*.tmp"))  # atomic writes leave no temporary files
+    assert set(
+        ("z", "n1", "n2", "n1_se", "n2_se", "nu", "nu_se", "ln_ratio", "ln_ratio_se")
+    ) <= set(df.columns)
+    assert "T" not in df.columns  # no velocities in an MC-like dump
 
 
 def test_read_profiles_rejects_a_table_without_required_columns(tmp_path):
@@ -214,9 +255,18 @@ def _sheared_frames(n_frames, n, shear, T, masses, rng, H=10.0):
         z = rng.uniform(0, H, n)
         pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
         vel = rng.normal(size=(n, 3)) * np.sqrt(T / m)[:, None]
-        vel[:, 0] += shear * z + 0.3                  # u_x(z) = 0.3 + shear z
-        frames.append(Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 50]]),
-                            ids=np.arange(n), types=types, radius=np.ones(n), pos=pos, vel=vel))
+        vel[:, 0] += shear * z + 0.3  # u_x(z) = 0.3 + shear z
+        frames.append(
+            Frame(
+                step=k,
+                box=np.array([[0, 10.0], [0, 10], [0, 50]]),
+                ids=np.arange(n),
+                types=types,
+                radius=np.ones(n),
+                pos=pos,
+                vel=vel,
+            )
+        )
     return frames
 
 

@@ -18,13 +18,22 @@ def _frames(n_frames=4, n=30, vel=True, seed=0):
     rng = np.random.default_rng(seed)
     out = []
     for k in range(n_frames):
-        ids = rng.permutation(np.arange(1, n + 1)) * 3        # unsorted, not contiguous
-        types = rng.integers(1, 4, n)                         # types change between frames
+        ids = rng.permutation(np.arange(1, n + 1)) * 3  # unsorted, not contiguous
+        types = rng.integers(1, 4, n)  # types change between frames
         radius = np.where(types == 1, 1.0, 0.7)
         pos = rng.uniform([-5, -5, 0], [5, 5, 20], (n, 3))
         v = rng.normal(size=(n, 3)) if vel else None
-        out.append(Frame(step=100 * k, box=np.array([[-5.0, 5.0], [-5.0, 5.0], [0.0, 40.0]]),
-                         ids=ids, types=types, radius=radius, pos=pos, vel=v))
+        out.append(
+            Frame(
+                step=100 * k,
+                box=np.array([[-5.0, 5.0], [-5.0, 5.0], [0.0, 40.0]]),
+                ids=ids,
+                types=types,
+                radius=radius,
+                pos=pos,
+                vel=v,
+            )
+        )
     return out
 
 
@@ -110,7 +119,7 @@ def _naive_parse(path):
     out = []
     for s in range(0, len(lines), n + 9):
         box = np.array([[float(v) for v in lines[s + 5 + d].split()] for d in range(3)])
-        table = np.array([[float(v) for v in ln.split()] for ln in lines[s + 9:s + 9 + n]])
+        table = np.array([[float(v) for v in ln.split()] for ln in lines[s + 9 : s + 9 + n]])
         out.append((box, table[np.argsort(table[:, 0])]))
     return out
 
@@ -120,19 +129,23 @@ def _naive_parse(path):
 def test_real_lammps_dump_unsorted_and_shrink_wrapped(tmp_path, zflag):
     dump = tmp_path / "run.dump"
     (tmp_path / "in.run").write_text(LAMMPS_INPUT.format(zflag=zflag, dump=dump.name))
-    subprocess.run([_lmp(), "-in", "in.run", "-log", "none", "-screen", "none"], cwd=tmp_path,
-                   check=True, timeout=60)
+    subprocess.run(
+        [_lmp(), "-in", "in.run", "-log", "none", "-screen", "none"],
+        cwd=tmp_path,
+        check=True,
+        timeout=60,
+    )
     raw = dump.read_text().splitlines()
     assert raw[4].split()[-1] == ("ff" if zflag == "f" else "ss")
     ids_in_file = [int(ln.split()[0]) for ln in raw[9:49]]
-    assert ids_in_file != sorted(ids_in_file)        # LAMMPS writes atoms unsorted
+    assert ids_in_file != sorted(ids_in_file)  # LAMMPS writes atoms unsorted
     ref = _naive_parse(dump)
     got = list(read_frames(dump, length_scale=2.0, velocity_scale=np.sqrt(2.0)))
     assert len(got) == len(ref) == 3
     for (box, t), g in zip(ref, got, strict=True):
         np.testing.assert_array_equal(g.ids, t[:, 0])
         np.testing.assert_array_equal(g.types, t[:, 1])
-        # diameter units -> R1 units: z_bar = 2 z/d, v_bar = sqrt(2) v/sqrt(g d) (theory.md §0)
+        # diameter units -> R1 units: z_bar = 2 z/d, v_bar = sqrt(2) v/sqrt(g d) (docs/theory.md §0)
         np.testing.assert_allclose(g.radius, 2 * t[:, 2], rtol=1e-12)
         np.testing.assert_allclose(g.pos, 2 * t[:, 3:6], rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(g.vel, np.sqrt(2) * t[:, 6:9], rtol=1e-12, atol=1e-12)
@@ -145,15 +158,15 @@ def _damaged(tmp_path, how):
     lines = path.read_text().splitlines(keepends=True)
     per = 10 + 9
     if how == "truncated_frame":
-        lines = lines[: 2 * per + 12]                  # frame 2 has 3 of 10 atom lines
+        lines = lines[: 2 * per + 12]  # frame 2 has 3 of 10 atom lines
     elif how == "truncated_line":
-        lines[-1] = lines[-1][:7]                     # killed in the middle of a write
+        lines[-1] = lines[-1][:7]  # killed in the middle of a write
     elif how == "bad_number":
         fields = lines[per + 9 + 4].split()
         fields[4] = "1.2.3"
         lines[per + 9 + 4] = " ".join(fields) + "\n"  # frame 1, atom line 5 = file line 33
     elif how == "short_line":
-        lines[per + 9 + 6] = "7 1 1.0\n"              # frame 1, atom line 7 = file line 35
+        lines[per + 9 + 6] = "7 1 1.0\n"  # frame 1, atom line 7 = file line 35
     elif how == "atom_count":
         lines[per + 3] = "11\n"
     elif how == "no_radius":
@@ -163,14 +176,17 @@ def _damaged(tmp_path, how):
     return path
 
 
-@pytest.mark.parametrize("how, frame, line, words", [
-    ("truncated_frame", 2, 51, "truncated"),
-    ("truncated_line", 2, 57, "middle of a line"),
-    ("bad_number", 1, 33, "malformed atom line"),
-    ("short_line", 1, 35, "malformed atom line"),
-    ("atom_count", 1, 23, "number of atoms changes"),
-    ("no_radius", 0, 9, "required columns"),
-])
+@pytest.mark.parametrize(
+    "how, frame, line, words",
+    [
+        ("truncated_frame", 2, 51, "truncated"),
+        ("truncated_line", 2, 57, "middle of a line"),
+        ("bad_number", 1, 33, "malformed atom line"),
+        ("short_line", 1, 35, "malformed atom line"),
+        ("atom_count", 1, 23, "number of atoms changes"),
+        ("no_radius", 0, 9, "required columns"),
+    ],
+)
 def test_damaged_dump_names_file_frame_line_and_remedy(tmp_path, how, frame, line, words):
     path = _damaged(tmp_path, how)
     with pytest.raises(DumpFormatError) as err:

@@ -41,16 +41,16 @@ def test_block_index_and_means_partition_the_series():
     idx = block_index(103, 10)
     sizes = np.bincount(idx)
     assert sizes.sum() == 103 and sizes.max() - sizes.min() == 1
-    assert np.all(np.diff(idx) >= 0)                  # contiguous blocks
+    assert np.all(np.diff(idx) >= 0)  # contiguous blocks
     x = np.arange(103.0)
     bm = block_means(x, 10)
     np.testing.assert_allclose((bm * sizes).sum(), x.sum(), rtol=1e-14)
 
 
 def test_block_se_ignores_nan_blocks_and_needs_two():
-    v = np.array([[1.0, 3.0], [np.nan, 2.0], [np.nan, np.nan]]).T     # (blocks=2, 3)
+    v = np.array([[1.0, 3.0], [np.nan, 2.0], [np.nan, np.nan]]).T  # (blocks=2, 3)
     se = block_se(v)
-    assert np.isclose(se[0], 1.0)                    # std([1,3], ddof=1)/sqrt(2) = 1
+    assert np.isclose(se[0], 1.0)  # std([1,3], ddof=1)/sqrt(2) = 1
     assert np.isnan(se[1]) and np.isnan(se[2])
 
 
@@ -64,7 +64,7 @@ def test_block_se_on_ar1_matches_exact_expectation_and_asymptotic_se():
     C = _block_mean_cov(n // nb, nb)
     expected = (np.trace(C) - C.sum() / nb) / (nb - 1) / nb
     mean_se2, err = np.mean(se**2), np.std(se**2, ddof=1) / np.sqrt(reps)
-    assert abs(mean_se2 - expected) < 3 * err       # 3 standard errors of the replicate mean
+    assert abs(mean_se2 - expected) < 3 * err  # 3 standard errors of the replicate mean
     # and the exact expectation is within 2 % of the asymptotic Var(mean) = g s^2 / N with
     # g = (1+phi)/(1-phi) = 19 and s^2 = 1/(1-phi^2): the bias is O(tau/L) = O(10/1000)
     asymptotic = (1 + PHI) / (1 - PHI) / (1 - PHI**2) / n
@@ -81,7 +81,7 @@ def test_flyvbjerg_petersen_statistical_inefficiency_of_ar1():
     # exact g of blocks of length L for AR(1): g_L = g - 2 phi (1 - phi^L) / (L (1 - phi)^2)
     g_L = (1 + PHI) / (1 - PHI) - 2 * PHI * (1 - PHI**L) / (L * (1 - PHI) ** 2)
     m = res.levels["n_blocks"].iloc[res.level]
-    rel = np.sqrt(2.0 / (m - 1))                    # relative sd of a variance from m blocks
+    rel = np.sqrt(2.0 / (m - 1))  # relative sd of a variance from m blocks
     assert abs(res.statistical_inefficiency / g_L - 1) < 3 * rel
     # and close to the asymptotic g = 19: finite-block bias 1 - g_L/g < 8 % plus 3 sd of ~6 %
     assert abs(res.statistical_inefficiency / 19.0 - 1) < 0.25
@@ -93,4 +93,4 @@ def test_flyvbjerg_petersen_statistical_inefficiency_of_ar1():
 def test_statistical_inefficiency_of_white_noise_is_one():
     rng = np.random.default_rng(3)
     g = statistical_inefficiency(rng.normal(size=2**15))
-    assert abs(g - 1) < 0.1            # 3 sd of a variance from ~2^12 blocks at the chosen level
+    assert abs(g - 1) < 0.1  # 3 sd of a variance from ~2^12 blocks at the chosen level

@@ -37,36 +37,36 @@ def test_transient_is_cut_where_its_bias_is_below_the_noise():
     # MSER's aim: the transient left in the kept data biases its mean by less than its SE
     se = blocking_analysis(x[d:]).se
     assert transient[d:].mean() < 2 * se
-    assert transient.mean() > 2 * se                 # and without the cut it would not be
+    assert transient.mean() > 2 * se  # and without the cut it would not be
     assert is_stationary(x[d:])
 
 
 def test_stationary_series_is_kept_whole_and_accepted():
     rng = np.random.default_rng(11)
     x = 1.0 + _ar1(rng, 4000, phi=0.8)
-    assert detect_steady_state(x) < 400             # nothing to cut (MSER noise only)
+    assert detect_steady_state(x) < 400  # nothing to cut (MSER noise only)
     assert is_stationary(x)
-    assert is_stationary(np.full(100, 3.0))         # a constant is stationary
+    assert is_stationary(np.full(100, 3.0))  # a constant is stationary
     d = drift_test(np.full(100, 3.0))
     assert d.z == 0.0 and d.drift == 0.0
 
 
 def test_drifting_series_is_refused_with_a_significant_statistic():
-    # e.g. the mean velocity of a runaway chute flow grows linearly (theory.md §11)
+    # e.g. the mean velocity of a runaway chute flow grows linearly (docs/theory.md §11)
     rng = np.random.default_rng(12)
-    n, slope = 6000, 2e-3                            # drift 12 over noise of sd 2.3 (g = 19)
+    n, slope = 6000, 2e-3  # drift 12 over noise of sd 2.3 (g = 19)
     x = slope * np.arange(n) + _ar1(rng, n, phi=0.9)
-    d = detect_steady_state(x)                      # MSER cuts a trend as late as allowed
+    d = detect_steady_state(x)  # MSER cuts a trend as late as allowed
     assert not is_stationary(x[d:])
     assert drift_test(x[d:]).z > 4
     # the slope and its correlation-corrected error: true slope within 3 SE
     d_all = drift_test(x)
     assert abs(d_all.slope - slope) < 3 * d_all.slope_se
-    assert d_all.statistical_inefficiency > 10      # AR(1) phi = 0.9 has g = 19
+    assert d_all.statistical_inefficiency > 10  # AR(1) phi = 0.9 has g = 19
     # a caller may accept a drift that is physically negligible: 12 over a mean of 6
     assert is_stationary(x, rel_tol=2.5)
     assert not is_stationary(x, rel_tol=1.5)
-    assert not is_stationary(np.arange(1000.0))     # noiseless ramp: z = inf
+    assert not is_stationary(np.arange(1000.0))  # noiseless ramp: z = inf
 
 
 def test_drift_statistic_has_unit_spread_on_stationary_ar1():
@@ -80,10 +80,15 @@ def test_drift_statistic_has_unit_spread_on_stationary_ar1():
 
 
 def test_frame_observables_by_hand():
-    f = Frame(step=7, box=np.zeros((3, 2)), ids=np.arange(4), types=np.array([1, 2, 2, 3]),
-              radius=np.ones(4), pos=np.array([[0, 0, 1.0], [0, 0, 3.0], [0, 0, 5.0],
-                                               [0, 0, 0.0]]),
-              vel=np.array([[1.0, 0, 0], [0, 2.0, 0], [3.0, 0, 0], [9.0, 9, 9]]))
+    f = Frame(
+        step=7,
+        box=np.zeros((3, 2)),
+        ids=np.arange(4),
+        types=np.array([1, 2, 2, 3]),
+        radius=np.ones(4),
+        pos=np.array([[0, 0, 1.0], [0, 0, 3.0], [0, 0, 5.0], [0, 0, 0.0]]),
+        vel=np.array([[1.0, 0, 0], [0, 2.0, 0], [3.0, 0, 0], [9.0, 9, 9]]),
+    )
     obs = frame_observables(f, {1: 1.0, 2: 0.5})
     # base bead (type 3) excluded; masses 1, 0.5, 0.5
     assert obs["step"] == 7
@@ -104,9 +109,18 @@ def _settling_dump(path, n_frames, drift=0.0, seed=14, n=60):
             pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
             vel = rng.normal(size=(n, 3))
             vel[:, 0] += drift * k
-            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
-                                  ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
-                                  radius=np.ones(n), pos=pos, vel=vel))
+            write_frame(
+                fh,
+                Frame(
+                    step=k,
+                    box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                    ids=np.arange(1, n + 1),
+                    types=1 + np.arange(n) % 2,
+                    radius=np.ones(n),
+                    pos=pos,
+                    vel=vel,
+                ),
+            )
     return path
 
 
@@ -115,21 +129,38 @@ def test_bin_profiles_auto_discard_and_refusal(tmp_path):
     path = _settling_dump(tmp_path / "settle.dump", 300)
     obs = observable_series(path, masses)
     assert len(obs) == 300 and obs["z_com"].iloc[:10].mean() > obs["z_com"].iloc[-100:].mean()
-    bin_profiles(path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=1.0, z_max=20.0,
-                 masses=masses, n_blocks=5, discard_frames="auto", meta={"case": "settle"},
-                 convergence_csv=tmp_path / "c.csv")
+    bin_profiles(
+        path,
+        tmp_path / "p.csv",
+        tmp_path / "p.json",
+        bin_width=1.0,
+        z_max=20.0,
+        masses=masses,
+        n_blocks=5,
+        discard_frames="auto",
+        meta={"case": "settle"},
+        convergence_csv=tmp_path / "c.csv",
+    )
     meta = json.loads((tmp_path / "p.json").read_text())
     d = meta["frames_discarded"]
     assert meta["converged"] and meta["convergence"]["reasons"] == []
-    assert d == meta["steady_state"]["discard"] and 20 <= d < 150   # > one tau, < half
+    assert d == meta["steady_state"]["discard"] and 20 <= d < 150  # > one tau, < half
     assert meta["frames_used"] == 300 - d
     series = pd.read_csv(tmp_path / "c.csv")
     assert len(series) == 300 and series["in_window"].sum() == 300 - d
     assert {"t", "ke", "ux", "z_com", "gap", "slope"} <= set(series.columns)
     # a drifting run is binned and recorded as not converged, with the drifting series named
     drifting = _settling_dump(tmp_path / "run.dump", 300, drift=0.02)
-    bin_profiles(drifting, tmp_path / "q.csv", tmp_path / "q.json", bin_width=1.0,
-                 z_max=20.0, masses=masses, n_blocks=5, discard_frames="auto")
+    bin_profiles(
+        drifting,
+        tmp_path / "q.csv",
+        tmp_path / "q.json",
+        bin_width=1.0,
+        z_max=20.0,
+        masses=masses,
+        n_blocks=5,
+        discard_frames="auto",
+    )
     meta = json.loads((tmp_path / "q.json").read_text())
     assert meta["converged"] is False
     assert any(r.startswith(("z_com", "ux")) for r in meta["convergence"]["reasons"])
@@ -144,9 +175,18 @@ def _flowing_dump(path, n_frames, drift, n=600, seed=3):
             pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
             vel = rng.normal(size=(n, 3))
             vel[:, 0] += 1.0 + drift * k
-            write_frame(fh, Frame(step=k, box=np.array([[0, 10.0], [0, 10], [0, 100]]),
-                                  ids=np.arange(1, n + 1), types=1 + np.arange(n) % 2,
-                                  radius=np.ones(n), pos=pos, vel=vel))
+            write_frame(
+                fh,
+                Frame(
+                    step=k,
+                    box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                    ids=np.arange(1, n + 1),
+                    types=1 + np.arange(n) % 2,
+                    radius=np.ones(n),
+                    pos=pos,
+                    vel=vel,
+                ),
+            )
     return path
 
 

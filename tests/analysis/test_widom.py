@@ -1,5 +1,5 @@
 """Widom insertion (analysis.widom): exact geometric cases and the local potential-distribution
-theorem on a Monte Carlo bed (theory.md §5, KMO Eq. 60)."""
+theorem on a Monte Carlo bed (docs/theory.md §5, KMO Eq. 60)."""
 
 from __future__ import annotations
 

@@ -12,15 +12,44 @@ from analysis.converge import Budget, run_until_converged
 from analysis.reader import read_frames
 from granseg.engine import METADATA_KEYS, Engine, check_metadata, open_engine
 
-MC = dict(n1=30, n2=30, radius_ratio=0.6, density_ratio=2.0, temperature=1.0, box_width=10.0,
-          lid_height=30.0, equilibration_sweeps=100, production_sweeps=200, frame_interval=20,
-          checkpoint_interval=50, swap_fraction=0.2, target_acceptance=0.4, seed=11,
-          convergence={"chunk": 100})
-EDMD = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
-            restitution_base=0.9, beta_deg=25.0, box_width=12.0, base_bead_radius=0.5,
-            base_layout="random", lid_height=None, equilibration_time=1.0, production_time=3.0,
-            frame_interval=0.25, checkpoint_interval=0.5, seed=5, base_jitter=0.5,
-            kick_angle=30.0, kick_time=0.5)
+MC = dict(
+    n1=30,
+    n2=30,
+    radius_ratio=0.6,
+    density_ratio=2.0,
+    temperature=1.0,
+    box_width=10.0,
+    lid_height=30.0,
+    equilibration_sweeps=100,
+    production_sweeps=200,
+    frame_interval=20,
+    checkpoint_interval=50,
+    swap_fraction=0.2,
+    target_acceptance=0.4,
+    seed=11,
+    convergence={"chunk": 100},
+)
+EDMD = dict(
+    n1=40,
+    n2=40,
+    radius_ratio=1.0,
+    density_ratio=0.5,
+    restitution=0.9,
+    restitution_base=0.9,
+    beta_deg=25.0,
+    box_width=12.0,
+    base_bead_radius=0.5,
+    base_layout="random",
+    lid_height=None,
+    equilibration_time=1.0,
+    production_time=3.0,
+    frame_interval=0.25,
+    checkpoint_interval=0.5,
+    seed=5,
+    base_jitter=0.5,
+    kick_angle=30.0,
+    kick_time=0.5,
+)
 CASES = {"mc": (MC, [150, 260, 400]), "edmd": (EDMD, [1.0, 1.75, 2.5])}
 
 
@@ -80,8 +109,10 @@ def test_initial_order_sorts_the_species(tmp_path, name):
     gap = {}
     for order in ("sorted", "reverse", "mixed"):
         eng = open_engine(name, {**settings, "initial_order": order}, tmp_path / order)
-        pos, species = eng.pos if name == "mc" else eng.sys.pos, \
-            eng.species if name == "mc" else eng.sys.species
+        pos, species = (
+            eng.pos if name == "mc" else eng.sys.pos,
+            eng.species if name == "mc" else eng.sys.species,
+        )
         z = pos[:, 2]
         gap[order] = z[species == 0].mean() - z[species == 1].mean()
         if order != "mixed":
@@ -116,9 +147,13 @@ def test_loop_on_the_mc_engine_stops_at_its_budget(tmp_path):
         z = [f.pos[:, 2].mean() for f in frames]
         return np.asarray(engine.metadata()["frame_times"]), {"z_com": np.asarray(z)}
 
-    rec = run_until_converged(eng, gate=gate, observables=observables,
-                              budget=Budget(100, 0, 300, 1e6),
-                              output_path=tmp_path / "simulation.json")
+    rec = run_until_converged(
+        eng,
+        gate=gate,
+        observables=observables,
+        budget=Budget(100, 0, 300, 1e6),
+        output_path=tmp_path / "simulation.json",
+    )
     c = rec["convergence"]
     assert c["converged"] is False and c["reason"] == "max_time" and c["time"] == 300
     # frames every 20 sweeps after the 100 of tuning: none after the first chunk (the gate is
@@ -133,10 +168,13 @@ def test_loop_with_the_real_gate_on_a_short_mc_run(tmp_path):
     if not hasattr(steady, "assess_convergence"):
         pytest.skip("analysis.steady.assess_convergence is not on this branch yet")
     eng = open_engine("mc", MC, tmp_path)
-    rec = run_until_converged(eng, gate=steady.assess_convergence,
-                              budget=Budget(200, 0, 400, 1e6),
-                              gate_kwargs={"t_min": float(MC["equilibration_sweeps"])},
-                              output_path=tmp_path / "simulation.json")
+    rec = run_until_converged(
+        eng,
+        gate=steady.assess_convergence,
+        budget=Budget(200, 0, 400, 1e6),
+        gate_kwargs={"t_min": float(MC["equilibration_sweeps"])},
+        output_path=tmp_path / "simulation.json",
+    )
     c = rec["convergence"]
     # 15 frames of a 60-sphere sedimentation cannot hold 5 blocks of several tau: refused
     assert c["converged"] is False and c["reason"] == "max_time" and c["time"] == 400
@@ -156,8 +194,12 @@ def test_engines_write_the_frames_of_the_fixed_length_drivers(tmp_path):
     eng.advance(150)
     eng.advance(300)
     assert eng.frames_path.read_bytes() == (tmp_path / "mc.dump").read_bytes()
-    run_edmd(tmp_path / "ed.dump", tmp_path / "ed.json", progress=False,
-             **{**EDMD, "production_time": 1.5})
+    run_edmd(
+        tmp_path / "ed.dump",
+        tmp_path / "ed.json",
+        progress=False,
+        **{**EDMD, "production_time": 1.5},
+    )
     eng = open_engine("edmd", EDMD, tmp_path / "ed")
     eng.advance(2.5)
     tail = (tmp_path / "ed.dump").read_bytes()
@@ -168,6 +210,9 @@ def test_engines_write_the_frames_of_the_fixed_length_drivers(tmp_path):
 def test_a_chunk_off_the_engine_time_grid_is_refused_naming_the_setting(tmp_path):
     eng = open_engine("edmd", EDMD, tmp_path)  # samples every 0.25
     with pytest.raises(RuntimeError, match=r"stopped at t = 0\.25.*convergence\.chunk \(0\.3\)"):
-        run_until_converged(eng, gate=lambda t, obs: _Never(),
-                            observables=lambda e: (np.array([]), None),
-                            budget=Budget(0.3, 0, 3.0, 1e6))
+        run_until_converged(
+            eng,
+            gate=lambda t, obs: _Never(),
+            observables=lambda e: (np.array([]), None),
+            budget=Budget(0.3, 0, 3.0, 1e6),
+        )

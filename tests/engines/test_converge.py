@@ -23,8 +23,15 @@ GATE = dict(x_inf=1.0, tol=0.05, tau=4.0, min_production_tau=3.0)
 def _run(workdir: Path, budget: Budget, settings=SETTINGS, **kw):
     workdir.mkdir(parents=True, exist_ok=True)
     eng = ToyEngine.open(dict(settings), workdir)
-    return run_until_converged(eng, gate=gate, observables=observables, budget=budget,
-                               gate_kwargs=GATE, output_path=workdir / "simulation.json", **kw)
+    return run_until_converged(
+        eng,
+        gate=gate,
+        observables=observables,
+        budget=budget,
+        gate_kwargs=GATE,
+        output_path=workdir / "simulation.json",
+        **kw,
+    )
 
 
 BUDGET = Budget(chunk=5.0, min_time=10.0, max_time=200.0, max_wall_s=1e6)
@@ -44,8 +51,9 @@ def test_stops_when_converged_and_the_window_is_long_enough(tmp_path):
     # chunks where the steady state had begun but the window was too short did not stop the run
     assert [h["t_start"] is not None for h in c["history"]] == [False, False] + [True] * (n - 3)
     assert [h["stop"] for h in c["history"]] == [False] * (n - 2) + [True]
-    assert [h["needed_time"] for h in c["history"]][2:-1] == \
-        [c["t_start"] + 12.0 - 5.0 * k for k in range(4, n)]
+    assert [h["needed_time"] for h in c["history"]][2:-1] == [
+        c["t_start"] + 12.0 - 5.0 * k for k in range(4, n)
+    ]
     on_disk = json.loads((tmp_path / "simulation.json").read_text())
     assert on_disk["convergence"] == c and on_disk["engine"] == "toy"
 
@@ -55,14 +63,18 @@ def test_stops_at_the_simulated_time_budget_unconverged(tmp_path):
     c = rec["convergence"]
     assert c["converged"] is False and c["reason"] == "max_time"
     assert c["time"] == 12.0  # the last chunk is cut at the budget
-    assert json.loads((tmp_path / "simulation.json").read_text())["convergence"]["converged"] \
-        is False
+    assert (
+        json.loads((tmp_path / "simulation.json").read_text())["convergence"]["converged"] is False
+    )
 
 
 def test_stops_at_the_wall_time_budget_unconverged(tmp_path):
     ticks = iter(range(0, 10_000, 7))  # every clock read advances 7 s
-    rec = _run(tmp_path, Budget(chunk=1.0, min_time=0.0, max_time=200.0, max_wall_s=20.0),
-               clock=lambda: float(next(ticks)))
+    rec = _run(
+        tmp_path,
+        Budget(chunk=1.0, min_time=0.0, max_time=200.0, max_wall_s=20.0),
+        clock=lambda: float(next(ticks)),
+    )
     c = rec["convergence"]
     assert c["converged"] is False and c["reason"] == "max_wall_s"
     assert c["time"] < 10.0 and c["wall_s_total"] >= 14.0
@@ -87,16 +99,22 @@ def _killed_then_resumed(tmp_path, name, **kill):
                             budget=Budget(**{BUDGET.__dict__!r}), gate_kwargs={GATE!r},
                             output_path=Path({str(d)!r}) / "simulation.json")
     """)
-    proc = subprocess.run([sys.executable, "-c", script], env={**os.environ, "TOY_KILL": "1"},
-                          cwd=Path(__file__).resolve().parents[2], timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-c", script],
+        env={**os.environ, "TOY_KILL": "1"},
+        cwd=Path(__file__).resolve().parents[2],
+        timeout=120,
+    )
     assert proc.returncode == -9  # SIGKILL-ed itself
     assert not (d / "simulation.json").exists()
     rec = _run(d, BUDGET, settings=settings)
     assert (d / "frames.txt").read_bytes() == (tmp_path / "ref" / "frames.txt").read_bytes()
-    strip = [{k: v for k, v in h.items() if k != "wall_s_total"}
-             for h in rec["convergence"]["history"]]
-    ref_strip = [{k: v for k, v in h.items() if k != "wall_s_total"}
-                 for h in ref["convergence"]["history"]]
+    strip = [
+        {k: v for k, v in h.items() if k != "wall_s_total"} for h in rec["convergence"]["history"]
+    ]
+    ref_strip = [
+        {k: v for k, v in h.items() if k != "wall_s_total"} for h in ref["convergence"]["history"]
+    ]
     assert strip == ref_strip
     for key in ("converged", "reason", "time", "t_start", "needed_time", "report"):
         assert rec["convergence"][key] == ref["convergence"][key]
@@ -124,17 +142,22 @@ def test_a_larger_budget_continues_an_unconverged_run(tmp_path):
     assert not short["convergence"]["converged"]
     rec = _run(tmp_path, BUDGET)
     assert rec["convergence"]["converged"] and rec["convergence"]["time"] >= 30.0
-    assert (tmp_path / "frames.txt").read_bytes() == \
-        (_run(tmp_path / "fresh", BUDGET), (tmp_path / "fresh" / "frames.txt").read_bytes())[1]
+    assert (tmp_path / "frames.txt").read_bytes() == (
+        _run(tmp_path / "fresh", BUDGET),
+        (tmp_path / "fresh" / "frames.txt").read_bytes(),
+    )[1]
 
 
-@pytest.mark.parametrize("block, field", [
-    ({"chunk": 0.0, "min_time": 0, "max_time": 10, "max_wall_s": 10}, "convergence.chunk"),
-    ({"chunk": 5.0, "min_time": 0, "max_time": 1, "max_wall_s": 10}, "convergence.max_time"),
-    ({"chunk": 5.0, "min_time": 0, "max_time": 10, "max_wall_s": -1}, "convergence.max_wall_s"),
-    ({"chunk": 5.0, "min_time": 0, "max_time": 10}, "max_wall_s"),
-    ({"chunk": 5.0, "min_time": 0, "max_time": 10, "max_wall_s": 1, "oops": 1}, "oops"),
-])
+@pytest.mark.parametrize(
+    "block, field",
+    [
+        ({"chunk": 0.0, "min_time": 0, "max_time": 10, "max_wall_s": 10}, "convergence.chunk"),
+        ({"chunk": 5.0, "min_time": 0, "max_time": 1, "max_wall_s": 10}, "convergence.max_time"),
+        ({"chunk": 5.0, "min_time": 0, "max_time": 10, "max_wall_s": -1}, "convergence.max_wall_s"),
+        ({"chunk": 5.0, "min_time": 0, "max_time": 10}, "max_wall_s"),
+        ({"chunk": 5.0, "min_time": 0, "max_time": 10, "max_wall_s": 1, "oops": 1}, "oops"),
+    ],
+)
 def test_bad_budget_is_named(block, field):
     with pytest.raises(ValueError, match=field):
         budget_from_settings(block)

@@ -29,9 +29,12 @@ def test_registered_hard_sphere_engines_meet_the_protocol(name):
 
 
 def test_granseg_imports_no_engine_analysis_or_theory_package():
-    code = ("import sys, granseg.engine, granseg.io; "
-            "print(sorted(m for m in sys.modules if m.split('.')[0] in "
-            "('hardspheres', 'analysis', 'theory', 'lammps_inputs')))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.strip()
+    code = (
+        "import sys, granseg.engine, granseg.io; "
+        "print(sorted(m for m in sys.modules if m.split('.')[0] in "
+        "('hardspheres', 'analysis', 'theory', 'lammps_inputs')))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert out == "[]"

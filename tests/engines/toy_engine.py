@@ -58,25 +58,46 @@ class ToyEngine:
                 x += s["noise"] * self.rng.standard_normal()
                 fh.write(f"{t:.12g} {x:.12g}\n".encode())
                 fh.flush()
-                if s.get("kill_at") is not None and not s.get("kill_after_advance") \
-                        and abs(t - s["kill_at"]) < 1e-9 and os.environ.get("TOY_KILL"):
+                if (
+                    s.get("kill_at") is not None
+                    and not s.get("kill_after_advance")
+                    and abs(t - s["kill_at"]) < 1e-9
+                    and os.environ.get("TOY_KILL")
+                ):
                     os.kill(os.getpid(), signal.SIGKILL)
             fh.flush()
             os.fsync(fh.fileno())
             size = fh.tell()
-        atomic_write_json(self.ckpt, {"settings": s, "k": self.k,
-                                      "rng": self.rng.bit_generator.state, "bytes": size})
-        if s.get("kill_after_advance") and abs(self.time() - s["kill_at"]) < 1e-9 \
-                and os.environ.get("TOY_KILL"):
+        atomic_write_json(
+            self.ckpt,
+            {"settings": s, "k": self.k, "rng": self.rng.bit_generator.state, "bytes": size},
+        )
+        if (
+            s.get("kill_after_advance")
+            and abs(self.time() - s["kill_at"]) < 1e-9
+            and os.environ.get("TOY_KILL")
+        ):
             os.kill(os.getpid(), signal.SIGKILL)
 
     def metadata(self) -> dict:
-        return {"engine": self.name, "parameters": self.settings, "seed": self.settings["seed"],
-                "length_unit": "R1", "length_scale": 1.0, "velocity_scale": 1.0,
-                "time_unit": self.time_unit, "z_origin": 0.0, "masses": {"1": 1.0, "2": 1.0},
-                "analysis_start": 0.0, "time": self.time(), "n_frames": self.k,
-                "frame_times": [self.dt * (i + 1) for i in range(self.k)],
-                "initial_order": "mixed", "versions": {}, "details": {}}
+        return {
+            "engine": self.name,
+            "parameters": self.settings,
+            "seed": self.settings["seed"],
+            "length_unit": "R1",
+            "length_scale": 1.0,
+            "velocity_scale": 1.0,
+            "time_unit": self.time_unit,
+            "z_origin": 0.0,
+            "masses": {"1": 1.0, "2": 1.0},
+            "analysis_start": 0.0,
+            "time": self.time(),
+            "n_frames": self.k,
+            "frame_times": [self.dt * (i + 1) for i in range(self.k)],
+            "initial_order": "mixed",
+            "versions": {},
+            "details": {},
+        }
 
     def finalize(self) -> dict:
         return self.metadata()
@@ -92,8 +113,11 @@ class Report:
         self.converged, self.t_start, self.needed_time = converged, t_start, needed_time
 
     def to_dict(self):
-        return {"converged": self.converged, "t_start": self.t_start,
-                "needed_time": self.needed_time}
+        return {
+            "converged": self.converged,
+            "t_start": self.t_start,
+            "needed_time": self.needed_time,
+        }
 
 
 def gate(t, x, *, x_inf: float, tol: float, tau: float, min_production_tau: float):

@@ -1,6 +1,6 @@
 """Tests of the event-driven hard-sphere engine (hardspheres.edmd).
 
-Units R1 = m1 = g = 1 (theory.md §0). Fast tests by default; long validations are marked
+Units R1 = m1 = g = 1 (docs/theory.md §0). Fast tests by default; long validations are marked
 ``slow`` and their measured numbers are quoted in the docstrings.
 """
 
@@ -28,8 +28,15 @@ def two_body(e, m2=0.5, r2=0.7):
     """Two spheres on an oblique collision course in a big periodic box, no gravity."""
     pos = np.array([[5.0, 5.0, 5.0], [8.0, 5.6, 5.3]])
     vel = np.array([[1.0, 0.2, -0.1], [-0.5, 0.0, 0.0]])
-    return EDMDSystem(pos, vel, np.array([1.0, r2]), np.array([1.0, m2]),
-                      np.array([0, 1]), np.array([[0.0, 20.0]] * 3), restitution=e)
+    return EDMDSystem(
+        pos,
+        vel,
+        np.array([1.0, r2]),
+        np.array([1.0, m2]),
+        np.array([0, 1]),
+        np.array([[0.0, 20.0]] * 3),
+        restitution=e,
+    )
 
 
 # --------------------------------------------------------------------------- collision rules
@@ -50,7 +57,7 @@ def test_pair_collision_rule_exact(e):
     np.testing.assert_allclose(s.momentum(), p0, atol=1e-12, rtol=0)
     g0 = v0[0] - v0[1]
     g1 = v[0] - v[1]
-    # normal relative velocity reversed and scaled by e (theory.md §7)
+    # normal relative velocity reversed and scaled by e (docs/theory.md §7)
     assert g0 @ n < 0
     assert abs(g1 @ n + e * (g0 @ n)) < 1e-12
     # frictionless: tangential relative velocity unchanged
@@ -68,10 +75,18 @@ def test_floor_bounce_exact_time_and_speed():
     # a sphere dropped from rest at height h above the floor lands at t = sqrt(2h/g)
     # and leaves with e times the impact speed (free fall, exact)
     h = 3.0
-    s = EDMDSystem(np.array([[2.0, 2.0, h + 1.0]]), np.zeros((1, 3)), np.ones(1), np.ones(1),
-                   np.zeros(1, dtype=np.int64), np.array([[0.0, 6.0], [0.0, 6.0], [0.0, 20.0]]),
-                   periodic=(True, True, False), gravity=(0.0, 0.0, -1.0),
-                   restitution_base=0.8, floor_z=0.0)
+    s = EDMDSystem(
+        np.array([[2.0, 2.0, h + 1.0]]),
+        np.zeros((1, 3)),
+        np.ones(1),
+        np.ones(1),
+        np.zeros(1, dtype=np.int64),
+        np.array([[0.0, 6.0], [0.0, 6.0], [0.0, 20.0]]),
+        periodic=(True, True, False),
+        gravity=(0.0, 0.0, -1.0),
+        restitution_base=0.8,
+        floor_z=0.0,
+    )
     s.run(n_events=1)
     assert abs(s.time - math.sqrt(2 * h)) < 1e-13
     _, v = s.state_at_time()
@@ -84,11 +99,20 @@ def test_bead_collision_rule(offset):
     # reversed times e_base and the tangential part is kept
     rb = 0.5
     beads = np.array([[3.0, 3.0, 0.0]])
-    s = EDMDSystem(np.array([[3.0 + offset, 3.1, 2.2]]), np.array([[0.2, 0.0, 0.0]]),
-                   np.ones(1), np.ones(1), np.zeros(1, dtype=np.int64),
-                   np.array([[0.0, 6.0], [0.0, 6.0], [-0.5, 20.0]]),
-                   periodic=(True, True, False), gravity=(math.sin(0.4), 0.0, -math.cos(0.4)),
-                   restitution_base=0.7, floor_z=-0.5, beads=beads, bead_radius=rb)
+    s = EDMDSystem(
+        np.array([[3.0 + offset, 3.1, 2.2]]),
+        np.array([[0.2, 0.0, 0.0]]),
+        np.ones(1),
+        np.ones(1),
+        np.zeros(1, dtype=np.int64),
+        np.array([[0.0, 6.0], [0.0, 6.0], [-0.5, 20.0]]),
+        periodic=(True, True, False),
+        gravity=(math.sin(0.4), 0.0, -math.cos(0.4)),
+        restitution_base=0.7,
+        floor_z=-0.5,
+        beads=beads,
+        bead_radius=rb,
+    )
     dt = 1e-9
     s.run(n_events=1)
     assert s.event_counts()["bead"] == 1
@@ -104,8 +128,11 @@ def test_bead_collision_rule(offset):
     np.testing.assert_allclose(v[0] - (v[0] @ n) * n, v_in - (v_in @ n) * n, atol=1e-11)
     # the contact is the *first* root: no earlier overlap along the parabola
     ts = np.linspace(0, t - dt, 20001)
-    p = (np.array([3.0 + offset, 3.1, 2.2])[None] + np.outer(ts, [0.2, 0, 0])
-         + 0.5 * np.outer(ts ** 2, [math.sin(0.4), 0, -math.cos(0.4)]))
+    p = (
+        np.array([3.0 + offset, 3.1, 2.2])[None]
+        + np.outer(ts, [0.2, 0, 0])
+        + 0.5 * np.outer(ts**2, [math.sin(0.4), 0, -math.cos(0.4)])
+    )
     assert np.min(np.linalg.norm(p - beads[0], axis=1)) > 1.5 - 1e-12
 
 
@@ -114,8 +141,7 @@ def test_plane_crossing_return_trip_is_not_lost():
     # return time -2v/a, not inf from the cancellation in v + sqrt(v^2 + 2aD)
     for D in (0.0, 1e-18, 1e-12, 1e-6):
         t = K._exit_up(D, -3.3, 0.9063)
-        assert t == pytest.approx((math.sqrt(3.3 ** 2 + 2 * 0.9063 * D) + 3.3) / 0.9063,
-                                  rel=1e-14)
+        assert t == pytest.approx((math.sqrt(3.3**2 + 2 * 0.9063 * D) + 3.3) / 0.9063, rel=1e-14)
     assert K._exit_up(1.0, 2.0, 0.0) == pytest.approx(0.5, rel=1e-15)
     assert K._exit_up(1.0, -2.0, 0.0) == math.inf
     assert K._exit_up(1.0, 1.0, -1.0) == math.inf  # turns before reaching the level
@@ -173,7 +199,7 @@ def reference_edmd(pos, vel, sigma, L, n_coll):
                 b = dr @ dv
                 if b >= 0:
                     continue
-                c = dr @ dr - sigma ** 2
+                c = dr @ dr - sigma**2
                 disc = b * b - (dv @ dv) * c
                 if disc < 0:
                     continue
@@ -234,8 +260,14 @@ def _eos_run(density, n, seed, n_equil, n_blocks, per_block):
     Z, W = np.array(Z), np.array(W)
     se = lambda x: x.std(ddof=1) / math.sqrt(len(x))  # noqa: E731
     nu = math.pi / 6 * density
-    return (Z.mean(), se(Z), carnahan_starling_z(nu), W.mean(), se(W),
-            enskog_collision_rate(nd, 2.0, T, nu=nu))
+    return (
+        Z.mean(),
+        se(Z),
+        carnahan_starling_z(nu),
+        W.mean(),
+        se(W),
+        enskog_collision_rate(nd, 2.0, T, nu=nu),
+    )
 
 
 @pytest.mark.parametrize("density", [0.5, 0.75])
@@ -268,7 +300,8 @@ def test_kolafa_lies_above_carnahan_starling_by_the_known_amount():
         nu = math.pi / 6 * density
         assert kolafa_z(nu) / carnahan_starling_z(nu) - 1 == pytest.approx(rel, abs=1e-4)
         assert kolafa_z(nu) - carnahan_starling_z(nu) == pytest.approx(
-            nu**3 * (1 - 2 * nu) / (3 * (1 - nu) ** 3), rel=1e-12)
+            nu**3 * (1 - 2 * nu) / (3 * (1 - nu) ** 3), rel=1e-12
+        )
 
 
 @pytest.mark.slow
@@ -314,9 +347,20 @@ def test_homogeneous_cooling_follows_haff():
 
 # --------------------------------------------------------------------------- chute
 def _chute(seed=3, layout="square", **kw):
-    args = dict(n1=150, n2=150, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
-                restitution_base=0.9, beta_deg=25.0, box_width=20.0, base_bead_radius=0.5,
-                base_layout=layout, lid_height=None, seed=seed)
+    args = dict(
+        n1=150,
+        n2=150,
+        radius_ratio=1.0,
+        density_ratio=0.5,
+        restitution=0.9,
+        restitution_base=0.9,
+        beta_deg=25.0,
+        box_width=20.0,
+        base_bead_radius=0.5,
+        base_layout=layout,
+        lid_height=None,
+        seed=seed,
+    )
     args.update(kw)
     return chute_system(**args)
 
@@ -356,10 +400,19 @@ def test_chute_no_overlap_1e7_events():
 def test_inelastic_collapse_guard_on_floor():
     # a sphere bouncing on the floor with e = 0.5 would bounce infinitely often before
     # t_inf = t1 (1+e)/(1-e) (geometric series); the TC rule makes the late bounces elastic
-    s = EDMDSystem(np.array([[2.0, 2.0, 2.0]]), np.zeros((1, 3)), np.ones(1), np.ones(1),
-                   np.zeros(1, dtype=np.int64), np.array([[0.0, 6.0], [0.0, 6.0], [0.0, 20.0]]),
-                   periodic=(True, True, False), gravity=(0.0, 0.0, -1.0),
-                   restitution_base=0.5, floor_z=0.0, tc=1e-4)
+    s = EDMDSystem(
+        np.array([[2.0, 2.0, 2.0]]),
+        np.zeros((1, 3)),
+        np.ones(1),
+        np.ones(1),
+        np.zeros(1, dtype=np.int64),
+        np.array([[0.0, 6.0], [0.0, 6.0], [0.0, 20.0]]),
+        periodic=(True, True, False),
+        gravity=(0.0, 0.0, -1.0),
+        restitution_base=0.5,
+        floor_z=0.0,
+        tc=1e-4,
+    )
     s.run(t_stop=20.0)
     c = s.event_counts()
     assert c["tc_elastic"] > 0
@@ -375,7 +428,7 @@ def test_make_base_layouts():
         b = make_base(layout, 30.0, 0.5, rng, jitter=0.2)
         d = b[:, None, :2] - b[None, :, :2]
         d -= 30.0 * np.round(d / 30.0)
-        r = np.sqrt((d ** 2).sum(-1)) + np.eye(len(b)) * 9
+        r = np.sqrt((d**2).sum(-1)) + np.eye(len(b)) * 9
         assert r.min() >= 1.0 - 1e-9  # beads never overlap in the plane
         assert np.all(np.abs(b[:, 2]) <= 0.1 + 1e-12)  # jitter 0.2 r_b
         frac = len(b) * math.pi * 0.25 / 900

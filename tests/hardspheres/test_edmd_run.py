@@ -11,11 +11,26 @@ import pytest
 import hardspheres.edmd as edmd
 from hardspheres.edmd import run_edmd
 
-PARAMS = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
-              restitution_base=0.9, beta_deg=25.0, box_width=12.0, base_bead_radius=0.5,
-              base_layout="random", lid_height=None, equilibration_time=1.0,
-              production_time=3.0, frame_interval=0.25, checkpoint_interval=0.5, seed=5,
-              progress=False, base_jitter=0.5)
+PARAMS = dict(
+    n1=40,
+    n2=40,
+    radius_ratio=1.0,
+    density_ratio=0.5,
+    restitution=0.9,
+    restitution_base=0.9,
+    beta_deg=25.0,
+    box_width=12.0,
+    base_bead_radius=0.5,
+    base_layout="random",
+    lid_height=None,
+    equilibration_time=1.0,
+    production_time=3.0,
+    frame_interval=0.25,
+    checkpoint_interval=0.5,
+    seed=5,
+    progress=False,
+    base_jitter=0.5,
+)
 
 
 def _read_frames(path):
@@ -28,7 +43,7 @@ def _read_frames(path):
         step = int(lines[i + 1])
         n = int(lines[i + 3])
         assert lines[i + 8].startswith("ITEM: ATOMS id type radius x y z vx vy vz")
-        data = np.loadtxt(lines[i + 9:i + 9 + n])
+        data = np.loadtxt(lines[i + 9 : i + 9 + n])
         out.append((step, data))
         i += 9 + n
     return out
@@ -130,11 +145,13 @@ def test_kick_accelerates_then_the_flow_runs_at_beta(tmp_path):
     # 1 time unit at 45 degrees, then 25: faster at the end of the kick than the same start
     # at 25 degrees, and the recorded gravity is that of beta_deg
     plain = run_edmd(tmp_path / "a.dump", tmp_path / "a.json", **PARAMS)
-    kicked = run_edmd(tmp_path / "b.dump", tmp_path / "b.json",
-                      **{**PARAMS, "kick_angle": 45.0, "kick_time": 1.0})
+    kicked = run_edmd(
+        tmp_path / "b.dump", tmp_path / "b.json", **{**PARAMS, "kick_angle": 45.0, "kick_time": 1.0}
+    )
     i = plain["timeseries"]["t"].index(1.0)
     assert kicked["timeseries"]["ux"][i] > plain["timeseries"]["ux"][i] + 0.5 * (
-        np.sin(np.radians(45.0)) - np.sin(np.radians(25.0)))
+        np.sin(np.radians(45.0)) - np.sin(np.radians(25.0))
+    )
     np.testing.assert_allclose(kicked["gravity"], plain["gravity"], rtol=0, atol=1e-15)
     assert kicked["params"]["kick_angle"] == 45.0
 
@@ -147,16 +164,27 @@ def test_invalid_parameters_are_rejected(tmp_path):
     with pytest.raises(ValueError):
         run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "frame_interval": 10.0})
     with pytest.raises(ValueError, match="kick_time"):
-        run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "kick_angle": 30.0,
-                                                    "kick_time": 5.0})
+        run_edmd(tmp_path / "f", tmp_path / "m", **{**PARAMS, "kick_angle": 30.0, "kick_time": 5.0})
 
 
 def test_chunked_run_is_the_same_trajectory():
     # run_edmd advances in chunks of collisions (collapse guard); stopping the event loop
     # between two events must not change a single bit of the trajectory
-    kw = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
-              restitution_base=0.9, beta_deg=25.0, box_width=12.0, base_bead_radius=0.5,
-              base_layout="random", lid_height=None, seed=5, base_jitter=0.5)
+    kw = dict(
+        n1=40,
+        n2=40,
+        radius_ratio=1.0,
+        density_ratio=0.5,
+        restitution=0.9,
+        restitution_base=0.9,
+        beta_deg=25.0,
+        box_width=12.0,
+        base_bead_radius=0.5,
+        base_layout="random",
+        lid_height=None,
+        seed=5,
+        base_jitter=0.5,
+    )
     a = edmd.chute_system(**kw)
     b = edmd.chute_system(**kw)
     na = a.run(t_stop=3.0)
@@ -180,8 +208,15 @@ def test_jammed_bed_stops_the_run_early(tmp_path):
     # must stop with ChuteStopped long before its 400 time units, keeping its checkpoint
     f = tmp_path / "frames.dump"
     m = tmp_path / "meta.json"
-    params = {**PARAMS, "beta_deg": 0.0, "equilibration_time": 300.0, "production_time": 100.0,
-              "frame_interval": 1.0, "checkpoint_interval": 5.0, "jam_samples": 5}
+    params = {
+        **PARAMS,
+        "beta_deg": 0.0,
+        "equilibration_time": 300.0,
+        "production_time": 100.0,
+        "frame_interval": 1.0,
+        "checkpoint_interval": 5.0,
+        "jam_samples": 5,
+    }
     with pytest.raises(edmd.ChuteStopped, match="beta_deg") as err:
         run_edmd(f, m, **params)
     assert err.value.reason in ("jammed", "collapse")
@@ -192,8 +227,11 @@ def test_jammed_bed_stops_the_run_early(tmp_path):
 
 def test_flowing_bed_is_not_called_jammed(tmp_path):
     # the same bed at 25 degrees flows: a jam threshold far above nothing it reaches
-    meta = run_edmd(tmp_path / "f.dump", tmp_path / "m.json",
-                    **{**PARAMS, "jam_samples": 3, "jam_temperature": 1e-3})
+    meta = run_edmd(
+        tmp_path / "f.dump",
+        tmp_path / "m.json",
+        **{**PARAMS, "jam_samples": 3, "jam_temperature": 1e-3},
+    )
     assert min(meta["timeseries"]["T"]) > 1e-2
 
 
@@ -220,10 +258,23 @@ def _total_energy(s):
 def test_lid_restitution_is_the_only_dissipation(e_lid):
     # elastic spheres and base under a lid of restitution e_lid: the energy lost is exactly the
     # lid's share (1 - e_lid^2) m v_z^2 / 2 per lid collision, zero for an elastic lid
-    kw = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=1.0,
-              restitution_base=1.0, beta_deg=0.0, box_width=12.0, base_bead_radius=0.5,
-              base_layout="square", lid_height=10.0, seed=5, tc=0.0, initial_temperature=4.0,
-              restitution_lid=e_lid)
+    kw = dict(
+        n1=40,
+        n2=40,
+        radius_ratio=1.0,
+        density_ratio=0.5,
+        restitution=1.0,
+        restitution_base=1.0,
+        beta_deg=0.0,
+        box_width=12.0,
+        base_bead_radius=0.5,
+        base_layout="square",
+        lid_height=10.0,
+        seed=5,
+        tc=0.0,
+        initial_temperature=4.0,
+        restitution_lid=e_lid,
+    )
     s = edmd.chute_system(**kw)
     np.testing.assert_array_equal(s.el, [e_lid, e_lid])
     e0 = _total_energy(s)
@@ -238,9 +289,15 @@ def test_lid_restitution_is_the_only_dissipation(e_lid):
 
 
 def test_run_edmd_records_the_lid_restitution(tmp_path):
-    meta = run_edmd(tmp_path / "f.dump", tmp_path / "m.json",
-                    **{**PARAMS, "lid_height": 10.0, "restitution_lid": 0.7})
+    meta = run_edmd(
+        tmp_path / "f.dump",
+        tmp_path / "m.json",
+        **{**PARAMS, "lid_height": 10.0, "restitution_lid": 0.7},
+    )
     assert meta["params"]["restitution_lid"] == [0.7, 0.7]
     with pytest.raises(ValueError, match="restitution_lid"):
-        run_edmd(tmp_path / "g.dump", tmp_path / "n.json",
-                 **{**PARAMS, "lid_height": 10.0, "restitution_lid": 1.5})
+        run_edmd(
+            tmp_path / "g.dump",
+            tmp_path / "n.json",
+            **{**PARAMS, "lid_height": 10.0, "restitution_lid": 1.5},
+        )

@@ -22,15 +22,42 @@ import hardspheres.checkpoint as ck
 import hardspheres.edmd as edmd
 import hardspheres.mc as mc
 
-MC = dict(n1=30, n2=30, radius_ratio=0.6, density_ratio=2.0, temperature=1.0, box_width=10.0,
-          lid_height=30.0, equilibration_sweeps=100, production_sweeps=300, frame_interval=20,
-          checkpoint_interval=50, swap_fraction=0.2, target_acceptance=0.4, seed=11,
-          progress=False)
-EDMD = dict(n1=40, n2=40, radius_ratio=1.0, density_ratio=0.5, restitution=0.9,
-            restitution_base=0.9, beta_deg=25.0, box_width=12.0, base_bead_radius=0.5,
-            base_layout="square", lid_height=None, equilibration_time=0.5,
-            production_time=2.0, frame_interval=0.25, checkpoint_interval=0.5, seed=5,
-            progress=False)
+MC = dict(
+    n1=30,
+    n2=30,
+    radius_ratio=0.6,
+    density_ratio=2.0,
+    temperature=1.0,
+    box_width=10.0,
+    lid_height=30.0,
+    equilibration_sweeps=100,
+    production_sweeps=300,
+    frame_interval=20,
+    checkpoint_interval=50,
+    swap_fraction=0.2,
+    target_acceptance=0.4,
+    seed=11,
+    progress=False,
+)
+EDMD = dict(
+    n1=40,
+    n2=40,
+    radius_ratio=1.0,
+    density_ratio=0.5,
+    restitution=0.9,
+    restitution_base=0.9,
+    beta_deg=25.0,
+    box_width=12.0,
+    base_bead_radius=0.5,
+    base_layout="square",
+    lid_height=None,
+    equilibration_time=0.5,
+    production_time=2.0,
+    frame_interval=0.25,
+    checkpoint_interval=0.5,
+    seed=5,
+    progress=False,
+)
 ENGINES = {"mc": (mc.run_mc, MC, mc.MCEngine), "edmd": (edmd.run_edmd, EDMD, edmd.EDMDEngine)}
 
 
@@ -172,10 +199,12 @@ def _corrupt(path, how: str) -> None:
 
 
 @pytest.mark.parametrize("engine", ["mc", "edmd"])
-@pytest.mark.parametrize("how", ["garbage", "truncated", "empty", "partial_too_short",
-                                 "other_code"])
-def test_a_bad_checkpoint_is_refused_and_the_run_starts_fresh(tmp_path, reference, engine, how,
-                                                              monkeypatch):
+@pytest.mark.parametrize(
+    "how", ["garbage", "truncated", "empty", "partial_too_short", "other_code"]
+)
+def test_a_bad_checkpoint_is_refused_and_the_run_starts_fresh(
+    tmp_path, reference, engine, how, monkeypatch
+):
     run, kw, _ = ENGINES[engine]
     _killed(engine, "after_checkpoint", tmp_path)
     ckpt = tmp_path / "frames.dump.ckpt"

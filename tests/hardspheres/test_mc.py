@@ -1,6 +1,6 @@
 """Invariant and detailed-balance tests of the hard-sphere Monte Carlo (hardspheres.mc).
 
-Sources: theory.md §6 (acceptance rules, Eqs. 56a-b, and the non-interacting-gas check);
+Sources: docs/theory.md §6 (acceptance rules, Eqs. 56a-b, and the non-interacting-gas check);
 house style §13-14 (invariants at start and end; kernels against a slow NumPy reference).
 """
 
@@ -35,7 +35,7 @@ def read_frames(path):
         n = int(lines[i + 3])
         box = np.array([[float(v) for v in lines[i + 5 + k].split()] for k in range(3)])
         cols = lines[i + 8].split()[2:]
-        data = np.array([[float(v) for v in ln.split()] for ln in lines[i + 9:i + 9 + n]])
+        data = np.array([[float(v) for v in ln.split()] for ln in lines[i + 9 : i + 9 + n]])
         frames.append({"step": step, "box": box, **{c: data[:, k] for k, c in enumerate(cols)}})
         i += 9 + n
     return frames
@@ -45,7 +45,7 @@ def numpy_overlap_pairs(pos, radius, box_l, rel_tol=0.0):
     """Slow obvious reference: all pairs, minimum image in x and y."""
     d = pos[:, None, :] - pos[None, :, :]
     d[..., :2] -= box_l * np.round(d[..., :2] / box_l)
-    r2 = (d ** 2).sum(-1)
+    r2 = (d**2).sum(-1)
     sig = radius[:, None] + radius[None, :]
     iu = np.triu_indices(len(pos), 1)
     return int(np.count_nonzero(r2[iu] < (sig[iu] * (1.0 - rel_tol)) ** 2))
@@ -61,17 +61,30 @@ def random_packing(n, radii_choices, box_l, lid, rng):
         if len(pos):
             d = pos - p
             d[:, :2] -= box_l * np.round(d[:, :2] / box_l)
-            if np.any((d ** 2).sum(1) < (rad + r) ** 2):
+            if np.any((d**2).sum(1) < (rad + r) ** 2):
                 continue
         pos = np.vstack([pos, p])
         rad = np.append(rad, r)
     return pos, rad
 
 
-BASE = dict(n1=30, n2=30, radius_ratio=0.6, density_ratio=2.0, temperature=1.0, box_width=10.0,
-            lid_height=30.0, equilibration_sweeps=100, production_sweeps=200, frame_interval=20,
-            checkpoint_interval=50, swap_fraction=0.2, target_acceptance=0.4, seed=11,
-            progress=False)
+BASE = dict(
+    n1=30,
+    n2=30,
+    radius_ratio=0.6,
+    density_ratio=2.0,
+    temperature=1.0,
+    box_width=10.0,
+    lid_height=30.0,
+    equilibration_sweeps=100,
+    production_sweeps=200,
+    frame_interval=20,
+    checkpoint_interval=50,
+    swap_fraction=0.2,
+    target_acceptance=0.4,
+    seed=11,
+    progress=False,
+)
 
 
 def _run(tmp_path, name, **over):
@@ -100,10 +113,11 @@ def test_overlap_query_matches_numpy_reference(box_l):
         skip = int(rng.integers(n))
         d = pos - q
         d[:, :2] -= box_l * np.round(d[:, :2] / box_l)
-        ref = (d ** 2).sum(1) < (rad + rq) ** 2
+        ref = (d**2).sum(1) < (rad + rq) ** 2
         ref[skip] = False
-        got = K.overlaps_at(q[0], q[1], q[2], rq, skip, skip, pos, rad, head, nxt,
-                            ncx, ncy, ncz, wx, wy, wz, box_l)
+        got = K.overlaps_at(
+            q[0], q[1], q[2], rq, skip, skip, pos, rad, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
+        )
         disagreements += got != bool(ref.any())
         hits += got
     # exact agreement: both are the same inequality on the same doubles
@@ -125,10 +139,14 @@ def test_swap_is_rejected_when_the_large_sphere_would_overlap_or_cross_the_floor
     # the pair (i, k2) is refused by the overlap check; (b, k2) exchanges two touching-free
     # neighbours whose distance is unchanged, so it is the only legal swap, 1 pair of 4.
     box_l, lid = 12.0, 12.0
-    pos = np.array([[6.0, 6.0, 6.0],  # i, species 1
-                    [2.0, 2.0, 6.5],  # b, species 1
-                    [9.0, 9.0, 0.3],  # k, species 2, on the floor
-                    [2.0, 2.0, 5.0]])  # k2, species 2, below b
+    pos = np.array(
+        [
+            [6.0, 6.0, 6.0],  # i, species 1
+            [2.0, 2.0, 6.5],  # b, species 1
+            [9.0, 9.0, 0.3],  # k, species 2, on the floor
+            [2.0, 2.0, 5.0],
+        ]
+    )  # k2, species 2, below b
     species = np.array([0, 0, 1, 1], dtype=np.int64)
     radius = np.array([1.0, 1.0, 0.3, 0.3])
     assert count_overlaps(pos, radius, box_l) == 0
@@ -139,10 +157,34 @@ def test_swap_is_rejected_when_the_large_sphere_would_overlap_or_cross_the_floor
     stats = np.zeros(K.N_STATS, dtype=np.int64)
     before = pos.copy()
     # delta = 0: displacements change nothing; T = 1e6: Boltzmann factors are ~1
-    K.mc_sweeps(pos, radius, species, np.array([1.0, 0.027]), np.zeros(2),
-                np.array([0, 1], dtype=np.int64), np.array([2, 3], dtype=np.int64),
-                box_l, lid, 1e6, 0.99, 2000, head, nxt, prv, cell_of, ncx, ncy, ncz,
-                wx, wy, wz, np.random.default_rng(0), stats, np.zeros(1), np.empty((2000, 2)))
+    K.mc_sweeps(
+        pos,
+        radius,
+        species,
+        np.array([1.0, 0.027]),
+        np.zeros(2),
+        np.array([0, 1], dtype=np.int64),
+        np.array([2, 3], dtype=np.int64),
+        box_l,
+        lid,
+        1e6,
+        0.99,
+        2000,
+        head,
+        nxt,
+        prv,
+        cell_of,
+        ncx,
+        ncy,
+        ncz,
+        wx,
+        wy,
+        wz,
+        np.random.default_rng(0),
+        stats,
+        np.zeros(1),
+        np.empty((2000, 2)),
+    )
     assert np.array_equal(pos[0], before[0]) and np.array_equal(pos[2], before[2])
     assert {tuple(pos[1]), tuple(pos[3])} == {tuple(before[1]), tuple(before[3])}
     assert count_overlaps(pos, radius, box_l) == 0
@@ -170,9 +212,21 @@ def test_initial_lattice_is_valid_and_seeded():
 def test_dense_run_never_overlaps(tmp_path):
     # dense bed: T = 0.3 packs 80 large + 80 small spheres (R = 0.5) into the bottom of an
     # 8.5 x 8.5 box; swaps on (unequal sizes). Every frame is checked, not just the end state.
-    d, meta = _run(tmp_path, "dense", n1=80, n2=80, radius_ratio=0.5, density_ratio=1.0,
-                   temperature=0.3, box_width=8.5, lid_height=45.0, equilibration_sweeps=300,
-                   production_sweeps=300, frame_interval=10, swap_fraction=0.3)
+    d, meta = _run(
+        tmp_path,
+        "dense",
+        n1=80,
+        n2=80,
+        radius_ratio=0.5,
+        density_ratio=1.0,
+        temperature=0.3,
+        box_width=8.5,
+        lid_height=45.0,
+        equilibration_sweeps=300,
+        production_sweeps=300,
+        frame_interval=10,
+        swap_fraction=0.3,
+    )
     frames = read_frames(d / "frames.dump")
     assert len(frames) == 30 == meta["n_frames"]
     nu_max = 0.0
@@ -200,7 +254,7 @@ def _barometric_mean(lam, h):
 
 
 def test_detailed_balance_barometric_profile(tmp_path):
-    # theory.md §6: non-interacting particles give <z> - R_i = T/m_i per species.
+    # docs/theory.md §6: non-interacting particles give <z> - R_i = T/m_i per species.
     # Near-ideal: 50 + 50 spheres in a 400 x 400 box, near-floor packing fraction ~7e-4, so
     # excluded-volume corrections to <z> are ~1e-3 relative, below the statistical error.
     # m2 = rho R^3 = 4 * 0.5^3 = 0.5, T = 2: scale heights 2 and 4. swap_fraction = 0.5 makes
@@ -208,10 +262,22 @@ def test_detailed_balance_barometric_profile(tmp_path):
     T, H = 2.0, 40.0
     # the lid is included exactly in the expected value, so it may be reached (warning)
     with pytest.warns(RuntimeWarning, match="lid"):
-        _, meta = _run(tmp_path, "gas", n1=50, n2=50, radius_ratio=0.5, density_ratio=4.0,
-                       temperature=T, box_width=400.0, lid_height=H,
-                       equilibration_sweeps=500, production_sweeps=40000,
-                       frame_interval=40000, checkpoint_interval=100000, swap_fraction=0.5)
+        _, meta = _run(
+            tmp_path,
+            "gas",
+            n1=50,
+            n2=50,
+            radius_ratio=0.5,
+            density_ratio=4.0,
+            temperature=T,
+            box_width=400.0,
+            lid_height=H,
+            equilibration_sweeps=500,
+            production_sweeps=40000,
+            frame_interval=40000,
+            checkpoint_interval=100000,
+            swap_fraction=0.5,
+        )
     m = meta["masses"]
     R = meta["radii"]
     assert m == [1.0, 0.5]
@@ -230,8 +296,9 @@ def test_detailed_balance_barometric_profile(tmp_path):
 
 def test_lid_reached_is_reported(tmp_path):
     with pytest.warns(RuntimeWarning, match="lid"):
-        _, meta = _run(tmp_path, "lid", n1=20, n2=0, temperature=10.0, lid_height=8.0,
-                       box_width=12.0)
+        _, meta = _run(
+            tmp_path, "lid", n1=20, n2=0, temperature=10.0, lid_height=8.0, box_width=12.0
+        )
     assert meta["lid_reached"] and meta["highest_top"] > 8.0 - 2.0
     assert meta["warning"]
 
@@ -268,8 +335,9 @@ def test_resume_after_interruption_is_identical(tmp_path, stop):
 def test_checkpoint_with_other_parameters_is_ignored(tmp_path):
     ref, _ = _run(tmp_path, "ref")
     d = tmp_path / "cut"
-    run_mc(d / "frames.dump", d / "meta.json", _stop_after_sweeps=160,
-           **{**BASE, "temperature": 2.0})
+    run_mc(
+        d / "frames.dump", d / "meta.json", _stop_after_sweeps=160, **{**BASE, "temperature": 2.0}
+    )
     with pytest.warns(RuntimeWarning, match="temperature"):
         meta = run_mc(d / "frames.dump", d / "meta.json", **BASE)
     assert meta["resumed_from_sweep"] is None
@@ -277,13 +345,21 @@ def test_checkpoint_with_other_parameters_is_ignored(tmp_path):
 
 
 def test_resume_after_sigkill(tmp_path):
-    kw = {**BASE, "n1": 60, "n2": 60, "box_width": 14.0, "lid_height": 50.0,
-          "equilibration_sweeps": 200,
-          "production_sweeps": 30000, "frame_interval": 1000, "checkpoint_interval": 500}
+    kw = {
+        **BASE,
+        "n1": 60,
+        "n2": 60,
+        "box_width": 14.0,
+        "lid_height": 50.0,
+        "equilibration_sweeps": 200,
+        "production_sweeps": 30000,
+        "frame_interval": 1000,
+        "checkpoint_interval": 500,
+    }
     d = tmp_path / "killed"
     script = textwrap.dedent(f"""
         from hardspheres.mc import run_mc
-        run_mc({str(d / 'frames.dump')!r}, {str(d / 'meta.json')!r}, **{kw!r})
+        run_mc({str(d / "frames.dump")!r}, {str(d / "meta.json")!r}, **{kw!r})
     """)
     proc = subprocess.Popen([sys.executable, "-c", script], env=os.environ.copy())
     ckpt = d / "frames.dump.ckpt"
@@ -308,18 +384,33 @@ def test_resume_after_sigkill(tmp_path):
 
 
 # --------------------------------------------------------------------------- validation
-@pytest.mark.parametrize("arg, value, exc", [
-    ("n1", -1, ValueError), ("n2", 1.5, TypeError), ("n1", True, TypeError),
-    ("radius_ratio", 0.0, ValueError), ("radius_ratio", float("nan"), ValueError),
-    ("density_ratio", -1.0, ValueError), ("temperature", 0.0, ValueError),
-    ("temperature", float("inf"), ValueError), ("box_width", 3.0, ValueError),
-    ("lid_height", 1.5, ValueError), ("equilibration_sweeps", -1, ValueError),
-    ("production_sweeps", 0, ValueError), ("frame_interval", 0, ValueError),
-    ("frame_interval", 500, ValueError), ("checkpoint_interval", 0, ValueError),
-    ("swap_fraction", 1.0, ValueError), ("swap_fraction", -0.1, ValueError),
-    ("target_acceptance", 0.0, ValueError), ("target_acceptance", 1.0, ValueError),
-    ("seed", -3, ValueError), ("seed", "7", TypeError), ("progress", 1, TypeError),
-])
+@pytest.mark.parametrize(
+    "arg, value, exc",
+    [
+        ("n1", -1, ValueError),
+        ("n2", 1.5, TypeError),
+        ("n1", True, TypeError),
+        ("radius_ratio", 0.0, ValueError),
+        ("radius_ratio", float("nan"), ValueError),
+        ("density_ratio", -1.0, ValueError),
+        ("temperature", 0.0, ValueError),
+        ("temperature", float("inf"), ValueError),
+        ("box_width", 3.0, ValueError),
+        ("lid_height", 1.5, ValueError),
+        ("equilibration_sweeps", -1, ValueError),
+        ("production_sweeps", 0, ValueError),
+        ("frame_interval", 0, ValueError),
+        ("frame_interval", 500, ValueError),
+        ("checkpoint_interval", 0, ValueError),
+        ("swap_fraction", 1.0, ValueError),
+        ("swap_fraction", -0.1, ValueError),
+        ("target_acceptance", 0.0, ValueError),
+        ("target_acceptance", 1.0, ValueError),
+        ("seed", -3, ValueError),
+        ("seed", "7", TypeError),
+        ("progress", 1, TypeError),
+    ],
+)
 def test_bad_arguments_are_named(tmp_path, arg, value, exc):
     with pytest.raises(exc, match=arg):
         run_mc(tmp_path / "f.dump", tmp_path / "m.json", **{**BASE, arg: value})
@@ -328,11 +419,17 @@ def test_bad_arguments_are_named(tmp_path, arg, value, exc):
 
 def test_impossible_packing_is_refused(tmp_path):
     with pytest.raises(ValueError, match="lid_height"):  # nu = 0.84 of the box
-        run_mc(tmp_path / "f.dump", tmp_path / "m.json",
-               **{**BASE, "n1": 200, "n2": 0, "box_width": 10.0, "lid_height": 10.0})
+        run_mc(
+            tmp_path / "f.dump",
+            tmp_path / "m.json",
+            **{**BASE, "n1": 200, "n2": 0, "box_width": 10.0, "lid_height": 10.0},
+        )
     with pytest.raises(ValueError, match="lid_height"):  # nu < 0.5 but the lattice is too tall
-        run_mc(tmp_path / "f.dump", tmp_path / "m.json",
-               **{**BASE, "n1": 100, "n2": 0, "box_width": 10.0, "lid_height": 10.5})
+        run_mc(
+            tmp_path / "f.dump",
+            tmp_path / "m.json",
+            **{**BASE, "n1": 100, "n2": 0, "box_width": 10.0, "lid_height": 10.5},
+        )
     with pytest.raises(ValueError, match="meta_path"):
         run_mc(tmp_path / "f.dump", tmp_path / "f.dump", **BASE)
 
@@ -341,9 +438,22 @@ def test_metadata_records_everything(tmp_path):
     d, meta = _run(tmp_path, "meta")
     on_disk = json.loads((d / "meta.json").read_text())
     assert on_disk == json.loads(json.dumps(meta))
-    for key in ("n1", "n2", "radius_ratio", "density_ratio", "temperature", "box_width",
-                "lid_height", "equilibration_sweeps", "production_sweeps", "frame_interval",
-                "checkpoint_interval", "swap_fraction", "target_acceptance", "seed"):
+    for key in (
+        "n1",
+        "n2",
+        "radius_ratio",
+        "density_ratio",
+        "temperature",
+        "box_width",
+        "lid_height",
+        "equilibration_sweeps",
+        "production_sweeps",
+        "frame_interval",
+        "checkpoint_interval",
+        "swap_fraction",
+        "target_acceptance",
+        "seed",
+    ):
         assert key in meta["parameters"]
     assert set(meta["versions"]) >= {"numpy", "numba", "granseg"}
     assert meta["moves_per_s"] > 0 and meta["highest_top"] < BASE["lid_height"]

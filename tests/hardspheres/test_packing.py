@@ -54,9 +54,20 @@ def test_mc_lattice_top_is_the_initial_lattice_top():
 def test_chute_lattice_top_bounds_the_chute_start(rr, layout, jitter):
     from hardspheres.edmd import chute_system
 
-    kw = dict(n1=300, n2=300, radius_ratio=rr, density_ratio=1.0, restitution=0.9,
-              restitution_base=0.9, beta_deg=14.0, box_width=30.0, base_bead_radius=0.5,
-              base_layout=layout, base_spacing=1.25, base_jitter=jitter)
+    kw = dict(
+        n1=300,
+        n2=300,
+        radius_ratio=rr,
+        density_ratio=1.0,
+        restitution=0.9,
+        restitution_base=0.9,
+        beta_deg=14.0,
+        box_width=30.0,
+        base_bead_radius=0.5,
+        base_layout=layout,
+        base_spacing=1.25,
+        base_jitter=jitter,
+    )
     top = chute_lattice_top(300, 300, rr, 30.0, 0.5, jitter)
     sys_ = chute_system(**kw, lid_height=None, seed=3)
     highest = float((sys_.pos[:, 2] + sys_.radius).max())

@@ -38,7 +38,9 @@ def run_chute(tmp_path, t_after_kick=0.3, **kw):
     params = {k: v for k, v in p.items() if k != "end_step"}
     render_input("chute.in.j2", params, tmp_path / "in.chute")
     result = run_lammps(
-        tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path,
+        tmp_path / "in.chute",
+        tmp_path / "log.lammps",
+        workdir=tmp_path,
         variables={"end_step": p["end_step"]},
     )
     return p, result, (tmp_path / "log.lammps").read_text()
@@ -81,9 +83,11 @@ def test_tiny_chute_end_to_end(tmp_path):
     assert f"CHUTE_DONE step {steps}" in log
     # the stages in order, each ending where the next begins
     end_kick = p["steps_settle"] + p["steps_kick"]
-    assert log.index(f"stage settle: untilted gravity to step {p['steps_settle']}") < log.index(
-        f"stage kick: 30.0 deg to step {end_kick}"
-    ) < log.index(f"stage flow: 24.0 deg to step {steps}")
+    assert (
+        log.index(f"stage settle: untilted gravity to step {p['steps_settle']}")
+        < log.index(f"stage kick: 30.0 deg to step {end_kick}")
+        < log.index(f"stage flow: 24.0 deg to step {steps}")
+    )
     # inserted count checked by the input itself and again here from the log
     m = re.search(r"inserted: (\d+) type 1 \(expected (\d+)\), (\d+) type 2", log)
     assert m and (int(m[1]), int(m[3])) == (n1, n2)
@@ -179,7 +183,7 @@ def test_failed_insertion_stops_the_run(tmp_path):
 
 
 def test_tiny_hertz_chute_runs(tmp_path):
-    # gran/hertz/history, Kn matched to the Hooke k = 1e4 at overlap 1e-3 d (theory.md §8.2),
+    # gran/hertz/history, Kn matched to the Hooke k = 1e4 at overlap 1e-3 d (docs/theory.md §8.2),
     # gamma_n calibrated to e = 0.7 at v* = 0.3
     from lammps_inputs import contact
 
@@ -198,7 +202,7 @@ def test_tiny_hertz_chute_runs(tmp_path):
     )
     assert "pair_style      gran/hertz/history" in log
     assert p["restitution_1_1"] == pytest.approx(0.7, abs=1e-4)
-    # the lighter pair is more elastic at the same speed (theory.md §11)
+    # the lighter pair is more elastic at the same speed (docs/theory.md §11)
     assert p["restitution_2_2"] > p["restitution_1_1"] > p["restitution_1_base"]
     assert re.search(r"inserted: 100 type 1 \(expected 100\), 100 type 2", log)
 
@@ -209,7 +213,14 @@ def test_a_grain_thrown_over_the_top_is_kept(tmp_path, boundary):
     # top (lz ~ 10 d): with the shrink-wrapped top (fm) the run finishes with every grain; the
     # fixed top of the previous inputs (f) loses it and LAMMPS stops ("Lost atoms")
     p = chute_params(
-        seed=4, files=FILES, n_1=40, n_2=40, lx=5.0, ly=5.0, t_settle=0.5, t_kick=0.5,
+        seed=4,
+        files=FILES,
+        n_1=40,
+        n_2=40,
+        lx=5.0,
+        ly=5.0,
+        t_settle=0.5,
+        t_kick=0.5,
         dump_interval=0.5,
     )
     end = end_step(p, 0.5)
@@ -218,11 +229,13 @@ def test_a_grain_thrown_over_the_top_is_kept(tmp_path, boundary):
     text = text.replace("boundary        p p fm\n", f"boundary        {boundary}\n")
     text = text.replace(
         "# ---------------------------------------------------------------- settle",
-        "if \"${resume} == 0\" then \"set atom 50 vz 30.0\"\n# ---- settle",
+        'if "${resume} == 0" then "set atom 50 vz 30.0"\n# ---- settle',
     )
     (tmp_path / "in.chute").write_text(text)
     run = lambda: run_lammps(  # noqa: E731
-        tmp_path / "in.chute", tmp_path / "log.lammps", workdir=tmp_path,
+        tmp_path / "in.chute",
+        tmp_path / "log.lammps",
+        workdir=tmp_path,
         variables={"end_step": end},
     )
     if boundary == "p p f":

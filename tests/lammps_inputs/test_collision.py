@@ -1,4 +1,7 @@
-"""Two-sphere head-on collisions through the rendered ``collision.in.j2`` (theory.md §8, §11)."""
+"""Two-sphere head-on collisions through the rendered ``collision.in.j2``.
+
+See docs/theory.md §8, §11.
+"""
 
 import pytest
 
@@ -70,7 +73,7 @@ def test_hooke_restitution_every_phase_at_fine_dt(tmp_path, pair):
 
 def test_hertz_restitution_curve(tmp_path):
     # gran/hertz/history calibrated to e = 0.7 at v* = 1 (pair 1-1) follows the e(v) of the
-    # dimensionless Hertz ODE (theory.md §8.2); 1 % covers the dt = t_c/50 discretisation
+    # dimensionless Hertz ODE (docs/theory.md §8.2); 1 % covers the dt = t_c/50 discretisation
     k, m_eff, r_eff = 1.0e5, 0.5, 0.25
     g = contact.hertz_gamma_n(k, 0.7, m_eff, r_eff, 1.0)
     for v in (0.3, 1.0, 3.0):
@@ -80,7 +83,7 @@ def test_hertz_restitution_curve(tmp_path):
         assert res["contact_time"] == pytest.approx(
             contact.hertz_contact_time(k, g, m_eff, r_eff, v), rel=0.02
         )
-    # and e really depends on speed (theory.md §11: 0.80 -> 0.64 for v = 0.1 -> 3)
+    # and e really depends on speed (docs/theory.md §11: 0.80 -> 0.64 for v = 0.1 -> 3)
     assert contact.hertz_restitution(k, g, m_eff, r_eff, 0.3) > 0.75
 
 
@@ -93,8 +96,14 @@ def test_limit_damping_raises_e_as_the_clipped_oscillator(tmp_path, pair):
         es = []
         for phase in PHASES:
             p, res = collide(
-                tmp_path, speed=1.0, model="hooke", e=0.7, e_coeff=e_coeff,
-                limit_damping=True, phase=phase, **PAIRS[pair],
+                tmp_path,
+                speed=1.0,
+                model="hooke",
+                e=0.7,
+                e_coeff=e_coeff,
+                limit_damping=True,
+                phase=phase,
+                **PAIRS[pair],
             )
             es.append(res["e"])
         assert sum(es) / len(es) == pytest.approx(expected, rel=5e-3)
@@ -104,7 +113,6 @@ def test_limit_damping_raises_e_as_the_clipped_oscillator(tmp_path, pair):
 
 def test_without_limit_damping_e_is_the_coefficient(tmp_path):
     es = [
-        collide(tmp_path, speed=1.0, e=0.7, limit_damping=False, phase=ph)[1]["e"]
-        for ph in PHASES
+        collide(tmp_path, speed=1.0, e=0.7, limit_damping=False, phase=ph)[1]["e"] for ph in PHASES
     ]
     assert sum(es) / len(es) == pytest.approx(0.7, rel=5e-3)

@@ -1,4 +1,4 @@
-"""Contact-model helpers against the numbers of theory.md §8 (no LAMMPS run)."""
+"""Contact-model helpers against the numbers of docs/theory.md §8 (no LAMMPS run)."""
 
 import math
 
@@ -8,7 +8,7 @@ from lammps_inputs import contact
 
 
 def test_hooke_damping_gives_restitution():
-    # theory.md §8.1: eta_n = sqrt(4 m k / (1 + (pi/ln e)^2)); the damped oscillator then has
+    # docs/theory.md §8.1: eta_n = sqrt(4 m k / (1 + (pi/ln e)^2)); the damped oscillator then has
     # e = exp(-pi zeta / sqrt(1 - zeta^2)) with zeta = eta / (2 sqrt(m k)) (exact identity)
     k, e, m = 1.0e4, 0.7, 0.5
     eta = contact.hooke_damping(k, e, m)
@@ -17,21 +17,21 @@ def test_hooke_damping_gives_restitution():
 
 
 def test_hooke_contact_time_value():
-    # theory.md §8.1: sqrt(pi^2 + ln^2 e) sqrt(m_eff/k) = 0.0224 for m_eff = 1/2, k = 1e4
+    # docs/theory.md §8.1: sqrt(pi^2 + ln^2 e) sqrt(m_eff/k) = 0.0224 for m_eff = 1/2, k = 1e4
     assert contact.hooke_contact_time(1.0e4, 0.7, 0.5) == pytest.approx(0.0224, abs=5e-5)
-    # theory.md §8.1: t_c >= 0.0079 for the smallest pair (R = 0.5 small-small, m_eff = 1/16)
+    # docs/theory.md §8.1: t_c >= 0.0079 for the smallest pair (R = 0.5 small-small, m_eff = 1/16)
     assert contact.hooke_contact_time(1.0e4, 0.7, 1.0 / 16.0) == pytest.approx(0.0079, abs=5e-5)
 
 
 @pytest.mark.parametrize(("limit", "gamma"), [(False, 0.3181), (True, 0.3309)])
 def test_hertz_calibration_constant(limit, gamma):
-    # theory.md §8.2: e = 0.7 at Gamma = 0.3181 (0.3309 with limit_damping); 4 digits quoted
+    # docs/theory.md §8.2: e = 0.7 at Gamma = 0.3181 (0.3309 with limit_damping); 4 digits quoted
     e, _ = contact.hertz_collision(gamma, limit_damping=limit)
     assert e == pytest.approx(0.700, abs=2e-4)
 
 
 def test_hertz_restitution_depends_on_speed():
-    # theory.md §8.2 [V]: calibrated to 0.7 at v*, e = 0.732 at v*/2 and 0.665 at 2v*
+    # docs/theory.md §8.2 [V]: calibrated to 0.7 at v*, e = 0.732 at v*/2 and 0.665 at 2v*
     k, m, r, v = 1.0e5, 0.5, 0.25, 1.0
     g = contact.hertz_gamma_n(k, 0.7, m, r, v)
     e = contact.hertz_restitution(k, g, m, r, [0.5 * v, v, 2.0 * v])
@@ -61,7 +61,7 @@ def test_timestep_check():
 
 def test_pair_table_frozen_partner_and_minimum():
     # density case rho = 0.5: the light-light pair (m_eff = 1/4) has the shortest contact;
-    # against the frozen base m_eff is the mobile mass (theory.md §11)
+    # against the frozen base m_eff is the mobile mass (docs/theory.md §11)
     pairs = {
         p.name: p
         for p in contact.pair_table(
@@ -74,7 +74,7 @@ def test_pair_table_frozen_partner_and_minimum():
 
 
 def test_unit_table():
-    # theory.md §0: z = 2z/d, T = 2T/(m1 g d), n = n d^3/8
+    # docs/theory.md §0: z = 2z/d, T = 2T/(m1 g d), n = n d^3/8
     assert contact.lj_to_theory("length", 3.0) == 6.0
     assert contact.lj_to_theory("temperature", 0.01) == pytest.approx(0.02)
     assert contact.lj_to_theory("number_density", 0.8) == pytest.approx(0.1)
@@ -82,7 +82,7 @@ def test_unit_table():
     nu_lj = 0.8 * math.pi / 6.0
     nu_th = contact.lj_to_theory("number_density", 0.8) * 4.0 * math.pi / 3.0
     assert nu_th == pytest.approx(nu_lj)
-    assert contact.stiffness_from_theory(1.0e4) == 2.0e4  # theory.md §8.1
+    assert contact.stiffness_from_theory(1.0e4) == 2.0e4  # docs/theory.md §8.1
     assert contact.sphere_density(1.0, 1.0) == pytest.approx(6.0 / math.pi)
     with pytest.raises(KeyError):
         contact.lj_to_theory("colour", 1.0)
@@ -101,8 +101,12 @@ def test_limited_hooke_restitution_closed_form_against_ode():
 
     force_zero.terminal, force_zero.direction = True, -1
     sol = solve_ivp(
-        lambda _t, y: [y[1], -(k * y[0] + eta * y[1]) / m], (1e-9, 1.0), [1e-9, 1.0],
-        events=force_zero, rtol=1e-11, atol=1e-14,
+        lambda _t, y: [y[1], -(k * y[0] + eta * y[1]) / m],
+        (1e-9, 1.0),
+        [1e-9, 1.0],
+        events=force_zero,
+        rtol=1e-11,
+        atol=1e-14,
     )
     assert -sol.y_events[0][0][1] == pytest.approx(contact.hooke_limited_restitution(e_c), rel=1e-7)
     assert sol.t_events[0][0] == pytest.approx(

@@ -22,9 +22,22 @@ from lammps_inputs.run import LammpsError
 
 #: The engine-neutral metadata keys of the loop's contract (granseg.engine.METADATA_KEYS).
 METADATA_KEYS = (
-    "engine", "parameters", "seed", "length_unit", "length_scale", "velocity_scale",
-    "time_unit", "z_origin", "masses", "analysis_start", "time", "n_frames", "frame_times",
-    "initial_order", "versions", "details",
+    "engine",
+    "parameters",
+    "seed",
+    "length_unit",
+    "length_scale",
+    "velocity_scale",
+    "time_unit",
+    "z_origin",
+    "masses",
+    "analysis_start",
+    "time",
+    "n_frames",
+    "frame_times",
+    "initial_order",
+    "versions",
+    "details",
 )
 
 SETTINGS = {

@@ -49,7 +49,7 @@ def test_unknown_choice_fails_rendering():
 
 def test_too_large_timestep_is_rejected():
     # density case rho = 0.5: shortest contact is the light pair (m_eff = 1/4); without
-    # limit_damping t_c = sqrt(pi^2 + ln^2 e) sqrt(m_eff/k) = 0.01581 (theory.md §8.1), with it
+    # limit_damping t_c = sqrt(pi^2 + ln^2 e) sqrt(m_eff/k) = 0.01581 (docs/theory.md §8.1), with it
     # the force pulse ends at the phase pi - 2 atan s: 0.01459 for the coefficient 0.6792
     with pytest.raises(ValueError, match="too large"):
         chute_params(seed=1, files=FILES, n_1=10, n_2=10, density_ratio=0.5, dt=1.0e-3)

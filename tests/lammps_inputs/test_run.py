@@ -54,7 +54,7 @@ def _processes_with(text):
 
 
 def test_timeout_stops_the_whole_process_group(tmp_path):
-    # the wheel's lmp is a Python wrapper that forks the real binary (theory.md §11)
+    # the wheel's lmp is a Python wrapper that forks the real binary (docs/theory.md §11)
     inp = _write(tmp_path, "units lj\nvariable a loop 100000000\nlabel l\nnext a\njump SELF l\n")
     with pytest.raises(LammpsTimeout):
         run_lammps(inp, tmp_path / "log.lammps", workdir=tmp_path, timeout=3)

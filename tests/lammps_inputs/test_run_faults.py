@@ -21,9 +21,17 @@ def _dump_text(steps, n=4) -> str:
 
     buf = io.StringIO()
     for s in steps:
-        write_frame(buf, Frame(step=s, box=np.array([[0, 5.0], [0, 5.0], [0, 9.0]]),
-                               ids=np.arange(1, n + 1), types=np.ones(n, dtype=int),
-                               radius=np.full(n, 0.5), pos=np.full((n, 3), 1.25)))
+        write_frame(
+            buf,
+            Frame(
+                step=s,
+                box=np.array([[0, 5.0], [0, 5.0], [0, 9.0]]),
+                ids=np.arange(1, n + 1),
+                types=np.ones(n, dtype=int),
+                radius=np.full(n, 0.5),
+                pos=np.full((n, 3), 1.25),
+            ),
+        )
     return buf.getvalue()
 
 
@@ -111,8 +119,7 @@ def _args(tmp_path: Path) -> str:
     ],
     ids=["killed-same-settings", "finished-forcerun", "other-settings", "no-fingerprint"],
 )
-def test_restart_files_are_used_only_by_the_run_that_wrote_them(tmp_path, state, resumes,
-                                                                reason):
+def test_restart_files_are_used_only_by_the_run_that_wrote_them(tmp_path, state, resumes, reason):
     inp, exe = _setup(tmp_path)
     (tmp_path / "restart.a").write_text("binary restart\n")
     (tmp_path / "prod.dump").write_text(_dump_text([50, 100, 150]))

@@ -28,7 +28,7 @@ BETA = 24.0
 
 
 def steady_chute(workdir, k_n):
-    """1000 grains, rho = 0.5, beta = 24 deg after a 30-unit kick at 30 deg (theory.md §11).
+    """1000 grains, rho = 0.5, beta = 24 deg after a 30-unit kick at 30 deg (docs/theory.md §11).
 
     Runs in LAMMPS segments of at most 9 minutes: a segment that times out is stopped by
     process group and the next call resumes from its newest restart file.
@@ -58,7 +58,10 @@ def steady_chute(workdir, k_n):
     for _segment in range(6):
         try:
             run_lammps(
-                workdir / "in.chute", workdir / "log.lammps", workdir=workdir, timeout=540,
+                workdir / "in.chute",
+                workdir / "log.lammps",
+                workdir=workdir,
+                timeout=540,
                 variables={"end_step": start + production},
             )
             break
@@ -133,7 +136,7 @@ def test_stress_ratio_is_tan_beta(runs):
 
 
 def test_profiles_do_not_depend_on_stiffness(runs):
-    # the paper's k1 = 1e4 may be per radius or per diameter (theory.md §8.1): doubling k_n
+    # the paper's k1 = 1e4 may be per radius or per diameter (docs/theory.md §8.1): doubling k_n
     # must leave ln(n1/n2), nu and u_x unchanged within their errors
     out = {}
     _, a, _, _ = runs[1.0e4]
@@ -164,7 +167,7 @@ def test_profiles_do_not_depend_on_stiffness(runs):
 
 def test_hertz_restitution_curve_report(tmp_path):
     # gran/hertz/history with gamma_n calibrated on the 1-1 pair at v* = 1: measured e(v) for
-    # the pairs of a density case, against the Hertz ODE (theory.md §8.2, §11)
+    # the pairs of a density case, against the Hertz ODE (docs/theory.md §8.2, §11)
     k = 1.0e5
     g = contact.hertz_gamma_n(k, 0.7, 0.5, 0.25, 1.0)
     pairs = {

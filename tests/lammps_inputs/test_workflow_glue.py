@@ -78,7 +78,7 @@ def test_record_counts_and_frames(tiny):
     assert det["inserted"] == {"n1": 200, "n2": 200, "base": meta["details"]["inserted"]["base"]}
     assert on_disk["parameters"]["beta_deg"] == 24.0 and on_disk["seed"] == 5
     assert "20" in on_disk["versions"]["lammps"]  # a release year
-    # dt = shortest contact time / 50 (theory.md §8: dt <= t_c/50); the table shows it
+    # dt = shortest contact time / 50 (docs/theory.md §8: dt <= t_c/50); the table shows it
     assert min(p["steps_per_contact"] for p in det["contact_table"]) == pytest.approx(50.0)
     # base plane of a pile base with d = 1 beads cut at 1 d: 1 d = 2 R1; bead centres below
     # it and at least one radius (1 R1 = d/2) above the flat floor
@@ -111,16 +111,23 @@ def test_chunk_check_passes_and_catches_a_disagreement(tiny, tmp_path):
     discard = end_flow // eng.block
     z_origin = rec["z_origin"] * rec["length_scale"]
     table = bin_profiles(
-        eng.frames_path, tmp_path / "p.csv", tmp_path / "p.json", bin_width=0.5, z_max=40.0,
-        masses={1: 1.0, 2: RHO}, n_blocks=5, length_scale=2.0, velocity_scale=math.sqrt(2),
-        discard_frames=discard, z_origin=z_origin,
+        eng.frames_path,
+        tmp_path / "p.csv",
+        tmp_path / "p.json",
+        bin_width=0.5,
+        z_max=40.0,
+        masses={1: 1.0, 2: RHO},
+        n_blocks=5,
+        length_scale=2.0,
+        velocity_scale=math.sqrt(2),
+        discard_frames=discard,
+        z_origin=z_origin,
     )
     # number conservation of the dump profiles: sum n_i A dz = N_i (A = 28 x 20 R1^2), less
     # the spheres caught in holes of the base, below the base plane z_origin (not binned)
     used = list(read_frames(eng.frames_path, length_scale=2.0, start=discard))
     for i in (1, 2):
-        below = np.mean([np.count_nonzero((f.types == i) & (f.pos[:, 2] < z_origin))
-                         for f in used])
+        below = np.mean([np.count_nonzero((f.types == i) & (f.pos[:, 2] < z_origin)) for f in used])
         assert below < 10  # a few of 200 at most
         binned = table[f"n{i}"].sum() * 28.0 * 20.0 * 0.5
         assert binned + below == pytest.approx(200, rel=1e-9)  # 10-digit CSV round trip
@@ -128,8 +135,14 @@ def test_chunk_check_passes_and_catches_a_disagreement(tiny, tmp_path):
     assert pmeta["first_step_used"] == end_flow
     chunks = list(eng.chunk_paths)
     check = check_chunk_profiles(
-        chunks, tmp_path / "p.csv", pmeta, rec, tmp_path / "check.csv", case="tiny",
-        masses=(1.0, RHO), n_blocks=5,
+        chunks,
+        tmp_path / "p.csv",
+        pmeta,
+        rec,
+        tmp_path / "check.csv",
+        case="tiny",
+        masses=(1.0, RHO),
+        n_blocks=5,
     )
     assert list(check["column"]) == ["n1", "n2", "ux", "T"]
     assert check["passed"].all() and (check["bins"] >= 5).all()
@@ -144,20 +157,29 @@ def test_chunk_check_passes_and_catches_a_disagreement(tiny, tmp_path):
     assert pd.read_csv(tmp_path / "check.csv")["passed"].all()
     # a window that ends before the run: chunk blocks after its last frame are not compared
     early = {**pmeta, "last_step_used": int(blocks[-6])}
-    short = check_chunk_profiles(chunks, tmp_path / "p.csv", early, rec, case="tiny",
-                                 masses=(1.0, RHO), n_blocks=5)
+    short = check_chunk_profiles(
+        chunks, tmp_path / "p.csv", early, rec, case="tiny", masses=(1.0, RHO), n_blocks=5
+    )
     assert short["chunk_blocks_used"].iloc[0] == check["chunk_blocks_used"].iloc[0] - 5
     # a record without the chunk layout is refused, naming the fields
     with pytest.raises(ValueError, match="details.steps"):
-        check_chunk_profiles(chunks, tmp_path / "p.csv", pmeta, {"details": {}}, case="tiny",
-                             masses=(1.0, RHO), n_blocks=5)
+        check_chunk_profiles(
+            chunks,
+            tmp_path / "p.csv",
+            pmeta,
+            {"details": {}},
+            case="tiny",
+            masses=(1.0, RHO),
+            n_blocks=5,
+        )
 
     # bins that do not coincide (profiles binned from a base plane a quarter bin higher)
     # cannot be compared bin by bin: refused, not interpolated
     shifted = {**pmeta, "z_origin": pmeta["z_origin"] + 0.125}
     with pytest.raises(ChunkCheckError, match="do not coincide"):
-        check_chunk_profiles(chunks, tmp_path / "p.csv", shifted, rec, case="tiny",
-                             masses=(1.0, RHO), n_blocks=5)
+        check_chunk_profiles(
+            chunks, tmp_path / "p.csv", shifted, rec, case="tiny", masses=(1.0, RHO), n_blocks=5
+        )
 
     # a profile table 30 % too dense in species 1 must fail, naming the case and the column
     bad = pd.read_csv(tmp_path / "p.csv")
@@ -165,7 +187,12 @@ def test_chunk_check_passes_and_catches_a_disagreement(tiny, tmp_path):
     bad.to_csv(tmp_path / "bad.csv", index=False)
     with pytest.raises(ChunkCheckError, match=r"case tiny: .*n1: \|z\|"):
         check_chunk_profiles(
-            chunks, tmp_path / "bad.csv", pmeta, rec, case="tiny", masses=(1.0, RHO),
+            chunks,
+            tmp_path / "bad.csv",
+            pmeta,
+            rec,
+            case="tiny",
+            masses=(1.0, RHO),
             n_blocks=5,
         )
 

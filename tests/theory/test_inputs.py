@@ -68,8 +68,17 @@ def test_thermo_accepts_the_edge_of_the_fluid_range():
     assert p / n.sum() == pytest.approx((1 + nu + nu**2 - nu**3) / (1 - nu) ** 3, rel=1e-10)
 
 
-SOLVE = dict(radius_ratio=1.0, density_ratio=0.5, beta_deg=25.0, z0=4.0, nu0=0.3, x0=0.5,
-             temperature_coefficients=[0.5, 0.04], z_min=1.0, z_max=12.0)
+SOLVE = dict(
+    radius_ratio=1.0,
+    density_ratio=0.5,
+    beta_deg=25.0,
+    z0=4.0,
+    nu0=0.3,
+    x0=0.5,
+    temperature_coefficients=[0.5, 0.04],
+    z_min=1.0,
+    z_max=12.0,
+)
 
 
 @pytest.mark.parametrize(

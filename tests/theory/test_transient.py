@@ -1,4 +1,4 @@
-"""Acceptance tests of the transient segregation solver (theory.transient, theory.md §4)."""
+"""Acceptance tests of the transient segregation solver (theory.transient, docs/theory.md §4)."""
 
 from __future__ import annotations
 
@@ -107,7 +107,7 @@ def test_relaxation_time_independent_of_the_mechanical_stiffness():
 
 
 def _tracer(cells):
-    """Dilute identical species in zero gravity: f obeys df/dt = D12 d2f/dz2 (theory.md §4)."""
+    """Dilute identical species in zero gravity: f obeys df/dt = D12 d2f/dz2 (docs/theory.md §4)."""
     L, nt = 10.0, 2e-6
     grid = uniform_grid(0.0, L, cells)
     z = grid.centres

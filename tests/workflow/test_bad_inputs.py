@@ -35,66 +35,143 @@ M = "rho0.5_T1"
 # (id, edits as (key path, value), text the first line must contain)
 BAD_INPUTS = [
     ("beta nan", [(("cases", E, "beta_deg"), NAN)], f"cases.{E}.beta_deg = nan is not a finite"),
-    ("temperature nan", [(("cases", M, "temperature"), NAN)],
-     f"cases.{M}.temperature = nan is not a finite"),
+    (
+        "temperature nan",
+        [(("cases", M, "temperature"), NAN)],
+        f"cases.{M}.temperature = nan is not a finite",
+    ),
     ("theory z0 nan", [(("theory", "z0"), NAN)], "theory.z0 = nan is not a finite"),
-    ("production_time inf", [(("edmd", "production_time"), INF)],
-     "edmd.production_time = inf is not a finite"),
-    ("MC packing 0.545", [(("mc", "box_width"), 8.0), (("mc", "lid_height"), 14.4)],
-     f"cases.{M}: with mc.n1/mc.n2/box_width/mc.lid_height: the particles would fill the box "
-     "to a mean volume fraction 0.545, above the Monte Carlo limit 0.5"),
-    ("EDMD lid below the lattice", [(("cases", E, "settings"), {"lid_height": 3.0})],
-     f"cases.{E} (the `edmd:` block with the case's values): the initial lattice reaches"),
-    ("chute_theory z_min > z_max", [(("chute_theory", "fig08", "z_min"), 13.0)],
-     "chute_theory.fig08.z_min = 13.0 R1 is not below chute_theory.fig08.z_max"),
-    ("temperature figure of an MC case", [(("figures", "fig06", "cases"), [M])],
-     f"figures.fig06 is a temperature figure of case '{M}', whose engine mc"),
+    (
+        "production_time inf",
+        [(("edmd", "production_time"), INF)],
+        "edmd.production_time = inf is not a finite",
+    ),
+    (
+        "MC packing 0.545",
+        [(("mc", "box_width"), 8.0), (("mc", "lid_height"), 14.4)],
+        f"cases.{M}: with mc.n1/mc.n2/box_width/mc.lid_height: the particles would fill the box "
+        "to a mean volume fraction 0.545, above the Monte Carlo limit 0.5",
+    ),
+    (
+        "EDMD lid below the lattice",
+        [(("cases", E, "settings"), {"lid_height": 3.0})],
+        f"cases.{E} (the `edmd:` block with the case's values): the initial lattice reaches",
+    ),
+    (
+        "chute_theory z_min > z_max",
+        [(("chute_theory", "fig08", "z_min"), 13.0)],
+        "chute_theory.fig08.z_min = 13.0 R1 is not below chute_theory.fig08.z_max",
+    ),
+    (
+        "temperature figure of an MC case",
+        [(("figures", "fig06", "cases"), [M])],
+        f"figures.fig06 is a temperature figure of case '{M}', whose engine mc",
+    ),
     ("n2: 0", [(("mc", "n2"), 0)], f"cases.{M}: n2 = 0 (from mc.n2)"),
     ("z0: -3", [(("cases", M, "z0"), -3.0)], f"cases.{M}.z0 = -3.0 R1 (case {M}) lies outside"),
-    ("chute_theory beta 120", [(("chute_theory", "fig08", "beta_deg"), 120.0)],
-     "chute_theory.fig08.beta_deg: 120.0 is greater than or equal to the maximum of 90.0"),
-    ("chute_theory beta -25", [(("chute_theory", "fig08", "beta_deg"), -25.0)],
-     "chute_theory.fig08.beta_deg: -25.0 is less than the minimum of 0.0"),
-    ("typo", [(("mc", "equilibration_sweep"), 10)],
-     "config: mc: Additional properties are not allowed ('equilibration_sweep'"),
-    ("radius_ratio 1.7", [(("cases", "R0.7_T1", "radius_ratio"), 1.7)],
-     "config: cases.R0.7_T1.radius_ratio: 1.7 is greater than the maximum of 1.0"),
-    ("string for a number", [(("mc", "lid_height"), "tall")],
-     "config: mc.lid_height: 'tall' is not of type 'number'"),
-    ("unknown case in a figure", [(("figures", "fig03", "cases"), ["nope"])],
-     "figures.fig03.cases names 'nope', which is not under `cases:`"),
-    ("unknown settings key", [(("cases", E, "settings"), {"production_tim": 10.0})],
-     f"cases.{E}.settings has production_tim"),
-    ("settings out of bounds", [(("cases", E, "settings"), {"restitution": 1.5})],
-     f"cases.{E}.settings.restitution: 1.5 is greater than the maximum of 1.0"),
-    ("chute case without beta", [(("cases", E, "beta_deg"), None)],
-     f"cases.{E} uses the chute engine edmd but sets no beta_deg"),
-    ("theory_temperature on MC", [(("cases", M, "theory_temperature"), "effective_constant")],
-     f"cases.{M}.theory_temperature applies to chute engines only"),
+    (
+        "chute_theory beta 120",
+        [(("chute_theory", "fig08", "beta_deg"), 120.0)],
+        "chute_theory.fig08.beta_deg: 120.0 is greater than or equal to the maximum of 90.0",
+    ),
+    (
+        "chute_theory beta -25",
+        [(("chute_theory", "fig08", "beta_deg"), -25.0)],
+        "chute_theory.fig08.beta_deg: -25.0 is less than the minimum of 0.0",
+    ),
+    (
+        "typo",
+        [(("mc", "equilibration_sweep"), 10)],
+        "config: mc: Additional properties are not allowed ('equilibration_sweep'",
+    ),
+    (
+        "radius_ratio 1.7",
+        [(("cases", "R0.7_T1", "radius_ratio"), 1.7)],
+        "config: cases.R0.7_T1.radius_ratio: 1.7 is greater than the maximum of 1.0",
+    ),
+    (
+        "string for a number",
+        [(("mc", "lid_height"), "tall")],
+        "config: mc.lid_height: 'tall' is not of type 'number'",
+    ),
+    (
+        "unknown case in a figure",
+        [(("figures", "fig03", "cases"), ["nope"])],
+        "figures.fig03.cases names 'nope', which is not under `cases:`",
+    ),
+    (
+        "unknown settings key",
+        [(("cases", E, "settings"), {"production_tim": 10.0})],
+        f"cases.{E}.settings has production_tim",
+    ),
+    (
+        "settings out of bounds",
+        [(("cases", E, "settings"), {"restitution": 1.5})],
+        f"cases.{E}.settings.restitution: 1.5 is greater than the maximum of 1.0",
+    ),
+    (
+        "chute case without beta",
+        [(("cases", E, "beta_deg"), None)],
+        f"cases.{E} uses the chute engine edmd but sets no beta_deg",
+    ),
+    (
+        "theory_temperature on MC",
+        [(("cases", M, "theory_temperature"), "effective_constant")],
+        f"cases.{M}.theory_temperature applies to chute engines only",
+    ),
     ("n1 on an MC case", [(("cases", M, "n1"), 10)], f"cases.{M}.n1 is not used by the mc engine"),
-    ("number_density of two cases", [(("figures", "fig03", "cases"), [M, "R0.7_T1"])],
-     "figures.fig03.cases lists 2 cases; a number_density figure draws exactly one"),
-    ("MC lattice above the lid", [(("mc", "box_width"), 4.5), (("mc", "lid_height"), 50.0)],
-     "the initial lattice reaches z = 60.000 R1, above lid_height = 50.0 R1"),
-    ("frame_interval > production", [(("mc", "frame_interval"), 2000)],
-     "frame_interval (2000) must not exceed production_sweeps (1500)"),
-    ("kick_time > equilibration", [(("cases", "edmd_R0.7", "settings", "kick_time"), 400.0)],
-     "kick_time must not exceed equilibration_time"),
+    (
+        "number_density of two cases",
+        [(("figures", "fig03", "cases"), [M, "R0.7_T1"])],
+        "figures.fig03.cases lists 2 cases; a number_density figure draws exactly one",
+    ),
+    (
+        "MC lattice above the lid",
+        [(("mc", "box_width"), 4.5), (("mc", "lid_height"), 50.0)],
+        "the initial lattice reaches z = 60.000 R1, above lid_height = 50.0 R1",
+    ),
+    (
+        "frame_interval > production",
+        [(("mc", "frame_interval"), 2000)],
+        "frame_interval (2000) must not exceed production_sweeps (1500)",
+    ),
+    (
+        "kick_time > equilibration",
+        [(("cases", "edmd_R0.7", "settings", "kick_time"), 400.0)],
+        "kick_time must not exceed equilibration_time",
+    ),
     ("z0 above z_max", [(("theory", "z0"), 45.0)], "theory.z0 = 45.0 R1 (case"),
-    ("agreement_height above z_max", [(("theory", "agreement_height"), 50.0)],
-     "theory.agreement_height = 50.0 R1 (case"),
-    ("T(z) not positive", [(("chute_theory", "fig08", "temperature_coefficients"), [0.5, -0.1])],
-     "chute_theory.fig08.temperature_coefficients = [0.5, -0.1] give T ="),
-    ("nu0 beyond close packing", [(("chute_theory", "fig08", "nu0"), 0.7)],
-     "chute_theory.fig08.nu0: 0.7 is greater than or equal to the maximum of 0.64"),
+    (
+        "agreement_height above z_max",
+        [(("theory", "agreement_height"), 50.0)],
+        "theory.agreement_height = 50.0 R1 (case",
+    ),
+    (
+        "T(z) not positive",
+        [(("chute_theory", "fig08", "temperature_coefficients"), [0.5, -0.1])],
+        "chute_theory.fig08.temperature_coefficients = [0.5, -0.1] give T =",
+    ),
+    (
+        "nu0 beyond close packing",
+        [(("chute_theory", "fig08", "nu0"), 0.7)],
+        "chute_theory.fig08.nu0: 0.7 is greater than or equal to the maximum of 0.64",
+    ),
     ("edmd n2 0 per case", [(("cases", E, "n2"), 0)], f"cases.{E}: n2 = 0 (from cases.{E}.n2)"),
-    ("figure name clash", [(("figures", "fig08"), {"kind": "number_ratio", "paper_figure": 8,
-                                                   "cases": [M]})],
-     "fig08 named under both `figures:` and `chute_theory:`"),
-    ("bad results_dir", [(("results_dir",), "out put")],
-     "config: results_dir: 'out put' does not match"),
-    ("nan in a list", [(("chute_theory", "fig08", "temperature_coefficients"), [0.5, NAN])],
-     "chute_theory.fig08.temperature_coefficients[1] = nan is not a finite"),
+    (
+        "figure name clash",
+        [(("figures", "fig08"), {"kind": "number_ratio", "paper_figure": 8, "cases": [M]})],
+        "fig08 named under both `figures:` and `chute_theory:`",
+    ),
+    (
+        "bad results_dir",
+        [(("results_dir",), "out put")],
+        "config: results_dir: 'out put' does not match",
+    ),
+    (
+        "nan in a list",
+        [(("chute_theory", "fig08", "temperature_coefficients"), [0.5, NAN])],
+        "chute_theory.fig08.temperature_coefficients[1] = nan is not a finite",
+    ),
 ]
 
 
@@ -132,8 +209,9 @@ def test_the_test_config_passes():
     validate(base_config())
 
 
-@pytest.mark.parametrize(("edits", "expected"), [r[1:] for r in BAD_INPUTS],
-                         ids=[r[0] for r in BAD_INPUTS])
+@pytest.mark.parametrize(
+    ("edits", "expected"), [r[1:] for r in BAD_INPUTS], ids=[r[0] for r in BAD_INPUTS]
+)
 def test_bad_input_is_refused_with_its_field(edits, expected):
     with pytest.raises(checks.ConfigError) as info:
         validate(edited(base_config(), edits))
@@ -146,16 +224,28 @@ def snakemake_first_line(workdir: Path, cfg: dict, *args: str) -> tuple[int, str
     path = workdir / "config.yaml"
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
     proc = subprocess.run(
-        [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(workdir),
-         "--configfile", str(path), "-n", *args],
-        capture_output=True, text=True, timeout=300,
+        [
+            sys.executable,
+            "-m",
+            "snakemake",
+            "-s",
+            str(ROOT / "Snakefile"),
+            "-d",
+            str(workdir),
+            "--configfile",
+            str(path),
+            "-n",
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
     out = (proc.stderr + proc.stdout).strip()
     return proc.returncode, out.splitlines()[0] if out else "", out
 
 
-@pytest.mark.parametrize("row", [BAD_INPUTS[0], BAD_INPUTS[5], BAD_INPUTS[13]],
-                         ids=lambda r: r[0])
+@pytest.mark.parametrize("row", [BAD_INPUTS[0], BAD_INPUTS[5], BAD_INPUTS[13]], ids=lambda r: r[0])
 def test_first_line_of_the_dry_run_is_the_message(tmp_path, row):
     _, edits, expected = row
     rc, first, _ = snakemake_first_line(tmp_path, edited(base_config(), edits))
@@ -179,8 +269,11 @@ def test_configfile_stands_alone(tmp_path):
 
 def test_extends_overlays_its_base(tmp_path):
     # a config that names a base under `extends:` gets the base's cases and its own values
-    cfg = {"extends": "config/test.yaml", "results_dir": "results_x",
-           "mc": {"production_sweeps": 3000}}
+    cfg = {
+        "extends": "config/test.yaml",
+        "results_dir": "results_x",
+        "mc": {"production_sweeps": 3000},
+    }
     rc, _, out = snakemake_first_line(tmp_path, cfg, "--printshellcmds")
     assert rc == 0, out
     counts = [line.split() for line in out.splitlines() if line.startswith("total")]

@@ -63,8 +63,17 @@ CONFIG = {
 
 def snakemake_cmd(work: Path, *args: str) -> list[str]:
     return [
-        sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(work),
-        "--configfile", str(work / "config.yaml"), "--replace-workflow-config", *args,
+        sys.executable,
+        "-m",
+        "snakemake",
+        "-s",
+        str(ROOT / "Snakefile"),
+        "-d",
+        str(work),
+        "--configfile",
+        str(work / "config.yaml"),
+        "--replace-workflow-config",
+        *args,
     ]
 
 
@@ -96,9 +105,12 @@ def dem_run(tmp_path_factory):
     work = tmp_path_factory.mktemp("demwf")
     (work / "config.yaml").write_text(yaml.safe_dump(CONFIG, sort_keys=False))
     run = work / CONFIG["results_dir"] / CASE / "dem" / "run"
-    proc = subprocess.Popen(snakemake_cmd(work, "--cores", "1", *targets(work)),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    proc = subprocess.Popen(
+        snakemake_cmd(work, "--cores", "1", *targets(work)),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     killed_at = None
     try:
         deadline = time.monotonic() + 300
@@ -163,12 +175,19 @@ def test_profiles_and_chunk_check(dem_run):
     assert meta["t_first_used"] >= t_kick - 1e-9 and meta["frames_discarded"] > 0
     # particle conservation: sum n_i A dz = N_i over the bins, plus the spheres caught in
     # holes of the base below z_origin (A = 28 x 20 R1^2, dz = 0.5 R1)
-    frames = list(read_frames(out / "dem" / "frames.dump", length_scale=2.0,
-                              velocity_scale=math.sqrt(2.0), start=meta["frames_discarded"]))
+    frames = list(
+        read_frames(
+            out / "dem" / "frames.dump",
+            length_scale=2.0,
+            velocity_scale=math.sqrt(2.0),
+            start=meta["frames_discarded"],
+        )
+    )
     assert len(frames) == meta["frames_used"]
     for i in (1, 2):
-        below = np.mean([np.count_nonzero((f.types == i) & (f.pos[:, 2] < meta["z_origin"]))
-                         for f in frames])
+        below = np.mean(
+            [np.count_nonzero((f.types == i) & (f.pos[:, 2] < meta["z_origin"])) for f in frames]
+        )
         binned = prof[f"n{i}"].sum() * 28.0 * 20.0 * 0.5
         assert binned + below == pytest.approx(200, rel=1e-8)  # 10-digit CSV round trip
     # it flows down the slope (x) in the bulk
@@ -206,8 +225,9 @@ def test_convergence_decision_is_recorded(dem_run):
         assert conv["time"] == pytest.approx(budget["max_time"], abs=0.25)
     # assessed at every chunk end from min_time on, and nowhere else
     times = [h["time"] for h in conv["history"]]
-    assert times == pytest.approx(np.arange(budget["min_time"], conv["time"] + 1e-6,
-                                            budget["chunk"]), abs=0.25)
+    assert times == pytest.approx(
+        np.arange(budget["min_time"], conv["time"] + 1e-6, budget["chunk"]), abs=0.25
+    )
     assert conv["history"][-1]["stop"] is conv["converged"]
     # the profiles' gate judges the same frames: the sidecar records whether the two agree
     meta = json.loads((out / "profiles.json").read_text())

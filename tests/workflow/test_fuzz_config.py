@@ -46,9 +46,13 @@ SCALARS = st.one_of(
     st.none(),
     st.booleans(),
 )
-VALUES = st.recursive(SCALARS, lambda inner: st.one_of(
-    st.lists(inner, max_size=3), st.dictionaries(st.text(max_size=6), inner, max_size=3)),
-    max_leaves=5)
+VALUES = st.recursive(
+    SCALARS,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=3), st.dictionaries(st.text(max_size=6), inner, max_size=3)
+    ),
+    max_leaves=5,
+)
 FIELD = re.compile(r"^config: (\(top level\)|extends|[A-Za-z0-9_]+([.\[][^ ]*)?)[ :]")
 
 

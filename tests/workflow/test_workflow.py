@@ -146,7 +146,7 @@ def test_pipeline_outputs(finished_run, test_config):
 
 
 def test_chute_theory_figure_table(finished_run, test_config):
-    """Equal sizes: the table reports B1 - B2 = 0.276 at nu -> 0 (theory.md §10 item 1) and the
+    """Equal sizes: the table reports B1 - B2 = 0.276 at nu -> 0 (docs/theory.md §10 item 1) and the
     no-pressure-diffusion ratio changes far less than the full one (pressure diffusion wins)."""
     work, _ = finished_run
     table = pd.read_csv(work / test_config["results_dir"] / "figures" / "fig08.csv")
@@ -296,9 +296,11 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
         figures={"fig03": test_config["figures"]["fig03"]},
         dynamics={**test_config["dynamics"], "cases": []},  # its chute case is not kept
     )
-    cfg_dict["mc"] = {**cfg_dict["mc"], "checkpoint_interval": 200,
-                      "convergence": {"chunk": 5000, "min_time": 20300, "max_time": 20300,
-                                      "max_wall_s": 600}}
+    cfg_dict["mc"] = {
+        **cfg_dict["mc"],
+        "checkpoint_interval": 200,
+        "convergence": {"chunk": 5000, "min_time": 20300, "max_time": 20300, "max_wall_s": 600},
+    }
     cfg = write_config(tmp_path / "c.yaml", cfg_dict)
     target = f"{cfg_dict['results_dir']}/rho0.5_T1/mc/frames.dump"
     cmd = [

@@ -77,7 +77,7 @@ def profile_settings(wildcards):
             {"stationarity_rel_tol": config["profiles"]["stationarity_rel_tol"]} if chute else {}
         ),
         "masses": {1: 1.0, 2: species(case)["masses"][1]},
-        # LAMMPS writes lengths in large diameters d and velocities in sqrt(g d) (theory.md §0)
+        # LAMMPS writes lengths in large diameters d and velocities in sqrt(g d) (docs/theory.md §0)
         "length_scale": 2.0 if case["engine"] == "dem" else 1.0,
         "velocity_scale": 2.0**0.5 if case["engine"] == "dem" else 1.0,
     }

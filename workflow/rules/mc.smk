@@ -1,4 +1,4 @@
-# Monte Carlo sedimentation of a binary hard-sphere mixture (theory.md §6).
+# Monte Carlo sedimentation of a binary hard-sphere mixture (docs/theory.md §6).
 
 
 rule simulate_mc:

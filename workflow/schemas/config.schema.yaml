@@ -23,7 +23,7 @@ properties:
 
   mc:
     type: object
-    description: Monte Carlo run settings shared by every case with engine `mc` (theory.md §6).
+    description: Monte Carlo run settings shared by every case with engine `mc` (docs/theory.md §6).
     additionalProperties: false
     default: {}
     properties:
@@ -263,7 +263,7 @@ properties:
   dem:
     type: object
     description: >
-      LAMMPS DEM chute settings shared by every case with engine `dem` (paper Sec. IV.B.2; theory.md §8).
+      LAMMPS DEM chute settings shared by every case with engine `dem` (paper Sec. IV.B.2; docs/theory.md §8).
       Lengths in large diameters d, times in sqrt(d/g) (LAMMPS lj units); profiles are converted to R1.
     additionalProperties: false
     default: {}
@@ -285,7 +285,7 @@ properties:
         enum: [hooke, hertz]
       k_n:
         type: number
-        description: Normal stiffness [m1 g/d] (Hooke) or Hertz Kn [m1 g/d^2] (paper k1 = 1e4; unit uncertain, theory.md §8.1).
+        description: Normal stiffness [m1 g/d] (Hooke) or Hertz Kn [m1 g/d^2] (paper k1 = 1e4; unit uncertain, docs/theory.md §8.1).
         default: 10000.0
         exclusiveMinimum: 0.0
       e:
@@ -336,7 +336,7 @@ properties:
         maximum: 4.0
       kick_angle:
         type: number
-        description: Inclination of the short kick that unjams the settled pile [deg] (theory.md §11).
+        description: Inclination of the short kick that unjams the settled pile [deg] (docs/theory.md §11).
         default: 30.0
         minimum: 0.0
         exclusiveMaximum: 90.0
@@ -580,7 +580,7 @@ properties:
   widom:
     type: object
     description: >
-      Widom test-particle insertion into the stored frames of MC cases (theory.md §5, KMO Eq. 60):
+      Widom test-particle insertion into the stored frames of MC cases (docs/theory.md §5, KMO Eq. 60):
       P_i^ins(z), mu_i^E(z) = -T ln P_i^ins per slab, and the Eq. 61 flux-reversal test.
     additionalProperties: false
     default: {}
@@ -759,7 +759,7 @@ $defs:
         exclusiveMinimum: 0.0
       closure:
         type: string
-        description: Thermal-diffusion closure (`enskog`, theory.md §3.5; `none`, a_i0 = 0).
+        description: Thermal-diffusion closure (`enskog`, docs/theory.md §3.5; `none`, a_i0 = 0).
         default: enskog
         enum: [enskog, none]
 

@@ -7,8 +7,16 @@ import sys
 from lammps_inputs.workflow import check_chunk_profiles
 
 
-def main(chunks: list[str], simulation: str, profiles: str, profiles_meta: str, out: str,
-         case: str, masses: tuple[float, float], n_blocks: int) -> None:
+def main(
+    chunks: list[str],
+    simulation: str,
+    profiles: str,
+    profiles_meta: str,
+    out: str,
+    case: str,
+    masses: tuple[float, float],
+    n_blocks: int,
+) -> None:
     with open(simulation) as fh:
         sim = json.load(fh)
     with open(profiles_meta) as fh:

@@ -13,5 +13,10 @@ def main(frames: str, meta: str, profiles: str, out: str, settings: dict) -> Non
 if __name__ == "__main__":
     sys.stderr = open(snakemake.log[0], "w", buffering=1)
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-    main(snakemake.input.frames, snakemake.input.meta, snakemake.input.profiles,
-         snakemake.output[0], dict(snakemake.params.settings))
+    main(
+        snakemake.input.frames,
+        snakemake.input.meta,
+        snakemake.input.profiles,
+        snakemake.output[0],
+        dict(snakemake.params.settings),
+    )

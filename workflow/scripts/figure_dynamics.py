@@ -13,5 +13,10 @@ def main(jsons: list[str], labels: list[str], png: str, csv: str, title: str) ->
 if __name__ == "__main__":
     sys.stderr = open(snakemake.log[0], "w", buffering=1)
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-    main(list(snakemake.input), list(snakemake.params.labels), snakemake.output.png,
-         snakemake.output.csv, snakemake.params.title)
+    main(
+        list(snakemake.input),
+        list(snakemake.params.labels),
+        snakemake.output.png,
+        snakemake.output.csv,
+        snakemake.params.title,
+    )

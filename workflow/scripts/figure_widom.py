@@ -13,5 +13,10 @@ def main(csvs: list[str], metas: list[str], labels: list[str], png: str, csv: st
 if __name__ == "__main__":
     sys.stderr = open(snakemake.log[0], "w", buffering=1)
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-    main(list(snakemake.input.csv), list(snakemake.input.meta), list(snakemake.params.labels),
-         snakemake.output.png, snakemake.output.csv)
+    main(
+        list(snakemake.input.csv),
+        list(snakemake.input.meta),
+        list(snakemake.params.labels),
+        snakemake.output.png,
+        snakemake.output.csv,
+    )

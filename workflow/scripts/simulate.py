@@ -25,20 +25,33 @@ def _copy_atomic(src: Path, dst: Path) -> None:
     os.replace(tmp, dst)
 
 
-def main(engine_name: str, case: str, settings: dict, workdir: str, outputs: dict[str, str],
-         gate_settings: dict, options: dict) -> None:
+def main(
+    engine_name: str,
+    case: str,
+    settings: dict,
+    workdir: str,
+    outputs: dict[str, str],
+    gate_settings: dict,
+    options: dict,
+) -> None:
     budget = budget_from_settings(settings["convergence"])
     engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine", **options)
     start = engine.metadata()
     kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
     if budget.min_production_tau is not None:
         kwargs["min_production_taus"] = budget.min_production_tau
-    record = run_until_converged(engine, gate=steady.assess_convergence, budget=budget,
-                                 gate_kwargs=kwargs, log=logging.info)
+    record = run_until_converged(
+        engine, gate=steady.assess_convergence, budget=budget, gate_kwargs=kwargs, log=logging.info
+    )
     c = record["convergence"]
-    logging.info("%s: %s at t = %g %s (%s)", case,
-                 "converged" if c["converged"] else "NOT converged", c["time"], c["time_unit"],
-                 c["reason"])
+    logging.info(
+        "%s: %s at t = %g %s (%s)",
+        case,
+        "converged" if c["converged"] else "NOT converged",
+        c["time"],
+        c["time_unit"],
+        c["reason"],
+    )
     files = {"frames": engine.frames_path, **getattr(engine, "outputs", {})}
     for name, path in outputs.items():
         if name != "meta":

@@ -13,5 +13,9 @@ def main(frames: str, csv: str, meta: str, settings: dict) -> None:
 if __name__ == "__main__":
     sys.stderr = open(snakemake.log[0], "w", buffering=1)
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
-    main(snakemake.input.frames, snakemake.output.csv, snakemake.output.meta,
-         dict(snakemake.params.settings))
+    main(
+        snakemake.input.frames,
+        snakemake.output.csv,
+        snakemake.output.meta,
+        dict(snakemake.params.settings),
+    )
