@@ -94,7 +94,7 @@ def engine_settings(config: Mapping, name: str) -> dict[str, Any]:
 
 
 def run_settings(config: Mapping, name: str) -> dict[str, Any]:
-    """The settings one case's simulation gets (as ``mc_run``/``edmd_run``/``dem_run``)."""
+    """The settings one case's simulation gets (the workflow's ``engine_run``)."""
     case = config["cases"][name]
     block = engine_settings(config, name)
     out = {

@@ -32,27 +32,12 @@ def engine_settings(name):
     return config_checks.engine_settings(config, name)
 
 
-# Case fields each engine takes from the case (null keeps the engine block's value), beyond the
-# composition, the ratios and the seed that every engine takes.
-CASE_FIELDS = {"mc": ("temperature", "box_width"), "edmd": ("beta_deg",), "dem": ("beta_deg",)}
-
-
 def engine_run(name):
-    """Settings of one case for its engine (the registry's `open`): block, overrides, case values."""
-    case = CASES[name]
-    block = engine_settings(name)
-    run = {
-        **block,
-        "n1": case["n1"] or block["n1"],
-        "n2": case["n2"] if case["n2"] is not None else block["n2"],
-        "radius_ratio": case["radius_ratio"],
-        "density_ratio": case["density_ratio"],
-        "seed": case["seed"],
-    }
-    for field in CASE_FIELDS[case["engine"]]:
-        if case[field] is not None:
-            run[field] = case[field]
-    return run
+    """Settings of one case for its engine (the registry's `open`): block, overrides, case values.
+
+    The same settings the start-up checks validate (`config_checks.run_settings`).
+    """
+    return config_checks.run_settings(config, name)
 
 
 def gate_settings():
