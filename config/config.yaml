@@ -106,7 +106,9 @@ cases:
   edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 25.0, seed: 323, z0: 3.0, agreement_height: 2.0}
   # Frictional chute, LAMMPS DEM, equal sizes (Figs. 9-11). Heights in R1 in the box frame (the
   # base-bead cut plane is at 2 R1); the bed is about 7 diameters (14 R1) deep.
-  dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
+  dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant,
+                # a second, slow stage of the gap lasts past t = 2500 (README): a longer budget
+                settings: {convergence: {max_time: 4000.0}}}
   dem_rho0.75: {engine: dem, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 24.0, seed: 403, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   dem_rho0.25: {engine: dem, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 24.0, seed: 402, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   # Frictional chute, equal density, different sizes (Figs. 19-21): base beads d/4 (the paper's),
@@ -114,11 +116,8 @@ cases:
   # paper), the same 7 x 7 d cross-section and bed depth as the density cases.
   dem_R0.9: {engine: dem, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 24.0, seed: 501, n1: 175, n2: 240, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
   dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 175, n2: 510, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
-  # R = 0.5 costs 1.6 CPU s per sqrt(d/g) (1575 grains + base): its relaxation (~6 tau ~ 1000+) does
-  # not fit the default budget, so it stops at 480 s of wall time and is reported NOT CONVERGED;
-  # config/paper.yaml runs it to convergence.
-  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 175, n2: 1400, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear,
-             settings: {convergence: {max_wall_s: 480}}}
+  # R = 0.5 (1575 grains + 754 base beads, 1.6 CPU s per sqrt(d/g)) needs more than 1000 sqrt(d/g) to
+  # relax, about 30 CPU-min: it is a case of config/paper.yaml, not of the 30-minute default.
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
@@ -137,7 +136,7 @@ figures:
   fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5, dem_rho0.25, dem_rho0.75]}
   fig11: {kind: temperature,     paper_figure: 11, cases: [dem_rho0.5]}
   fig19: {kind: number_density,  paper_figure: 19, cases: [dem_R0.9]}
-  fig20: {kind: number_ratio,    paper_figure: 20, cases: [dem_R0.5, dem_R0.7, dem_R0.9]}
+  fig20: {kind: number_ratio,    paper_figure: 20, cases: [dem_R0.7, dem_R0.9]}  # R = 0.5: config/paper.yaml
   fig21: {kind: volume_fraction, paper_figure: 21, cases: [dem_R0.9]}
 
 chute_theory:
@@ -189,7 +188,7 @@ widom:
 
 dynamics:
   cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
-          dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.5, dem_R0.7, dem_R0.9]
+          dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.7, dem_R0.9]
   closure: enskog
   nu_min: 0.001
   nu_smoothing: 2.0         # R1: running mean of the measured nu(z) (one large diameter)

@@ -43,8 +43,14 @@ cases:
   # the DEM size cases at equal solid volume on 14 x 10 d
   dem_R0.9: {n1: 500, n2: 686}
   dem_R0.7: {n1: 500, n2: 1458}
-  dem_R0.5: {n1: 500, n2: 4000}
+  dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 500, n2: 4000, z0: 10.0,
+             agreement_height: 8.0, theory_temperature: effective_linear}
 
 figures:
   fig07_12deg: {kind: number_ratio, paper_figure: 7, cases: [edmd12_rho0.5, edmd12_rho0.25, edmd12_rho0.75], title: "Fig. 7 at 12 degrees with a free surface"}
+  fig20: {kind: number_ratio, paper_figure: 20, cases: [dem_R0.5, dem_R0.7, dem_R0.9]}
   fig16_14deg: {kind: number_ratio, paper_figure: 16, cases: [edmd14_R0.5, edmd14_R0.7, edmd14_R0.9], title: "Fig. 16 at 14 degrees under a lid 16 R1 high"}
+
+dynamics:                   # the default's chute cases and the R = 0.5 DEM case
+  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
+          dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.5, dem_R0.7, dem_R0.9]
