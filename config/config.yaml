@@ -62,7 +62,9 @@ dem:                        # LAMMPS DEM chute settings shared by all `engine: d
   mpi_ranks: 1
   omp_threads: 1
   initial_order: mixed
-  convergence: {chunk: 200.0, min_time: 600.0, max_time: 2500.0, max_wall_s: 900}  # sqrt(d/g); wall in s
+  # sqrt(d/g); the simulated time decides where a run stops, the wall time (s) is a safety net set
+  # well above the quiet cost (a wall-time stop makes the result depend on the load of the machine)
+  convergence: {chunk: 200.0, min_time: 600.0, max_time: 2500.0, max_wall_s: 2400}
 
 profiles:
   bin_width: 0.5            # R1
