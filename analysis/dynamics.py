@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 from theory import fits
 from theory import transient as tr
 
-__all__ = ["gap_series", "chute_bed", "predict_gap", "compare_dynamics"]
+__all__ = ["gap_series", "chute_bed", "predict_gap", "prediction_times_for", "compare_dynamics"]
 
 _FOUR_PI_3 = 4.0 * math.pi / 3.0
 
@@ -216,7 +216,33 @@ def predict_gap(
         "nfev": res.nfev,
         "wall_s": res.wall_s,
         "n_final": res.n[-1],
+        "peclet_max": res.settings["peclet_max"],
     }
+
+
+def prediction_times_for(
+    tau_mode: float, t_measured_end: float, span: float, count: int
+) -> NDArray[np.float64]:
+    r"""Output times of a prediction: ``count`` linear times over ``span`` mode times, then
+    log-spaced times to the end of the measured series.
+
+    The fit :math:`g_\infty + (g_0 - g_\infty)e^{-t/\tau}` of the predicted gap resolves
+    :math:`\tau` only if the first output times fall inside the approach, i.e. the spacing is
+    a fraction of :math:`\tau`. ``span * tau_mode`` not finite or positive (no mode time, or
+    ``span = 0``) gives linear times to ``t_measured_end``.
+
+    Examples
+    --------
+    >>> t = prediction_times_for(2.0, 1000.0, 10.0, 101)
+    >>> float(t[1]), float(t[100]), float(t[-1])
+    (0.2, 20.0, 1000.0)
+    """
+    horizon = span * tau_mode
+    if not (math.isfinite(horizon) and horizon > 0.0) or horizon >= t_measured_end:
+        end = max(t_measured_end, horizon) if math.isfinite(horizon) else t_measured_end
+        return np.linspace(0.0, end, count)
+    tail = np.geomspace(horizon, t_measured_end, max(count // 10, 2))[1:]
+    return np.concatenate([np.linspace(0.0, horizon, count), tail])
 
 
 def _diffusive_time(bed: dict, radii: ArrayLike, masses: ArrayLike) -> float:
@@ -272,7 +298,9 @@ def compare_dynamics(
     prediction_times : int
         Output times of the prediction.
     prediction_span : float
-        The prediction runs to ``max(t_meas_end, prediction_span * tau_mode)``.
+        The prediction is sampled by ``prediction_times`` linear times over
+        ``prediction_span * tau_mode`` and continues to the end of the measured series
+        (:func:`prediction_times_for`).
 
     Returns
     -------
@@ -286,13 +314,24 @@ def compare_dynamics(
     gap = np.asarray(gap, dtype=float)
     meas = tr.fit_relaxation_time(t, gap, t_min=t_min)
     bed = chute_bed(profiles, radii, nu_min=nu_min, smoothing=smoothing)
-    # a first short solve gives the mode time; the prediction then spans several of them
+    # a first short solve gives the mode time; the prediction is sampled densely over several
+    # of them (a grid spaced by the measured run, often longer than tau_mode by 100x, would
+    # leave the predicted approach between its first two points and the fit unresolved) and
+    # then continues, log-spaced, to the end of the measured series
     kw = {"closure": closure, "rtol": rtol, "max_wall_s": max_wall_s}
     probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], **kw)
-    t_end = max(float(t.max()), prediction_span * probe["tau_mode"])
-    tp = np.linspace(0.0, t_end, prediction_times)
-    pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
-    pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+    scale = probe["tau_mode"]
+    if not (math.isfinite(scale) and scale > 0.0):
+        scale = float(t.max()) / max(prediction_span, 1.0)
+    for _ in range(3):  # a strongly nonlinear approach can be much faster than the mode time
+        tp = prediction_times_for(scale, float(t.max()), prediction_span, prediction_times)
+        pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
+        pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+        spacing = float(tp[1] - tp[0])
+        resolved = pfit.tau > 3.0 * spacing
+        if resolved or prediction_span <= 0.0:
+            break
+        scale = pfit.tau  # sample again over several fitted times
     ratio = pfit.tau / meas.tau
     return {
         "tau_measured": meas.tau,
@@ -300,6 +339,10 @@ def compare_dynamics(
         "gap_inf_measured": meas.g_inf,
         "tau_predicted": pfit.tau,
         "tau_mode": pred["tau_mode"],
+        "tau_mode_probe": probe["tau_mode"],
+        "tau_predicted_resolved": bool(resolved),
+        "prediction_spacing": spacing,
+        "peclet_max": pred["peclet_max"],
         "tau_diffusive": _diffusive_time(bed, radii, masses),
         "gap_inf_predicted": pfit.g_inf,
         "gap_final_predicted": float(pred["gap"][-1]),
@@ -310,13 +353,15 @@ def compare_dynamics(
             if ratio > 1
             else "Enskog D12 over-predicts the mixing rate"
         )
-        + f" (factor {max(ratio, 1 / ratio):.3g})",
+        + f" (factor {max(ratio, 1 / ratio):.3g})"
+        + ("" if resolved else "; the predicted approach is not resolved by the output times"),
         "t_measured": t.tolist(),
         "gap_measured": gap.tolist(),
         "t_predicted": pred["t"].tolist(),
         "gap_predicted": pred["gap"].tolist(),
         "T_coefficients": bed["T_coefficients"],
         "bed_z": [float(bed["z"][0]), float(bed["z"][-1])],
+        "bed_nu_max": float(np.max(bed["nu"])),
         "x1": bed["x1"],
     }
 
@@ -479,11 +524,15 @@ def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, tit
                     "tau_measured_se",
                     "tau_predicted",
                     "tau_mode",
+                    "tau_predicted_resolved",
+                    "peclet_max",
                     "tau_diffusive",
                     "ratio",
                     "gap_inf_measured",
                     "gap_inf_predicted",
                     "first_frame_time",
+                    "bed_z",
+                    "bed_nu_max",
                     "verdict",
                     "failed",
                 )

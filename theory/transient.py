@@ -68,6 +68,18 @@ the real pressure gradient hydrostatic, :math:`\partial_zp = -\rho g\cos\beta` (
 measured :math:`\partial_zT` and the evolving :math:`\partial_zf`: the bed's weight drives
 pressure diffusion whether or not the theory's equation of state would hold the measured
 :math:`\nu(z)` up (it does not in a frictional bed); :math:`J_1 = j_1 V_2\rho/(m_1m_2\nu)`.
+Writing :math:`j_1 = j_d - C\,\partial_zf` (drift :math:`j_d = j_1^p + j_1^T`), the face flux
+is central (:math:`\partial_zf = f(1-f)\,\partial_z\ln(n_1/n_2)`, face-averaged
+coefficients) while the cell Péclet number :math:`Pe = |j_d|\Delta z/(Cf(1-f))` is below 2,
+and blends with weight :math:`1 - 2/Pe` into the upwind form
+:math:`j_d f_{don}(1-f_{rec})/(f(1-f)) - C\,\Delta f/\Delta z` (hybrid differencing,
+Spalding 1972): the drift of species 1 needs species 1 in the donor cell and room (species 2)
+in the receiving one, so no cell is driven past :math:`0 \le V_1n_1 \le \nu`. A frictional bed
+at its measured (small) T has :math:`Pe \gg 1` on a particle-sized grid: the theory segregates
+it on a length :math:`T/(|\Delta m|g\cos\beta)` below a particle radius, and the central form
+then drives the bottom cell past pure species 1. The first-order upwind form keeps the drift
+speed (the sedimentation time) and smears the front over a few cells; the largest
+:math:`Pe` is recorded (``peclet_max``).
 
 **Switches**, as in :func:`theory.equilibrium.chute_profile`: ``temperature_diffusion=False``
 sets :math:`B_i = 0`; ``pressure_diffusion=False`` drops :math:`m_i g\cos\beta` (the ODE's
@@ -108,6 +120,7 @@ from scipy.optimize import least_squares
 from theory import fluxes as _fluxes
 from theory import thermo
 from theory import transport as _tr
+from theory._inputs import NU_EOS_MAX
 from theory.equilibrium import TemperatureProfile, chute_profile
 
 __all__ = [
@@ -125,6 +138,14 @@ __all__ = [
 ]
 
 _FOUR_PI_3 = 4.0 * math.pi / 3.0
+
+#: Smallest volume share V_i n_i / nu at which the prescribed-bed coefficients are evaluated
+#: (a vanishing species is resolved only to the round-off of nu - V1 n1) [-].
+_X_FLOOR = 1e-12
+
+#: Cell Peclet number up to which the prescribed-bed drift is central; above it the flux blends
+#: into the upwind form with weight 1 - 2/Pe (hybrid differencing, Spalding 1972) [-].
+_PECLET_CENTRAL = 2.0
 
 
 class TransientBudgetExceeded(RuntimeError):
@@ -365,28 +386,49 @@ class _PrescribedBed:
         self.pdiff = bool(pressure_diffusion)
         self.tdiff = bool(temperature_diffusion)
         self.closure = closure
-        self.floor = 1e-12 * (nu / self.vol.max())[:, None]
+        # the physical segment of the composition at the prescribed nu (both species present)
+        self.n1_lo = _X_FLOOR * nu / self.vol[0]
+        self.n1_hi = (1.0 - _X_FLOOR) * nu / self.vol[0]
+        self.peclet_max = 0.0
 
     def densities(self, n1: NDArray) -> NDArray:
         return np.stack([n1, (self.nu - self.vol[0] * n1) / self.vol[1]], axis=1)
 
     def fluxes(self, n1: NDArray) -> NDArray:
         radii, masses = self.radii, self.masses
-        # the integrator may step a vanishing species a hair below zero: evaluate the
-        # coefficients at a floor (the state itself, and so the inventories, are untouched)
-        n = np.maximum(self.densities(n1), self.floor)
+        dz = self.grid.dz
+        # a trial state of the stiff integrator (a Newton iterate) may put a vanishing species
+        # below zero; the coefficients are then evaluated at the nearest physical composition at
+        # the same nu (flooring only the negative species would raise the nu they see)
+        n = self.densities(np.clip(n1, self.n1_lo, self.n1_hi))
+        f = n[:, 0] / n.sum(axis=1)
         logit = np.log(n[:, 0] / n[:, 1])
         nf = 0.5 * (n[1:] + n[:-1])
         ff = nf[:, 0] / nf.sum(axis=1)
+        mob = ff * (1.0 - ff)
         rho = nf @ masses
         gp = -rho * self.gc if self.pdiff else 0.0
         gT = self.dTf if self.tdiff else 0.0
-        # grad f = f (1 - f) grad ln(n1/n2): exact, and accurate where one species vanishes
-        gf = ff * (1.0 - ff) * (logit[1:] - logit[:-1]) / self.grid.dz
-        jp, jT, jf = _fluxes.flux_components(
-            nf, radii, masses, self.Tf, gp, gT, gf, closure=self.closure
+        # fluxes are linear in grad f: jfu is the ordinary-diffusion flux per unit grad f (< 0)
+        jp, jT, jfu = _fluxes.flux_components(
+            nf, radii, masses, self.Tf, gp, gT, 1.0, closure=self.closure
         )
-        j1 = jp + jT + jf
+        jd = jp + jT
+        # central: grad f = f (1 - f) grad ln(n1/n2), exact where one species vanishes
+        j_central = jd + jfu * mob * (logit[1:] - logit[:-1]) / dz
+        # cell Peclet number of the drift, |jd| dz / (D f(1-f)) in the logit form
+        pe = np.abs(jd) * dz / np.maximum(-jfu * mob, 1e-300)
+        self.peclet_max = max(self.peclet_max, float(np.max(pe)))
+        # upwind (positivity-preserving): the drift of species 1 needs species 1 in the donor
+        # cell and species 2 (room) in the receiving one
+        down = jd < 0.0
+        donor = np.where(down, f[1:], f[:-1])
+        receiver = np.where(down, f[:-1], f[1:])
+        j_upwind = (
+            jd * donor * (1.0 - receiver) / np.maximum(mob, 1e-300) + jfu * (f[1:] - f[:-1]) / dz
+        )
+        theta = np.clip(1.0 - _PECLET_CENTRAL / np.maximum(pe, 1e-300), 0.0, 1.0)
+        j1 = (1.0 - theta) * j_central + theta * j_upwind
         nuf = nf @ self.vol
         return j1 * self.vol[1] * rho / (masses[0] * masses[1] * nuf)
 
@@ -614,7 +656,8 @@ def prescribed_bed_transient(
     grid : Grid
         Finite-volume grid [R1].
     nu : array_like, shape (cells,)
-        Volume fraction at the cell centres [-], in (0, 0.74).
+        Volume fraction at the cell centres [-], in (0, 0.64] (random close packing, where the
+        fluid branch of BMCSL ends; docs/theory.md §1).
     n1_initial : array_like, shape (cells,)
         Initial density of species 1 [R1^-3]; ``V1 n1 < nu`` everywhere.
     radii, masses, temperature, t_end, t_eval, beta_deg, gravity, temperature_diffusion, \
@@ -642,9 +685,12 @@ pressure_diffusion, closure, rtol, atol, method, max_rhs_evaluations, max_wall_s
         nu.shape != (grid.cells,)
         or np.any(~np.isfinite(nu))
         or np.any(nu <= 0)
-        or np.any(nu >= 0.74)
+        or np.any(nu > NU_EOS_MAX)
     ):
-        raise ValueError(f"nu must have shape ({grid.cells},) with values in (0, 0.74)")
+        raise ValueError(
+            f"nu must have shape ({grid.cells},) with values in (0, {NU_EOS_MAX}] (the fluid "
+            "branch of the BMCSL equation of state ends at random close packing)"
+        )
     model = _PrescribedBed(
         grid,
         nu,
@@ -662,9 +708,14 @@ pressure_diffusion, closure, rtol, atol, method, max_rhs_evaluations, max_wall_s
     sol, wall, nfev = _run(
         model, n1, t_end, t_eval, rtol, atol, method, max_rhs_evaluations, max_wall_s
     )
+    model.peclet_max = 0.0
+    model.fluxes(sol.y[:, 0])
+    model.fluxes(sol.y[:, -1])
     n = np.stack([model.densities(y).T for y in sol.y.T])
     settings = dict(
         model="prescribed_bed",
+        peclet_max=model.peclet_max,
+        nu_max=float(nu.max()),
         cells=grid.cells,
         z_lo=grid.z_lo,
         z_hi=grid.z_hi,
@@ -777,6 +828,12 @@ def slowest_mode(
     ev = np.linalg.eigvals(jac)
     ev = ev[np.argsort(np.abs(ev))]
     slow = ev[zeros]
+    if abs(slow) < 1e-9 * abs(ev[-1]):
+        raise RuntimeError(
+            "slowest_mode: the linearised operator has more zero modes than the conserved "
+            f"inventories ({zeros}); cells holding a single species (a fully segregated state) "
+            "have no linear dynamics, so there is no mode time"
+        )
     if abs(ev[zeros - 1]) > 1e-6 * abs(slow):
         raise RuntimeError(
             f"slowest_mode: expected {zeros} zero eigenvalue(s) from conservation, got "

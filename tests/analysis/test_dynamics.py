@@ -18,6 +18,7 @@ from analysis.dynamics import (
     predict_gap,
 )
 from granseg.frames import Frame
+from theory import transport
 from theory.transient import equilibrium_for_inventory, uniform_grid
 
 
@@ -101,3 +102,28 @@ def test_a_theory_made_series_gives_tau_ratio_one(synthetic_bed):
     gap_eq = (z @ n1) / n1.sum() - (z @ n2) / n2.sum()
     assert out["gap_final_predicted"] == pytest.approx(gap_eq, abs=2e-3)
     assert out["tau_mode"] > 0 and out["tau_diffusive"] > 0
+
+
+def test_fit_and_mode_agree_on_a_dilute_single_mode_bed():
+    """Dilute equal-size bed, weak pressure diffusion: the gap relaxes on the slowest mode,
+    tau = H^2/(pi^2 D12) (docs/theory.md §4, ideal gas), also when the measured series is
+    hundreds of mode times long (the predicted approach must still be resolved)."""
+    z = np.arange(20) * 0.5 + 0.25
+    nu = np.full(z.size, 0.01)
+    n = nu / (2 * 4 * np.pi / 3)
+    table = pd.DataFrame(
+        {"z": z, "n1": n, "n2": n, "nu": nu, "T": np.ones(z.size), "T_se": np.full(z.size, 0.01)}
+    )
+    d12 = float(transport.binary_diffusivity([n[0], n[0]], [1.0, 1.0], [1.0, 0.9], 1.0))
+    tau_d = 10.0**2 / (np.pi**2 * d12)
+    t = np.linspace(0.0, 300.0 * tau_d, 301)
+    gap = -0.4 * (1.0 - np.exp(-t / (3.0 * tau_d)))
+    out = compare_dynamics(t, gap, table, [1.0, 1.0], [1.0, 0.9], 0.0, smoothing=0.0)
+    assert out["tau_predicted_resolved"]
+    # a single cosine mode carries > 98 % of the gap: fit and mode agree within 5 %
+    assert out["tau_predicted"] == pytest.approx(out["tau_mode"], rel=0.05)
+    # lowest drift-diffusion mode: D (pi/H)^2 + v^2/(4D), v/D = (m1 - m2) g/T = 0.1 per R1
+    assert out["tau_mode"] == pytest.approx(
+        tau_d / (1.0 + (0.1 * 10.0) ** 2 / (4 * np.pi**2)), rel=0.01
+    )
+    assert out["ratio"] == pytest.approx(1.0 / 3.0, rel=0.06)
