@@ -203,3 +203,22 @@ def test_gap_and_fit_helpers():
     fit = fit_relaxation_time(t, g)
     assert fit.tau == pytest.approx(9.0, abs=4 * fit.tau_se)
     assert fit.g_inf == pytest.approx(-2.0, abs=0.02)
+
+
+def test_prescribed_bed_at_high_peclet_stays_physical_and_segregates_fully():
+    """T small against the weight difference: the theory segregates on T/(dm g) = 0.02 R1, below
+    the cell (Pe ~ 25); the hybrid upwind drift keeps every cell in 0 <= V1 n1 <= nu to the
+    tolerance (the central form drove the bottom cell past pure species 1), conserves each
+    species exactly and ends with the heavy species filling the bottom half (gap -H/2)."""
+    grid = uniform_grid(0.0, 8.0, 16)
+    nu = np.full(grid.cells, 0.5)
+    v = 4 * np.pi / 3
+    res = prescribed_bed_transient(
+        grid, nu, 0.5 * nu / v, [1.0, 1.0], [1.0, 0.5], 0.01, t_end=2000.0, rtol=1e-6
+    )
+    share = v * res.n[:, 0] / nu
+    # within the integrator's tolerance (rtol 1e-6); the central form overshot by 0.16-0.29
+    assert share.min() > -1e-6 and share.max() < 1.0 + 1e-6
+    assert np.max(np.abs(res.inventory / res.inventory[0] - 1.0)) < 1e-10
+    assert res.settings["peclet_max"] > 2.0
+    assert res.gap[-1] == pytest.approx(-4.0, abs=0.1)
