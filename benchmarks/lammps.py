@@ -67,8 +67,8 @@ def _params(n: int) -> dict:
     return chute_params(
         seed=2024,
         files=FILES,
-        n_1=n // 2,
-        n_2=n - n // 2,
+        n1=n // 2,
+        n2=n - n // 2,
         density_ratio=0.5,
         t_settle=5.0,
         t_kick=5.0,
@@ -121,7 +121,7 @@ def _reference_input(data_file: Path, params: dict, n_steps: int) -> str:
         (r"pair_style\s+gran/hooke/history.*\npair_coeff\s+\* \*", pair),
         (r"timestep\s+0\.0001", f"timestep        {params['dt']}"),
         (r"group\s+bottom type 2", "group           bottom type 3"),
-        (r"chute 26\.0", f"chute {params['chute_angle']}"),
+        (r"chute 26\.0", f"chute {params['beta_deg']}"),
         (r"run\s+100\b", f"run             {n_steps}"),
     ]
     for pattern, new in subs:

@@ -37,7 +37,7 @@ Templates (package data)
 Typical use::
 
     from lammps_inputs import chute_params, render_input, run_lammps
-    p = chute_params(seed=1, files={...}, n_1=500, n_2=500, density_ratio=0.5)
+    p = chute_params(seed=1, files={...}, n1=500, n2=500, density_ratio=0.5)
     render_input("chute.in.j2", p, "run/in.chute")
     run_lammps("run/in.chute", "run/log.lammps", workdir="run", variables={"end_step": 20000})
 """

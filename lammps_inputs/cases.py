@@ -54,10 +54,9 @@ def _model_params(
     gamma_n: float | None,
     limit_damping: bool,
 ) -> dict[str, Any]:
-    if model not in ("hooke", "hertz"):
-        raise ValueError(f"model must be 'hooke' or 'hertz', got {model!r}")
+    contact.check_model(model)
     p: dict[str, Any] = {
-        "pair_model": model,
+        "model": model,
         "k_n": float(k_n),
         "k_t": kt_ratio * float(k_n),
         "e": float(e),
@@ -78,11 +77,11 @@ def chute_params(
     *,
     seed: int,
     files: Mapping[str, str | PathLike],
-    n_1: int,
-    n_2: int,
-    size_ratio: float = 1.0,
+    n1: int,
+    n2: int,
+    radius_ratio: float = 1.0,
     density_ratio: float = 1.0,
-    chute_angle: float = 24.0,
+    beta_deg: float = 24.0,
     kick_angle: float = 30.0,
     model: str = "hooke",
     k_n: float = 1.0e4,
@@ -96,7 +95,7 @@ def chute_params(
     steps_per_contact: float = 50.0,
     lx: float = 10.0,
     ly: float = 14.0,
-    diameter_base: float | None = None,
+    base_diameter: float | None = None,
     base_method: str = "pile",
     base_pile_layers: float = 3.0,
     base_layer_cut: float = 1.0,
@@ -117,7 +116,7 @@ def chute_params(
     """Parameters of ``chute.in.j2`` for one chute case (lj units: d, m1, g).
 
     Species 1 has diameter 1 and mass 1 (density 6/π); species 2 has diameter
-    ``size_ratio`` = R̄ and mass m̄ = ρ̄ R̄³ (docs/theory.md §0, §8). The timestep is
+    ``radius_ratio`` = R̄ and mass m̄ = ρ̄ R̄³ (docs/theory.md §0, §8). The timestep is
     t_c,min / ``steps_per_contact`` over all pairs (:func:`lammps_inputs.contact.pair_table`),
     or ``dt`` if given, which is then checked (``ValueError`` if dt > t_c,min/50).
 
@@ -127,11 +126,11 @@ def chute_params(
         Seed of every random choice of the input (recorded in the header).
     files : Mapping
         Names for :data:`CHUTE_FILE_KEYS` (relative to the run directory or absolute).
-    n_1, n_2 : int
+    n1, n2 : int
         Numbers of large/heavy (type 1) and small/light (type 2) spheres.
-    size_ratio, density_ratio : float
+    radius_ratio, density_ratio : float
         R̄ = d2/d1 and ρ̄ = ρ_s2/ρ_s1 [-].
-    chute_angle, kick_angle : float
+    beta_deg, kick_angle : float
         Inclination of the flow and of the short kick that unjams the settled pile [deg]
         (docs/theory.md §11).
     model : {"hooke", "hertz"}
@@ -153,7 +152,7 @@ def chute_params(
         Timestep [sqrt(d/g)]; derived when None.
     lx, ly : float
         Periodic cross-section [d] (default 10 × 14, docs/theory.md §7).
-    diameter_base : float, optional
+    base_diameter : float, optional
         Base-bead diameter [d]; default 1 for equal sizes (density cases), 1/4 otherwise.
     base_method : {"pile", "rsa"}
         ``"pile"``: settle an untilted pile of ``base_pile_layers`` layers of beads and keep
@@ -168,7 +167,7 @@ def chute_params(
         layer's height is proportional to its number of spheres. Random filling only.
     t_settle, t_kick : float
         Durations of the untilted settling and of the kick [sqrt(d/g)], rounded up to whole
-        output blocks. The flow at ``chute_angle`` runs after them up to the step the run is
+        output blocks. The flow at ``beta_deg`` runs after them up to the step the run is
         given (``-var end_step N``, :class:`lammps_inputs.engine.DEMEngine`).
     dump_interval, sample_interval, restart_interval, thermo_interval : float
         Intervals of the dump, the in-run binning samples, restart files and thermo output
@@ -188,34 +187,35 @@ def chute_params(
     missing = [k for k in CHUTE_FILE_KEYS if k not in files]
     if missing:
         raise KeyError(f"files must name {missing}")
-    if n_1 < 0 or n_2 < 0 or n_1 + n_2 == 0:
-        raise ValueError("n_1, n_2 must be >= 0 with n_1 + n_2 > 0")
-    if not 0.0 < size_ratio <= 1.0:
-        raise ValueError("size_ratio R = d2/d1 must lie in (0, 1] (species 1 is the large one)")
-    d2 = float(size_ratio)
+    contact.check_model(model)
+    if n1 < 0 or n2 < 0 or n1 + n2 == 0:
+        raise ValueError("n1, n2 must be >= 0 with n1 + n2 > 0")
+    if not 0.0 < radius_ratio <= 1.0:
+        raise ValueError("radius_ratio R = d2/d1 must lie in (0, 1] (species 1 is the large one)")
+    d2 = float(radius_ratio)
     m2 = density_ratio * d2**3
-    if diameter_base is None:
-        diameter_base = 1.0 if size_ratio == 1.0 else 0.25
+    if base_diameter is None:
+        base_diameter = 1.0 if radius_ratio == 1.0 else 0.25
     mass_base = 1.0  # free: base beads are frozen; sets only base-base contacts of the pile
     density_1 = contact.sphere_density(1.0, 1.0)
     density_2 = contact.sphere_density(d2, m2)
-    density_base = contact.sphere_density(diameter_base, mass_base)
+    density_base = contact.sphere_density(base_diameter, mass_base)
 
     area = lx * ly
-    rb = 0.5 * diameter_base
+    rb = 0.5 * base_diameter
     if base_method == "pile":
         pile_count = int(
-            round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area / diameter_base**2)
+            round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area / base_diameter**2)
         )
         # insert the pile at volume fraction 0.2 so random insertion with overlap succeeds
-        pile_height = rb + base_pile_layers * diameter_base * _PACKING_RCP / 0.2
-        base_top = base_layer_cut * diameter_base
+        pile_height = rb + base_pile_layers * base_diameter * _PACKING_RCP / 0.2
+        base_top = base_layer_cut * base_diameter
     elif base_method == "rsa":
         base_top = rb
     else:
         raise ValueError(f"base_method must be 'pile' or 'rsa', got {base_method!r}")
     fill_zlo = base_top + rb + 0.6
-    n_tot = n_1 + n_2
+    n_tot = n1 + n2
     if fill_method == "random":
         fill_height = n_tot / (fill_number_density * area)
     elif fill_method == "lattice":
@@ -233,7 +233,7 @@ def chute_params(
     layers: dict[str, float] = {}
     if initial_order != "mixed":
         lower, upper = ("1", "2") if initial_order == "sorted" else ("2", "1")
-        n_lower = n_1 if lower == "1" else n_2
+        n_lower = n1 if lower == "1" else n2
         split = fill_zlo + fill_height * n_lower / n_tot
         layers = {
             f"fill_{lower}_zlo": fill_zlo,
@@ -254,7 +254,7 @@ def chute_params(
         model,
         k_n=k_n,
         e=e,
-        diameters=(1.0, d2, diameter_base),
+        diameters=(1.0, d2, base_diameter),
         masses=(1.0, m2, mass_base),
         gamma_n=gamma_n,
         v_ref=v_ref if v_ref is not None else 1.0,
@@ -283,14 +283,14 @@ def chute_params(
         "lx": float(lx),
         "ly": float(ly),
         "lz": float(lz),
-        "n_1": int(n_1),
-        "n_2": int(n_2),
-        "size_ratio": float(size_ratio),
+        "n1": int(n1),
+        "n2": int(n2),
+        "radius_ratio": float(radius_ratio),
         "density_ratio": float(density_ratio),
         "diameter_2": d2,
         "density_1": density_1,
         "density_2": density_2,
-        "diameter_base": float(diameter_base),
+        "base_diameter": float(base_diameter),
         "density_base": density_base,
         "base_method": base_method,
         "fill_method": fill_method,
@@ -302,9 +302,9 @@ def chute_params(
         "dt": float(dt),
         "contact_time_min": t_c_min,
         "contact_pair_min": min(pairs, key=lambda p: p.contact_time).name,
-        "steps_per_contact_min": float(steps_per_contact),
+        "steps_per_contact": float(steps_per_contact),
         "skin": float(skin),
-        "chute_angle": float(chute_angle),
+        "beta_deg": float(beta_deg),
         "kick_angle": float(kick_angle),
         "steps_settle": blocks(t_settle),
         "steps_kick": blocks(t_kick),
@@ -366,6 +366,7 @@ def collision_params(
     ``e_coeff`` overrides the Hooke ``coeff_restitution`` value (default: the one that
     realises ``e``, :func:`lammps_inputs.contact.hooke_coefficient`).
     """
+    contact.check_model(model)
     m_eff = contact.effective_mass(masses[0], None if frozen_2 else masses[1])
     r_eff = contact.effective_radius(0.5 * diameters[0], 0.5 * diameters[1])
     if model == "hertz":

@@ -26,8 +26,10 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 __all__ = [
+    "MODELS",
     "LJ_TO_THEORY",
     "PairContact",
+    "check_model",
     "check_timestep",
     "effective_mass",
     "effective_radius",
@@ -47,6 +49,25 @@ __all__ = [
     "stiffness_from_theory",
     "timestep_from_contact_time",
 ]
+
+#: The normal-force models (the ``dem.model`` enum of the config schema, docs/theory.md §8).
+MODELS = ("hooke", "hertz")
+
+
+def check_model(model: str) -> str:
+    """Return ``model`` if it is one of :data:`MODELS`; raise ``ValueError`` naming the field.
+
+    There is no default model: an unknown name never falls back to Hooke or Hertz.
+
+    >>> check_model("hertz")
+    'hertz'
+    """
+    if model not in MODELS:
+        raise ValueError(
+            f"model (dem.model) must be one of {', '.join(map(repr, MODELS))}, got {model!r}"
+        )
+    return model
+
 
 #: Multiply a LAMMPS ``lj`` quantity (units d, m1, g) by this factor to get the theory's
 #: dimensionless value (units R1 = d/2, m1, g; docs/theory.md §0):
@@ -457,8 +478,7 @@ def pair_table(
     -------
     list of PairContact
     """
-    if model not in ("hooke", "hertz"):
-        raise ValueError(f"model must be 'hooke' or 'hertz', got {model!r}")
+    check_model(model)
     if model == "hertz" and gamma_n is None:
         raise ValueError("gamma_n is required for the Hertz model")
     d1, d2, db = diameters

@@ -64,15 +64,6 @@ RUN_FILES = {
 #: Settings that decide only how long or how the run is launched (never in the input).
 RUN_LENGTH_KEYS = ("convergence", "t_flow", "t_production", "mpi_ranks", "omp_threads")
 
-#: Settings renamed on their way to :func:`lammps_inputs.cases.chute_params`.
-_RENAMED = {
-    "n1": "n_1",
-    "n2": "n_2",
-    "radius_ratio": "size_ratio",
-    "beta_deg": "chute_angle",
-    "base_diameter": "diameter_base",
-}
-
 _LJ_LENGTH = contact.LJ_TO_THEORY["length"]
 
 
@@ -170,7 +161,7 @@ class DEMEngine:
         self.params = chute_params(
             files=files,
             bin_width=bin_width,
-            **{_RENAMED.get(k, k): v for k, v in self.settings.items() if k != "bin_width"},
+            **{k: v for k, v in self.settings.items() if k != "bin_width"},
         )
         self.input_path = self.workdir / "in.chute"
         self.frames_path = self.workdir / RUN_FILES["dump_file"]
@@ -318,8 +309,8 @@ class DEMEngine:
         """Base plane [d]: the cut height of the base pile (RSA: the beads' centre plane)."""
         p = self.params
         if p["base_method"] == "pile":
-            return float(p["base_layer_cut"] * p["diameter_base"])
-        return 0.5 * float(p["diameter_base"])
+            return float(p["base_layer_cut"] * p["base_diameter"])
+        return 0.5 * float(p["base_diameter"])
 
     def masses(self) -> tuple[float, float]:
         """(m1, m2) [m1], m2 = ρ̄R̄³ (docs/theory.md §0)."""
@@ -353,10 +344,10 @@ class DEMEngine:
         p = self.params
         m1, m2 = self.masses()
         pairs = contact.pair_table(
-            p["pair_model"],
+            p["model"],
             k_n=p["k_n"],
             e=p["e"],
-            diameters=(1.0, p["diameter_2"], p["diameter_base"]),
+            diameters=(1.0, p["diameter_2"], p["base_diameter"]),
             masses=(m1, m2, 1.0),
             gamma_n=p.get("gamma_n"),
             v_ref=p.get("v_ref", 1.0),

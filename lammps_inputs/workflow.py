@@ -14,7 +14,7 @@ profiles are in R1 = d/2 (docs/theory.md §0).
 Base plane
 ----------
 ``z_origin`` is the plane that bounds the centres of the frozen base beads from above: for
-the default ``pile`` base, the cut height ``base_layer_cut × diameter_base`` below which the
+the default ``pile`` base, the cut height ``base_layer_cut × base_diameter`` below which the
 settled pile's beads are kept (docs/theory.md §11; 1 d for density cases, 1/4 d for size cases).
 It is a multiple of the in-run bin width (1/4 d = 0.5 R1), so the dump-based bins measured
 from it coincide with the in-run bins and :func:`check_chunk_profiles` compares like with

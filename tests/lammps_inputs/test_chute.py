@@ -68,8 +68,8 @@ def test_tiny_chute_end_to_end(tmp_path):
     n1 = n2 = 500
     p, result, log = run_chute(
         tmp_path,
-        n_1=n1,
-        n_2=n2,
+        n1=n1,
+        n2=n2,
         density_ratio=0.5,
         t_after_kick=2.0,
         t_settle=1.5,
@@ -155,9 +155,9 @@ def test_tiny_chute_end_to_end(tmp_path):
 def test_lattice_filling_and_rsa_base(tmp_path):
     p, _, log = run_chute(
         tmp_path,
-        n_1=120,
-        n_2=80,
-        size_ratio=0.5,
+        n1=120,
+        n2=80,
+        radius_ratio=0.5,
         fill_method="lattice",
         base_method="rsa",
         t_settle=0.3,
@@ -175,7 +175,7 @@ def test_lattice_filling_and_rsa_base(tmp_path):
 
 
 def test_failed_insertion_stops_the_run(tmp_path):
-    p = chute_params(seed=2, files=FILES, n_1=400, n_2=400, base_method="rsa")
+    p = chute_params(seed=2, files=FILES, n1=400, n2=400, base_method="rsa")
     p["fill_zhi"] = p["fill_zlo"] + 2.0  # room for far fewer than 800 spheres
     render_input("chute.in.j2", p, tmp_path / "in.chute")
     with pytest.raises(LammpsError, match=r"ERROR: inserted \d+ \+ \d+ particles, expected 400"):
@@ -190,8 +190,8 @@ def test_tiny_hertz_chute_runs(tmp_path):
     k_hertz = contact.hertz_stiffness_matching_hooke(1.0e4, 0.25, 1.0e-3)
     p, _, log = run_chute(
         tmp_path,
-        n_1=100,
-        n_2=100,
+        n1=100,
+        n2=100,
         density_ratio=0.5,
         model="hertz",
         k_n=k_hertz,
@@ -215,8 +215,8 @@ def test_a_grain_thrown_over_the_top_is_kept(tmp_path, boundary):
     p = chute_params(
         seed=4,
         files=FILES,
-        n_1=40,
-        n_2=40,
+        n1=40,
+        n2=40,
         lx=5.0,
         ly=5.0,
         t_settle=0.5,

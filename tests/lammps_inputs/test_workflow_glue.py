@@ -215,4 +215,4 @@ def test_base_diameter_reaches_the_input(tmp_path):
     frames = list(read_frames(eng.frames_path, length_scale=2.0, velocity_scale=math.sqrt(2)))
     base = frames[-1].radius[frames[-1].types == 3]
     assert base.size > 0 and set(np.round(base, 9)) == {0.5}  # radius d/4 = 0.5 R1
-    assert "diameter_base" in (tmp_path / "run" / "in.chute").read_text()
+    assert "base_diameter" in (tmp_path / "run" / "in.chute").read_text()
