@@ -22,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -138,6 +139,456 @@ def _figure_rows(tables: Sequence[dict], quantity: str) -> list[tuple[dict, pd.S
     return out
 
 
+@dataclass(frozen=True)
+class _Run:
+    """What every claim reads: the cases, their records and the figures' comparison tables."""
+
+    cases: Sequence[Mapping]
+    meta: dict[str, dict]
+    theo: dict[str, dict]
+    figure_tables: Sequence[Mapping]
+    chute_theory_tables: Sequence[Mapping]
+
+    @property
+    def by_name(self) -> dict[str, Mapping]:
+        return {c["case"]: c for c in self.cases}
+
+    def converged(self, case: str) -> bool | None:
+        return self.meta.get(case, {}).get("converged")
+
+    def select(self, engines, equal_size=None, equal_density=None) -> list[Mapping]:
+        """The cases of ``engines`` with R = 1 (``equal_size``) and ρ = 1 (``equal_density``)."""
+        out = []
+        for c in self.cases:
+            if c["engine"] not in engines:
+                continue
+            if equal_size is not None and (c["radius_ratio"] == 1.0) != equal_size:
+                continue
+            if equal_density is not None and (c["density_ratio"] == 1.0) != equal_density:
+                continue
+            out.append(c)
+        return out
+
+    def slopes(self) -> list[tuple[Mapping, pd.Series]]:
+        """The ``slope of ln(n1/n2)`` rows of every number-ratio figure, for known cases."""
+        nr = [t for t in self.figure_tables if t["kind"] == "number_ratio"]
+        by_name = self.by_name
+        return [(t, r) for t, r in _figure_rows(nr, "slope of ln(n1/n2)") if r["case"] in by_name]
+
+
+def _segregation_sign_claims(run: _Run) -> list[dict]:
+    """Who goes where: the sign of the gap z̄1 − z̄2 (Figs. 3, 5, 9, 12, 15, 19-20)."""
+    dens = [c for c in run.select(("mc", "edmd", "dem"), equal_size=True) if c["density_ratio"] < 1]
+    rows = _sign_rows(
+        "denser particles sink (are concentrated at lower levels)",
+        "Figs. 3, 5, 9; Sec. VI",
+        dens,
+        run.meta,
+        -1,
+        "an equal-size case with rho < 1",
+    )
+    small_up = [c for c in run.select(("mc", "edmd"), equal_density=True) if c["radius_ratio"] < 1]
+    rows += _sign_rows(
+        "elastic / slightly inelastic: small particles concentrate in the upper region",
+        "Figs. 12, 15",
+        small_up,
+        run.meta,
+        -1,
+        "an MC or EDMD case with R < 1, rho = 1",
+    )
+    small_low = [c for c in run.select(("dem",), equal_density=True) if c["radius_ratio"] < 1]
+    rows += _sign_rows(
+        "inelastic frictional: small particles end up low (ln(n1/n2) rises with height)",
+        "Figs. 19-20",
+        small_low,
+        run.meta,
+        +1,
+        "a DEM case with R < 1, rho = 1",
+    )
+    return rows
+
+
+def _eq22_claims(run: _Run) -> list[dict]:
+    """Isothermal MC, equal sizes: the ln(n1/n2) slope against M = −(1 − ρ)/T (Eq. 22)."""
+    by_name = run.by_name
+    eq22 = [
+        (t, r)
+        for t, r in run.slopes()
+        if by_name[r["case"]]["engine"] == "mc" and by_name[r["case"]]["radius_ratio"] == 1
+    ]
+    rows = []
+    for t, r in eq22:
+        dev = float(r["dev_from_eq22_in_se"])
+        rel = (r["sim_slope"] - r["eq22_slope"]) / abs(r["eq22_slope"]) if r["eq22_slope"] else 0
+        verdict = "reproduced" if abs(dev) < AGREE_Z else f"differs by {rel:+.1%} ({dev:+.1f} SE)"
+        rows.append(
+            _row(
+                "isothermal equal sizes: ln(n1/n2) is a straight line of slope "
+                "M = -(1 - rho)/T (Eq. 22)",
+                f"Fig. {t['paper_figure']}; Eq. 22",
+                [r["case"]],
+                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, Eq. 22 {r['eq22_slope']:.4g}",
+                r["sim_slope"],
+                r["sim_slope_se"],
+                verdict,
+                [run.converged(r["case"])],
+            )
+        )
+    return rows or [
+        _untestable(
+            "isothermal equal sizes: slope M = -(1 - rho)/T (Eq. 22)",
+            "Fig. 4; Eq. 22",
+            "an MC number-ratio figure with R = 1",
+        )
+    ]
+
+
+def _eq11_claims(run: _Run) -> list[dict]:
+    """Isothermal MC: the bulk χ²/bin of n1, n2 against Eq. 11 (Figs. 3, 12)."""
+    by_name, rows = run.by_name, []
+    for t in [t for t in run.figure_tables if t["kind"] == "number_density"]:
+        if not Path(t["csv"]).exists():
+            continue
+        df = pd.read_csv(t["csv"])
+        bulk = df[df["quantity"].isin(["n1", "n2"]) & df["region"].str.startswith("bulk")]
+        for case, g in bulk.groupby("case"):
+            c = by_name.get(case)
+            if c is None or c["engine"] != "mc":
+                continue
+            chi = float(g["chi2_per_bin"].max())
+            verdict = "reproduced" if chi <= 2.0 else f"differs: chi2/bin = {chi:.3g} (> 2)"
+            rows.append(
+                _row(
+                    "isothermal MC: Eq. 11 agrees very well with the number densities",
+                    f"Figs. {t['paper_figure']}",
+                    [case],
+                    f"largest bulk chi2/bin of n1, n2 = {chi:.3g}",
+                    chi,
+                    math.nan,
+                    verdict,
+                    [run.converged(case)],
+                )
+            )
+    return rows or [
+        _untestable(
+            "isothermal MC: Eq. 11 agrees very well with the number densities",
+            "Figs. 3, 12",
+            "an MC number-density figure",
+        )
+    ]
+
+
+def _frictionless_chute_claims(run: _Run) -> list[dict]:
+    """Frictionless chute: the theory with the measured T, no adjustable parameter."""
+    by_name, rows = run.by_name, []
+    free = [
+        (t, r)
+        for t, r in run.slopes()
+        if by_name[r["case"]]["engine"] == "edmd"
+        and not bool(r.get("theory_temperature_fitted", False))
+    ]
+    for t, r in free:
+        dev = float(r["dev_from_theory_in_se"])
+        ratio = r["theory_slope"] / r["sim_slope"] if r["sim_slope"] else math.nan
+        verdict = (
+            "reproduced"
+            if abs(dev) < AGREE_Z
+            else f"differs: theory/simulation slope = {ratio:.3g} ({dev:+.1f} SE)"
+        )
+        rows.append(
+            _row(
+                "frictionless chute: the theory with the measured T agrees with "
+                "ln(n1/n2) away from the base (no adjustable parameter)",
+                f"Fig. {t['paper_figure']}",
+                [r["case"]],
+                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory {r['theory_slope']:.4g}",
+                r["sim_slope"],
+                r["sim_slope_se"],
+                verdict,
+                [run.converged(r["case"])],
+            )
+        )
+    return rows or [
+        _untestable(
+            "frictionless chute: theory with the measured T agrees with ln(n1/n2)",
+            "Figs. 7, 16",
+            "an EDMD number-ratio figure",
+        )
+    ]
+
+
+def _diffusion_claims_from_cases(run: _Run) -> list[dict]:
+    """Equal sizes, per simulated case: the theory slope without T or p diffusion (Figs. 7-8)."""
+    by_name, rows = run.by_name, []
+    for t, r in run.slopes():
+        c = by_name[r["case"]]
+        full = r.get("slope, theory full", math.nan)
+        no_t = r.get("slope, theory no temperature diffusion", math.nan)
+        no_p = r.get("slope, theory no pressure diffusion", math.nan)
+        if c["radius_ratio"] != 1 or not np.isfinite(full) or full == 0:
+            continue
+        paper = f"Figs. 7-8 (case of Fig. {t['paper_figure']})"
+        conv = [run.converged(r["case"])]
+        if np.isfinite(no_t):
+            rel = abs(no_t - full) / abs(full)
+            rows.append(
+                _row(
+                    "equal sizes: temperature diffusion does not play an important role",
+                    paper,
+                    [r["case"]],
+                    f"theory slope full {full:.4g}, without T diffusion {no_t:.4g}",
+                    rel,
+                    math.nan,
+                    "reproduced"
+                    if rel < 0.1
+                    else f"differs: T diffusion changes the slope by {rel:.0%}",
+                    conv,
+                )
+            )
+        if np.isfinite(no_p):
+            rel = abs(no_p) / abs(full)
+            rows.append(
+                _row(
+                    "equal sizes: without pressure diffusion there is no segregation",
+                    paper,
+                    [r["case"]],
+                    f"theory slope without p diffusion {no_p:.4g} vs full {full:.4g}",
+                    rel,
+                    math.nan,
+                    "reproduced"
+                    if rel < 0.1
+                    else f"differs: |slope| without p diffusion is {rel:.0%} of the full one",
+                    conv,
+                )
+            )
+    return rows
+
+
+#: (variant, claim, largest relative change) of the theory-only diffusion claims.
+_DIFFUSION_VARIANTS = (
+    (
+        "no temperature diffusion",
+        "equal sizes: temperature diffusion does not play an important role",
+        0.1,
+    ),
+    (
+        "no pressure diffusion",
+        "equal sizes: without pressure diffusion there is no segregation",
+        0.1,
+    ),
+)
+
+
+def _bed_changes(csv: str | Path) -> dict[str, float]:
+    """Change of ln(n1/n2) over the whole bed, per theory variant of a chute-theory table."""
+    df = pd.read_csv(csv)
+    ch = df[(df["quantity"] == "change of ln(n1/n2)")]
+    top = ch.groupby("variant")["z_to"].max()
+    return {
+        v: float(ch[(ch["variant"] == v) & (ch["z_to"] == top[v])]["value"].iloc[0])
+        for v in top.index
+    }
+
+
+def _diffusion_claims_from_theory(run: _Run) -> list[dict]:
+    """Equal sizes, theory-only chute figures: the change of ln(n1/n2) without T or p diffusion."""
+    rows = []
+    for t in run.chute_theory_tables:
+        if t.get("radius_ratio") != 1.0 or not Path(t["csv"]).exists():
+            continue
+        val = _bed_changes(t["csv"])
+        full = val.get("full")
+        if not full:
+            continue
+        for v, claim, limit in _DIFFUSION_VARIANTS:
+            if v not in val:
+                continue
+            rel = abs(val[v] - full) if v.startswith("no temperature") else abs(val[v])
+            rel /= abs(full)
+            rows.append(
+                _row(
+                    claim,
+                    f"Fig. {t['paper_figure']} (theory only, {t['name']})",
+                    [],
+                    f"change of ln(n1/n2) over the bed: full {full:.4g}, {v} {val[v]:.4g}",
+                    rel,
+                    math.nan,
+                    "reproduced" if rel < limit else f"differs by {rel:.0%}",
+                    [],
+                )
+            )
+    return rows
+
+
+def _diffusion_claims(run: _Run) -> list[dict]:
+    """Temperature and pressure diffusion for equal sizes (Figs. 7-8)."""
+    rows = _diffusion_claims_from_cases(run) + _diffusion_claims_from_theory(run)
+    return rows or [
+        _untestable(
+            "equal sizes: temperature diffusion does not play an important role",
+            "Figs. 7-8",
+            "a chute case with the measured T or a chute-theory figure",
+        )
+    ]
+
+
+def _beyond_bound_verdict(x: float, se: float, bound: float, what: str) -> str:
+    """``reproduced`` if the 2-SE interval of ``x`` lies above ``bound``, else why not."""
+    if x - 2 * se > bound:
+        return "reproduced"
+    if x + 2 * se < bound:
+        return f"differs: {what}{_fmt(x, se)} (not > {bound:g})"
+    return f"inconclusive: {what}{_fmt(x, se)}"
+
+
+def _frictional_factor_claims(run: _Run) -> list[dict]:
+    """Frictional chute: the theory with the measured T gives slopes > 10× too large."""
+    by_name, rows = run.by_name, []
+    for t, r in [(t, r) for t, r in run.slopes() if by_name[r["case"]]["engine"] == "dem"]:
+        f = r.get("measured-T slope / simulated slope", math.nan)
+        fse = r.get("measured-T slope / simulated slope se", math.nan)
+        if not np.isfinite(f):
+            continue
+        rows.append(
+            _row(
+                "frictional chute: the theory with the measured T gives slopes more than 10x "
+                "too large",
+                f"Sec. V A, Fig. {t['paper_figure']}",
+                [r["case"]],
+                f"measured-T theory slope / DEM slope = {_fmt(f, fse)}",
+                f,
+                fse,
+                _beyond_bound_verdict(f, fse, 10, "factor "),
+                [run.converged(r["case"])],
+            )
+        )
+    return rows or [
+        _untestable(
+            "frictional chute: the theory with the measured T gives slopes more than 10x too large",
+            "Sec. V A, Fig. 10",
+            "a DEM number-ratio figure with theory_temperature effective_constant",
+        )
+    ]
+
+
+def _effective_temperature_claims(run: _Run) -> list[dict]:
+    """Frictional chute: T_eff (fitted to the slope) against the measured T."""
+    by_name, rows = run.by_name, []
+    for t, r in [(t, r) for t, r in run.slopes() if by_name[r["case"]]["engine"] == "dem"]:
+        ratio = r.get("T_eff / T_measured", math.nan)
+        rse = r.get("T_eff / T_measured se", math.nan)
+        if not np.isfinite(ratio):
+            continue
+        if by_name[r["case"]]["radius_ratio"] == 1:
+            # M ∝ 1/T (Eq. 22): slopes >10x too large mean T_eff/T > 10
+            verdict = _beyond_bound_verdict(ratio, rse, 10, "T_eff/T = ")
+        else:
+            verdict = "not testable here (the paper gives no value)"
+        rows.append(
+            _row(
+                "frictional chute: the temperature that fits the slope is far above the "
+                "measured one (fitted, agreement with the slope by construction)",
+                f"Figs. 9-10, 19-20 (Fig. {t['paper_figure']})",
+                [r["case"]],
+                f"T̄_eff / T̄_measured = {_fmt(ratio, rse)} (T fitted to the DEM slope)",
+                ratio,
+                rse,
+                verdict,
+                [run.converged(r["case"])],
+            )
+        )
+    return rows or [
+        _untestable(
+            "frictional chute: effective temperature against the measured one",
+            "Figs. 9-10, 19-20",
+            "a DEM case with an effective theory temperature",
+        )
+    ]
+
+
+def _linear_temperature_claims(run: _Run) -> list[dict]:
+    """Frictional size mixtures: the linear effective temperature rises with height."""
+    lin = [
+        c
+        for c in run.cases
+        if c["engine"] in ("edmd", "dem")
+        and (run.theo[c["case"]].get("effective_temperature") or {}).get("b") is not None
+    ]
+    rows = []
+    for c in lin:
+        eff = run.theo[c["case"]]["effective_temperature"]
+        b, bse = float(eff["b"]), float(eff.get("b_se", math.nan))
+        verdict = (
+            "reproduced"
+            if b > 2 * bse
+            else f"differs: dT_eff/dz = {_fmt(b, bse)}"
+            if b + 2 * bse < 0
+            else f"inconclusive: dT_eff/dz = {_fmt(b, bse)}"
+        )
+        rows.append(
+            _row(
+                "frictional size mixture: the linear effective temperature increases with height",
+                "Figs. 19-20",
+                [c["case"]],
+                f"T_eff = {eff['a']:.3g} + ({_fmt(b, bse)}) z",
+                b,
+                bse,
+                verdict,
+                [run.converged(c["case"])],
+            )
+        )
+    return rows or [
+        _untestable(
+            "frictional size mixture: linear effective T increases with height",
+            "Figs. 19-20",
+            "a DEM case with effective_linear",
+        )
+    ]
+
+
+def _linearity_claims(run: _Run) -> list[dict]:
+    """Density segregation: ln(n1/n2) is nearly linear in height (straight-line χ²/dof)."""
+    by_name, rows = run.by_name, []
+    for t, r in run.slopes():
+        c = by_name[r["case"]]
+        if c["radius_ratio"] != 1 or not np.isfinite(r.get("fit_chi2_per_dof", math.nan)):
+            continue
+        chi = float(r["fit_chi2_per_dof"])
+        rows.append(
+            _row(
+                "density segregation: ln(n1/n2) varies nearly linearly with height",
+                f"Sec. VI; Fig. {t['paper_figure']}",
+                [r["case"]],
+                f"straight-line fit chi2/dof = {chi:.3g} ({int(r['n_bins'])} bins)",
+                chi,
+                math.nan,
+                "reproduced" if chi <= 2 else f"differs: chi2/dof = {chi:.3g}",
+                [run.converged(r["case"])],
+            )
+        )
+    return rows or [
+        _untestable(
+            "density segregation: ln(n1/n2) nearly linear",
+            "Sec. VI",
+            "a number-ratio figure with R = 1",
+        )
+    ]
+
+
+#: The claims, in the order of the table (each step returns its rows).
+_CLAIMS = (
+    _segregation_sign_claims,
+    _eq22_claims,
+    _eq11_claims,
+    _frictionless_chute_claims,
+    _diffusion_claims,
+    _frictional_factor_claims,
+    _effective_temperature_claims,
+    _linear_temperature_claims,
+    _linearity_claims,
+)
+
+
 def claims_table(
     cases: Sequence[Mapping],
     profiles_meta: Mapping[str, str],
@@ -165,382 +616,14 @@ def claims_table(
     pandas.DataFrame
         Columns :data:`CLAIM_COLUMNS`, one row per claim and case (or per claim).
     """
-    meta = {c["case"]: _load_json(profiles_meta.get(c["case"])) for c in cases}
-    theo = {c["case"]: _load_json(theory_meta.get(c["case"])) for c in cases}
-    by_name = {c["case"]: c for c in cases}
-    conv = {k: v.get("converged") for k, v in meta.items()}
-    rows: list[dict] = []
-
-    def sel(engines, equal_size=None, equal_density=None):
-        out = []
-        for c in cases:
-            if c["engine"] not in engines:
-                continue
-            if equal_size is not None and (c["radius_ratio"] == 1.0) != equal_size:
-                continue
-            if equal_density is not None and (c["density_ratio"] == 1.0) != equal_density:
-                continue
-            out.append(c)
-        return out
-
-    # -- who goes where ----------------------------------------------------------------------
-    dens = [c for c in sel(("mc", "edmd", "dem"), equal_size=True) if c["density_ratio"] < 1]
-    rows += _sign_rows(
-        "denser particles sink (are concentrated at lower levels)",
-        "Figs. 3, 5, 9; Sec. VI",
-        dens,
-        meta,
-        -1,
-        "an equal-size case with rho < 1",
+    run = _Run(
+        cases=cases,
+        meta={c["case"]: _load_json(profiles_meta.get(c["case"])) for c in cases},
+        theo={c["case"]: _load_json(theory_meta.get(c["case"])) for c in cases},
+        figure_tables=figure_tables,
+        chute_theory_tables=chute_theory_tables,
     )
-    small_up = [c for c in sel(("mc", "edmd"), equal_density=True) if c["radius_ratio"] < 1]
-    rows += _sign_rows(
-        "elastic / slightly inelastic: small particles concentrate in the upper region",
-        "Figs. 12, 15",
-        small_up,
-        meta,
-        -1,
-        "an MC or EDMD case with R < 1, rho = 1",
-    )
-    small_low = [c for c in sel(("dem",), equal_density=True) if c["radius_ratio"] < 1]
-    rows += _sign_rows(
-        "inelastic frictional: small particles end up low (ln(n1/n2) rises with height)",
-        "Figs. 19-20",
-        small_low,
-        meta,
-        +1,
-        "a DEM case with R < 1, rho = 1",
-    )
-
-    nr = [t for t in figure_tables if t["kind"] == "number_ratio"]
-    slopes = [(t, r) for t, r in _figure_rows(nr, "slope of ln(n1/n2)") if r["case"] in by_name]
-
-    # -- Eq. 22 for the isothermal MC ---------------------------------------------------------
-    eq22 = [
-        (t, r)
-        for t, r in slopes
-        if by_name[r["case"]]["engine"] == "mc" and by_name[r["case"]]["radius_ratio"] == 1
-    ]
-    for t, r in eq22:
-        dev = float(r["dev_from_eq22_in_se"])
-        rel = (r["sim_slope"] - r["eq22_slope"]) / abs(r["eq22_slope"]) if r["eq22_slope"] else 0
-        verdict = "reproduced" if abs(dev) < AGREE_Z else f"differs by {rel:+.1%} ({dev:+.1f} SE)"
-        rows.append(
-            _row(
-                "isothermal equal sizes: ln(n1/n2) is a straight line of slope "
-                "M = -(1 - rho)/T (Eq. 22)",
-                f"Fig. {t['paper_figure']}; Eq. 22",
-                [r["case"]],
-                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, Eq. 22 {r['eq22_slope']:.4g}",
-                r["sim_slope"],
-                r["sim_slope_se"],
-                verdict,
-                [conv.get(r["case"])],
-            )
-        )
-    if not eq22:
-        rows.append(
-            _untestable(
-                "isothermal equal sizes: slope M = -(1 - rho)/T (Eq. 22)",
-                "Fig. 4; Eq. 22",
-                "an MC number-ratio figure with R = 1",
-            )
-        )
-
-    # -- MC number densities against Eq. 11 ---------------------------------------------------
-    nd = [t for t in figure_tables if t["kind"] == "number_density"]
-    found = False
-    for t in nd:
-        if not Path(t["csv"]).exists():
-            continue
-        df = pd.read_csv(t["csv"])
-        bulk = df[df["quantity"].isin(["n1", "n2"]) & df["region"].str.startswith("bulk")]
-        for case, g in bulk.groupby("case"):
-            c = by_name.get(case)
-            if c is None or c["engine"] != "mc":
-                continue
-            found = True
-            chi = float(g["chi2_per_bin"].max())
-            verdict = "reproduced" if chi <= 2.0 else f"differs: chi2/bin = {chi:.3g} (> 2)"
-            rows.append(
-                _row(
-                    "isothermal MC: Eq. 11 agrees very well with the number densities",
-                    f"Figs. {t['paper_figure']}",
-                    [case],
-                    f"largest bulk chi2/bin of n1, n2 = {chi:.3g}",
-                    chi,
-                    math.nan,
-                    verdict,
-                    [conv.get(case)],
-                )
-            )
-    if not found:
-        rows.append(
-            _untestable(
-                "isothermal MC: Eq. 11 agrees very well with the number densities",
-                "Figs. 3, 12",
-                "an MC number-density figure",
-            )
-        )
-
-    # -- frictionless chute: theory with the measured T, no adjustable parameter ---------------
-    free = [
-        (t, r)
-        for t, r in slopes
-        if by_name[r["case"]]["engine"] == "edmd"
-        and not bool(r.get("theory_temperature_fitted", False))
-    ]
-    for t, r in free:
-        dev = float(r["dev_from_theory_in_se"])
-        ratio = r["theory_slope"] / r["sim_slope"] if r["sim_slope"] else math.nan
-        verdict = (
-            "reproduced"
-            if abs(dev) < AGREE_Z
-            else f"differs: theory/simulation slope = {ratio:.3g} ({dev:+.1f} SE)"
-        )
-        rows.append(
-            _row(
-                "frictionless chute: the theory with the measured T agrees with "
-                "ln(n1/n2) away from the base (no adjustable parameter)",
-                f"Fig. {t['paper_figure']}",
-                [r["case"]],
-                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory {r['theory_slope']:.4g}",
-                r["sim_slope"],
-                r["sim_slope_se"],
-                verdict,
-                [conv.get(r["case"])],
-            )
-        )
-    if not free:
-        rows.append(
-            _untestable(
-                "frictionless chute: theory with the measured T agrees with ln(n1/n2)",
-                "Figs. 7, 16",
-                "an EDMD number-ratio figure",
-            )
-        )
-
-    # -- temperature diffusion and pressure diffusion (equal sizes) ---------------------------
-    tdiff = []
-    for t, r in slopes:
-        c = by_name[r["case"]]
-        full = r.get("slope, theory full", math.nan)
-        no_t = r.get("slope, theory no temperature diffusion", math.nan)
-        no_p = r.get("slope, theory no pressure diffusion", math.nan)
-        if c["radius_ratio"] != 1 or not np.isfinite(full) or full == 0:
-            continue
-        if np.isfinite(no_t):
-            rel = abs(no_t - full) / abs(full)
-            tdiff.append(
-                _row(
-                    "equal sizes: temperature diffusion does not play an important role",
-                    f"Figs. 7-8 (case of Fig. {t['paper_figure']})",
-                    [r["case"]],
-                    f"theory slope full {full:.4g}, without T diffusion {no_t:.4g}",
-                    rel,
-                    math.nan,
-                    "reproduced"
-                    if rel < 0.1
-                    else f"differs: T diffusion changes the slope by {rel:.0%}",
-                    [conv.get(r["case"])],
-                )
-            )
-        if np.isfinite(no_p):
-            rel = abs(no_p) / abs(full)
-            tdiff.append(
-                _row(
-                    "equal sizes: without pressure diffusion there is no segregation",
-                    f"Figs. 7-8 (case of Fig. {t['paper_figure']})",
-                    [r["case"]],
-                    f"theory slope without p diffusion {no_p:.4g} vs full {full:.4g}",
-                    rel,
-                    math.nan,
-                    "reproduced"
-                    if rel < 0.1
-                    else f"differs: |slope| without p diffusion is {rel:.0%} of the full one",
-                    [conv.get(r["case"])],
-                )
-            )
-    for t in chute_theory_tables:
-        if t.get("radius_ratio") != 1.0 or not Path(t["csv"]).exists():
-            continue
-        df = pd.read_csv(t["csv"])
-        ch = df[(df["quantity"] == "change of ln(n1/n2)")]
-        top = ch.groupby("variant")["z_to"].max()
-        val = {
-            v: float(ch[(ch["variant"] == v) & (ch["z_to"] == top[v])]["value"].iloc[0])
-            for v in top.index
-        }
-        full = val.get("full")
-        if not full:
-            continue
-        for v, claim, limit in (
-            (
-                "no temperature diffusion",
-                "equal sizes: temperature diffusion does not play an important role",
-                0.1,
-            ),
-            (
-                "no pressure diffusion",
-                "equal sizes: without pressure diffusion there is no segregation",
-                0.1,
-            ),
-        ):
-            if v not in val:
-                continue
-            rel = abs(val[v] - full) if v.startswith("no temperature") else abs(val[v])
-            rel /= abs(full)
-            tdiff.append(
-                _row(
-                    claim,
-                    f"Fig. {t['paper_figure']} (theory only, {t['name']})",
-                    [],
-                    f"change of ln(n1/n2) over the bed: full {full:.4g}, {v} {val[v]:.4g}",
-                    rel,
-                    math.nan,
-                    "reproduced" if rel < limit else f"differs by {rel:.0%}",
-                    [],
-                )
-            )
-    rows += tdiff or [
-        _untestable(
-            "equal sizes: temperature diffusion does not play an important role",
-            "Figs. 7-8",
-            "a chute case with the measured T or a chute-theory figure",
-        )
-    ]
-
-    # -- frictional chute: measured T gives slopes > 10x; effective temperatures ---------------
-    fr = [(t, r) for t, r in slopes if by_name[r["case"]]["engine"] == "dem"]
-    factor_rows, teff_rows = [], []
-    for t, r in fr:
-        f = r.get("measured-T slope / simulated slope", math.nan)
-        fse = r.get("measured-T slope / simulated slope se", math.nan)
-        if np.isfinite(f):
-            if f - 2 * fse > 10:
-                verdict = "reproduced"
-            elif f + 2 * fse < 10:
-                verdict = f"differs: factor {_fmt(f, fse)} (not > 10)"
-            else:
-                verdict = f"inconclusive: factor {_fmt(f, fse)}"
-            factor_rows.append(
-                _row(
-                    "frictional chute: the theory with the measured T gives slopes more than 10x "
-                    "too large",
-                    f"Sec. V A, Fig. {t['paper_figure']}",
-                    [r["case"]],
-                    f"measured-T theory slope / DEM slope = {_fmt(f, fse)}",
-                    f,
-                    fse,
-                    verdict,
-                    [conv.get(r["case"])],
-                )
-            )
-        ratio = r.get("T_eff / T_measured", math.nan)
-        rse = r.get("T_eff / T_measured se", math.nan)
-        if np.isfinite(ratio):
-            c = by_name[r["case"]]
-            if c["radius_ratio"] == 1:
-                # M ∝ 1/T (Eq. 22): slopes >10x too large mean T_eff/T > 10
-                if ratio - 2 * rse > 10:
-                    verdict = "reproduced"
-                elif ratio + 2 * rse < 10:
-                    verdict = f"differs: T_eff/T = {_fmt(ratio, rse)} (not > 10)"
-                else:
-                    verdict = f"inconclusive: T_eff/T = {_fmt(ratio, rse)}"
-            else:
-                verdict = "not testable here (the paper gives no value)"
-            teff_rows.append(
-                _row(
-                    "frictional chute: the temperature that fits the slope is far above the "
-                    "measured one (fitted, agreement with the slope by construction)",
-                    f"Figs. 9-10, 19-20 (Fig. {t['paper_figure']})",
-                    [r["case"]],
-                    f"T̄_eff / T̄_measured = {_fmt(ratio, rse)} (T fitted to the DEM slope)",
-                    ratio,
-                    rse,
-                    verdict,
-                    [conv.get(r["case"])],
-                )
-            )
-    rows += factor_rows or [
-        _untestable(
-            "frictional chute: the theory with the measured T gives slopes more than 10x too large",
-            "Sec. V A, Fig. 10",
-            "a DEM number-ratio figure with theory_temperature effective_constant",
-        )
-    ]
-    rows += teff_rows or [
-        _untestable(
-            "frictional chute: effective temperature against the measured one",
-            "Figs. 9-10, 19-20",
-            "a DEM case with an effective theory temperature",
-        )
-    ]
-
-    lin = [
-        c
-        for c in cases
-        if c["engine"] in ("edmd", "dem")
-        and (theo[c["case"]].get("effective_temperature") or {}).get("b") is not None
-    ]
-    for c in lin:
-        eff = theo[c["case"]]["effective_temperature"]
-        b, bse = float(eff["b"]), float(eff.get("b_se", math.nan))
-        verdict = (
-            "reproduced"
-            if b > 2 * bse
-            else f"differs: dT_eff/dz = {_fmt(b, bse)}"
-            if b + 2 * bse < 0
-            else f"inconclusive: dT_eff/dz = {_fmt(b, bse)}"
-        )
-        rows.append(
-            _row(
-                "frictional size mixture: the linear effective temperature increases with height",
-                "Figs. 19-20",
-                [c["case"]],
-                f"T_eff = {eff['a']:.3g} + ({_fmt(b, bse)}) z",
-                b,
-                bse,
-                verdict,
-                [conv.get(c["case"])],
-            )
-        )
-    if not lin:
-        rows.append(
-            _untestable(
-                "frictional size mixture: linear effective T increases with height",
-                "Figs. 19-20",
-                "a DEM case with effective_linear",
-            )
-        )
-
-    # -- linearity of the density-segregation number ratio -----------------------------------
-    lin_rows = []
-    for t, r in slopes:
-        c = by_name[r["case"]]
-        if c["radius_ratio"] != 1 or not np.isfinite(r.get("fit_chi2_per_dof", math.nan)):
-            continue
-        chi = float(r["fit_chi2_per_dof"])
-        lin_rows.append(
-            _row(
-                "density segregation: ln(n1/n2) varies nearly linearly with height",
-                f"Sec. VI; Fig. {t['paper_figure']}",
-                [r["case"]],
-                f"straight-line fit chi2/dof = {chi:.3g} ({int(r['n_bins'])} bins)",
-                chi,
-                math.nan,
-                "reproduced" if chi <= 2 else f"differs: chi2/dof = {chi:.3g}",
-                [conv.get(r["case"])],
-            )
-        )
-    rows += lin_rows or [
-        _untestable(
-            "density segregation: ln(n1/n2) nearly linear",
-            "Sec. VI",
-            "a number-ratio figure with R = 1",
-        )
-    ]
+    rows = [row for claims in _CLAIMS for row in claims(run)]
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
 
 
