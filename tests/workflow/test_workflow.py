@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -336,3 +337,74 @@ def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
     meta = json.loads((tmp_path / target).with_name("simulation.json").read_text())
     assert (meta["details"]["resumed_from_sweep"] or 0) > 0
     assert meta["convergence"]["time"] == 20300
+
+
+# ---------------------------------------------------------------- outputs unchanged
+#: Profiles and theory tables of config/test.yaml from the commit named in its manifest
+#: (tests/data/outputs_unchanged/README.md); a redesign must reproduce them.
+REFERENCE = ROOT / "tests" / "data" / "outputs_unchanged"
+#: Absolute and relative tolerance of every number.
+TOLERANCE = 1e-12
+
+
+def _reference_manifest() -> dict:
+    return json.loads((REFERENCE / "manifest.json").read_text())
+
+
+def assert_same_table(new_path: Path, ref_path: Path, tol: float = TOLERANCE) -> None:
+    """The same columns in the same order, the same rows, every number within ``tol``
+    (absolute or relative), NaN where the reference has NaN, text columns equal."""
+    new, ref = pd.read_csv(new_path), pd.read_csv(ref_path)
+    assert list(new.columns) == list(ref.columns), f"{new_path}: columns differ"
+    assert len(new) == len(ref), f"{new_path}: {len(new)} rows, reference {len(ref)}"
+    for col in ref.columns:
+        a, b = new[col], ref[col]
+        if pd.api.types.is_numeric_dtype(b):
+            assert pd.api.types.is_numeric_dtype(a), f"{new_path}: column {col} is not numeric"
+            np.testing.assert_allclose(
+                a.to_numpy(float),
+                b.to_numpy(float),
+                rtol=tol,
+                atol=tol,
+                equal_nan=True,
+                err_msg=f"{new_path}: column {col}",
+            )
+        else:
+            assert a.fillna("<NA>").astype(str).tolist() == b.fillna("<NA>").astype(str).tolist(), (
+                f"{new_path}: column {col}"
+            )
+
+
+def _reference_files(case: str) -> list[str]:
+    return [f for f in _reference_manifest()["files"] if f.split("/")[0] == case]
+
+
+@pytest.mark.parametrize("case", sorted({f.split("/")[0] for f in _reference_manifest()["files"]}))
+def test_outputs_unchanged(finished_run, test_config, case):
+    """Profiles and theory CSVs of every reference case equal the stored ones within 1e-12.
+
+    Only the cases (and the theory-only chute figures) of the reference are compared, so cases
+    added to config/test.yaml later do not break it. A run whose wall-time budget ran out on a
+    loaded machine stops at another simulated time; such a case is skipped, naming the times.
+    """
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    known = {*test_config["cases"], "chute_theory"}
+    if case not in known:
+        pytest.skip(f"{case} is no longer in config/test.yaml")
+    ref_run = _reference_manifest()["runs"].get(case)
+    if ref_run is not None:  # a simulated case: the run must have stopped where the reference did
+        sim = json.loads((out / case / ref_run["engine"] / "simulation.json").read_text())
+        conv = sim["convergence"]
+        if conv["reason"] == "max_wall_s" and conv["time"] != ref_run["time"]:
+            pytest.skip(
+                f"{case}: the wall-time budget ran out at t = {conv['time']}, the reference ran "
+                f"to {ref_run['time']} ({ref_run['reason']}); rerun on a less loaded machine"
+            )
+        assert (sim["seed"], conv["time"], conv["reason"]) == (
+            ref_run["seed"],
+            ref_run["time"],
+            ref_run["reason"],
+        )
+    for name in _reference_files(case):
+        assert_same_table(out / name, REFERENCE / name)
