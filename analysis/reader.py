@@ -28,8 +28,7 @@ length unit, so ``length_scale = 2`` gives z̄ = 2 z/d and ``velocity_scale = sq
 v̄ = v/sqrt(g R1) = sqrt(2) v/sqrt(g d). Masses need no conversion (m1 = 1 in both).
 
 Speed: MDAnalysis parses each atom line in Python, about 3.5 s per 1000 frames of 600 particles
-on this machine, 3-4 times slower than ``numpy.loadtxt`` on the same file; see the module's test
-and the report of the analysis issue for the measurement.
+on a 2-core development machine, 3-4 times slower than ``numpy.loadtxt`` on the same file.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""granseg: LAMMPS DEM inputs for the frictional chute (docs/theory.md §7-8, §11; issue 5).
+"""granseg: LAMMPS DEM inputs for the frictional chute (docs/theory.md §7-8, §11).
 
 Modules
 -------

@@ -1,4 +1,4 @@
-# LAMMPS DEM of inelastic frictional spheres down a rough chute (paper Sec. IV.B.2; issue 5).
+# LAMMPS DEM of inelastic frictional spheres down a rough chute (paper Sec. IV.B.2).
 # simulate.py runs lammps_inputs.engine.DEMEngine chunk by chunk until the convergence gate passes
 # or dem.convergence's budget runs out (analysis.converge), then publishes the frames (every sphere
 # from the release at t = 0), the in-run chunk files and the record; then bin_profiles
