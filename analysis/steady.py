@@ -803,6 +803,240 @@ def _thirds_z(x: np.ndarray) -> float:
     return float(diff / s)
 
 
+def _usable_series(
+    t: np.ndarray, obs, watched: Sequence[str], t_min: float | None, reasons: list[str]
+) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray, list[str]]:
+    """The times and watched columns of the usable frames (finite, from ``t_min`` on).
+
+    Returns ``(t, cols, finite, unwatched)``: ``finite`` marks the kept frames of the input,
+    ``unwatched`` the columns dropped for being all NaN.
+    """
+    t = np.asarray(t, dtype=float).ravel()
+    cols = {c: np.asarray(obs[c], dtype=float).ravel() for c in watched if c in obs}
+    for c in ("gap", "slope"):
+        if c in watched and c not in cols:
+            reasons.append(f"no '{c}' series: segregation not watched")
+    for c, x in cols.items():
+        if x.shape != t.shape:
+            raise ValueError(f"obs['{c}'] has {x.size} values for {t.size} times")
+    if t.size and np.any(np.diff(t) <= 0):
+        raise ValueError("times must increase strictly")
+    unwatched = [c for c, x in cols.items() if not np.isfinite(x).any()]
+    for c in unwatched:
+        del cols[c]
+    finite = np.ones(t.size, dtype=bool) if t_min is None else t >= t_min
+    for x in cols.values():
+        finite &= np.isfinite(x)
+    return t[finite], {c: x[finite] for c, x in cols.items()}, finite, unwatched
+
+
+def _too_few_frames(
+    t: np.ndarray, min_blocks: int, reasons: list[str], details: dict
+) -> ConvergenceReport:
+    """The refusal of a run with fewer than 40 usable frames (or no watched series)."""
+    n = t.size
+    reasons.append(f"only {n} usable frames (need 40)")
+    details.update(index_start=0, n_blocks=min_blocks, block_length=None)
+    span = float(t[-1] - t[0]) if n > 1 else 0.0
+    return ConvergenceReport(
+        False,
+        float(t[0]) if n else 0.0,
+        float(t[-1]) if n else 0.0,
+        reasons,
+        None,
+        {},
+        span if span > 0 else None,
+        details,
+    )
+
+
+def _window_start(
+    t: np.ndarray,
+    cols: dict[str, np.ndarray],
+    max_truncation: float,
+    z_max: float,
+    transient_taus: float,
+    reasons: list[str],
+) -> tuple[int, dict[str, dict], RelaxationFit | None]:
+    """Step 1: the first frame of the window, from MSER per series and τ_seg of the gap.
+
+    Returns ``(i_start, series, fit)``: ``series`` holds each column's MSER index and cap flag.
+    """
+    series: dict[str, dict] = {}
+    d_mser = 0
+    for c, x in cols.items():
+        d, at_cap = mser_truncation(x, max_fraction=max_truncation)
+        series[c] = {"mser_index": d, "mser_at_cap": at_cap}
+        d_mser = max(d_mser, d)
+        if at_cap:
+            reasons.append(
+                f"{c}: MSER truncation at its cap ({max_truncation:.0%} of the run): "
+                "no steady state yet"
+            )
+    fit = fit_relaxation(t, cols["gap"], z_amplitude=z_max) if "gap" in cols else None
+    tau_seg = fit.tau if fit is not None and fit.resolved else None
+    i_start = d_mser
+    t_cap = t[0] + max_truncation * (t[-1] - t[0])
+    if tau_seg is not None:
+        t_relaxed = transient_taus * tau_seg
+        if t_relaxed > t_cap:
+            reasons.append(
+                f"gap: {transient_taus:g} tau_seg = {t_relaxed:.4g} lies beyond the "
+                f"largest truncation ({t_cap:.4g}): run too short"
+            )
+        i_start = max(i_start, int(np.searchsorted(t, t_relaxed)))
+    i_start = min(i_start, int(np.searchsorted(t, t_cap, side="right")) - 1, t.size - 40)
+    return i_start, series, fit
+
+
+def _fit_record(fit: RelaxationFit | None) -> dict | None:
+    if fit is None:
+        return None
+    return {
+        "g_inf": fit.g_inf,
+        "g0": fit.g0,
+        "tau": fit.tau,
+        "tau_se": fit.tau_se,
+        "resolved": fit.resolved,
+        "message": fit.message,
+    }
+
+
+def _stationarity(
+    cols: dict[str, np.ndarray],
+    window: slice,
+    dt: float,
+    z_max: float,
+    rel_tol: float,
+    series: dict[str, dict],
+    reasons: list[str],
+) -> dict[str, float]:
+    """Step 2: drift test and correlation time of every series in the window; returns τ_corr."""
+    tau_corr: dict[str, float] = {}
+    for c, x in cols.items():
+        w = x[window]
+        dtest = drift_test(w)
+        zth = _thirds_z(w)
+        tau_c, resolved = correlation_time(w, dt)
+        tau_corr[c] = tau_c
+        rel_ok = c in RELATIVE_OK and abs(dtest.drift) < rel_tol * abs(dtest.mean)
+        ok_drift = dtest.z < z_max or rel_ok
+        series[c].update(
+            mean=dtest.mean,
+            drift=dtest.drift,
+            drift_z=dtest.z,
+            thirds_z=zth,
+            tau_corr=tau_c,
+            tau_corr_resolved=resolved,
+            relative_tolerance_used=bool(rel_ok and dtest.z >= z_max),
+            stationary=bool(ok_drift),
+        )
+        if not ok_drift:
+            reasons.append(
+                f"{c}: drifts by {dtest.drift:.4g} over the window "
+                f"(|b|/SE = {dtest.z:.3g} >= {z_max:g})"
+            )
+        if not resolved:
+            reasons.append(f"{c}: correlation time not resolved by blocking (window too short)")
+    return tau_corr
+
+
+def _window_length(
+    t_start: float,
+    t_end: float,
+    tau_seg: float | None,
+    min_production_taus: float,
+    transient_taus: float,
+    reasons: list[str],
+) -> float:
+    """Step 3: the window against ``min_production_taus`` τ_seg; returns the end it needs."""
+    length = t_end - t_start
+    need_end = t_end
+    if tau_seg is not None:
+        if length < min_production_taus * tau_seg:
+            reasons.append(
+                f"window {length:.4g} < {min_production_taus:g} tau_seg = "
+                f"{min_production_taus * tau_seg:.4g}"
+            )
+        need_end = max(
+            need_end, max(t_start, transient_taus * tau_seg) + min_production_taus * tau_seg
+        )
+    return need_end
+
+
+def _blocks(
+    length: float,
+    n_win: int,
+    dt: float,
+    tau_corr: dict[str, float],
+    block_taus: float,
+    min_blocks: int,
+    details: dict,
+    reasons: list[str],
+) -> tuple[int, float | None]:
+    """Step 4: blocks of at least ``block_taus`` × the slowest τ_corr.
+
+    Returns ``(n_blocks, needed_length)``: the window length the blocks need when it holds
+    fewer than ``min_blocks`` (else None).
+    """
+    slowest = max(tau_corr.values()) if tau_corr else 0.0
+    block_len = max(block_taus * slowest, dt)
+    n_fit = int(np.floor((length + dt) / block_len))
+    needed = None
+    if n_fit >= min_blocks:
+        n_blocks = n_fit
+        details["blocking"] = (
+            f"{n_blocks} blocks of >= {block_taus:g} x the slowest tau_corr ({slowest:.3g})"
+        )
+    else:
+        n_blocks = min_blocks
+        details["blocking"] = (
+            f"window holds {n_fit} blocks of {block_taus:g} tau_corr "
+            f"({slowest:.3g}); fell back to {min_blocks} blocks (errors "
+            "underestimated)"
+        )
+        reasons.append(
+            f"window holds only {n_fit} blocks of {block_taus:g} x tau_corr "
+            f"= {block_len:.3g} (need {min_blocks})"
+        )
+        needed = min_blocks * block_len
+    n_blocks = min(n_blocks, n_win // 2)
+    details.update(
+        n_blocks=n_blocks,
+        block_length=length / n_blocks if n_blocks else None,
+        min_block_length=block_len,
+        slowest_series=max(tau_corr, key=tau_corr.get) if tau_corr else None,
+    )
+    return n_blocks, needed
+
+
+def _segregation_summary(
+    cols: dict[str, np.ndarray], window: slice, n_blocks: int, dt: float, details: dict
+) -> None:
+    """Window means and block SEs of the gap and the slope; the block-SE curve of the gap."""
+    for c in ("gap", "slope"):
+        if c in cols:
+            w = cols[c][window]
+            details[c] = {
+                "mean": float(w.mean()),
+                "se": float(block_average(w, n_blocks)[1]) if n_blocks >= 2 else None,
+            }
+    if "gap" in cols:
+        curve = block_se_curve(cols["gap"][window], dt)
+        details["block_se_plateau"] = curve.to_dict(orient="list")
+
+
+def _needed_time(converged: bool, need_end: float, t_end: float, t0: float) -> float | None:
+    """Further simulated time the run needs (0 when converged, None without an estimate)."""
+    if converged:
+        return 0.0
+    if need_end > t_end:
+        return need_end - t_end
+    # drifting or truncated at the cap without a resolved tau: no model of the approach;
+    # doubling the run is the usual step
+    return t_end - t0 if t_end > t0 else None
+
+
 def assess_convergence(
     t: np.ndarray,
     obs: pd.DataFrame | Mapping[str, np.ndarray],
@@ -872,31 +1106,13 @@ def assess_convergence(
     -------
     ConvergenceReport
     """
-    t = np.asarray(t, dtype=float).ravel()
-    cols = {c: np.asarray(obs[c], dtype=float).ravel() for c in watched if c in obs}
     reasons: list[str] = []
-    for c in ("gap", "slope"):
-        if c in watched and c not in cols:
-            reasons.append(f"no '{c}' series: segregation not watched")
-    for c, x in cols.items():
-        if x.shape != t.shape:
-            raise ValueError(f"obs['{c}'] has {x.size} values for {t.size} times")
-    if t.size and np.any(np.diff(t) <= 0):
-        raise ValueError("times must increase strictly")
-    unwatched = [c for c, x in cols.items() if not np.isfinite(x).any()]
-    for c in unwatched:
-        del cols[c]
-    finite = np.ones(t.size, dtype=bool) if t_min is None else t >= t_min
-    for x in cols.values():
-        finite &= np.isfinite(x)
-    dropped = int((~finite).sum())
-    t = t[finite]
-    cols = {c: x[finite] for c, x in cols.items()}
+    t, cols, finite, unwatched = _usable_series(t, obs, watched, t_min, reasons)
     n = t.size
     details: dict = {
         "watched": list(cols),
         "not_watched": unwatched,
-        "frames_dropped": dropped,
+        "frames_dropped": int((~finite).sum()),
         "t_min": t_min,
         "n_frames": n,
         "criteria": {
@@ -911,153 +1127,26 @@ def assess_convergence(
         },
     }
     if n < 40 or not cols:
-        reasons.append(f"only {n} usable frames (need 40)")
-        details.update(index_start=0, n_blocks=min_blocks, block_length=None)
-        span = float(t[-1] - t[0]) if n > 1 else 0.0
-        return ConvergenceReport(
-            False,
-            float(t[0]) if n else 0.0,
-            float(t[-1]) if n else 0.0,
-            reasons,
-            None,
-            {},
-            span if span > 0 else None,
-            details,
-        )
+        return _too_few_frames(t, min_blocks, reasons, details)
     dt = float(np.median(np.diff(t)))
 
-    # 1. window start: MSER per series, then the relaxation of the gap from t = 0
-    series: dict[str, dict] = {}
-    d_mser = 0
-    for c, x in cols.items():
-        d, at_cap = mser_truncation(x, max_fraction=max_truncation)
-        series[c] = {"mser_index": d, "mser_at_cap": at_cap}
-        d_mser = max(d_mser, d)
-        if at_cap:
-            reasons.append(
-                f"{c}: MSER truncation at its cap ({max_truncation:.0%} of the run): "
-                "no steady state yet"
-            )
-    fit = fit_relaxation(t, cols["gap"], z_amplitude=z_max) if "gap" in cols else None
+    i_start, series, fit = _window_start(t, cols, max_truncation, z_max, transient_taus, reasons)
     tau_seg = fit.tau if fit is not None and fit.resolved else None
-    i_start = d_mser
-    t_cap = t[0] + max_truncation * (t[-1] - t[0])
-    if tau_seg is not None:
-        t_relaxed = transient_taus * tau_seg
-        if t_relaxed > t_cap:
-            reasons.append(
-                f"gap: {transient_taus:g} tau_seg = {t_relaxed:.4g} lies beyond the "
-                f"largest truncation ({t_cap:.4g}): run too short"
-            )
-        i_start = max(i_start, int(np.searchsorted(t, t_relaxed)))
-    i_start = min(i_start, int(np.searchsorted(t, t_cap, side="right")) - 1, n - 40)
     t_start, t_end = float(t[i_start]), float(t[-1])
     window = slice(i_start, n)
     details["index_start"] = int(np.flatnonzero(finite)[i_start])
-    details["fit"] = (
-        {
-            "g_inf": fit.g_inf,
-            "g0": fit.g0,
-            "tau": fit.tau,
-            "tau_se": fit.tau_se,
-            "resolved": fit.resolved,
-            "message": fit.message,
-        }
-        if fit
-        else None
-    )
-
-    # 2. stationarity in the window, and correlation times
-    tau_corr: dict[str, float] = {}
-    for c, x in cols.items():
-        w = x[window]
-        dtest = drift_test(w)
-        zth = _thirds_z(w)
-        tau_c, resolved = correlation_time(w, dt)
-        tau_corr[c] = tau_c
-        rel_ok = c in RELATIVE_OK and abs(dtest.drift) < rel_tol * abs(dtest.mean)
-        ok_drift = dtest.z < z_max or rel_ok
-        series[c].update(
-            mean=dtest.mean,
-            drift=dtest.drift,
-            drift_z=dtest.z,
-            thirds_z=zth,
-            tau_corr=tau_c,
-            tau_corr_resolved=resolved,
-            relative_tolerance_used=bool(rel_ok and dtest.z >= z_max),
-            stationary=bool(ok_drift),
-        )
-        if not ok_drift:
-            reasons.append(
-                f"{c}: drifts by {dtest.drift:.4g} over the window "
-                f"(|b|/SE = {dtest.z:.3g} >= {z_max:g})"
-            )
-        if not resolved:
-            reasons.append(f"{c}: correlation time not resolved by blocking (window too short)")
+    details["fit"] = _fit_record(fit)
+    tau_corr = _stationarity(cols, window, dt, z_max, rel_tol, series, reasons)
     details["series"] = series
-
-    # 3. window length against tau_seg
-    length = t_end - t_start
-    need_end = t_end
-    if tau_seg is not None:
-        if length < min_production_taus * tau_seg:
-            reasons.append(
-                f"window {length:.4g} < {min_production_taus:g} tau_seg = "
-                f"{min_production_taus * tau_seg:.4g}"
-            )
-        need_end = max(
-            need_end, max(t_start, transient_taus * tau_seg) + min_production_taus * tau_seg
-        )
-
-    # 4. blocks longer than the slowest correlation time
-    slowest = max(tau_corr.values()) if tau_corr else 0.0
-    block_len = max(block_taus * slowest, dt)
-    n_fit = int(np.floor((length + dt) / block_len))
-    if n_fit >= min_blocks:
-        n_blocks = n_fit
-        details["blocking"] = (
-            f"{n_blocks} blocks of >= {block_taus:g} x the slowest tau_corr ({slowest:.3g})"
-        )
-    else:
-        n_blocks = min_blocks
-        details["blocking"] = (
-            f"window holds {n_fit} blocks of {block_taus:g} tau_corr "
-            f"({slowest:.3g}); fell back to {min_blocks} blocks (errors "
-            "underestimated)"
-        )
-        reasons.append(
-            f"window holds only {n_fit} blocks of {block_taus:g} x tau_corr "
-            f"= {block_len:.3g} (need {min_blocks})"
-        )
-        need_end = max(need_end, t_start + min_blocks * block_len)
-    n_win = n - i_start
-    n_blocks = min(n_blocks, n_win // 2)
-    details.update(
-        n_blocks=n_blocks,
-        block_length=length / n_blocks if n_blocks else None,
-        min_block_length=block_len,
-        slowest_series=max(tau_corr, key=tau_corr.get) if tau_corr else None,
+    need_end = _window_length(t_start, t_end, tau_seg, min_production_taus, transient_taus, reasons)
+    n_blocks, needed_length = _blocks(
+        t_end - t_start, n - i_start, dt, tau_corr, block_taus, min_blocks, details, reasons
     )
-    for c in ("gap", "slope"):
-        if c in cols:
-            w = cols[c][window]
-            details[c] = {
-                "mean": float(w.mean()),
-                "se": float(block_average(w, n_blocks)[1]) if n_blocks >= 2 else None,
-            }
-    if "gap" in cols:
-        curve = block_se_curve(cols["gap"][window], dt)
-        details["block_se_plateau"] = curve.to_dict(orient="list")
-
+    if needed_length is not None:
+        need_end = max(need_end, t_start + needed_length)
+    _segregation_summary(cols, window, n_blocks, dt, details)
     converged = not reasons
-    if converged:
-        needed = 0.0
-    elif need_end > t_end:
-        needed = need_end - t_end
-    else:
-        # drifting or truncated at the cap without a resolved tau: no model of the approach;
-        # doubling the run is the usual step
-        needed = t_end - float(t[0]) if t_end > t[0] else None
+    needed = _needed_time(converged, need_end, t_end, float(t[0]))
     return ConvergenceReport(converged, t_start, t_end, reasons, tau_seg, tau_corr, needed, details)
 
 
