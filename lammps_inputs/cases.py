@@ -73,6 +73,142 @@ def _model_params(
     return p
 
 
+def _base_layout(
+    base_method: str,
+    base_diameter: float,
+    area: float,
+    base_pile_layers: float,
+    base_layer_cut: float,
+) -> dict[str, Any]:
+    """The frozen base: its top ``base_top`` [d] and the pile's or the monolayer's bead count."""
+    rb = 0.5 * base_diameter
+    if base_method == "pile":
+        return {
+            "base_top": base_layer_cut * base_diameter,
+            "pile_count": int(
+                round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area / base_diameter**2)
+            ),
+            # insert the pile at volume fraction 0.2 so random insertion with overlap succeeds
+            "pile_height": rb + base_pile_layers * base_diameter * _PACKING_RCP / 0.2,
+            "layer_cut": float(base_layer_cut),
+        }
+    if base_method == "rsa":
+        # RSA jams at area fraction 0.547; ask for that many, LAMMPS stops at maxtry
+        return {"base_top": rb, "rsa_count": int(0.547 * area / (math.pi * rb**2))}
+    raise ValueError(f"base_method must be 'pile' or 'rsa', got {base_method!r}")
+
+
+def _filling(
+    n1: int,
+    n2: int,
+    fill_zlo: float,
+    lx: float,
+    ly: float,
+    fill_method: str,
+    fill_number_density: float,
+    lattice_spacing: float,
+    initial_order: str,
+) -> tuple[float, dict[str, float]]:
+    """Height of the filling [d] and, for a layered start, the regions of the two layers."""
+    n_tot = n1 + n2
+    if fill_method == "random":
+        fill_height = n_tot / (fill_number_density * lx * ly)
+    elif fill_method == "lattice":
+        per_layer = math.floor(lx / lattice_spacing) * math.floor(ly / lattice_spacing)
+        fill_height = (math.ceil(n_tot / per_layer) + 0.5) * lattice_spacing
+    else:
+        raise ValueError(f"fill_method must be 'random' or 'lattice', got {fill_method!r}")
+    if initial_order not in INITIAL_ORDERS:
+        raise ValueError(
+            f"initial_order must be one of {list(INITIAL_ORDERS)}, got {initial_order!r}"
+        )
+    if initial_order != "mixed" and fill_method != "random":
+        raise ValueError(f"initial_order {initial_order!r} needs fill_method 'random'")
+    if initial_order == "mixed":
+        return fill_height, {}
+    lower, upper = ("1", "2") if initial_order == "sorted" else ("2", "1")
+    n_lower = n1 if lower == "1" else n2
+    split = fill_zlo + fill_height * n_lower / n_tot
+    return fill_height, {
+        f"fill_{lower}_zlo": fill_zlo,
+        f"fill_{lower}_zhi": split,
+        f"fill_{upper}_zlo": split,
+        f"fill_{upper}_zhi": fill_zlo + fill_height,
+    }
+
+
+def _contacts_and_timestep(
+    model: str,
+    k_n: float,
+    e: float,
+    limit_damping: bool,
+    v_ref: float | None,
+    v_check: float,
+    diameters: tuple[float, float, float],
+    masses: tuple[float, float, float],
+    include_base_base: bool,
+    dt: float | None,
+    steps_per_contact: float,
+) -> tuple[float | None, list[contact.PairContact], float]:
+    """Hertz damping (None for Hooke), the pair table and the timestep checked against it."""
+    gamma_n = None
+    if model == "hertz":
+        if v_ref is None:
+            raise ValueError("the Hertz model needs v_ref, its calibration speed")
+        gamma_n = contact.hertz_gamma_n(k_n, e, 0.5, 0.25, v_ref, limit_damping)
+    pairs = contact.pair_table(
+        model,
+        k_n=k_n,
+        e=e,
+        diameters=diameters,
+        masses=masses,
+        gamma_n=gamma_n,
+        v_ref=v_ref if v_ref is not None else 1.0,
+        v_max=v_check,
+        include_base_base=include_base_base,
+        limit_damping=limit_damping,
+    )
+    t_c_min = min(p.contact_time for p in pairs)
+    if dt is None:
+        dt = contact.timestep_from_contact_time(t_c_min, steps_per_contact)
+    contact.check_timestep(dt, t_c_min, steps_per_contact)
+    return gamma_n, pairs, dt
+
+
+def _output_steps(
+    dt: float,
+    sample_interval: float,
+    dump_interval: float,
+    restart_interval: float,
+    thermo_interval: float,
+    t_settle: float,
+    t_kick: float,
+) -> dict[str, int]:
+    """Output intervals and stage lengths in steps; stages are whole dump (chunk) blocks."""
+    sample_every = _steps(sample_interval, dt)
+    dump_every = sample_every * max(1, int(round(dump_interval / (sample_every * dt))))
+    block = dump_every  # one chunk block per dump interval
+
+    def blocks(t: float) -> int:
+        return block * max(1, int(math.ceil(t / (block * dt) - 1e-9)))
+
+    return {
+        "steps_settle": blocks(t_settle),
+        "steps_kick": blocks(t_kick),
+        "dump_every": dump_every,
+        "chunk_every": sample_every,
+        "chunk_repeat": dump_every // sample_every,
+        "chunk_freq": dump_every,
+        "restart_every": blocks(restart_interval),
+        "thermo_every": _steps(thermo_interval, dt),
+    }
+
+
+def _steps(t: float, dt: float) -> int:
+    """Whole steps of ``dt`` covering the time ``t`` (at least one)."""
+    return max(1, int(math.ceil(t / dt - 1e-9)))
+
+
 def chute_params(
     *,
     seed: int,
@@ -197,86 +333,27 @@ def chute_params(
     if base_diameter is None:
         base_diameter = 1.0 if radius_ratio == 1.0 else 0.25
     mass_base = 1.0  # free: base beads are frozen; sets only base-base contacts of the pile
-    density_1 = contact.sphere_density(1.0, 1.0)
-    density_2 = contact.sphere_density(d2, m2)
-    density_base = contact.sphere_density(base_diameter, mass_base)
-
-    area = lx * ly
-    rb = 0.5 * base_diameter
-    if base_method == "pile":
-        pile_count = int(
-            round(base_pile_layers * _PACKING_RCP * 6.0 / math.pi * area / base_diameter**2)
-        )
-        # insert the pile at volume fraction 0.2 so random insertion with overlap succeeds
-        pile_height = rb + base_pile_layers * base_diameter * _PACKING_RCP / 0.2
-        base_top = base_layer_cut * base_diameter
-    elif base_method == "rsa":
-        base_top = rb
-    else:
-        raise ValueError(f"base_method must be 'pile' or 'rsa', got {base_method!r}")
-    fill_zlo = base_top + rb + 0.6
-    n_tot = n1 + n2
-    if fill_method == "random":
-        fill_height = n_tot / (fill_number_density * area)
-    elif fill_method == "lattice":
-        per_layer = math.floor(lx / lattice_spacing) * math.floor(ly / lattice_spacing)
-        fill_height = (math.ceil(n_tot / per_layer) + 0.5) * lattice_spacing
-    else:
-        raise ValueError(f"fill_method must be 'random' or 'lattice', got {fill_method!r}")
-    fill_zhi = fill_zlo + fill_height
-    if initial_order not in INITIAL_ORDERS:
-        raise ValueError(
-            f"initial_order must be one of {list(INITIAL_ORDERS)}, got {initial_order!r}"
-        )
-    if initial_order != "mixed" and fill_method != "random":
-        raise ValueError(f"initial_order {initial_order!r} needs fill_method 'random'")
-    layers: dict[str, float] = {}
-    if initial_order != "mixed":
-        lower, upper = ("1", "2") if initial_order == "sorted" else ("2", "1")
-        n_lower = n1 if lower == "1" else n2
-        split = fill_zlo + fill_height * n_lower / n_tot
-        layers = {
-            f"fill_{lower}_zlo": fill_zlo,
-            f"fill_{lower}_zhi": split,
-            f"fill_{upper}_zlo": split,
-            f"fill_{upper}_zhi": fill_zhi,
-        }
-    lz = fill_zhi + 3.0
-    fall_speed = math.sqrt(2.0 * fill_height)
-
-    gamma_n = None
-    if model == "hertz":
-        if v_ref is None:
-            raise ValueError("the Hertz model needs v_ref, its calibration speed")
-        gamma_n = contact.hertz_gamma_n(k_n, e, 0.5, 0.25, v_ref, limit_damping)
-    v_check = max(v_max, fall_speed)
-    pairs = contact.pair_table(
-        model,
-        k_n=k_n,
-        e=e,
-        diameters=(1.0, d2, base_diameter),
-        masses=(1.0, m2, mass_base),
-        gamma_n=gamma_n,
-        v_ref=v_ref if v_ref is not None else 1.0,
-        v_max=v_check,
-        include_base_base=base_method == "pile",
-        limit_damping=limit_damping,
+    base = _base_layout(base_method, base_diameter, lx * ly, base_pile_layers, base_layer_cut)
+    fill_zlo = base["base_top"] + 0.5 * base_diameter + 0.6
+    fill_height, layers = _filling(
+        n1, n2, fill_zlo, lx, ly, fill_method, fill_number_density, lattice_spacing, initial_order
     )
-    t_c_min = min(p.contact_time for p in pairs)
-    if dt is None:
-        dt = contact.timestep_from_contact_time(t_c_min, steps_per_contact)
-    contact.check_timestep(dt, t_c_min, steps_per_contact)
-
-    def steps(t: float) -> int:
-        return max(1, int(math.ceil(t / dt - 1e-9)))
-
-    sample_every = steps(sample_interval)
-    dump_every = sample_every * max(1, int(round(dump_interval / (sample_every * dt))))
-    block = dump_every  # one chunk block per dump interval; stages are whole blocks
-
-    def blocks(t: float) -> int:
-        return block * max(1, int(math.ceil(t / (block * dt) - 1e-9)))
-
+    fill_zhi = fill_zlo + fill_height
+    lz = fill_zhi + 3.0
+    gamma_n, pairs, dt = _contacts_and_timestep(
+        model,
+        k_n,
+        e,
+        limit_damping,
+        v_ref,
+        max(v_max, math.sqrt(2.0 * fill_height)),  # at least the free-fall speed of the filling
+        (1.0, d2, base_diameter),
+        (1.0, m2, mass_base),
+        base_method == "pile",
+        dt,
+        steps_per_contact,
+    )
+    shortest = min(pairs, key=lambda p: p.contact_time)
     params: dict[str, Any] = {
         "seed": int(seed),
         **{k: str(files[k]) for k in CHUTE_FILE_KEYS},
@@ -288,10 +365,10 @@ def chute_params(
         "radius_ratio": float(radius_ratio),
         "density_ratio": float(density_ratio),
         "diameter_2": d2,
-        "density_1": density_1,
-        "density_2": density_2,
+        "density_1": contact.sphere_density(1.0, 1.0),
+        "density_2": contact.sphere_density(d2, m2),
         "base_diameter": float(base_diameter),
-        "density_base": density_base,
+        "density_base": contact.sphere_density(base_diameter, mass_base),
         "base_method": base_method,
         "fill_method": fill_method,
         "initial_order": initial_order,
@@ -300,38 +377,46 @@ def chute_params(
         "fill_zhi": fill_zhi,
         **_model_params(model, k_n, e, mu, kt_ratio, gamma_n, limit_damping),
         "dt": float(dt),
-        "contact_time_min": t_c_min,
-        "contact_pair_min": min(pairs, key=lambda p: p.contact_time).name,
+        "contact_time_min": shortest.contact_time,
+        "contact_pair_min": shortest.name,
         "steps_per_contact": float(steps_per_contact),
         "skin": float(skin),
         "beta_deg": float(beta_deg),
         "kick_angle": float(kick_angle),
-        "steps_settle": blocks(t_settle),
-        "steps_kick": blocks(t_kick),
-        "dump_every": dump_every,
-        "chunk_every": sample_every,
-        "chunk_repeat": dump_every // sample_every,
-        "chunk_freq": dump_every,
-        "restart_every": blocks(restart_interval),
-        "thermo_every": steps(thermo_interval),
+        **_output_steps(
+            dt, sample_interval, dump_interval, restart_interval, thermo_interval, t_settle, t_kick
+        ),
         "bin_width": float(bin_width),
         "bin_zmax": float(lz),
         "bin_stress": bool(bin_stress),
     }
+    return _optional_params(params, model, v_ref, pairs, fill_method, lattice_spacing, base, dt)
+
+
+def _optional_params(
+    params: dict[str, Any],
+    model: str,
+    v_ref: float | None,
+    pairs: list[contact.PairContact],
+    fill_method: str,
+    lattice_spacing: float,
+    base: dict[str, Any],
+    dt: float,
+) -> dict[str, Any]:
+    """Add the parameters only one model, filling or base method has (in place; returned)."""
     if model == "hertz":
         params["v_ref"] = float(v_ref)
         for p in pairs:
             params[f"restitution_{p.name.replace('-', '_')}"] = round(p.restitution, 4)
     if fill_method == "lattice":
         params["lattice_spacing"] = float(lattice_spacing)
-    if base_method == "pile":
-        params["base_pile_count"] = pile_count
-        params["base_pile_height"] = pile_height
-        params["base_layer_cut"] = float(base_layer_cut)
-        params["steps_base_settle"] = steps(math.sqrt(2.0 * pile_height) + 3.0)
+    if "pile_count" in base:
+        params["base_pile_count"] = base["pile_count"]
+        params["base_pile_height"] = base["pile_height"]
+        params["base_layer_cut"] = base["layer_cut"]
+        params["steps_base_settle"] = _steps(math.sqrt(2.0 * base["pile_height"]) + 3.0, dt)
     else:
-        # RSA jams at area fraction 0.547; ask for that many, LAMMPS stops at maxtry
-        params["base_rsa_count"] = int(0.547 * area / (math.pi * rb**2))
+        params["base_rsa_count"] = base["rsa_count"]
     return params
 
 
