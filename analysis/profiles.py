@@ -550,22 +550,7 @@ def bin_profiles(
         **gate_kw,
     )
     auto = discard_frames == "auto"
-    if auto:
-        discard = report.index_start
-        blocks = report.n_blocks
-    else:
-        discard = int(discard_frames)
-        blocks = int(n_blocks)
-        # never more blocks than blocks of block_taus correlation times fit in the fixed window
-        t_all = obs["t"].to_numpy()
-        if 0 <= discard < n_total:
-            span = t_all[-1] - t_all[discard] + (t_all[1] - t_all[0] if n_total > 1 else 0.0)
-            fit = (
-                int(span // report.details["min_block_length"])
-                if report.details.get("min_block_length")
-                else blocks
-            )
-            blocks = max(2, min(blocks, fit))
+    discard, blocks = _analysed_window(report, obs, discard_frames, n_blocks, n_total)
     if not 0 <= discard < n_total:
         raise ValueError(f"{frames_path}: discard_frames={discard} leaves no frames of {n_total}")
     blocks = max(2, min(blocks, n_total - discard))
@@ -584,6 +569,60 @@ def bin_profiles(
         n_frames=n_total - discard,
     ).run()
     table = binner.results.table
+    sidecar = {
+        **dict(meta or {}),
+        "source": os.fspath(frames_path),
+        "converged": report.converged,
+        "convergence": _gate_record(report, auto, discard),
+        "frames_total": n_total,
+        "frames_discarded": discard,
+        "frames_used": binner.n_frames,
+        "t_first_used": float(obs["t"].iloc[discard]),
+        "t_last_used": float(obs["t"].iloc[-1]),
+        **_binning_record(binner, length_scale, velocity_scale),
+        "steady_state": {
+            "discard": discard,
+            "criterion": "convergence gate (analysis.steady.assess_convergence)"
+            if auto
+            else "fixed discard_frames",
+            "converged": report.converged,
+        },
+        "columns": {c: PROFILE_COLUMNS.get(c, _describe(c)) for c in table.columns},
+        "code_version": code_version(),
+    }
+    if loop_convergence is not None:
+        sidecar.update(_engine_record(loop_convergence, report.converged))
+    series = obs.assign(in_window=np.arange(len(obs)) >= discard)
+    _write_profile_outputs(csv_path, meta_path, convergence_csv, table, sidecar, series)
+    return table
+
+
+def _analysed_window(
+    report, obs: pd.DataFrame, discard_frames: int | str, n_blocks: int, n_total: int
+) -> tuple[int, int]:
+    """Frames discarded and blocks for the errors: the gate's, or a fixed ``discard_frames``.
+
+    A fixed window never gets more blocks than blocks of the gate's minimum length (``block_taus``
+    correlation times) fit in it.
+    """
+    if discard_frames == "auto":
+        return report.index_start, report.n_blocks
+    discard = int(discard_frames)
+    blocks = int(n_blocks)
+    t_all = obs["t"].to_numpy()
+    if 0 <= discard < n_total:
+        span = t_all[-1] - t_all[discard] + (t_all[1] - t_all[0] if n_total > 1 else 0.0)
+        fit = (
+            int(span // report.details["min_block_length"])
+            if report.details.get("min_block_length")
+            else blocks
+        )
+        blocks = max(2, min(blocks, fit))
+    return discard, blocks
+
+
+def _gate_record(report, auto: bool, discard: int) -> dict[str, Any]:
+    """The gate's report for the sidecar, with where the analysed window came from."""
     conv = report.to_dict()
     conv["window_source"] = "gate" if auto else f"fixed discard_frames = {discard}"
     if not auto:
@@ -591,16 +630,14 @@ def bin_profiles(
             "the analysed window is fixed by discard_frames; the gate's own "
             f"window would start at t = {report.t_start:.6g}"
         )
-    sidecar = {
-        **dict(meta or {}),
-        "source": os.fspath(frames_path),
-        "converged": report.converged,
-        "convergence": conv,
-        "frames_total": n_total,
-        "frames_discarded": discard,
-        "frames_used": binner.n_frames,
-        "t_first_used": float(obs["t"].iloc[discard]),
-        "t_last_used": float(obs["t"].iloc[-1]),
+    return conv
+
+
+def _binning_record(
+    binner: ProfileBinner, length_scale: float, velocity_scale: float
+) -> dict[str, Any]:
+    """Steps, bins, blocks, species and units of the binning, for the sidecar."""
+    return {
         "first_step_used": int(binner.results.steps[0]),
         "last_step_used": int(binner.results.steps[-1]),
         "bin_width": binner.bin_width,
@@ -614,36 +651,40 @@ def bin_profiles(
         "length_scale": length_scale,
         "velocity_scale": velocity_scale,
         "has_velocities": binner.results.has_velocities,
-        "steady_state": {
-            "discard": discard,
-            "criterion": "convergence gate (analysis.steady.assess_convergence)"
-            if auto
-            else "fixed discard_frames",
-            "converged": report.converged,
-        },
-        "columns": {c: PROFILE_COLUMNS.get(c, _describe(c)) for c in table.columns},
-        "code_version": code_version(),
     }
-    if loop_convergence is not None:
-        loop_conv = dict(loop_convergence)
-        sidecar["convergence_engine"] = loop_conv
-        if "converged" in loop_conv:
-            agree = bool(loop_conv["converged"]) == report.converged
-            sidecar["convergence_agreement"] = (
-                "engine record and gate agree"
-                if agree
-                else f"DISAGREE: engine record converged = {bool(loop_conv['converged'])}, gate on "
-                f"the frames converged = {report.converged}"
-            )
+
+
+def _engine_record(loop_convergence: Mapping[str, Any], gate_converged: bool) -> dict[str, Any]:
+    """The engine loop's convergence record and whether it agrees with the gate on the frames."""
+    loop_conv = dict(loop_convergence)
+    out: dict[str, Any] = {"convergence_engine": loop_conv}
+    if "converged" in loop_conv:
+        agree = bool(loop_conv["converged"]) == gate_converged
+        out["convergence_agreement"] = (
+            "engine record and gate agree"
+            if agree
+            else f"DISAGREE: engine record converged = {bool(loop_conv['converged'])}, gate on "
+            f"the frames converged = {gate_converged}"
+        )
+    return out
+
+
+def _write_profile_outputs(
+    csv_path: str | os.PathLike,
+    meta_path: str | os.PathLike,
+    convergence_csv: str | os.PathLike | None,
+    table: pd.DataFrame,
+    sidecar: dict[str, Any],
+    series: pd.DataFrame,
+) -> None:
+    """Write the profile table, its sidecar and (if asked) the watched series, atomically."""
     outs = [csv_path, meta_path] + ([convergence_csv] if convergence_csv is not None else [])
     for path in outs:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
     if convergence_csv is not None:
-        series = obs.assign(in_window=np.arange(len(obs)) >= discard)
         atomic_write_text(convergence_csv, series.to_csv(index=False, float_format="%.10g"))
     atomic_write_text(csv_path, table.to_csv(index=False, float_format="%.10g"))
     atomic_write_text(meta_path, json.dumps(sidecar, indent=2, default=json_default))
-    return table
 
 
 def _describe(col: str) -> str:
