@@ -770,6 +770,12 @@ def figure_convergence(
         tc = (rep.get("tau_corr") or {}).get("gap")
         if tc:
             ax.axvline(tc, color="0.4", ls=":", lw=1, label=f"τ_corr(gap) = {tc:.3g}")
+        se_tau = (rep.get("gap") or {}).get("se_tau_seg")
+        if se_tau:
+            ax.axhline(se_tau, color="C2", ls="-.", lw=1, label=f"SE from τ_seg: {se_tau:.2g}")
+        used = (rep.get("gap") or {}).get("se")
+        if used:
+            ax.axhline(used, color="k", lw=0.8, label=f"reported SE {used:.2g}")
         ax.set_xscale("log", base=2)
         ax.xaxis.set_major_formatter(matplotlib.ticker.FormatStrFormatter("%.3g"))
         ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
@@ -817,8 +823,10 @@ def figure_convergence(
         "block_length": rep.get("block_length"),
         "gap": gap.get("mean"),
         "gap_se": gap.get("se"),
+        "gap_se_method": gap.get("se_method"),
         "slope": sl.get("mean"),
         "slope_se": sl.get("se"),
+        "slope_se_method": sl.get("se_method"),
         "reasons": "; ".join(rep.get("reasons", [])),
         "engine_record_agreement": meta.get("convergence_agreement"),
     }

@@ -62,6 +62,7 @@ __all__ = [
     "block_se_curve",
     "correlation_time",
     "fit_relaxation",
+    "relaxation_mean_se",
     "frame_times",
     "mser_truncation",
     "segregation_slope",
@@ -1010,20 +1011,95 @@ def _blocks(
     return n_blocks, needed
 
 
+def relaxation_mean_se(series: np.ndarray, tau: float, length: float) -> float:
+    r"""Standard error of a window mean whose fluctuations decay with the relaxation time τ.
+
+    For a stationary series with autocorrelation :math:`\sigma^2 e^{-|t|/\tau}` (an
+    Ornstein–Uhlenbeck process) observed over a window of length :math:`L`,
+
+    .. math::
+
+        \mathrm{Var}(\bar x) = \frac{2\sigma^2\tau}{L}
+            \left[1 - \frac{\tau}{L}\left(1 - e^{-L/\tau}\right)\right],
+
+    which tends to :math:`2\sigma^2\tau/L` for :math:`L \gg \tau` and to :math:`\sigma^2`
+    for :math:`L \ll \tau` (Zwanzig & Ailawadi, Phys. Rev. 182, 280, 1969). By Onsager's
+    regression hypothesis the fluctuations of the segregation (the species' mean-height gap and
+    the ln(n1/n2) slope) decay with the same τ_seg as the macroscopic approach from the mixed
+    start, so τ = τ_seg; :math:`\sigma^2` is the sample variance over the window (a lower bound
+    when the window is not much longer than τ).
+
+    Parameters
+    ----------
+    series : array_like
+        The window's samples.
+    tau : float
+        Relaxation time, in the unit of ``length``.
+    length : float
+        Window length.
+
+    Returns
+    -------
+    float
+        The standard error of the window mean.
+
+    Examples
+    --------
+    >>> x = np.array([0.0, 1.0, 0.0, 1.0])
+    >>> se = relaxation_mean_se(x, tau=1.0, length=1e4)  # L >> tau: s * sqrt(2 tau / L)
+    >>> float(round(se / (x.std(ddof=1) * np.sqrt(2e-4)), 3))
+    1.0
+    >>> float(round(relaxation_mean_se(x, tau=1e9, length=10.0) / x.std(ddof=1), 6))  # L << tau
+    1.0
+    """
+    x = np.asarray(series, dtype=float)
+    u = length / tau
+    # Var = s^2 * 2 (u - 1 + exp(-u)) / u^2, with the series for small u (no cancellation)
+    g = u * u / 2.0 - u**3 / 6.0 + u**4 / 24.0 if u < 1e-3 else u + np.expm1(-u)
+    var = x.var(ddof=1) * 2.0 * g / (u * u)
+    return float(np.sqrt(max(var, 0.0)))
+
+
 def _segregation_summary(
-    cols: dict[str, np.ndarray], window: slice, n_blocks: int, dt: float, details: dict
+    cols: dict[str, np.ndarray],
+    window: slice,
+    n_blocks: int,
+    dt: float,
+    details: dict,
+    tau_seg: float | None = None,
 ) -> None:
-    """Window means and block SEs of the gap and the slope; the block-SE curve of the gap."""
+    """Window means and conservative SEs of the gap and the slope; the gap's block-SE curve.
+
+    The reported ``se`` is the largest of three estimates, each recorded: the SE from the
+    gate's ``n_blocks`` blocks (``se_blocks``); the SE at the longest block length of the
+    block-SE curve that still has 4 blocks (``se_longest_blocks``: the curve keeps rising when
+    the series wanders on a scale longer than the blocks, i.e. when it has no plateau); and,
+    when τ_seg is resolved, :func:`relaxation_mean_se` with τ = τ_seg (``se_tau_seg``).
+    ``se_method`` names the one used.
+    """
     for c in ("gap", "slope"):
-        if c in cols:
-            w = cols[c][window]
-            details[c] = {
-                "mean": float(w.mean()),
-                "se": float(block_average(w, n_blocks)[1]) if n_blocks >= 2 else None,
-            }
-    if "gap" in cols:
-        curve = block_se_curve(cols["gap"][window], dt)
-        details["block_se_plateau"] = curve.to_dict(orient="list")
+        if c not in cols:
+            continue
+        w = cols[c][window]
+        est = {
+            "se_blocks": float(block_average(w, n_blocks)[1]) if n_blocks >= 2 else None,
+        }
+        curve = block_se_curve(w, dt)
+        est["se_longest_blocks"] = float(curve["se"].iloc[-1]) if len(curve) else None
+        length = w.size * dt
+        est["se_tau_seg"] = (
+            relaxation_mean_se(w, tau_seg, length) if tau_seg is not None and w.size > 1 else None
+        )
+        known = {k: v for k, v in est.items() if v is not None and np.isfinite(v)}
+        method = max(known, key=known.get) if known else None
+        details[c] = {
+            "mean": float(w.mean()),
+            "se": known[method] if method else None,
+            "se_method": method,
+            **est,
+        }
+        if c == "gap":
+            details["block_se_plateau"] = curve.to_dict(orient="list")
 
 
 def _needed_time(converged: bool, need_end: float, t_end: float, t0: float) -> float | None:
@@ -1144,7 +1220,7 @@ def assess_convergence(
     )
     if needed_length is not None:
         need_end = max(need_end, t_start + needed_length)
-    _segregation_summary(cols, window, n_blocks, dt, details)
+    _segregation_summary(cols, window, n_blocks, dt, details, tau_seg)
     converged = not reasons
     needed = _needed_time(converged, need_end, t_end, float(t[0]))
     return ConvergenceReport(converged, t_start, t_end, reasons, tau_seg, tau_corr, needed, details)

@@ -206,3 +206,53 @@ def test_relative_tolerance_accepts_negligible_drift_only(tmp_path):
     assert converged("b", stationarity_rel_tol=0.2)
     dump = _flowing_dump(tmp_path / "run.dump", 300, drift=1e-2)
     assert not converged("c", stationarity_rel_tol=0.2)
+
+
+def test_relaxation_mean_se_matches_the_scatter_of_window_means():
+    """An AR(1) series with correlation time tau: the formula gives the replicas' scatter."""
+    from analysis.steady import relaxation_mean_se
+
+    rng = np.random.default_rng(7)
+    tau, dt, n, reps = 20.0, 1.0, 100, 4000  # windows of 5 tau
+    a = np.exp(-dt / tau)
+    x = np.empty((reps, n))
+    x[:, 0] = rng.standard_normal(reps)
+    for i in range(1, n):
+        x[:, i] = a * x[:, i - 1] + np.sqrt(1 - a * a) * rng.standard_normal(reps)
+    scatter = x.mean(axis=1).std(ddof=1)
+    # with the true variance (1) the formula is exact for the continuous process
+    exact = relaxation_mean_se(np.array([-1.0, 1.0]) / np.sqrt(2.0), tau, n * dt)  # s^2 = 1
+    assert abs(exact / scatter - 1) < 0.08
+    # from each window's own sample variance it is lower on average (the slow mode is
+    # under-sampled: about 0.79 of the scatter here), but within 30 %
+    est = np.mean([relaxation_mean_se(w, tau, n * dt) for w in x[:500]])
+    assert 0.7 < est / scatter < 1.0
+
+
+def test_reported_gap_error_is_the_largest_estimate():
+    """A slowly wandering gap: the error reported by the gate is not the short-block one."""
+    rng = np.random.default_rng(3)
+    n, tau = 3000, 300.0
+    t = np.arange(n, dtype=float)
+    a = np.exp(-1 / tau)
+    g = np.empty(n)
+    g[0] = 0.0
+    for i in range(1, n):
+        g[i] = a * g[i - 1] + np.sqrt(1 - a * a) * 0.2 * rng.standard_normal()
+    gap = -2.0 + 1.5 * np.exp(-t / tau) + g
+    obs = {
+        "ke": 1 + 0.01 * rng.standard_normal(n),
+        "ux": 1 + 0.01 * rng.standard_normal(n),
+        "gap": gap,
+        "slope": gap / 10.0,
+    }
+    from analysis.steady import assess_convergence
+
+    rep = assess_convergence(t, obs)
+    gd = rep.details["gap"]
+    known = [v for k, v in gd.items() if k.startswith("se_") and k != "se_method" and v]
+    assert gd["se"] == max(known)
+    # the relaxation is resolved, and its estimate exceeds the short-block one
+    assert rep.tau_seg is not None
+    assert gd["se_method"] == "se_tau_seg"
+    assert gd["se"] > 1.3 * gd["se_blocks"]
