@@ -6,6 +6,9 @@ BIN    := $(VENV)/bin
 CONFIG ?= config/config.yaml
 CORES  ?= all
 REPORT ?= report.html
+# `make report PROFILE=slurm` runs the jobs through workflow/profiles/slurm (SLURM executor plugin)
+PROFILE ?=
+PROFILE_ARGS := $(if $(PROFILE),--workflow-profile workflow/profiles/$(PROFILE))
 STAMP  := $(VENV)/.installed
 
 export NUMBA_CACHE_DIR := $(CURDIR)/.numba_cache
@@ -22,7 +25,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 report: $(STAMP)
-	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG) --rerun-incomplete
+	$(BIN)/snakemake --cores $(CORES) --configfile $(CONFIG) --rerun-incomplete $(PROFILE_ARGS)
 	$(BIN)/snakemake --cores 1 --configfile $(CONFIG) --report $(REPORT)
 	@echo "Report written to $(CURDIR)/$(REPORT)"
 

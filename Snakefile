@@ -51,6 +51,7 @@ include: "workflow/rules/theory.smk"
 include: "workflow/rules/figures.smk"
 include: "workflow/rules/chute_theory.smk"
 include: "workflow/rules/dynamics.smk"
+include: "workflow/rules/dataset.smk"
 
 
 rule all:
@@ -59,4 +60,5 @@ rule all:
         dem_checks(),
         dynamics_targets(),
         gate_targets(),
+        dataset_targets(),
     default_target: True

@@ -51,12 +51,9 @@ def test_config() -> dict:
 
 
 @pytest.fixture(scope="module")
-def finished_run(tmp_path_factory, test_config):
-    """The whole tiny pipeline, run once for the tests of this module."""
-    work = tmp_path_factory.mktemp("wf")
-    cfg = write_config(work / "config.yaml", test_config)
-    snakemake(work, cfg, "--cores", "2")
-    return work, cfg
+def finished_run(test_pipeline_run):
+    """The whole tiny pipeline, run once per session (tests/workflow/conftest.py)."""
+    return test_pipeline_run
 
 
 def test_schema_rejects_a_typo(tmp_path, test_config):
@@ -263,7 +260,7 @@ def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_
     for rule, wc in jobs:
         if rule in ("simulate_mc", "bin_profiles", "solve_theory"):
             assert wc == "case=R0.7_T1", (rule, wc)
-        elif rule in ("claims_table", "all"):  # the run-wide claims table reads every case
+        elif rule in ("claims_table", "dataset", "all"):  # run-wide tables read every case
             assert wc == "", (rule, wc)
         else:  # only the figure that draws R0.7_T1
             assert wc == "figure=fig14", (rule, wc)

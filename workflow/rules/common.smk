@@ -1,3 +1,4 @@
+import math
 import re
 import sys
 
@@ -38,6 +39,17 @@ def engine_run(name):
     The same settings the start-up checks validate (`config_checks.run_settings`).
     """
     return config_checks.run_settings(config, name)
+
+
+def sim_runtime(wildcards, attempt):
+    """Wall-time request of a simulate job in minutes (cluster executors; unused locally).
+
+    The case's wall budget convergence.max_wall_s, summed over interrupted invocations, plus 50 %
+    and 10 min for start-up, the final gate and publishing the frames; a retry (which resumes from
+    the run directory) asks for that much again per attempt.
+    """
+    wall_s = engine_run(wildcards.case)["convergence"]["max_wall_s"]
+    return (math.ceil(1.5 * wall_s / 60) + 10) * attempt
 
 
 def gate_settings():

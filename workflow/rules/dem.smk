@@ -28,6 +28,14 @@ rule simulate_dem:
         # the LAMMPS log is the rule's log (every chunk appends to it)
         options=lambda wc: {"log_path": f"logs/simulate_dem/{wc.case}.log"},
     threads: lambda wc: engine_run(wc.case)["mpi_ranks"] * engine_run(wc.case)["omp_threads"]
+    # on a cluster (workflow/profiles/slurm): one task per MPI rank, one CPU per OpenMP thread;
+    # with several ranks an MPI job, whose mpirun (bundled MPICH) starts them by srun in the
+    # allocation
+    resources:
+        runtime=sim_runtime,
+        tasks=lambda wc: engine_run(wc.case)["mpi_ranks"],
+        cpus_per_task=lambda wc: engine_run(wc.case)["omp_threads"],
+        mpi=lambda wc: "mpirun" if engine_run(wc.case)["mpi_ranks"] > 1 else None,
     # the DEM runs are the longest jobs (5-10 min each): start them first so that the shorter MC
     # and EDMD jobs fill the cores at the end instead of one DEM run trailing alone
     priority: 50

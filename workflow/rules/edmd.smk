@@ -17,5 +17,7 @@ rule simulate_edmd:
         workdir=lambda wc: f"{OUT}/{wc.case}/edmd/run",
         gate=gate_settings(),
     threads: 1
+    resources:
+        runtime=sim_runtime,
     script:
         "../scripts/simulate.py"

@@ -17,5 +17,7 @@ rule simulate_mc:
         workdir=lambda wc: f"{OUT}/{wc.case}/mc/run",
         gate=gate_settings(),
     threads: 1
+    resources:
+        runtime=sim_runtime,
     script:
         "../scripts/simulate.py"
