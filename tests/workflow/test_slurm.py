@@ -199,23 +199,23 @@ def slurm_cluster(tmp_path_factory):
             SYSTEM_CONF.unlink(missing_ok=True)
 
 
-def _targets(cfg: dict) -> tuple[list[str], list[str]]:
-    """A slice of the test pipeline: the first mc and the first edmd case, each to its theory,
-    and one figure of the mc case."""
+#: The slice of config/test.yaml run through SLURM: one mc and one edmd case (the one that stops
+#: converged well inside its wall budget, so that its result depends on the seed alone), each
+#: to its theory, and a figure of the mc case: 7 jobs.
+CASES = ("rho0.5_T1", "edmd_R0.7")
+FIGURE = "fig04"
+
+
+def _targets(cfg: dict) -> list[str]:
     out = cfg["results_dir"]
-    cases = [
-        next(n for n, c in cfg["cases"].items() if c["engine"] == engine)
-        for engine in ("mc", "edmd")
-    ]
-    figure = next(n for n, f in cfg["figures"].items() if f["cases"] == [cases[0]])
-    targets = [f"{out}/{c}/theory.csv" for c in cases] + [f"{out}/figures/{figure}.csv"]
-    return cases, targets
+    assert set(CASES) <= set(cfg["cases"]) and FIGURE in cfg["figures"], "config/test.yaml changed"
+    return [f"{out}/{c}/theory.csv" for c in CASES] + [f"{out}/figures/{FIGURE}.csv"]
 
 
 def test_test_config_through_slurm_equals_the_local_run(slurm_cluster, test_pipeline_run, tmp_path):
     local, cfg_path = test_pipeline_run
     cfg = yaml.safe_load(cfg_path.read_text())
-    cases, targets = _targets(cfg)
+    cases, targets = CASES, _targets(cfg)
     work = tmp_path / "slurm_run"
     work.mkdir()
     shutil.copy(cfg_path, work / "config.yaml")

@@ -276,6 +276,31 @@ def test_forcing_one_rule_reruns_it_and_its_dependants(finished_run):
     assert {"bin_profiles", "solve_theory"} <= {r for r, _ in jobs}
 
 
+def test_dataset_gathers_every_case(finished_run, test_config):
+    """results/dataset/profiles.parquet loads as one table holding each case's profile values,
+    theory curves and recorded seed, with a unit for every quantity."""
+    from granseg.dataset import load
+
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    df = load(out / "dataset" / "profiles.parquet")
+    assert set(df["case"]) == set(test_config["cases"])
+    for case, c in test_config["cases"].items():
+        rows = df[df["case"] == case]
+        assert set(rows["seed"]) == {c["seed"]} and set(rows["engine"]) == {c["engine"]}
+        prof = pd.read_csv(out / case / "profiles.csv")
+        n1 = rows[(rows["source"] == "simulation") & (rows["quantity"] == "n1")].sort_values("z")
+        assert n1["value"].tolist() == prof["n1"].tolist()
+        theory = pd.read_csv(out / case / "theory.csv")
+        main = rows[(rows["source"] == "theory") & (rows["variant"] == rows["theory_main_variant"])]
+        nu = main[main["quantity"] == "nu"].sort_values("z")
+        assert nu["value"].tolist() == theory.loc[theory["nu"].notna(), "nu"].tolist()
+        meta = json.loads((out / case / "profiles.json").read_text())
+        assert set(rows["converged"]) == {meta["converged"]}
+    assert set(df["quantity"]) <= set(df.attrs["quantities"])
+    assert df["unit"].notna().all()
+
+
 def test_report_builds(finished_run):
     work, cfg = finished_run
     snakemake(work, cfg, "--report", "report.html")
