@@ -28,11 +28,12 @@ rule simulate_dem:
         # the LAMMPS log is the rule's log (every chunk appends to it)
         options=lambda wc: {"log_path": f"logs/simulate_dem/{wc.case}.log"},
     threads: lambda wc: engine_run(wc.case)["mpi_ranks"] * engine_run(wc.case)["omp_threads"]
-    # on a cluster (workflow/profiles/slurm): one task per MPI rank, one CPU per OpenMP thread;
-    # with several ranks an MPI job, whose mpirun (bundled MPICH) starts them by srun in the
-    # allocation
+    # on a cluster (workflow/profiles/slurm): one task per MPI rank, one CPU per OpenMP thread,
+    # on one node; with several ranks an MPI job: the executor runs it in the batch step, where
+    # the bundled MPICH's mpirun -np <ranks> starts the ranks on the allocated node
     resources:
         runtime=sim_runtime,
+        nodes=1,
         tasks=lambda wc: engine_run(wc.case)["mpi_ranks"],
         cpus_per_task=lambda wc: engine_run(wc.case)["omp_threads"],
         mpi=lambda wc: "mpirun" if engine_run(wc.case)["mpi_ranks"] > 1 else None,

@@ -5,9 +5,10 @@
 # What the rules themselves request (from the config, so no number here repeats it):
 #   simulate_mc, simulate_edmd, simulate_dem: runtime = the case's convergence.max_wall_s + margin,
 #     longer at each retry (workflow/rules/common.smk, sim_runtime);
-#   simulate_dem: dem.mpi_ranks SLURM tasks of dem.omp_threads CPUs each; with more than one rank
-#     the job is an MPI job (resource `mpi`): its script runs in the batch step and the bundled
-#     MPICH mpirun -np <mpi_ranks> starts the ranks through srun inside the allocation.
+#   simulate_dem: dem.mpi_ranks SLURM tasks of dem.omp_threads CPUs each, on one node; with more
+#     than one rank the job is an MPI job (resource `mpi`): the plugin runs its script in the batch
+#     step (no srun around it) and the bundled MPICH's mpirun -np <mpi_ranks> starts the ranks on
+#     the allocated node (the plugin clears the SLURM variables there, so hydra forks them locally).
 # Site settings (account, partition, QoS) go on the command line or in a profile of your own:
 #   --default-resources slurm_account=ACC slurm_partition=PART, or --slurm-qos QOS.
 executor: slurm
