@@ -52,12 +52,9 @@ def test_config() -> dict:
 
 
 @pytest.fixture(scope="module")
-def finished_run(tmp_path_factory, test_config):
-    """The whole tiny pipeline, run once for the tests of this module."""
-    work = tmp_path_factory.mktemp("wf")
-    cfg = write_config(work / "config.yaml", test_config)
-    snakemake(work, cfg, "--cores", "2")
-    return work, cfg
+def finished_run(test_pipeline_run):
+    """The whole tiny pipeline, run once per session (tests/workflow/conftest.py)."""
+    return test_pipeline_run
 
 
 def test_schema_rejects_a_typo(tmp_path, test_config):
@@ -264,7 +261,7 @@ def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_
     for rule, wc in jobs:
         if rule in ("simulate_mc", "bin_profiles", "solve_theory"):
             assert wc == "case=R0.7_T1", (rule, wc)
-        elif rule in ("claims_table", "all"):  # the run-wide claims table reads every case
+        elif rule in ("claims_table", "dataset", "all"):  # run-wide tables read every case
             assert wc == "", (rule, wc)
         else:  # only the figure that draws R0.7_T1
             assert wc == "figure=fig14", (rule, wc)
@@ -278,6 +275,31 @@ def test_forcing_one_rule_reruns_it_and_its_dependants(finished_run):
     jobs = _planned_jobs(snakemake(work, cfg, "-n", "--forcerun", "bin_profiles"))
     assert "simulate_mc" not in {r for r, _ in jobs}
     assert {"bin_profiles", "solve_theory"} <= {r for r, _ in jobs}
+
+
+def test_dataset_gathers_every_case(finished_run, test_config):
+    """results/dataset/profiles.parquet loads as one table holding each case's profile values,
+    theory curves and recorded seed, with a unit for every quantity."""
+    from granseg.dataset import load
+
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    df = load(out / "dataset" / "profiles.parquet")
+    assert set(df["case"]) == set(test_config["cases"])
+    for case, c in test_config["cases"].items():
+        rows = df[df["case"] == case]
+        assert set(rows["seed"]) == {c["seed"]} and set(rows["engine"]) == {c["engine"]}
+        prof = pd.read_csv(out / case / "profiles.csv")
+        n1 = rows[(rows["source"] == "simulation") & (rows["quantity"] == "n1")].sort_values("z")
+        assert n1["value"].tolist() == prof["n1"].tolist()
+        theory = pd.read_csv(out / case / "theory.csv")
+        main = rows[(rows["source"] == "theory") & (rows["variant"] == rows["theory_main_variant"])]
+        nu = main[main["quantity"] == "nu"].sort_values("z")
+        assert nu["value"].tolist() == theory.loc[theory["nu"].notna(), "nu"].tolist()
+        meta = json.loads((out / case / "profiles.json").read_text())
+        assert set(rows["converged"]) == {meta["converged"]}
+    assert set(df["quantity"]) <= set(df.attrs["quantities"])
+    assert df["unit"].notna().all()
 
 
 def test_report_builds(finished_run):
