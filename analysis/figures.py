@@ -1,6 +1,7 @@
 """Report figures: the paper's isothermal MC figures with their comparison tables.
 
-One function per figure kind, each called by one workflow rule. Each draws the figure with
+One function per figure kind, each called by the workflow's generic rule ``figure`` through the
+kind table :data:`analysis.figure_kinds.FIGURE_KINDS`. Each draws the figure with
 :mod:`analysis.plotting` and writes a CSV table of the numbers behind the comparison
 (:mod:`analysis.compare`), so a reader of the report sees how well theory and simulation agree.
 """
@@ -582,7 +583,9 @@ def figure_chute_theory(
     z0: float = 4.0,
     z_min: float = 1.0,
     z_max: float = 20.0,
-    **_: object,
+    nu0: float = 0.3,
+    x0: float = 0.5,
+    closure: str = "enskog",
 ) -> pd.DataFrame:
     r"""Theory-only chute figure: n̄_i(z̄) and ln(n1/n2) for the three variants (Figs. 8, 18).
 
@@ -591,6 +594,10 @@ def figure_chute_theory(
     adds the coefficients B_1 − B_2 against ν
     (:func:`theory.ablations.equal_size_temperature_diffusion`): temperature diffusion leaves the
     equal-size number ratio unchanged only if B_1 = B_2.
+
+    ``nu0``, ``x0`` and ``closure`` are the settings the theory was solved with
+    (:func:`theory.ablations.solve_chute_theory`); they are accepted so that the figure takes
+    exactly the keys of its ``chute_theory:`` entry and a misspelt key fails.
     """
     long = pd.read_csv(theory)
     variants = {v: g for v, g in long.groupby("variant", sort=False)}

@@ -17,6 +17,8 @@ from typing import Any
 import jsonschema
 import numpy as np
 
+from analysis.figure_kinds import figure_kind
+
 __all__ = [
     "ConfigError",
     "check_schema",
@@ -27,9 +29,6 @@ __all__ = [
 ]
 
 CHUTE_ENGINES = ("edmd", "dem")
-#: Figure kinds that draw a single case, and the engines each kind can draw.
-SINGLE_CASE_KINDS = ("number_density", "temperature")
-KIND_ENGINES = {"temperature": CHUTE_ENGINES}
 
 
 class ConfigError(ValueError):
@@ -225,21 +224,29 @@ def _check_figure(config: Mapping, name: str) -> None:
                 f"config: figures.{name}.cases names '{case}', which is not under `cases:`; "
                 f"known cases: {', '.join(cases)}"
             )
+    try:
+        spec = figure_kind(fig["kind"], field=f"config: figures.{name}.kind")
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
     kind = fig["kind"]
-    if kind in SINGLE_CASE_KINDS and len(fig["cases"]) != 1:
+    if spec.single_case and len(fig["cases"]) != 1:
         raise ConfigError(
             f"config: figures.{name}.cases lists {len(fig['cases'])} cases; a {kind} figure "
             "draws exactly one"
         )
-    allowed = KIND_ENGINES.get(kind)
-    if allowed:
+    if len(fig["cases"]) < spec.min_cases:
+        raise ConfigError(
+            f"config: figures.{name}.cases lists {len(fig['cases'])} case(s); a {kind} figure "
+            f"needs at least {spec.min_cases}"
+        )
+    if spec.engines:
         for case in fig["cases"]:
             engine = cases[case]["engine"]
-            if engine not in allowed:
+            if engine not in spec.engines:
                 raise ConfigError(
                     f"config: figures.{name} is a {kind} figure of case '{case}', whose engine "
                     f"{engine} has no {kind} profile; a {kind} figure needs a case of "
-                    f"engine {' or '.join(allowed)}"
+                    f"engine {' or '.join(spec.engines)}"
                 )
 
 

@@ -131,11 +131,6 @@ def cases_of_engine(*engines):
     return "|".join(map(re.escape, names)) if names else "(?!)"
 
 
-def figures_of_kind(kind):
-    names = [n for n, f in FIGURES.items() if f["kind"] == kind]
-    return "|".join(map(re.escape, names)) if names else "(?!)"
-
-
 def all_figures():
     names = [*FIGURES, *config["chute_theory"]]
     return [f"{OUT}/figures/{name}.{ext}" for name in names for ext in ("png", "csv")]

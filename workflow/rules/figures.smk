@@ -1,14 +1,15 @@
 # Figures of the report: simulation points with error bars under kinetic-theory lines, plus a table
-# of the quantitative comparison behind each figure.
+# of the quantitative comparison behind each figure. One rule for every kind of `figures:`; the
+# script calls the kind's plotting function from analysis.figure_kinds.FIGURE_KINDS.
 
 
-rule figure_number_density:
+rule figure:
     input:
         unpack(figure_inputs),
     output:
         png=report(
             f"{OUT}/figures/{{figure}}.png",
-            caption="../report/number_density.rst",
+            caption="../report/figure.rst",
             category="Figures",
             subcategory="{figure}",
         ),
@@ -18,88 +19,16 @@ rule figure_number_density:
             category="Comparison tables",
         ),
     wildcard_constraints:
-        figure=figures_of_kind("number_density"),
+        figure="|".join(map(re.escape, FIGURES)) or "(?!)",
     log:
-        "logs/figure_number_density/{figure}.log",
+        "logs/figure/{figure}.log",
     params:
+        # the plotting function and the caption section of the figure's kind
+        # (analysis.figure_kinds.FIGURE_KINDS; workflow/report/figure.rst)
+        kind=lambda wc: FIGURES[wc.figure]["kind"],
         figure=figure_params,
     script:
-        "../scripts/figure_number_density.py"
-
-
-rule figure_number_ratio:
-    input:
-        unpack(figure_inputs),
-    output:
-        png=report(
-            f"{OUT}/figures/{{figure}}.png",
-            caption="../report/number_ratio.rst",
-            category="Figures",
-            subcategory="{figure}",
-        ),
-        csv=report(
-            f"{OUT}/figures/{{figure}}.csv",
-            caption="../report/comparison_table.rst",
-            category="Comparison tables",
-        ),
-    wildcard_constraints:
-        figure=figures_of_kind("number_ratio"),
-    log:
-        "logs/figure_number_ratio/{figure}.log",
-    params:
-        figure=figure_params,
-    script:
-        "../scripts/figure_number_ratio.py"
-
-
-rule figure_volume_fraction:
-    input:
-        unpack(figure_inputs),
-    output:
-        png=report(
-            f"{OUT}/figures/{{figure}}.png",
-            caption="../report/volume_fraction.rst",
-            category="Figures",
-            subcategory="{figure}",
-        ),
-        csv=report(
-            f"{OUT}/figures/{{figure}}.csv",
-            caption="../report/comparison_table.rst",
-            category="Comparison tables",
-        ),
-    wildcard_constraints:
-        figure=figures_of_kind("volume_fraction"),
-    log:
-        "logs/figure_volume_fraction/{figure}.log",
-    params:
-        figure=figure_params,
-    script:
-        "../scripts/figure_volume_fraction.py"
-
-
-rule figure_temperature:
-    input:
-        unpack(figure_inputs),
-    output:
-        png=report(
-            f"{OUT}/figures/{{figure}}.png",
-            caption="../report/temperature.rst",
-            category="Figures",
-            subcategory="{figure}",
-        ),
-        csv=report(
-            f"{OUT}/figures/{{figure}}.csv",
-            caption="../report/comparison_table.rst",
-            category="Comparison tables",
-        ),
-    wildcard_constraints:
-        figure=figures_of_kind("temperature"),
-    log:
-        "logs/figure_temperature/{figure}.log",
-    params:
-        figure=figure_params,
-    script:
-        "../scripts/figure_temperature.py"
+        "../scripts/figure.py"
 
 
 # Convergence panel of every chute case and the claims table of the whole run (report front page).

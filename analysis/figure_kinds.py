@@ -1,0 +1,113 @@
+"""The table of report figure kinds that the one generic figure rule dispatches on.
+
+Every entry of ``figures:`` in the configuration names a ``kind``; the workflow's rule
+``figure`` runs ``workflow/scripts/figure.py``, which looks the kind up here and calls its
+plotting function with the figure's profile and theory tables. Adding a figure kind is
+
+1. a plotting function (``analysis.figures`` or another module) with the signature of
+   :data:`FIGURE_ARGUMENTS`, writing the PNG and its CSV table;
+2. its entry in :data:`FIGURE_KINDS` (function, caption, how many cases it draws, which engines);
+3. its caption: a ``{% elif kind == "<kind>" %}`` section of ``workflow/report/figure.rst`` (and of
+   ``workflow/report/comparison_table.rst`` for its table);
+4. the value in the ``kind`` enum of ``$defs.figure`` in ``workflow/schemas/config.schema.yaml``.
+
+``tests/analysis/test_figure_kinds.py`` fails when any of the four disagree. The functions are
+named by ``"module:attribute"`` strings and imported only when a figure is drawn, so the
+start-up configuration checks read this table without importing matplotlib or the theory.
+
+Examples
+--------
+>>> sorted(FIGURE_KINDS)  # doctest: +NORMALIZE_WHITESPACE
+['number_density', 'number_ratio', 'temperature', 'volume_fraction']
+>>> figure_kind("histogram", field="figures.f1.kind")  # doctest: +ELLIPSIS
+Traceback (most recent call last):
+...
+ValueError: figures.f1.kind: unknown figure kind 'histogram'; known kinds: number_density, ...
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
+
+__all__ = ["FigureKind", "FIGURE_KINDS", "FIGURE_ARGUMENTS", "figure_kind", "plotting_function"]
+
+#: Keyword arguments every plotting function takes after ``(profiles, theory, png, csv)``:
+#: the figure's identity and the case summaries the workflow passes (``figure_params``).
+FIGURE_ARGUMENTS: tuple[str, ...] = ("name", "paper_figure", "title", "cases", "comparison")
+
+CHUTE_ENGINES = ("edmd", "dem")
+
+
+@dataclass(frozen=True)
+class FigureKind:
+    """One figure kind.
+
+    Attributes
+    ----------
+    function : str
+        ``"module:attribute"`` of the plotting function, called as
+        ``function(profiles, theory, png, csv, name=, paper_figure=, title=, cases=,
+        comparison=)`` and returning the figure's table (a DataFrame).
+    caption : str
+        What the figure shows (one line; the report caption is the kind's section of
+        ``workflow/report/figure.rst``).
+    single_case : bool
+        The figure draws exactly one case.
+    engines : tuple of str or None
+        Engines whose cases the figure can draw (None: any).
+    min_cases : int
+        Fewest cases the figure needs.
+    """
+
+    function: str
+    caption: str
+    single_case: bool = False
+    engines: tuple[str, ...] | None = None
+    min_cases: int = 1
+
+
+#: kind -> :class:`FigureKind`. The ``kind`` enum of the schema holds exactly these names.
+FIGURE_KINDS: dict[str, FigureKind] = {
+    "number_density": FigureKind(
+        "analysis.figures:figure_number_density",
+        "number densities n1(z), n2(z) of one case with the theory",
+        single_case=True,
+    ),
+    "number_ratio": FigureKind(
+        "analysis.figures:figure_number_ratio",
+        "ln(n1/n2) against height of several cases with the theory and the slope table",
+    ),
+    "volume_fraction": FigureKind(
+        "analysis.figures:figure_volume_fraction",
+        "volume fraction against height of several cases with the theory's smeared nu",
+    ),
+    "temperature": FigureKind(
+        "analysis.figures:figure_temperature",
+        "granular temperature of one chute case with the quadratic fit the theory uses",
+        single_case=True,
+        engines=CHUTE_ENGINES,
+    ),
+}
+
+
+def figure_kind(kind: str, *, field: str = "kind") -> FigureKind:
+    """The table entry of ``kind``.
+
+    Raises
+    ------
+    ValueError
+        For a kind not in :data:`FIGURE_KINDS`, naming ``field`` and the known kinds.
+    """
+    if not isinstance(kind, str) or kind not in FIGURE_KINDS:
+        raise ValueError(
+            f"{field}: unknown figure kind {kind!r}; known kinds: {', '.join(sorted(FIGURE_KINDS))}"
+        )
+    return FIGURE_KINDS[kind]
+
+
+def plotting_function(kind: str) -> Callable:
+    """Import and return the plotting function of ``kind``."""
+    module, _, attr = figure_kind(kind).function.partition(":")
+    return getattr(importlib.import_module(module), attr)

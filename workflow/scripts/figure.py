@@ -1,0 +1,26 @@
+"""Rule figure: one report figure and its table, the plotting function of its kind
+(analysis.figure_kinds.FIGURE_KINDS)."""
+
+import logging
+import sys
+
+from analysis.figure_kinds import plotting_function
+
+
+def main(
+    kind: str, profiles: list[str], theory: list[str], png: str, csv: str, figure: dict
+) -> None:
+    plotting_function(kind)(profiles, theory, png, csv, **figure)
+
+
+if __name__ == "__main__":
+    sys.stderr = open(snakemake.log[0], "w", buffering=1)
+    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    main(
+        snakemake.params.kind,
+        list(snakemake.input.profiles),
+        list(snakemake.input.theory),
+        snakemake.output.png,
+        snakemake.output.csv,
+        dict(snakemake.params.figure),
+    )
