@@ -34,6 +34,8 @@ if "extends" in config:
 
 try:
     config_checks.check_schema(config, yaml.safe_load(SCHEMA.read_text()))
+    # `sweeps:` become cases here, so every later check applies to them
+    config_checks.expand_sweeps(config, yaml.safe_load(SCHEMA.read_text()))
 except config_checks.ConfigError as err:
     sys.exit(str(err))
 config_checks.fill_defaults(config, yaml.safe_load(SCHEMA.read_text()))

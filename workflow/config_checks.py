@@ -10,7 +10,10 @@ Pure Python, importable without Snakemake (the tests fuzz it).
 from __future__ import annotations
 
 import copy
+import hashlib
+import itertools
 import math
+import re
 from collections.abc import Mapping
 from typing import Any
 
@@ -22,6 +25,7 @@ from analysis.figure_kinds import figure_kind
 __all__ = [
     "ConfigError",
     "check_schema",
+    "expand_sweeps",
     "fill_defaults",
     "check_config",
     "check_finite",
@@ -58,6 +62,229 @@ def check_schema(config: Mapping, schema: Mapping) -> None:
     if error is not None:
         field = ".".join(str(p) for p in error.absolute_path) or "(top level)"
         raise ConfigError(f"config: {field}: {error.message}")
+
+
+#: Case fields each engine reads from the case itself (``run_settings``); a swept key that is
+#: not one of these but a key of the engine block goes to the case's ``settings:``.
+CASE_FIELDS = {
+    "mc": ("radius_ratio", "density_ratio", "temperature", "box_width", "z0", "agreement_height"),
+    "edmd": (
+        "radius_ratio",
+        "density_ratio",
+        "beta_deg",
+        "n1",
+        "n2",
+        "z0",
+        "agreement_height",
+        "theory_temperature",
+    ),
+}
+CASE_FIELDS["dem"] = CASE_FIELDS["edmd"]
+#: Short names of swept fields in generated case names (other fields keep their own name).
+NAME_TOKENS = {
+    "radius_ratio": "R",
+    "density_ratio": "rho",
+    "temperature": "T",
+    "beta_deg": "beta",
+    "restitution": "e",
+}
+#: Case fields a sweep never sets per point.
+UNSWEPT = ("engine", "seed", "settings", "label", "sweep")
+_NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+
+
+def _token(value: Any) -> str:
+    """One value as it appears in a generated case name (``0.4``, ``25``, ``1e-05``)."""
+    if isinstance(value, bool) or value is None:
+        return str(value).lower()
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        return f"{value:.6g}".replace("e+", "e")
+    return str(value)
+
+
+def point_seed(sweep_seed: int, point_name: str) -> int:
+    """Seed of one sweep point: SHA-256 of the sweep's seed and the point's name part.
+
+    Deterministic, independent of the order and number of the other points (a point added to
+    the grid leaves the seeds, and so the runs, of the others unchanged), and in
+    [1, 899 999 999], which every engine accepts (LAMMPS adds up to 5 to it).
+
+    Examples
+    --------
+    >>> point_seed(7, "R0.4") == point_seed(7, "R0.4") != point_seed(8, "R0.4")
+    True
+    """
+    digest = hashlib.sha256(f"{int(sweep_seed)}|{point_name}".encode()).hexdigest()
+    return 1 + int(digest[:15], 16) % 899_999_999
+
+
+def _case_validator(schema: Mapping) -> jsonschema.Draft202012Validator:
+    return jsonschema.Draft202012Validator({"$ref": "#/$defs/case", "$defs": schema["$defs"]})
+
+
+def _sweep_target(where: str, engine: str, key: str, schema: Mapping) -> str:
+    """``"case"`` or ``"settings"``: where a swept key goes; refuse a key no case accepts."""
+    block = schema["properties"][engine]["properties"]
+    if key in UNSWEPT:
+        raise ConfigError(
+            f"config: {where}.grid.{key}: {key} is not swept; "
+            + (
+                f"each point's seed derives from {where}.seed"
+                if key == "seed"
+                else f"set it once under {where}.base"
+            )
+        )
+    if key in CASE_FIELDS[engine]:
+        return "case"
+    if key in block:
+        return "settings"
+    case_keys = schema["$defs"]["case"]["properties"]
+    why = (
+        f"the {engine} engine does not use the case field {key}"
+        if key in case_keys
+        else f"unknown field {key!r}"
+    )
+    raise ConfigError(
+        f"config: {where}.grid.{key}: {why}; a sweep of engine {engine} sets a case field "
+        f"({', '.join(CASE_FIELDS[engine])}) or a key of the `{engine}:` block "
+        f"({', '.join(block)})"
+    )
+
+
+def _sweep_point(
+    where: str, sweep: Mapping, point: dict[str, Any], targets: dict[str, str], schema: Mapping
+) -> tuple[str, dict[str, Any]]:
+    """(name part, generated case) of one grid point, validated against the case schema."""
+    token = "_".join(f"{NAME_TOKENS.get(k, k)}{_token(v)}" for k, v in point.items())
+    case = copy.deepcopy(dict(sweep["base"]))
+    settings = dict(case.get("settings") or {})
+    block = schema["properties"][case["engine"]]["properties"]
+    for key, value in point.items():
+        if targets[key] == "case":
+            case[key] = value
+            continue
+        error = jsonschema.exceptions.best_match(
+            jsonschema.Draft202012Validator(block[key]).iter_errors(value)
+        )
+        if error is not None:
+            raise ConfigError(
+                f"config: {where}.grid.{key}: {error.message} (schema of the "
+                f"`{case['engine']}:` block; point {token})"
+            )
+        settings[key] = value
+    if settings:
+        case["settings"] = settings
+    case["seed"] = point_seed(sweep["seed"], token)
+    case["sweep"] = {"name": where.split(".", 1)[1], "point": point, "sweep_seed": sweep["seed"]}
+    error = jsonschema.exceptions.best_match(_case_validator(schema).iter_errors(case))
+    if error is not None:
+        path = [str(p) for p in error.absolute_path]
+        field = (
+            f"{where}.grid.{path[0]}"
+            if path and path[0] in point
+            else f"{where}.base" + "".join(f".{p}" for p in path)
+        )
+        raise ConfigError(f"config: {field}: {error.message} (point {token})")
+    return token, case
+
+
+def _sweep_cases(where: str, sweep: Mapping, schema: Mapping) -> dict[str, dict[str, Any]]:
+    """The generated cases of one sweep, named ``<sweep>_<field token><value>_...``."""
+    base = sweep["base"]
+    for key in ("seed", "sweep", "label"):
+        if key in base:
+            raise ConfigError(
+                f"config: {where}.base.{key}: "
+                + (
+                    f"the points' seeds derive from {where}.seed"
+                    if key == "seed"
+                    else "set per point by the expansion"
+                    if key == "sweep"
+                    else "every point gets its own label from its values"
+                )
+            )
+    grid = sweep["grid"]
+    targets = {key: _sweep_target(where, base["engine"], key, schema) for key in grid}
+    out: dict[str, dict[str, Any]] = {}
+    for values in itertools.product(*grid.values()):
+        token, case = _sweep_point(
+            where, sweep, dict(zip(grid, values, strict=True)), targets, schema
+        )
+        name = f"{where.split('.', 1)[1]}_{token}"
+        if not _NAME.match(name):
+            raise ConfigError(
+                f"config: {where}.grid: the point name {name!r} is not a valid case name "
+                "(letters, digits, _ . -); use values without other characters"
+            )
+        if name in out:
+            raise ConfigError(
+                f"config: {where}.grid: two points are both named {name!r}; give distinct "
+                "values (names keep 6 significant digits)"
+            )
+        out[name] = case
+    return out
+
+
+def expand_sweeps(config: dict, schema: Mapping) -> None:
+    """Add the cases of every ``sweeps:`` entry to ``cases:``, in place (before the defaults).
+
+    A sweep ``{name: {base: {...}, grid: {field: [values...], ...}, seed: s}}`` generates one case
+    per point of the Cartesian product of its grid (fields in the order given): the ``base``
+    case with the point's values, a case field (``radius_ratio``, ``temperature``, ``beta_deg``,
+    ...) set on the case and a key of the engine block (``restitution``, ``mu``, ...) under its
+    ``settings:``. A point is named ``<name>_<token><value>_...`` (tokens: :data:`NAME_TOKENS`),
+    seeded by :func:`point_seed` and records ``sweep: {name, point, sweep_seed}``. Every later
+    check applies to the generated cases as to hand-written ones. A sweep's name in the
+    ``cases`` list of a figure, of ``widom:`` or of ``dynamics:`` stands for its cases.
+
+    Raises
+    ------
+    ConfigError
+        Naming the field: an unknown or unsweepable grid field, a value out of its bounds, a
+        point name clashing with a case or another sweep's point, a sweep named like a case.
+    """
+    sweeps = config.get("sweeps") or {}
+    cases = config["cases"]
+    for name, case in cases.items():
+        if "sweep" in case:
+            raise ConfigError(
+                f"config: cases.{name}.sweep is set by the expansion of `sweeps:`; remove it"
+            )
+    generated: dict[str, dict[str, Any]] = {}
+    members: dict[str, list[str]] = {}
+    for sname, sweep in sweeps.items():
+        where = f"sweeps.{sname}"
+        if sname in cases:
+            raise ConfigError(
+                f"config: {where}: a case is also named {sname!r}; a sweep's name stands for its "
+                "cases in figure lists, so it must differ from every case name"
+            )
+        points = _sweep_cases(where, sweep, schema)
+        for name in points:
+            if name in cases or name in generated:
+                other = (
+                    f"cases.{name}"
+                    if name in cases
+                    else f"a point of sweeps.{generated[name]['sweep']['name']}"
+                )
+                raise ConfigError(
+                    f"config: {where}: its point {name!r} clashes with {other}; rename the sweep "
+                    "or the case"
+                )
+        generated.update(points)
+        members[sname] = list(points)
+    cases.update(generated)
+
+    def expand(names: list) -> list:
+        return [m for n in names for m in members.get(n, [n])] if members else names
+
+    for fig in (config.get("figures") or {}).values():
+        fig["cases"] = expand(fig.get("cases", []))
+    for block in ("widom", "dynamics"):
+        if isinstance(config.get(block), dict) and "cases" in config[block]:
+            config[block]["cases"] = expand(config[block]["cases"])
 
 
 def _with_defaults(validator_class):
@@ -297,7 +524,15 @@ def check_config(config: Mapping, schema: Mapping) -> None:
         )
     for name in config["figures"]:
         _check_figure(config, name)
-    for name in config["cases"]:
-        _check_case(config, schema, name)
+    for name, case in config["cases"].items():
+        try:
+            _check_case(config, schema, name)
+        except ConfigError as err:
+            if "sweep" not in case:
+                raise
+            point = ", ".join(f"{k} = {v}" for k, v in case["sweep"]["point"].items())
+            raise ConfigError(
+                f"{err} (case generated by sweeps.{case['sweep']['name']} at {point})"
+            ) from None
     for name in config["chute_theory"]:
         _check_chute_theory(config, name)

@@ -190,8 +190,10 @@ def edited(cfg: dict, edits) -> dict:
 
 
 def validate(cfg: dict) -> None:
-    """What the Snakefile does at start-up: schema (field named), defaults, cross-field checks."""
+    """What the Snakefile does at start-up: schema (field named), sweeps expanded into cases,
+    defaults, cross-field checks."""
     checks.check_schema(cfg, SCHEMA)
+    checks.expand_sweeps(cfg, SCHEMA)
     checks.fill_defaults(cfg, SCHEMA)
     checks.check_config(cfg, SCHEMA)
 

@@ -558,6 +558,20 @@ properties:
     additionalProperties:
       $ref: "#/$defs/case"
 
+  sweeps:
+    type: object
+    description: >
+      Parameter sweeps: each entry generates one case per point of the Cartesian product of its grid
+      (workflow/config_checks.py expand_sweeps, before every other check), named
+      <sweep>_<field><value>_... (fields radius_ratio, density_ratio, temperature, beta_deg and restitution
+      abbreviated R, rho, T, beta, e), with a seed derived from the sweep's seed and the point. The
+      sweep's name in the `cases` list of a figure, `widom:` or `dynamics:` stands for all its cases.
+    default: {}
+    propertyNames:
+      pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    additionalProperties:
+      $ref: "#/$defs/sweep"
+
   figures:
     type: object
     description: Figures of the report, each drawn from one or more cases.
@@ -763,6 +777,39 @@ $defs:
         default: enskog
         enum: [enskog, none]
 
+  sweep:
+    type: object
+    additionalProperties: false
+    required: [base, grid, seed]
+    properties:
+      base:
+        type: object
+        description: >
+          The case every point starts from: the keys of a case under `cases:` (engine required), without
+          seed and label; each point's values replace or add to it.
+        required: [engine]
+        properties:
+          engine:
+            type: string
+            enum: [mc, edmd, dem]
+      grid:
+        type: object
+        description: >
+          Swept field -> list of values. A field is a case field the engine reads (mc: radius_ratio,
+          density_ratio, temperature, box_width, z0, agreement_height; edmd and dem: radius_ratio,
+          density_ratio, beta_deg, n1, n2, z0, agreement_height, theory_temperature) or a key of the
+          engine's block (e.g. restitution, mu, e, lid_height), which the point sets under `settings:`.
+        minProperties: 1
+        additionalProperties:
+          type: array
+          minItems: 1
+          items:
+            type: [number, integer, string, boolean, "null"]
+      seed:
+        type: integer
+        description: Seed of the sweep; each point's seed is derived from it and the point's name (recorded in the case's `sweep:`).
+        minimum: 0
+
   case:
     type: object
     additionalProperties: false
@@ -838,6 +885,17 @@ $defs:
           rougher base for one DEM case; each key must be one of that block's and is checked against
           its schema. Empty keeps the block as it is.
         default: {}
+      sweep:
+        type: object
+        description: >
+          Written by the expansion of `sweeps:` only (a hand-written case must not set it): the sweep's
+          name, the point's values and the sweep's seed; recorded in the case's outputs.
+        additionalProperties: false
+        required: [name, point, sweep_seed]
+        properties:
+          name: {type: string}
+          point: {type: object}
+          sweep_seed: {type: integer}
       theory_temperature:
         type: string
         description: >

@@ -1,0 +1,193 @@
+"""`sweeps:` generate cases over a grid of case fields (workflow/config_checks.expand_sweeps).
+
+In-process: the same steps the Snakefile runs at start-up (schema, expansion, defaults, checks).
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib.util
+from pathlib import Path
+
+import pytest
+import yaml
+
+ROOT = Path(__file__).resolve().parents[2]
+SCHEMA = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+BASE = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
+BASE.pop("sweeps", None)
+BASE["figures"] = {k: v for k, v in BASE["figures"].items() if v["kind"] != "segregation_map"}
+
+_spec = importlib.util.spec_from_file_location(
+    "granseg_config_checks", ROOT / "workflow" / "config_checks.py"
+)
+checks = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(checks)
+
+MC_SWEEP = {"base": {"engine": "mc", "density_ratio": 1.0}, "grid": {"radius_ratio": [0.6, 0.8]}}
+
+
+def validated(sweeps: dict, **extra) -> dict:
+    cfg = copy.deepcopy(BASE)
+    cfg["sweeps"] = copy.deepcopy(sweeps)
+    cfg.update(copy.deepcopy(extra))
+    checks.check_schema(cfg, SCHEMA)
+    checks.expand_sweeps(cfg, SCHEMA)
+    checks.fill_defaults(cfg, SCHEMA)
+    checks.check_config(cfg, SCHEMA)
+    return cfg
+
+
+def generated(cfg: dict) -> dict:
+    return {n: c for n, c in cfg["cases"].items() if "sweep" in c}
+
+
+def test_grid_is_the_cartesian_product_with_names_from_the_values():
+    sweeps = {
+        "sz": {
+            "base": {"engine": "mc"},
+            "grid": {"radius_ratio": [0.6, 0.8], "temperature": [1.0, 2.0], "swap_fraction": [0.2]},
+            "seed": 11,
+        }
+    }
+    cases = generated(validated(sweeps))
+    assert list(cases) == [
+        "sz_R0.6_T1_swap_fraction0.2",
+        "sz_R0.6_T2_swap_fraction0.2",
+        "sz_R0.8_T1_swap_fraction0.2",
+        "sz_R0.8_T2_swap_fraction0.2",
+    ]
+    case = cases["sz_R0.8_T2_swap_fraction0.2"]
+    # case fields on the case, engine-block keys under settings
+    assert (case["radius_ratio"], case["temperature"]) == (0.8, 2.0)
+    assert case["settings"] == {"swap_fraction": 0.2}
+    assert case["sweep"] == {
+        "name": "sz",
+        "point": {"radius_ratio": 0.8, "temperature": 2.0, "swap_fraction": 0.2},
+        "sweep_seed": 11,
+    }
+    # every point has its own seed, derived from the sweep's seed and the point
+    seeds = [c["seed"] for c in cases.values()]
+    assert len(set(seeds)) == len(seeds)
+    assert case["seed"] == checks.point_seed(11, "R0.8_T2_swap_fraction0.2")
+
+
+def test_seeds_are_deterministic_and_independent_of_the_other_points():
+    a = generated(validated({"s": {**MC_SWEEP, "seed": 3}}))
+    b = generated(validated({"s": {**MC_SWEEP, "seed": 3}}))
+    wider = {**MC_SWEEP, "grid": {"radius_ratio": [0.5, 0.6, 0.7, 0.8]}, "seed": 3}
+    c = generated(validated({"s": wider}))
+    other = generated(validated({"s": {**MC_SWEEP, "seed": 4}}))
+    assert a == b
+    for name in a:  # adding points leaves the existing points (and their runs) unchanged
+        assert c[name] == a[name]
+        assert other[name]["seed"] != a[name]["seed"]
+
+
+def test_a_generated_case_is_the_hand_written_case():
+    sweep = {"s": {"base": {"engine": "edmd", "beta_deg": 12.0, "z0": 3.5}, "seed": 1,
+                   "grid": {"radius_ratio": [0.8], "restitution": [0.95]}}}  # fmt: skip
+    cfg = validated(sweep)
+    ((name, gen),) = generated(cfg).items()
+    hand = {"engine": "edmd", "beta_deg": 12.0, "z0": 3.5, "radius_ratio": 0.8,
+            "settings": {"restitution": 0.95}, "seed": gen["seed"]}  # fmt: skip
+    cfg_hand = validated({}, cases={**BASE["cases"], "hand": hand})
+    assert {k: v for k, v in gen.items() if k != "sweep"} == cfg_hand["cases"]["hand"]
+    assert checks.run_settings(cfg, name) == checks.run_settings(cfg_hand, "hand")
+    assert checks.run_settings(cfg, name)["restitution"] == 0.95
+
+
+def test_a_sweep_name_in_a_figure_stands_for_its_cases():
+    figs = {**BASE["figures"], "map": {"kind": "number_ratio", "paper_figure": 13,
+                                       "cases": ["R0.7_T1", "s"]}}  # fmt: skip
+    cfg = validated({"s": {**MC_SWEEP, "seed": 3}}, figures=figs, widom={"cases": ["s"]})
+    assert cfg["figures"]["map"]["cases"] == ["R0.7_T1", "s_R0.6", "s_R0.8"]
+    assert cfg["widom"]["cases"] == ["s_R0.6", "s_R0.8"]
+
+
+def test_every_case_check_applies_to_generated_cases():
+    # the 0.4 point's lattice does not fit under the lid: refused like a hand-written case,
+    # naming the generated case and the sweep point
+    sweep = {"s": {"base": {"engine": "mc", "box_width": 5.0}, "seed": 3,
+                   "grid": {"radius_ratio": [0.4]}}}  # fmt: skip
+    with pytest.raises(checks.ConfigError) as info:
+        validated(sweep)
+    msg = str(info.value)
+    assert msg.startswith("config: cases.s_R0.4: ") and "above lid_height = 60.0 R1" in msg
+    assert msg.endswith("(case generated by sweeps.s at radius_ratio = 0.4)")
+
+
+BAD_SWEEPS = [
+    ("unknown field", {"grid": {"radius_rati": [0.5]}}, "sweeps.s.grid.radius_rati: unknown field"),
+    ("empty grid", {"grid": {}}, "sweeps.s.grid: {} should be non-empty"),
+    ("empty values", {"grid": {"radius_ratio": []}}, "sweeps.s.grid.radius_ratio: [] should be"),
+    (
+        "value out of bounds",
+        {"grid": {"radius_ratio": [0.5, 1.7]}},
+        "sweeps.s.grid.radius_ratio: 1.7 is greater than the maximum of 1.0 (point R1.7)",
+    ),
+    (
+        "engine-block value out of bounds",
+        {"base": {"engine": "mc"}, "grid": {"swap_fraction": [1.5]}},
+        "sweeps.s.grid.swap_fraction: 1.5 is greater than the maximum of 1.0 (schema of the `mc:`",
+    ),
+    (
+        "field the engine does not use",
+        {"base": {"engine": "edmd", "beta_deg": 12.0}, "grid": {"temperature": [2.0]}},
+        "sweeps.s.grid.temperature: the edmd engine does not use the case field temperature",
+    ),
+    ("seed swept", {"grid": {"seed": [1, 2]}}, "sweeps.s.grid.seed: seed is not swept"),
+    (
+        "seed in the base",
+        {"base": {"engine": "mc", "seed": 4}},
+        "sweeps.s.base.seed: the points' seeds derive from sweeps.s.seed",
+    ),
+    (
+        "typo in the base",
+        {"base": {"engine": "mc", "density_rato": 1.0}},
+        "sweeps.s.base: Additional properties are not allowed ('density_rato' was unexpected)",
+    ),
+    (
+        "two points with one name",
+        {"grid": {"radius_ratio": [0.5, 0.5000000001]}},
+        "sweeps.s.grid: two points are both named 's_R0.5'",
+    ),
+    ("no seed", {"seed": None}, "sweeps.s.seed: None is not of type 'integer'"),
+]
+
+
+@pytest.mark.parametrize(("edit", "expected"), [r[1:] for r in BAD_SWEEPS],
+                         ids=[r[0] for r in BAD_SWEEPS])  # fmt: skip
+def test_bad_sweep_is_refused_naming_the_field(edit, expected):
+    sweep = {**MC_SWEEP, "seed": 3, **edit}
+    with pytest.raises(checks.ConfigError) as info:
+        validated({"s": sweep})
+    assert str(info.value).startswith("config: ")
+    assert expected in str(info.value)
+
+
+def test_name_clashes_are_refused():
+    with pytest.raises(checks.ConfigError, match=r"^config: sweeps\.R0\.7_T1: a case is also"):
+        validated({"R0.7_T1": {**MC_SWEEP, "seed": 3}})
+    clash = {"base": {"engine": "mc", "radius_ratio": 0.7}, "grid": {"temperature": [1.0]}}
+    with pytest.raises(
+        checks.ConfigError,
+        match=r"^config: sweeps\.R0\.7: its point 'R0\.7_T1' clashes with "
+        r"cases\.R0\.7_T1",
+    ):
+        validated({"R0.7": {**clash, "seed": 3}})
+    two = {
+        "a": {"base": {"engine": "mc"}, "grid": {"radius_ratio": [0.6], "temperature": [1.0]},
+              "seed": 3},
+        "a_R0.6": {"base": {"engine": "mc", "radius_ratio": 0.6}, "grid": {"temperature": [1.0]},
+                   "seed": 3},
+    }  # fmt: skip
+    with pytest.raises(checks.ConfigError, match=r"'a_R0\.6_T1' clashes with a point of sweeps\.a"):
+        validated(two)
+
+
+def test_a_hand_written_sweep_record_is_refused():
+    cases = {**BASE["cases"], "x": {"engine": "mc", "seed": 1, "sweep": {"name": "s",
+             "point": {}, "sweep_seed": 1}}}  # fmt: skip
+    with pytest.raises(checks.ConfigError, match=r"^config: cases\.x\.sweep is set by"):
+        validated({}, cases=cases)
