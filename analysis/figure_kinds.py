@@ -18,7 +18,7 @@ start-up configuration checks read this table without importing matplotlib or th
 Examples
 --------
 >>> sorted(FIGURE_KINDS)  # doctest: +NORMALIZE_WHITESPACE
-['number_density', 'number_ratio', 'temperature', 'volume_fraction']
+['number_density', 'number_ratio', 'segregation_map', 'temperature', 'volume_fraction']
 >>> figure_kind("histogram", field="figures.f1.kind")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
@@ -88,6 +88,11 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         "granular temperature of one chute case with the quadratic fit the theory uses",
         single_case=True,
         engines=CHUTE_ENGINES,
+    ),
+    "segregation_map": FigureKind(
+        "analysis.figures:figure_segregation_map",
+        "steady ln(n1/n2) slope against the swept parameter: simulation and three theories",
+        min_cases=2,
     ),
 }
 

@@ -30,9 +30,14 @@ from analysis.plotting import (  # noqa: E402
     plot_theory_profiles,
     plot_volume_fraction,
 )
-from theory.ablations import equal_size_temperature_diffusion  # noqa: E402
+from theory.ablations import VARIANTS, chute_ablations, equal_size_temperature_diffusion  # noqa: E402
+from theory.fits import PolynomialTemperature  # noqa: E402
 
 __all__ = [
+    "figure_segregation_map",
+    "case_ln_ratio_slope",
+    "line_slope",
+    "variant_slopes",
     "figure_convergence",
     "figure_temperature",
     "figure_number_density",
@@ -348,6 +353,25 @@ def _ylim_to_points(ax, profiles: list[pd.DataFrame], max_relative_error: float)
         ax.set_ylim(lo - pad, hi + pad)
 
 
+def case_ln_ratio_slope(case: dict, prof: pd.DataFrame, max_relative_error: float) -> dict:
+    """The simulated ln(n1/n2) slope of one case, as every figure reports it.
+
+    :func:`analysis.compare.ln_ratio_slope` over the well-measured bins from the case's lowest
+    compared height: for the MC the first bin above the floor contact bin (the contact bin's ratio
+    of bin averages is weighted toward the contact peak, not the bin centre), for chutes the
+    case's ``agreement_height``.
+    """
+    width = float((prof["z_hi"] - prof["z_lo"]).iloc[0]) if "z_hi" in prof else 0.0
+    z_min = 1.0 + width if case["engine"] == "mc" else case["agreement_height"]
+    return ln_ratio_slope(prof, max_relative_error, z_min=z_min)
+
+
+def line_slope(table: pd.DataFrame, z_lo: float, z_hi: float) -> float:
+    """Least-squares slope of a theory table's ``ln_ratio`` over [z_lo, z_hi] (NaN: < 3 points)."""
+    t = table[(table["z"] >= z_lo) & (table["z"] <= z_hi) & np.isfinite(table["ln_ratio"])]
+    return float(np.polyfit(t["z"], t["ln_ratio"], 1)[0]) if len(t) > 2 else math.nan
+
+
 def figure_number_ratio(
     profiles: list[str],
     theory: list[str],
@@ -383,14 +407,8 @@ def figure_number_ratio(
     ax.set_title(title, fontsize=9)
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
-        # The contact bin (the first bin above the floor contact z = R1) is left out: its
-        # ratio of bin averages is weighted toward the contact peak, not the bin centre.
-        width = float((prof["z_hi"] - prof["z_lo"]).iloc[0]) if "z_hi" in prof else 0.0
-        z_min = 1.0 + width if case["engine"] == "mc" else case["agreement_height"]
-        fit = ln_ratio_slope(prof, comparison["max_relative_error"], z_min=z_min)
-        t = theo[(theo["z"] >= fit["z_lo"]) & (theo["z"] <= fit["z_hi"])]
-        t = t[np.isfinite(t["ln_ratio"])]
-        theory_slope = float(np.polyfit(t["z"], t["ln_ratio"], 1)[0]) if len(t) > 2 else math.nan
+        fit = case_ln_ratio_slope(case, prof, comparison["max_relative_error"])
+        theory_slope = line_slope(theo, fit["z_lo"], fit["z_hi"])
         m2 = case["masses"][1]
         # Eq. 22 (exact for equal sizes) needs a constant T: the isothermal MC only
         eq22 = -(1.0 - m2) / case["temperature"] if case["engine"] == "mc" else math.nan
@@ -408,9 +426,9 @@ def figure_number_ratio(
             "n_bins": fit["n_bins"],
         }
         for label, g in meta.get("variants", {}).items():
-            g = g[(g["z"] >= fit["z_lo"]) & (g["z"] <= fit["z_hi"]) & np.isfinite(g["ln_ratio"])]
-            if len(g) > 2:
-                row[f"slope, theory {label}"] = float(np.polyfit(g["z"], g["ln_ratio"], 1)[0])
+            slope = line_slope(g, fit["z_lo"], fit["z_hi"])
+            if np.isfinite(slope):
+                row[f"slope, theory {label}"] = slope
         if "measured T" in meta.get("variants", {}):
             row["measured-T slope / simulated slope"] = (
                 row["slope, theory measured T"] / fit["slope"]
@@ -564,6 +582,209 @@ def figure_temperature(
     )
     table = _converged_column(pd.DataFrame(rows), data, cases)
     _mark_not_converged(ax, bad)
+    _save(fig, png, table, csv)
+    return table
+
+
+#: Case fields a segregation map may put on its x axis besides a sweep's own fields.
+MAP_FIELDS = ("radius_ratio", "density_ratio", "temperature", "beta_deg")
+
+
+def _map_values(cases: list[dict]) -> tuple[list[str], list[dict]]:
+    """The fields that vary across the cases (sweep fields first) and each case's values."""
+    fields = list(dict.fromkeys(k for c in cases for k in c.get("sweep", {}).get("point", {})))
+    fields += [f for f in MAP_FIELDS if f not in fields]
+    values = []
+    for c in cases:
+        point = c.get("sweep", {}).get("point", {})
+        values.append({f: point[f] if f in point else c.get(f) for f in fields})
+    varying = [f for f in fields if len({str(v[f]) for v in values}) > 1]
+    if not varying:
+        raise ValueError(
+            f"segregation map: the cases {[c['case'] for c in cases]} differ in none of "
+            f"{', '.join(fields)}; a map needs a swept parameter"
+        )
+    for c, v in zip(cases, values, strict=True):
+        missing = [f for f in varying if v[f] is None]
+        if missing:
+            raise ValueError(
+                f"segregation map: case {c['case']} has no value of {', '.join(missing)} (a "
+                "hand-written case joins a map only over case fields)"
+            )
+    return varying, values
+
+
+def variant_slopes(
+    case: dict, theo: pd.DataFrame, meta: dict, z_lo: float, z_hi: float
+) -> dict[str, float]:
+    r"""ln(n1/n2) slopes over [z_lo, z_hi] of the full theory and its two ablations.
+
+    The three variants of :data:`theory.ablations.VARIANTS` (docs/theory.md §3.6, Eq. 27):
+    full, no temperature diffusion (B_i = 0), no pressure diffusion (no m_i g cos β term),
+    from the case's boundary densities n_i(z0) (``theory.json``). Chute cases whose theory
+    sidecar holds the three variants (``theory_temperature: measured``) use them; otherwise
+    :func:`theory.ablations.chute_ablations` solves them here, with the constant T̄ and β = 0
+    for the isothermal MC (where dT/dz = 0, so "no temperature diffusion" *is* the full theory)
+    and the measured quadratic T(z) for chutes. "full" of an MC case is its ``theory.csv``
+    (Eq. 11; :func:`theory.equilibrium.chute_profile` reduces to it).
+    """
+    variants = meta.get("variants", {})
+    if all(v in variants for v in VARIANTS):
+        tables = {v: variants[v] for v in VARIANTS}
+    else:
+        if case["engine"] == "mc":
+            temperature, beta = PolynomialTemperature((case["temperature"],)), 0.0
+        else:
+            temperature = PolynomialTemperature(meta["temperature_fit"]["coefficients"])
+            beta = case["beta_deg"]
+        z = theo["z"].to_numpy()
+        z = z[(z >= z_lo - 1.0) & (z <= z_hi + 1.0)]
+        long = chute_ablations(
+            z, meta["z0"], meta["n0"], case["radii"], case["masses"], temperature, beta
+        )
+        tables = {v: g for v, g in long.groupby("variant", sort=False)}
+        if case["engine"] == "mc":
+            tables["full"] = theo
+    return {v: line_slope(tables[v], z_lo, z_hi) for v in VARIANTS}
+
+
+def _map_rows(cases, data, fields, values, comparison) -> list[dict]:
+    rows = []
+    for case, (prof, theo, meta), vals in zip(cases, data, values, strict=True):
+        fit = case_ln_ratio_slope(case, prof, comparison["max_relative_error"])
+        slopes = variant_slopes(case, theo, meta, fit["z_lo"], fit["z_hi"])
+        gate = ((prof.attrs.get("meta") or {}).get("convergence") or {}).get("slope") or {}
+        row = {"case": case["case"], "seed": case["seed"]}
+        row.update({f: vals[f] for f in fields})
+        row.update(
+            {
+                "sim_slope": fit["slope"],
+                "sim_slope_se": fit["slope_se"],
+                "z_lo": fit["z_lo"],
+                "z_hi": fit["z_hi"],
+                "n_bins": fit["n_bins"],
+                "fit_chi2_per_dof": fit["chi2_per_dof"],
+                "gate_slope": gate.get("mean", math.nan),
+                "gate_slope_se": gate.get("se", math.nan),
+            }
+        )
+        for v, slope in slopes.items():
+            row[f"theory {v}"] = slope
+            row[f"dev {v} in se"] = (fit["slope"] - slope) / fit["slope_se"]
+        fitted = temperature_is_fitted(meta)
+        row["theory_temperature_fitted"] = fitted
+        rows.append(row)
+    return rows
+
+
+def _draw_map(axes, table: pd.DataFrame, x: str, groups: list[str]) -> None:
+    ax, ax_dev = axes
+    styles = {"full": "-", "no temperature diffusion": "--", "no pressure diffusion": ":"}
+    markers = {"full": "s", "no temperature diffusion": "^", "no pressure diffusion": "v"}
+    keyed = table.groupby(groups, sort=False) if groups else [((), table)]
+    for i, (key, g) in enumerate(keyed):
+        g = g.sort_values(x)
+        color = f"C{i}"
+        suffix = (
+            ""
+            if not groups
+            else " ("
+            + ", ".join(
+                f"{f}={k}"
+                for f, k in zip(groups, key if isinstance(key, tuple) else (key,), strict=True)
+            )
+            + ")"
+        )
+        ax.errorbar(
+            g[x],
+            g["sim_slope"],
+            yerr=g["sim_slope_se"],
+            fmt="o",
+            color=color,
+            ms=5,
+            capsize=3,
+            label=f"simulation ± SE{suffix}",
+            zorder=3,
+        )
+        for j, v in enumerate(VARIANTS):
+            ax.plot(
+                g[x],
+                g[f"theory {v}"],
+                styles[v],
+                marker=markers[v],
+                ms=3,
+                color=color,
+                alpha=0.8,
+                label=f"theory, {v}{suffix}",
+            )
+            ax_dev.plot(
+                np.asarray(g[x]) + (j - 1) * 0.01 * np.ptp(table[x]),
+                g[f"dev {v} in se"],
+                markers[v],
+                color=color,
+                ms=5,
+                label=f"{v}{suffix}",
+            )
+    ax.axhline(0.0, color="0.7", lw=0.8, zorder=0)
+    ax.set_xlabel(x)
+    ax.set_ylabel(r"slope of $\ln(n_1/n_2)$ [1/R1]")
+    ax.legend(fontsize=6, loc="best")
+    ax_dev.axhspan(-2.0, 2.0, color="C2", alpha=0.12, lw=0, label="±2 SE")
+    ax_dev.axhline(0.0, color="0.5", lw=0.8)
+    ax_dev.set_xlabel(x)
+    ax_dev.set_ylabel("(simulation − theory) / SE")
+    ax_dev.legend(fontsize=6, loc="best")
+
+
+def figure_segregation_map(
+    profiles: list[str],
+    theory: list[str],
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int,
+    title: str,
+    cases: list[dict],
+    comparison: dict,
+) -> pd.DataFrame:
+    r"""Steady segregation against the swept parameter, simulation beside three theories.
+
+    The segregation measure is the slope M of ln(n1/n2) against height of each case's
+    converged profile (:func:`case_ln_ratio_slope`, the slope of the number-ratio figures, with
+    its standard error); the gate's per-frame slope over the analysed window
+    (``profiles.json`` ``convergence.slope``, a logistic regression of the species label on
+    height) is listed beside it. The theory slopes are fitted to the theory's ln(n1/n2) over the
+    same height range, for the full theory and the two ablations of Eq. 27
+    (:func:`variant_slopes`). The x axis is the parameter that varies across the cases (a sweep's
+    grid field, or radius_ratio, density_ratio, temperature, beta_deg); further varying fields
+    give separate series. Left: M against the parameter, points with error bars, the theories
+    as lines through their per-case values. Right: (M − M_theory)/SE per case and variant.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per case: the parameter values, M ± SE, the fit range, the gate's slope ± SE,
+        each variant's slope and its deviation in standard errors, ``converged``.
+    """
+    data = _load(profiles, theory)
+    cases, bad = _flag_cases(cases, data)
+    fields, values = _map_values(cases)
+    x, groups = fields[0], fields[1:]
+    table = _converged_column(
+        pd.DataFrame(_map_rows(cases, data, fields, values, comparison)), data, cases
+    )
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    _draw_map(axes, table, x, groups)
+    axes[0].set_title(title, fontsize=9)
+    if all(c["engine"] == "mc" for c in cases):
+        axes[0].set_title(
+            f"{title}\nisothermal MC: dT/dz = 0, so no-T-diffusion = full theory; no pressure "
+            "diffusion: no gravity term, uniform ratio (slope 0)",
+            fontsize=8,
+        )
+    _mark_not_converged(axes[0], bad)
+    fig.tight_layout()
     _save(fig, png, table, csv)
     return table
 

@@ -139,6 +139,25 @@ figures:
   fig19: {kind: number_density,  paper_figure: 19, cases: [dem_R0.9]}
   fig20: {kind: number_ratio,    paper_figure: 20, cases: [dem_R0.5, dem_R0.7, dem_R0.9]}
   fig21: {kind: volume_fraction, paper_figure: 21, cases: [dem_R0.9]}
+  # Segregation map of the size sweep `mc_R` below with the hand-written R0.5_T1, R0.7_T1, R0.9_T1
+  # (same box, T = 1, equal density): slope of ln(n1/n2) against R with the three theories
+  map_R: {kind: segregation_map, paper_figure: 13, cases: [mc_R, R0.5_T1, R0.7_T1, R0.9_T1],
+          title: "Segregation map: ln(n1/n2) slope against the size ratio (MC, T = 1, equal density)"}
+
+# Parameter sweeps (workflow/config_checks.py expand_sweeps): one generated case per grid point,
+# named <sweep>_<field><value> (R = radius_ratio) and seeded from `seed` and the point.
+sweeps:
+  # Four more sizes of the Figs. 12-14 family (T = 1, equal density, m = R^3): with the three
+  # hand-written cases, R = 0.4 ... 1.0 in steps of 0.1. Each point runs 50 000 sweeps (a fifth of
+  # the hand-written cases; the steady-state gate judges it like any case) and costs ~15 CPU s.
+  mc_R:
+    base:
+      engine: mc
+      density_ratio: 1.0
+      temperature: 1.0
+      settings: {production_sweeps: 46000, convergence: {chunk: 10000, min_time: 50000, max_time: 100000}}
+    grid: {radius_ratio: [0.4, 0.6, 0.8, 1.0]}
+    seed: 211
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure

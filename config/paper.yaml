@@ -48,3 +48,18 @@ cases:
 figures:
   fig07_12deg: {kind: number_ratio, paper_figure: 7, cases: [edmd12_rho0.5, edmd12_rho0.25, edmd12_rho0.75], title: "Fig. 7 at 12 degrees with a free surface"}
   fig16_14deg: {kind: number_ratio, paper_figure: 16, cases: [edmd14_R0.5, edmd14_R0.7, edmd14_R0.9], title: "Fig. 16 at 14 degrees under a lid 16 R1 high"}
+  map_edmd_R: {kind: segregation_map, paper_figure: 16, cases: [edmd_R],
+               title: "Segregation map: ln(n1/n2) slope against the size ratio (EDMD chute, 25 degrees, lid 10 R1)"}
+
+sweeps:
+  # the default's MC size sweep at paper length
+  mc_R:
+    base:
+      settings: {production_sweeps: 2000000, convergence: {chunk: 500000, min_time: 2020000, max_time: 4020000}}
+  # Cluster-sized chute sweep: the 25-degree lidded EDMD chute of Figs. 15-17 over seven size ratios,
+  # each run until converged at the paper length of the edmd block above (10 000-20 000 time units,
+  # a wall budget of 2 h each): seven independent single-core jobs, sized for the SLURM profile.
+  edmd_R:
+    base: {engine: edmd, density_ratio: 1.0, beta_deg: 25.0, z0: 3.0, agreement_height: 2.0}
+    grid: {radius_ratio: [0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]}
+    seed: 351

@@ -61,6 +61,15 @@ figures:
   fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5]}
   fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5]}
   fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.7]}
+  # segregation map over the size sweep below plus the hand-written R0.7_T1 (same density and T)
+  map_R: {kind: segregation_map, paper_figure: 13, cases: [R0.7_T1, mcR], title: "ln(n1/n2) slope against R"}
+
+# a tiny sweep: two generated MC cases (mcR_R0.5, mcR_R1), seeds derived from seed 21
+sweeps:
+  mcR:
+    base: {engine: mc, density_ratio: 1.0, temperature: 1.0}
+    grid: {radius_ratio: [0.5, 1.0]}
+    seed: 21
 
 chute_theory:
   fig08:

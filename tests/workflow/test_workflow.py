@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -233,6 +234,34 @@ def test_case_settings_reach_the_simulation(finished_run, test_config):
     assert row["sim_slope"] + 2 * row["sim_slope_se"] < 0  # ln(n_large/n_small) falls with z
 
 
+def test_sweep_cases_and_segregation_map(finished_run, test_config):
+    """The generated cases run like hand-written ones (seed from the sweep, recorded with the
+    point); the map states per case the simulated slope +- SE against the three theories:
+    equal sizes and densities give no segregation, the isothermal no-T-diffusion theory is the
+    full one, and without pressure diffusion nothing segregates."""
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    sweep = test_config["sweeps"]["mcR"]
+    names = [f"mcR_R{r:g}" for r in sweep["grid"]["radius_ratio"]]
+    for name, r in zip(names, sweep["grid"]["radius_ratio"], strict=True):
+        meta = json.loads((out / name / "profiles.json").read_text())
+        sim = json.loads((out / name / "mc" / "simulation.json").read_text())
+        assert meta["sweep"] == {"name": "mcR", "point": {"radius_ratio": r}, "sweep_seed": 21}
+        assert meta["seed"] == sim["seed"] == sim["parameters"]["seed"] != sweep["seed"]
+        assert sim["parameters"]["radius_ratio"] == r
+    table = pd.read_csv(out / "figures" / "map_R.csv").set_index("case")
+    assert list(table.index) == ["R0.7_T1", *names]
+    assert table["converged"].all()
+    equal = table.loc["mcR_R1"]
+    assert abs(equal["theory full"]) < 1e-9  # identical species
+    assert abs(equal["sim_slope"]) < 3 * equal["sim_slope_se"]
+    assert np.allclose(table["theory no temperature diffusion"], table["theory full"], rtol=1e-6)
+    assert (table["theory no pressure diffusion"].abs() < 1e-9).all()
+    assert (table["dev full in se"].abs() < 3).all()
+    unequal = table.drop(index="mcR_R1")
+    assert (unequal["sim_slope"] + 3 * unequal["sim_slope_se"] < 0).all()
+
+
 def test_nothing_to_do_after_a_run(finished_run):
     work, cfg = finished_run
     proc = snakemake(work, cfg, "-n")
@@ -265,8 +294,8 @@ def test_changing_one_case_reruns_only_that_case(finished_run, test_config, tmp_
             assert wc == "case=R0.7_T1", (rule, wc)
         elif rule in ("claims_table", "all"):  # the run-wide claims table reads every case
             assert wc == "", (rule, wc)
-        else:  # only the figure that draws R0.7_T1
-            assert wc == "figure=fig14", (rule, wc)
+        else:  # only the figures that draw R0.7_T1
+            assert wc in ("figure=fig14", "figure=map_R"), (rule, wc)
 
 
 def test_forcing_one_rule_reruns_it_and_its_dependants(finished_run):

@@ -915,8 +915,10 @@ $defs:
         description: >
           What the figure shows: number_density (n̄_1, n̄_2 vs z̄ of one case with theory),
           number_ratio (ln(n1/n2) vs z̄ of several cases with theory), volume_fraction (ν vs z̄ of several cases),
-          temperature (granular temperature T̄(z̄) of one chute case with the quadratic fit the theory uses).
-        enum: [number_density, number_ratio, volume_fraction, temperature]
+          temperature (granular temperature T̄(z̄) of one chute case with the quadratic fit the theory uses),
+          segregation_map (steady ln(n1/n2) slope of two or more cases against the parameter that varies
+          across them, e.g. a sweep's, with the full, no-T-diffusion and no-p-diffusion theories).
+        enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map]
       cases:
         type: array
         description: Cases drawn in the figure.
