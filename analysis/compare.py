@@ -66,7 +66,9 @@ def ln_ratio_slope(
     Returns
     -------
     dict
-        ``slope``, ``slope_se``, ``intercept``, ``chi2_per_dof``, ``n_bins``, ``z_lo``, ``z_hi``.
+        ``slope``, ``slope_se``, ``intercept``, ``chi2_per_dof``, ``n_bins``, ``z_lo``, ``z_hi``,
+        and the bins used with their weights (``z_used``, ``weights``), so that a theory curve can
+        be fitted with the same estimator (:func:`analysis.figures.line_slope`).
 
     Raises
     ------
@@ -97,6 +99,8 @@ def ln_ratio_slope(
         "n_bins": int(sel.sum()),
         "z_lo": float(x.min()),
         "z_hi": float(x.max()),
+        "z_used": x.tolist(),
+        "weights": w.tolist(),
     }
 
 

@@ -366,10 +366,22 @@ def case_ln_ratio_slope(case: dict, prof: pd.DataFrame, max_relative_error: floa
     return ln_ratio_slope(prof, max_relative_error, z_min=z_min)
 
 
-def line_slope(table: pd.DataFrame, z_lo: float, z_hi: float) -> float:
-    """Least-squares slope of a theory table's ``ln_ratio`` over [z_lo, z_hi] (NaN: < 3 points)."""
+def line_slope(table: pd.DataFrame, z_lo: float, z_hi: float, fit: dict | None = None) -> float:
+    """Slope of a theory table's ``ln_ratio`` over [z_lo, z_hi] (NaN: < 3 points).
+
+    With ``fit`` (the simulation's :func:`analysis.compare.ln_ratio_slope` result) the theory is
+    interpolated to the simulation's bins and fitted with the simulation's weights, so a curved
+    ln(n1/n2) is summarised by the same estimator on both sides; without it, an unweighted
+    least-squares line through the theory's own points.
+    """
     t = table[(table["z"] >= z_lo) & (table["z"] <= z_hi) & np.isfinite(table["ln_ratio"])]
-    return float(np.polyfit(t["z"], t["ln_ratio"], 1)[0]) if len(t) > 2 else math.nan
+    if len(t) <= 2:
+        return math.nan
+    if fit is not None and fit.get("z_used"):
+        z = np.asarray(fit["z_used"], dtype=float)
+        y = np.interp(z, t["z"].to_numpy(), t["ln_ratio"].to_numpy())
+        return float(np.polyfit(z, y, 1, w=np.sqrt(np.asarray(fit["weights"], dtype=float)))[0])
+    return float(np.polyfit(t["z"], t["ln_ratio"], 1)[0])
 
 
 def figure_number_ratio(
@@ -408,7 +420,7 @@ def figure_number_ratio(
     rows = []
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
         fit = case_ln_ratio_slope(case, prof, comparison["max_relative_error"])
-        theory_slope = line_slope(theo, fit["z_lo"], fit["z_hi"])
+        theory_slope = line_slope(theo, fit["z_lo"], fit["z_hi"], fit)
         m2 = case["masses"][1]
         # Eq. 22 (exact for equal sizes) needs a constant T: the isothermal MC only
         eq22 = -(1.0 - m2) / case["temperature"] if case["engine"] == "mc" else math.nan
@@ -426,7 +438,7 @@ def figure_number_ratio(
             "n_bins": fit["n_bins"],
         }
         for label, g in meta.get("variants", {}).items():
-            slope = line_slope(g, fit["z_lo"], fit["z_hi"])
+            slope = line_slope(g, fit["z_lo"], fit["z_hi"], fit)
             if np.isfinite(slope):
                 row[f"slope, theory {label}"] = slope
         if "measured T" in meta.get("variants", {}):
@@ -615,7 +627,7 @@ def _map_values(cases: list[dict]) -> tuple[list[str], list[dict]]:
 
 
 def variant_slopes(
-    case: dict, theo: pd.DataFrame, meta: dict, z_lo: float, z_hi: float
+    case: dict, theo: pd.DataFrame, meta: dict, z_lo: float, z_hi: float, fit: dict | None = None
 ) -> dict[str, float]:
     r"""ln(n1/n2) slopes over [z_lo, z_hi] of the full theory and its two ablations.
 
@@ -645,14 +657,14 @@ def variant_slopes(
         tables = {v: g for v, g in long.groupby("variant", sort=False)}
         if case["engine"] == "mc":
             tables["full"] = theo
-    return {v: line_slope(tables[v], z_lo, z_hi) for v in VARIANTS}
+    return {v: line_slope(tables[v], z_lo, z_hi, fit) for v in VARIANTS}
 
 
 def _map_rows(cases, data, fields, values, comparison) -> list[dict]:
     rows = []
     for case, (prof, theo, meta), vals in zip(cases, data, values, strict=True):
         fit = case_ln_ratio_slope(case, prof, comparison["max_relative_error"])
-        slopes = variant_slopes(case, theo, meta, fit["z_lo"], fit["z_hi"])
+        slopes = variant_slopes(case, theo, meta, fit["z_lo"], fit["z_hi"], fit)
         gate = ((prof.attrs.get("meta") or {}).get("convergence") or {}).get("slope") or {}
         row = {"case": case["case"], "seed": case["seed"]}
         row.update({f: vals[f] for f in fields})
