@@ -471,6 +471,23 @@ def _frictional_factor_claims(run: _Run) -> list[dict]:
     ]
 
 
+#: a fitted value whose standard error exceeds it this many times carries no information
+DEGENERATE_SE_RATIO = 100.0
+
+
+def _degenerate(value: float, se: float) -> bool:
+    """True when a fitted value is undetermined: its SE exceeds DEGENERATE_SE_RATIO × |value|."""
+    return bool(np.isfinite(value) and np.isfinite(se) and se > DEGENERATE_SE_RATIO * abs(value))
+
+
+def _degenerate_verdict(name: str, value: float, se: float) -> str:
+    """Verdict of a claim that rests on a degenerate fit (not a test of the theory)."""
+    return (
+        f"not testable here: the fit that gives {name} is degenerate "
+        f"({name} = {_fmt(value, se)}, SE/|value| = {se / max(abs(value), 1e-300):.2g})"
+    )
+
+
 def _effective_temperature_claims(run: _Run) -> list[dict]:
     """Frictional chute: T_eff (fitted to the slope) against the measured T."""
     by_name, rows = run.by_name, []
@@ -479,7 +496,9 @@ def _effective_temperature_claims(run: _Run) -> list[dict]:
         rse = r.get("T_eff / T_measured se", math.nan)
         if not np.isfinite(ratio):
             continue
-        if by_name[r["case"]]["radius_ratio"] == 1:
+        if _degenerate(ratio, rse):
+            verdict = _degenerate_verdict("T_eff/T", ratio, rse)
+        elif by_name[r["case"]]["radius_ratio"] == 1:
             # M ∝ 1/T (Eq. 22): slopes >10x too large mean T_eff/T > 10
             verdict = _beyond_bound_verdict(ratio, rse, 10, "T_eff/T = ")
         else:
@@ -519,7 +538,9 @@ def _linear_temperature_claims(run: _Run) -> list[dict]:
         eff = run.theo[c["case"]]["effective_temperature"]
         b, bse = float(eff["b"]), float(eff.get("b_se", math.nan))
         verdict = (
-            "reproduced"
+            _degenerate_verdict("dT_eff/dz", b, bse)
+            if _degenerate(b, bse)
+            else "reproduced"
             if b > 2 * bse
             else f"differs: dT_eff/dz = {_fmt(b, bse)}"
             if b + 2 * bse < 0

@@ -144,3 +144,14 @@ def test_verdicts_are_computed_from_the_numbers(tmp_path):
     assert summary.set_index("case").loc["dem_nc", "converged"] == False  # noqa: E712
     html = claims_html(t, summary)
     assert "NOT CONVERGED: dem_nc" in html
+
+
+def test_a_degenerate_fit_is_not_testable():
+    """A fitted value with an SE orders of magnitude above it gives no verdict on the theory."""
+    from analysis.claims import _degenerate, _degenerate_verdict
+
+    assert _degenerate(-168.0, 7.6e6)
+    assert _degenerate(2.15e4, 1.9e9)
+    assert not _degenerate(10.7, 0.63)
+    assert not _degenerate(0.5, 6.0)  # merely inconclusive
+    assert _degenerate_verdict("dT_eff/dz", -168.0, 7.6e6).startswith("not testable here")
