@@ -308,13 +308,25 @@ def test_forcing_one_rule_reruns_it_and_its_dependants(finished_run):
 def test_dataset_gathers_every_case(finished_run, test_config):
     """results/dataset/profiles.parquet loads as one table holding each case's profile values,
     theory curves and recorded seed, with a unit for every quantity."""
+    import copy
+    import importlib.util
+
     from granseg.dataset import load
 
+    spec = importlib.util.spec_from_file_location(
+        "granseg_config_checks_dataset", ROOT / "workflow" / "config_checks.py"
+    )
+    checks = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(checks)
+    schema = yaml.safe_load((ROOT / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    cfg = copy.deepcopy(test_config)
+    checks.expand_sweeps(cfg, schema)  # the hand-written cases and the sweeps' points
     work, _ = finished_run
     out = work / test_config["results_dir"]
     df = load(out / "dataset" / "profiles.parquet")
-    assert set(df["case"]) == set(test_config["cases"])
-    for case, c in test_config["cases"].items():
+    assert set(df["case"]) == set(cfg["cases"])
+    assert len(cfg["cases"]) > len(test_config["cases"])  # the test config carries a sweep
+    for case, c in cfg["cases"].items():
         rows = df[df["case"] == case]
         assert set(rows["seed"]) == {c["seed"]} and set(rows["engine"]) == {c["engine"]}
         prof = pd.read_csv(out / case / "profiles.csv")
