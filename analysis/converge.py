@@ -46,6 +46,7 @@ __all__ = [
     "Budget",
     "run_until_converged",
     "frame_observables_of",
+    "FrameObservables",
     "budget_from_settings",
     "time_scale",
 ]
@@ -136,25 +137,59 @@ def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
 
     :func:`analysis.steady.observable_series` on ``engine.frames_path`` with the masses, unit
     scales and height origin of the engine's metadata; times are its ``frame_times``
-    converted with :func:`time_scale`.
+    converted with :func:`time_scale`. Reads every frame; :class:`FrameObservables` reads
+    each frame once over a run.
     """
-    from analysis.steady import observable_series
+    return FrameObservables()(engine)
 
-    meta = engine.metadata()
-    ls, vs = float(meta["length_scale"]), float(meta["velocity_scale"])
-    t = np.asarray(meta["frame_times"], dtype=float) * time_scale(meta)
-    if len(t) == 0:
-        return t, None
-    masses = {int(k): float(v) for k, v in meta["masses"].items()}
-    obs = observable_series(
-        engine.frames_path,
-        masses,
-        length_scale=ls,
-        velocity_scale=vs,
-        z_origin=float(meta["z_origin"]) * ls,
-        times=t,
-    )
-    return t, obs
+
+class FrameObservables:
+    """:func:`frame_observables_of` that parses only the frames appended since its last call.
+
+    The run-until-converged loop asks for the observables after every chunk; the frames file
+    only grows between two calls, so the rows of the frames already seen are kept and only the
+    new frames are read (parsing a dump is the dominant cost of an assessment: a DEM case of
+    16 chunks would otherwise parse its first chunk 16 times). The cached rows are dropped when
+    the file no longer starts with the frames seen (fewer frames, or another step at the last
+    seen frame), e.g. after an engine truncated its frames to a checkpoint.
+    """
+
+    def __init__(self) -> None:
+        self._obs: Any = None
+
+    def __call__(self, engine) -> tuple[np.ndarray, Any]:
+        import pandas as pd
+
+        from analysis.reader import read_frames, scan_dump
+        from analysis.steady import observable_series
+
+        meta = engine.metadata()
+        ls, vs = float(meta["length_scale"]), float(meta["velocity_scale"])
+        t = np.asarray(meta["frame_times"], dtype=float) * time_scale(meta)
+        if len(t) == 0:
+            self._obs = None
+            return t, None
+        steps = scan_dump(engine.frames_path).steps
+        old = self._obs
+        n_old = 0 if old is None else len(old)
+        if n_old and (n_old > len(steps) or int(old["step"].iloc[-1]) != int(steps[n_old - 1])):
+            old, n_old = None, 0
+        masses = {int(k): float(v) for k, v in meta["masses"].items()}
+        new = observable_series(
+            read_frames(engine.frames_path, length_scale=ls, velocity_scale=vs, start=n_old),
+            masses,
+            z_origin=float(meta["z_origin"]) * ls,
+            times=t[n_old : len(steps)],
+        )
+        obs = new if old is None else pd.concat([old, new], ignore_index=True)
+        if len(obs) != len(t):
+            raise ValueError(
+                f"{engine.frames_path}: {len(obs)} frames but {len(t)} frame times in the "
+                "engine's metadata"
+            )
+        obs["t"] = t
+        self._obs = obs
+        return t, obs.copy()
 
 
 class _NoFrames:
@@ -230,7 +265,7 @@ def run_until_converged(
     *,
     gate: Callable[..., Any],
     budget: Budget,
-    observables: Callable[[Any], tuple[np.ndarray, Any]] = frame_observables_of,
+    observables: Callable[[Any], tuple[np.ndarray, Any]] | None = None,
     gate_kwargs: Mapping[str, Any] | None = None,
     output_path: str | Path | None = None,
     history_path: str | Path | None = None,
@@ -251,8 +286,9 @@ def run_until_converged(
         ``analysis_start``) through ``gate_kwargs``.
     budget : Budget
         Chunk length and the simulated- and wall-time budgets.
-    observables : callable
-        ``observables(engine) -> (t, obs)`` from the frames so far.
+    observables : callable, optional
+        ``observables(engine) -> (t, obs)`` from the frames so far; default a new
+        :class:`FrameObservables` (each frame parsed once over the run).
     gate_kwargs : mapping, optional
         Extra keyword arguments of ``gate``.
     output_path : str or pathlib.Path, optional
@@ -274,6 +310,8 @@ def run_until_converged(
     hpath = _history_path(engine, history_path)
     history, wall_before = _load_history(hpath, engine.time(), tol)
     kwargs = dict(gate_kwargs or {})
+    if observables is None:
+        observables = FrameObservables()
     start = clock()
 
     def assess() -> tuple[Any, bool, float | None]:

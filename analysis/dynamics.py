@@ -435,15 +435,17 @@ def dynamics_case(
     import json
     import os
 
-    from analysis.reader import read_frames
+    from analysis.reader import read_frames, scan_dump
 
     sim = json.loads(open(simulation_json).read())
-    frames = list(read_frames(frames_path, length_scale=length_scale))
-    t = frame_times_of(sim, np.array([fr.step for fr in frames]))
+    t = frame_times_of(sim, scan_dump(frames_path).steps)
     # the relaxation from the mixed start: frames from the end of the kick (a DEM dump begins
-    # with the settling of its filling under untilted gravity)
-    flowing = np.flatnonzero(t >= flow_start_of(sim) - 1e-9 * max(1.0, float(t[-1])))
-    frames, t = [frames[i] for i in flowing[::frame_stride]], t[flowing[::frame_stride]]
+    # with the settling of its filling under untilted gravity); only those frames are parsed
+    first = int(np.flatnonzero(t >= flow_start_of(sim) - 1e-9 * max(1.0, float(t[-1])))[0])
+    frames = list(
+        read_frames(frames_path, length_scale=length_scale, start=first, step=frame_stride)
+    )
+    t = t[first::frame_stride]
     _, gap = gap_series(frames, t)
     profiles = pd.read_csv(profiles_csv)
     try:

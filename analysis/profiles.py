@@ -537,9 +537,11 @@ def bin_profiles(
 
     index = scan_dump(frames_path)
     n_total = index.n_frames
-    obs = observable_series(
-        frames_path, masses, species, length_scale, velocity_scale, z_origin=z_origin, times=times
+    # parsed once: the gate's series and the binning of its window use the same frames
+    all_frames = list(
+        read_frames(frames_path, length_scale=length_scale, velocity_scale=velocity_scale)
     )
+    obs = observable_series(all_frames, masses, species, z_origin=z_origin, times=times)
     gate_kw = {"min_blocks": int(n_blocks), **dict(convergence or {})}
     report = assess_convergence(
         obs["t"].to_numpy(),
@@ -554,11 +556,8 @@ def bin_profiles(
     if not 0 <= discard < n_total:
         raise ValueError(f"{frames_path}: discard_frames={discard} leaves no frames of {n_total}")
     blocks = max(2, min(blocks, n_total - discard))
-    frames = read_frames(
-        frames_path, length_scale=length_scale, velocity_scale=velocity_scale, start=discard
-    )
     binner = ProfileBinner(
-        frames,
+        all_frames[discard:],
         bin_width=float(bin_width),
         z_max=z_max,
         masses=masses,

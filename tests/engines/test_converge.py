@@ -10,6 +10,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 from analysis.converge import Budget, budget_from_settings, run_until_converged
@@ -161,3 +163,85 @@ def test_a_larger_budget_continues_an_unconverged_run(tmp_path):
 def test_bad_budget_is_named(block, field):
     with pytest.raises(ValueError, match=field):
         budget_from_settings(block)
+
+
+# --- FrameObservables: each frame parsed once over a run ---------------------------------------
+
+
+class _DumpEngine:
+    """Engine stand-in: a dump file grown or truncated by the test, with its metadata."""
+
+    def __init__(self, path):
+        self.frames_path = path
+        self.steps: list[int] = []
+
+    def write(self, steps, rng) -> None:
+        from granseg.frames import Frame, write_frame
+
+        with open(self.frames_path, "a") as fh:
+            for step in steps:
+                n = 12
+                write_frame(
+                    fh,
+                    Frame(
+                        step=step,
+                        box=np.array([[0.0, 6.0], [0.0, 6.0], [0.0, 20.0]]),
+                        ids=np.arange(1, n + 1),
+                        types=np.array([1, 2] * (n // 2)),
+                        radius=np.full(n, 0.5),
+                        pos=rng.uniform(0.5, 5.5, (n, 3)),
+                        vel=rng.normal(size=(n, 3)),
+                    ),
+                )
+                self.steps.append(step)
+
+    def truncate(self, keep: int) -> None:
+        from analysis.reader import scan_dump
+
+        index = scan_dump(self.frames_path)
+        lines = self.frames_path.read_text().splitlines(keepends=True)
+        self.frames_path.write_text("".join(lines[: keep * (9 + index.n_atoms)]))
+        self.steps = self.steps[:keep]
+
+    def metadata(self) -> dict:
+        return {
+            "length_scale": 2.0,
+            "velocity_scale": 2.0**0.5,
+            "frame_times": [0.5 * s for s in self.steps],
+            "masses": {"1": 1.0, "2": 0.5},
+            "z_origin": 0.25,
+        }
+
+
+def test_frame_observables_parses_only_new_frames_and_matches_a_full_read(tmp_path, monkeypatch):
+    import analysis.reader as reader
+    from analysis.converge import FrameObservables, frame_observables_of
+
+    rng = np.random.default_rng(5)
+    eng = _DumpEngine(tmp_path / "frames.dump")
+    eng.write(range(0, 5), rng)
+    parsed = []
+    real = reader.read_frames
+
+    def counting(*args, **kwargs):
+        for fr in real(*args, **kwargs):
+            parsed.append(fr.step)
+            yield fr
+
+    monkeypatch.setattr(reader, "read_frames", counting)
+    obs = FrameObservables()
+    obs(eng)
+    eng.write(range(5, 8), rng)
+    t, inc = obs(eng)
+    assert parsed == list(range(8))  # the first five frames were not parsed again
+    t_full, full = frame_observables_of(eng)
+    np.testing.assert_array_equal(t, t_full)
+    np.testing.assert_allclose(t, 0.5 * np.arange(8) * 2.0 / 2.0**0.5)
+    pd.testing.assert_frame_equal(inc, full)
+    # truncated (e.g. to a checkpoint) and regrown with other frames: the cache is dropped
+    eng.truncate(3)
+    eng.write(range(3, 6), np.random.default_rng(9))
+    parsed.clear()
+    _, after = obs(eng)
+    assert parsed == list(range(6))
+    pd.testing.assert_frame_equal(after, frame_observables_of(eng)[1])
