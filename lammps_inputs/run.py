@@ -47,6 +47,7 @@ paper run fastest serially.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import logging
@@ -126,19 +127,32 @@ def declared_files(input_path: str | PathLike) -> dict[str, list[str]]:
 
 
 def restart_step(restart_path: str | PathLike, lmp: str = "lmp") -> int | None:
-    """Timestep stored in a restart file, or None if LAMMPS cannot read it."""
-    if not Path(restart_path).is_file():
+    """Timestep stored in a restart file, or None if LAMMPS cannot read it.
+
+    Asks ``lmp -restart2info`` (about 0.5 s a call); the answer is remembered for the file's
+    path, size and modification time, so the chunked run, which looks at the same restart
+    files before and after every chunk, starts LAMMPS for this only when a file changed.
+    """
+    path = Path(restart_path)
+    if not path.is_file():
         return None
+    st = path.stat()
     try:
-        proc = subprocess.run(
-            [find_lmp(lmp), "-restart2info", str(restart_path), "-log", "none", "-nocite"],
-            capture_output=True,
-            text=True,
-            timeout=120,
-            start_new_session=True,
-        )
-    except subprocess.TimeoutExpired:
+        return _restart_step_of(str(path.resolve()), st.st_size, st.st_mtime_ns, lmp)
+    except subprocess.TimeoutExpired:  # not remembered: a slow machine may answer next time
         return None
+
+
+@functools.lru_cache(maxsize=64)
+def _restart_step_of(restart_path: str, size: int, mtime_ns: int, lmp: str) -> int | None:
+    """:func:`restart_step` of one version of a file (``size`` and ``mtime_ns`` key the cache)."""
+    proc = subprocess.run(
+        [find_lmp(lmp), "-restart2info", restart_path, "-log", "none", "-nocite"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        start_new_session=True,
+    )
     m = re.search(r"Current timestep number\s*=\s*(\d+)", proc.stdout)
     if proc.returncode != 0 or m is None:
         return None
@@ -194,29 +208,38 @@ def _truncate_dump(path: Path, step: int) -> None:
 
 
 def _truncate_chunks(path: Path, step: int) -> None:
-    """Cut every ``fix ave/chunk`` block with timestep > step."""
+    """Cut every ``fix ave/chunk`` block with timestep > step (and a last line without newline).
+
+    Comment lines are kept wherever they are; the file is rewritten (atomically) only when
+    something is cut, so resuming a run whose chunk file ends at ``step`` costs one read.
+    """
     if not path.exists():
         return
-    tmp = path.with_name(path.name + ".truncating")
-    with open(path) as src, open(tmp, "w") as dst:
-        remaining = 0
+    keep, remaining, cut = 0, 0, False
+    with open(path, "rb") as src:
         for line in src:
-            if line.startswith("#"):
-                dst.write(line)
-                continue
-            if not line.endswith("\n"):
+            if not line.endswith(b"\n"):
+                cut = True
                 break
-            if remaining == 0:
-                fields = line.split()
-                try:
-                    if int(fields[0]) > step:
+            if not line.startswith(b"#"):
+                if remaining == 0:
+                    fields = line.split()
+                    try:
+                        if int(fields[0]) > step:
+                            cut = True
+                            break
+                        remaining = int(fields[1])
+                    except (ValueError, IndexError):
+                        cut = True
                         break
-                    remaining = int(fields[1])
-                except (ValueError, IndexError):
-                    break
-            else:
-                remaining -= 1
-            dst.write(line)
+                else:
+                    remaining -= 1
+            keep += len(line)
+    if not cut:
+        return
+    tmp = path.with_name(path.name + ".truncating")
+    with open(path, "rb") as src, open(tmp, "wb") as dst:
+        dst.write(src.read(keep))
     os.replace(tmp, path)
 
 

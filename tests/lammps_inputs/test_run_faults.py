@@ -148,3 +148,45 @@ def test_a_failed_run_leaves_its_restarts_usable(tmp_path):
         run_lammps(inp, tmp_path / "log.lammps", workdir=tmp_path, lmp=str(exe))
     state = json.loads((tmp_path / RUN_STATE).read_text())
     assert state == {"fingerprint": run_fingerprint(inp), "completed": False}
+
+
+def test_truncate_chunks_cuts_later_blocks_and_leaves_a_complete_file_untouched(tmp_path):
+    from lammps_inputs.run import _truncate_chunks
+
+    header = "# Chunk-averaged data\n# Timestep Number-of-chunks Total-count\n"
+    blocks = "".join(f"{s} 2 10\n  1 0.5 3\n  2 1.5 7\n" for s in (100, 200, 300))
+    path = tmp_path / "chunks.txt"
+    path.write_text(header + blocks)
+    _truncate_chunks(path, 200)
+    kept = header + "".join(f"{s} 2 10\n  1 0.5 3\n  2 1.5 7\n" for s in (100, 200))
+    assert path.read_text() == kept
+    before = path.stat().st_mtime_ns, path.stat().st_ino
+    _truncate_chunks(path, 200)  # nothing to cut: the file is not rewritten
+    assert (path.stat().st_mtime_ns, path.stat().st_ino) == before
+    path.write_text(kept + "300 2 10\n  1 0.5")  # killed in the middle of a line
+    _truncate_chunks(path, 10**9)
+    assert path.read_text() == kept + "300 2 10\n"
+
+
+def test_restart_step_asks_lammps_once_per_version_of_a_file(tmp_path, monkeypatch):
+    import subprocess as sp
+
+    import lammps_inputs.run as run
+
+    calls = []
+
+    def fake_run(cmd, **kwargs):
+        calls.append(cmd)
+        step = Path(cmd[2]).read_text().strip()
+        return sp.CompletedProcess(cmd, 0, f"Current timestep number = {step}\n", "")
+
+    monkeypatch.setattr(run.subprocess, "run", fake_run)
+    monkeypatch.setattr(run, "find_lmp", lambda lmp="lmp": "lmp")
+    run._restart_step_of.cache_clear()
+    path = tmp_path / "restart.a"
+    path.write_text("1000")
+    assert run.restart_step(path) == 1000 and run.restart_step(path) == 1000
+    assert len(calls) == 1
+    path.write_text("20000")  # rewritten: another size, another answer
+    assert run.restart_step(path) == 20000 and len(calls) == 2
+    assert run.restart_step(tmp_path / "missing") is None and len(calls) == 2
