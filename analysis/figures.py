@@ -30,8 +30,6 @@ from analysis.plotting import (  # noqa: E402
     plot_theory_profiles,
     plot_volume_fraction,
 )
-from theory.ablations import VARIANTS, chute_ablations, equal_size_temperature_diffusion  # noqa: E402
-from theory.fits import PolynomialTemperature  # noqa: E402
 
 __all__ = [
     "figure_segregation_map",
@@ -641,6 +639,10 @@ def variant_slopes(
     (Eq. 11; :func:`theory.equilibrium.chute_profile` reduces to it).
     """
     variants = meta.get("variants", {})
+    # the theory is imported where it is solved: most figure jobs never need it (start-up cost)
+    from theory.ablations import VARIANTS, chute_ablations
+    from theory.fits import PolynomialTemperature
+
     if all(v in variants for v in VARIANTS):
         tables = {v: variants[v] for v in VARIANTS}
     else:
@@ -690,6 +692,8 @@ def _map_rows(cases, data, fields, values, comparison) -> list[dict]:
 
 
 def _draw_map(axes, table: pd.DataFrame, x: str, groups: list[str]) -> None:
+    from theory.ablations import VARIANTS
+
     ax, ax_dev = axes
     styles = {"full": "-", "no temperature diffusion": "--", "no pressure diffusion": ":"}
     markers = {"full": "s", "no temperature diffusion": "^", "no pressure diffusion": "v"}
@@ -884,6 +888,8 @@ def figure_chute_theory(
             }
         )
     if radius_ratio == 1.0:
+        from theory.ablations import equal_size_temperature_diffusion
+
         coef = equal_size_temperature_diffusion(density_ratio)
         for r in coef.itertuples():
             rows.append(

@@ -49,7 +49,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from MDAnalysis.analysis.base import Results
 
 from analysis.steady import frame_observables
 from granseg.frames import Frame
@@ -252,6 +251,9 @@ class ProfileBinner:
             except TypeError:
                 raise ValueError("frames has no len(): pass n_frames") from None
         self._n_total = int(n_frames)
+        # imported here: reading a profile table (most jobs) needs no MDAnalysis
+        from MDAnalysis.analysis.base import Results
+
         self.results = Results()
 
     # -- AnalysisBase interface ------------------------------------------------------------

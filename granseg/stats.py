@@ -31,7 +31,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-from scipy.stats import chi2
 
 __all__ = [
     "BlockingResult",
@@ -269,6 +268,8 @@ def blocking_analysis(x: np.ndarray, quantile: float = 0.99) -> BlockingResult:
     df = np.arange(1, len(terms) + 1)
     levels["M"] = M
     levels = levels.drop(columns="term")
+    from scipy.stats import chi2  # imported here: scipy.stats costs ~1 s at start-up
+
     passed = np.nonzero(M < chi2.ppf(quantile, df))[0]
     converged = passed.size > 0
     if converged:
