@@ -154,8 +154,13 @@ class FrameObservables:
     seen frame), e.g. after an engine truncated its frames to a checkpoint.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, keep_frames: bool = False) -> None:
         self._obs: Any = None
+        self.keep_frames = keep_frames
+        #: The parsed frames (with ``keep_frames``), e.g. for the dump's parse cache
+        #: (:func:`analysis.reader.write_frame_cache`).
+        self.frames: list = []
+        self.scales: tuple[float, float] = (1.0, 1.0)
 
     def __call__(self, engine) -> tuple[np.ndarray, Any]:
         import pandas as pd
@@ -167,16 +172,22 @@ class FrameObservables:
         ls, vs = float(meta["length_scale"]), float(meta["velocity_scale"])
         t = np.asarray(meta["frame_times"], dtype=float) * time_scale(meta)
         if len(t) == 0:
-            self._obs = None
+            self._obs, self.frames = None, []
             return t, None
         steps = scan_dump(engine.frames_path).steps
         old = self._obs
         n_old = 0 if old is None else len(old)
         if n_old and (n_old > len(steps) or int(old["step"].iloc[-1]) != int(steps[n_old - 1])):
-            old, n_old = None, 0
+            old, n_old, self.frames = None, 0, []
         masses = {int(k): float(v) for k, v in meta["masses"].items()}
+        parsed = list(
+            read_frames(engine.frames_path, length_scale=ls, velocity_scale=vs, start=n_old)
+        )
+        if self.keep_frames:
+            self.frames.extend(parsed)
+            self.scales = (ls, vs)
         new = observable_series(
-            read_frames(engine.frames_path, length_scale=ls, velocity_scale=vs, start=n_old),
+            parsed,
             masses,
             z_origin=float(meta["z_origin"]) * ls,
             times=t[n_old : len(steps)],

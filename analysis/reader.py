@@ -28,22 +28,43 @@ length unit, so ``length_scale = 2`` gives z̄ = 2 z/d and ``velocity_scale = sq
 v̄ = v/sqrt(g R1) = sqrt(2) v/sqrt(g d). Masses need no conversion (m1 = 1 in both).
 
 Speed: MDAnalysis parses each atom line in Python, about 3.5 s per 1000 frames of 600 particles
-on a 2-core development machine, 3-4 times slower than ``numpy.loadtxt`` on the same file.
+on a 2-core development machine, 3-4 times slower than ``numpy.loadtxt`` on the same file. A
+pipeline reads each dump several times (the convergence loop, ``bin_profiles``, the dynamics and
+insertion rules), so the frames MDAnalysis parsed once are kept beside the dump in a *parse
+cache* (:func:`write_frame_cache`, ``<dump>.parsed.npz``: the arrays exactly as
+:func:`read_frames` yielded them, with the BLAKE2 digest of the dump's bytes). :func:`read_frames`
+uses the cache only when the digest matches the dump as it is now, so an edited, regrown or
+replaced dump is parsed again; a damaged cache is ignored with a warning.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
 import warnings
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from itertools import islice
+from pathlib import Path
 
 import numpy as np
 
 from granseg.frames import Frame
 
-__all__ = ["DumpFormatError", "DumpIndex", "count_frames", "read_frames", "scan_dump"]
+__all__ = [
+    "DumpFormatError",
+    "DumpIndex",
+    "cache_is_current",
+    "cache_path",
+    "count_frames",
+    "file_digest",
+    "read_frames",
+    "scan_dump",
+    "write_frame_cache",
+]
+
+#: Suffix of the parse cache written beside a dump (:func:`write_frame_cache`).
+CACHE_SUFFIX = ".parsed.npz"
 
 _REQUIRED = ("id", "type", "radius", "x", "y", "z")
 _VELOCITY = ("vx", "vy", "vz")
@@ -308,6 +329,127 @@ def _diagnose(index: DumpIndex, frame: int, exc: Exception) -> DumpFormatError:
     )
 
 
+def cache_path(path: str | os.PathLike) -> Path:
+    """Where the parse cache of the dump ``path`` lives: ``<path>.parsed.npz``."""
+    return Path(os.fspath(path) + CACHE_SUFFIX)
+
+
+def file_digest(path: str | os.PathLike) -> str:
+    """BLAKE2b (128-bit) hex digest of a file's bytes (about 0.2 s per 100 MB)."""
+    h = hashlib.blake2b(digest_size=16)
+    with open(path, "rb") as fh:
+        while block := fh.read(1 << 24):
+            h.update(block)
+    return h.hexdigest()
+
+
+def write_frame_cache(
+    path: str | os.PathLike,
+    frames: Sequence[Frame],
+    *,
+    length_scale: float = 1.0,
+    velocity_scale: float = 1.0,
+) -> Path:
+    """Keep the frames parsed from the dump ``path`` beside it for later :func:`read_frames`.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The dump the frames were read from, unchanged since.
+    frames : sequence of Frame
+        Every frame of the dump, in order, exactly as :func:`read_frames` yielded them with
+        ``length_scale`` and ``velocity_scale``.
+    length_scale, velocity_scale : float
+        The scale factors they were read with (another scale is applied on reading).
+
+    Returns
+    -------
+    pathlib.Path
+        The cache file (written atomically).
+
+    Raises
+    ------
+    ValueError
+        If the number of frames or their steps differ from the dump's (the frames are not all
+        of this file's frames).
+    """
+    index = scan_dump(path)
+    steps = np.array([f.step for f in frames], dtype=np.int64)
+    if len(frames) != index.n_frames or not np.array_equal(steps, index.steps):
+        raise ValueError(
+            f"{os.fspath(path)}: {len(frames)} frames given for a dump of {index.n_frames}; "
+            "the parse cache needs every frame of the file"
+        )
+    arrays = {
+        "digest": np.array(file_digest(path)),
+        "scales": np.array([length_scale, velocity_scale], dtype=float),
+        "steps": steps,
+        "box": np.stack([f.box for f in frames]),
+        "pos": np.stack([f.pos for f in frames]),
+    }
+    for name in ("ids", "types", "radius"):
+        cols = np.stack([getattr(f, name) for f in frames])
+        # constant over the run (sorted ids, no swaps): stored once
+        arrays[name] = cols[:1] if (cols == cols[:1]).all() else cols
+    if frames[0].vel is not None:
+        arrays["vel"] = np.stack([f.vel for f in frames])
+    target = cache_path(path)
+    tmp = target.with_name(f".{target.name}.tmp")
+    with open(tmp, "wb") as fh:
+        np.savez(fh, **arrays)
+    os.replace(tmp, target)
+    return target
+
+
+def cache_is_current(path: str | os.PathLike) -> bool:
+    """Whether the dump ``path`` has a parse cache made from its current bytes."""
+    target = cache_path(path)
+    if not target.exists():
+        return False
+    try:
+        with np.load(target) as z:
+            return str(z["digest"]) == file_digest(path)
+    except (OSError, ValueError, KeyError, EOFError):
+        return False
+
+
+def _cached(path: str | os.PathLike, length_scale: float, velocity_scale: float):
+    """The parse cache's arrays rescaled to the requested units, or None (absent or stale)."""
+    target = cache_path(path)
+    if not target.exists():
+        return None
+    try:
+        with np.load(target) as z:
+            if str(z["digest"]) != file_digest(path):
+                return None
+            data = {k: z[k] for k in z.files}
+    except (OSError, ValueError, KeyError, EOFError) as exc:
+        warnings.warn(f"{target}: unreadable parse cache ignored ({exc})", stacklevel=3)
+        return None
+    ls, vs = (float(x) for x in data["scales"])
+    if length_scale != ls:
+        for key in ("box", "pos", "radius"):
+            data[key] = data[key] * (length_scale / ls)
+    if "vel" in data and velocity_scale != vs:
+        data["vel"] = data["vel"] * (velocity_scale / vs)
+    return data
+
+
+def _cached_frames(data, frames: range) -> Iterator[Frame]:
+    """Frames ``frames`` of a loaded parse cache."""
+    vel = data.get("vel")
+    for k in frames:
+        yield Frame(
+            step=int(data["steps"][k]),
+            box=data["box"][k],
+            ids=data["ids"][k if len(data["ids"]) > 1 else 0],
+            types=data["types"][k if len(data["types"]) > 1 else 0],
+            radius=data["radius"][k if len(data["radius"]) > 1 else 0],
+            pos=data["pos"][k],
+            vel=None if vel is None else vel[k],
+        )
+
+
 def read_frames(
     path: str | os.PathLike,
     length_scale: float = 1.0,
@@ -320,7 +462,9 @@ def read_frames(
 
     The file is read with MDAnalysis (``format="LAMMPSDUMP"``, ``lammps_coordinate_convention=
     "unscaled"``, ``radius`` and the other columns as ``additional_columns``); atoms come back
-    sorted by id. Lengths and velocities are multiplied by the scale factors:
+    sorted by id. When a parse cache of the file's current bytes exists
+    (:func:`write_frame_cache`), the frames come from it instead, identical to a parse. Lengths
+    and velocities are multiplied by the scale factors:
 
     .. math::
 
@@ -357,12 +501,16 @@ def read_frames(
         a non-finite value, a repeated atom id or a non-positive radius; steps that do not
         increase are structural damage. The message names the file, frame and line.
     """
-    import MDAnalysis as mda
-
     if length_scale <= 0 or velocity_scale <= 0:
         raise ValueError("length_scale and velocity_scale must be positive")
     if step < 1:
         raise ValueError("step must be >= 1")
+    cached = _cached(path, length_scale, velocity_scale)
+    if cached is not None:
+        yield from _cached_frames(cached, range(len(cached["steps"]))[slice(start, stop, step)])
+        return
+    import MDAnalysis as mda
+
     index = scan_dump(path)
     frames = range(index.n_frames)[slice(start, stop, step)]
     if len(frames) == 0:

@@ -207,3 +207,67 @@ def test_non_finite_values_and_empty_file(tmp_path):
     empty.write_text("")
     with pytest.raises(DumpFormatError, match="empty"):
         count_frames(empty)
+
+
+# --- the parse cache: frames parsed once, reused while the dump's bytes are unchanged ----------
+
+
+def _same_frames(a, b, exact=True):
+    assert len(a) == len(b)
+    for f, g in zip(a, b, strict=True):
+        assert f.step == g.step
+        for name in ("ids", "types", "radius", "pos", "vel", "box"):
+            x, y = getattr(f, name), getattr(g, name)
+            if x is None or y is None:
+                assert x is None and y is None
+            elif exact:
+                np.testing.assert_array_equal(x, y)
+                assert x.dtype == y.dtype
+            else:
+                np.testing.assert_allclose(x, y, rtol=1e-14, atol=0)
+
+
+@pytest.mark.parametrize("vel", [True, False])
+def test_parse_cache_gives_the_parsed_frames_without_mdanalysis(tmp_path, monkeypatch, vel):
+    import MDAnalysis
+
+    from analysis.reader import cache_is_current, write_frame_cache
+
+    path = _write(tmp_path / "f.dump", _frames(n_frames=6, vel=vel))
+    parsed = list(read_frames(path, length_scale=2.0, velocity_scale=np.sqrt(2.0)))
+    assert not cache_is_current(path)
+    write_frame_cache(path, parsed, length_scale=2.0, velocity_scale=np.sqrt(2.0))
+    assert cache_is_current(path)
+
+    def no_parse(*args, **kwargs):
+        raise AssertionError("the dump was parsed although its cache is current")
+
+    monkeypatch.setattr(MDAnalysis, "Universe", no_parse)
+    _same_frames(list(read_frames(path, length_scale=2.0, velocity_scale=np.sqrt(2.0))), parsed)
+    sliced = list(read_frames(path, 2.0, np.sqrt(2.0), start=1, stop=6, step=2))
+    _same_frames(sliced, parsed[1:6:2])
+    monkeypatch.undo()
+    # other units: rescaled from the cache, equal to a parse in those units to round-off
+    cache = tmp_path / "f.dump.parsed.npz"
+    cache.rename(tmp_path / "keep.npz")
+    unscaled = list(read_frames(path))
+    (tmp_path / "keep.npz").rename(cache)
+    _same_frames(list(read_frames(path)), unscaled, exact=False)
+
+
+def test_parse_cache_is_ignored_when_the_dump_changed_or_the_cache_is_damaged(tmp_path):
+    from analysis.reader import cache_is_current, write_frame_cache
+
+    frames = _frames(n_frames=5)
+    path = _write(tmp_path / "f.dump", frames[:4])
+    write_frame_cache(path, list(read_frames(path)))
+    with open(path, "a") as fh:  # the run went on: one more frame
+        write_frame(fh, frames[4])
+    assert not cache_is_current(path)
+    assert [f.step for f in read_frames(path)] == [0, 100, 200, 300, 400]
+    (tmp_path / "f.dump.parsed.npz").write_bytes(b"not an npz archive")
+    with pytest.warns(UserWarning, match="unreadable parse cache ignored"):
+        assert len(list(read_frames(path))) == 5
+    (tmp_path / "f.dump.parsed.npz").unlink()
+    with pytest.raises(ValueError, match="4 frames given for a dump of 5"):
+        write_frame_cache(path, list(read_frames(path))[:4])

@@ -14,7 +14,13 @@ import sys
 from pathlib import Path
 
 from analysis import steady
-from analysis.converge import budget_from_settings, run_until_converged, time_scale
+from analysis.converge import (
+    FrameObservables,
+    budget_from_settings,
+    run_until_converged,
+    time_scale,
+)
+from analysis.reader import write_frame_cache
 from granseg.engine import open_engine
 from granseg.io import atomic_write_json
 
@@ -40,8 +46,14 @@ def main(
     kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
     if budget.min_production_tau is not None:
         kwargs["min_production_taus"] = budget.min_production_tau
+    observed = FrameObservables(keep_frames=True)
     record = run_until_converged(
-        engine, gate=steady.assess_convergence, budget=budget, gate_kwargs=kwargs, log=logging.info
+        engine,
+        gate=steady.assess_convergence,
+        budget=budget,
+        observables=observed,
+        gate_kwargs=kwargs,
+        log=logging.info,
     )
     c = record["convergence"]
     logging.info(
@@ -56,7 +68,17 @@ def main(
     for name, path in outputs.items():
         if name != "meta":
             _copy_atomic(Path(files[name]), Path(path))
+    _keep_parse(Path(outputs["frames"]), observed)
     atomic_write_json(outputs["meta"], record)
+
+
+def _keep_parse(frames_path: Path, observed: FrameObservables) -> None:
+    """The frames the loop parsed, as the published dump's parse cache (reused downstream)."""
+    try:
+        ls, vs = observed.scales
+        write_frame_cache(frames_path, observed.frames, length_scale=ls, velocity_scale=vs)
+    except ValueError as err:  # e.g. stopped before any assessment: downstream parses the dump
+        logging.info("no parse cache for %s: %s", frames_path, err)
 
 
 if __name__ == "__main__":
