@@ -6,7 +6,8 @@ plotting function with the figure's profile and theory tables. Adding a figure k
 
 1. a plotting function (``analysis.figures`` or another module) with the signature of
    :data:`FIGURE_ARGUMENTS`, writing the PNG and its CSV table;
-2. its entry in :data:`FIGURE_KINDS` (function, caption, how many cases it draws, which engines);
+2. its entry in :data:`FIGURE_KINDS` (function, caption, how many cases it draws, which kinds of
+   engine, :data:`granseg.engine.ENGINE_KINDS`);
 3. its caption: a ``{% elif kind == "<kind>" %}`` section of ``workflow/report/figure.rst`` (and of
    ``workflow/report/comparison_table.rst`` for its table);
 4. the value in the ``kind`` enum of ``$defs.figure`` in ``workflow/schemas/config.schema.yaml``.
@@ -37,8 +38,6 @@ __all__ = ["FigureKind", "FIGURE_KINDS", "FIGURE_ARGUMENTS", "figure_kind", "plo
 #: the figure's identity and the case summaries the workflow passes (``figure_params``).
 FIGURE_ARGUMENTS: tuple[str, ...] = ("name", "paper_figure", "title", "cases", "comparison")
 
-CHUTE_ENGINES = ("edmd", "dem")
-
 
 @dataclass(frozen=True)
 class FigureKind:
@@ -55,8 +54,9 @@ class FigureKind:
         ``workflow/report/figure.rst``).
     single_case : bool
         The figure draws exactly one case.
-    engines : tuple of str or None
-        Engines whose cases the figure can draw (None: any).
+    engine_kinds : tuple of str or None
+        Kinds of engine (:data:`granseg.engine.ENGINE_KINDS`) whose cases the figure can draw
+        (None: any).
     min_cases : int
         Fewest cases the figure needs.
     """
@@ -64,7 +64,7 @@ class FigureKind:
     function: str
     caption: str
     single_case: bool = False
-    engines: tuple[str, ...] | None = None
+    engine_kinds: tuple[str, ...] | None = None
     min_cases: int = 1
 
 
@@ -87,7 +87,7 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         "analysis.figures:figure_temperature",
         "granular temperature of one chute case with the quadratic fit the theory uses",
         single_case=True,
-        engines=CHUTE_ENGINES,
+        engine_kinds=("chute",),
     ),
     "segregation_map": FigureKind(
         "analysis.figures:figure_segregation_map",

@@ -66,12 +66,13 @@ from granseg.engine import INITIAL_ORDERS
 from granseg.frames import Frame, write_frame
 from hardspheres import _mc_kernels as K
 from hardspheres._run import ChunkedRun, versions
-from hardspheres.packing import MC_PACKING_LIMIT, mc_lattice_top
+from hardspheres.packing import MC_PACKING_LIMIT, check_mc_packing, mc_lattice_top
 
 __all__ = [
     "run_mc",
     "MCEngine",
     "check_settings",
+    "check_packing",
     "initial_lattice",
     "count_overlaps",
     "LID_MARGIN",
@@ -198,6 +199,34 @@ def check_settings(**settings: Any) -> dict[str, Any]:
         "seed",
     )
     return _validate({k: settings[k] for k in keys})
+
+
+def check_packing(**settings: Any) -> float:
+    """Refuse a box that cannot hold its particles (:func:`hardspheres.packing.check_mc_packing`).
+
+    A start-up check of the workflow (``granseg.engine.ENGINES["mc"].checks``), made before
+    :func:`check_settings` so that an overfull box is reported as such.
+
+    Parameters
+    ----------
+    **settings
+        The run settings; ``n1``, ``n2``, ``radius_ratio``, ``box_width`` and ``lid_height``
+        are read [-, -, -, R1, R1].
+
+    Returns
+    -------
+    float
+        The mean volume fraction, when it is acceptable.
+
+    Raises
+    ------
+    ValueError
+        Naming the settings that decide the packing.
+    """
+    return check_mc_packing(
+        **{k: settings[k] for k in ("n1", "n2", "radius_ratio", "box_width", "lid_height")},
+        where="with mc.n1/mc.n2/box_width/mc.lid_height",
+    )
 
 
 # --------------------------------------------------------------------------- set-up helpers

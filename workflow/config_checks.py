@@ -2,8 +2,10 @@
 
 Called by ``workflow/rules/common.smk`` after the schema has filled in the defaults and before
 any job is planned, so a bad value stops the workflow with its field named instead of failing
-inside a job. The limits are the libraries' own: each engine's ``check_settings`` (the checks
-its ``run_*`` makes first), :mod:`hardspheres.packing` and :mod:`theory._inputs`.
+inside a job. The limits are the libraries' own: each engine's start-up checks (the
+``checks`` of its :class:`granseg.engine.EngineSpec`, e.g. the checks its ``run_*`` makes
+first) and :mod:`theory._inputs`. What differs between engines is read from the registry
+(:data:`granseg.engine.ENGINES`), never from engine names.
 Pure Python, importable without Snakemake (the tests fuzz it).
 """
 
@@ -21,6 +23,7 @@ import jsonschema
 import numpy as np
 
 from analysis.figure_kinds import figure_kind
+from granseg.engine import ENGINES, case_fields, engine_checks, engine_spec, engines_of_kind
 
 __all__ = [
     "ConfigError",
@@ -31,8 +34,6 @@ __all__ = [
     "check_finite",
     "run_settings",
 ]
-
-CHUTE_ENGINES = ("edmd", "dem")
 
 
 class ConfigError(ValueError):
@@ -64,22 +65,9 @@ def check_schema(config: Mapping, schema: Mapping) -> None:
         raise ConfigError(f"config: {field}: {error.message}")
 
 
-#: Case fields each engine reads from the case itself (``run_settings``); a swept key that is
-#: not one of these but a key of the engine block goes to the case's ``settings:``.
-CASE_FIELDS = {
-    "mc": ("radius_ratio", "density_ratio", "temperature", "box_width", "z0", "agreement_height"),
-    "edmd": (
-        "radius_ratio",
-        "density_ratio",
-        "beta_deg",
-        "n1",
-        "n2",
-        "z0",
-        "agreement_height",
-        "theory_temperature",
-    ),
-}
-CASE_FIELDS["dem"] = CASE_FIELDS["edmd"]
+#: Case fields each engine uses (:func:`granseg.engine.case_fields`); a swept key that is not
+#: one of these but a key of the engine block goes to the case's ``settings:``.
+CASE_FIELDS: dict[str, tuple[str, ...]] = {name: case_fields(name) for name in ENGINES}
 #: Short names of swept fields in generated case names (other fields keep their own name).
 NAME_TOKENS = {
     "radius_ratio": "R",
@@ -320,8 +308,15 @@ def engine_settings(config: Mapping, name: str) -> dict[str, Any]:
 
 
 def run_settings(config: Mapping, name: str) -> dict[str, Any]:
-    """The settings one case's simulation gets (the workflow's ``engine_run``)."""
+    """The settings one case's simulation gets (the workflow's ``engine_run``).
+
+    The engine block with the case's ``settings:`` overrides, the case's species, seed and
+    the case fields of its engine (:attr:`granseg.engine.EngineSpec.case_fields`; a field the
+    case leaves unset keeps the block's value) and the engine's keys of ``profiles:``
+    (:attr:`granseg.engine.EngineSpec.profile_keys`).
+    """
     case = config["cases"][name]
+    spec = engine_spec(case["engine"], field=f"cases.{name}.engine")
     block = engine_settings(config, name)
     out = {
         **block,
@@ -329,13 +324,10 @@ def run_settings(config: Mapping, name: str) -> dict[str, Any]:
         "density_ratio": case["density_ratio"],
         "seed": case["seed"],
     }
-    if case["engine"] == "mc":
-        out["box_width"] = case["box_width"] or block["box_width"]
-        out["temperature"] = case["temperature"]
-    else:
-        out["n1"] = case["n1"] or block["n1"]
-        out["n2"] = case["n2"] if case["n2"] is not None else block["n2"]
-        out["beta_deg"] = case["beta_deg"]
+    for key in spec.case_fields:
+        out[key] = case[key] if case[key] is not None else block.get(key)
+    for key in spec.profile_keys:
+        out[key] = config["profiles"][key]
     return out
 
 
@@ -347,12 +339,11 @@ def _library_check(where: str, check, settings: dict) -> None:
 
 
 def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
-    from hardspheres import edmd, mc
-    from hardspheres.packing import check_mc_packing
     from theory._inputs import require_inclination
 
     case = config["cases"][name]
     engine = case["engine"]
+    spec = engine_spec(engine, field=f"cases.{name}.engine")
     block = schema["properties"][engine]
     unknown = sorted(set(case["settings"]) - set(block["properties"]))
     if unknown:
@@ -368,7 +359,7 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
             f"config: cases.{name}.settings.{field}: {err.message} "
             f"(schema of the `{engine}:` block)"
         ) from None
-    if engine in CHUTE_ENGINES:
+    if spec.kind == "chute":
         if case["beta_deg"] is None:
             raise ConfigError(
                 f"config: cases.{name} uses the chute engine {engine} but sets no beta_deg "
@@ -381,16 +372,22 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
         )
     elif case["theory_temperature"] != "measured":
         raise ConfigError(
-            f"config: cases.{name}.theory_temperature applies to chute engines only; the MC is "
-            "isothermal at `temperature`"
+            f"config: cases.{name}.theory_temperature applies to chute engines only "
+            f"({', '.join(engines_of_kind('chute'))}); a {engine} case is an isothermal box at "
+            "`temperature`"
         )
-    if engine == "mc":
-        for key in ("n1", "n2"):
-            if case[key] is not None:
-                raise ConfigError(
-                    f"config: cases.{name}.{key} is not used by the mc engine; set mc.{key} or "
-                    f"cases.{name}.settings.{key}"
-                )
+    case_schema = schema["$defs"]["case"]["properties"]
+    used = CASE_FIELDS[engine]
+    for key in sorted({k for fields in CASE_FIELDS.values() for k in fields} - set(used)):
+        if key in case and case[key] != case_schema[key].get("default"):
+            where = (
+                f"set {engine}.{key} or cases.{name}.settings.{key}"
+                if key in block["properties"]
+                else f"its case fields are {', '.join(used)}"
+            )
+            raise ConfigError(
+                f"config: cases.{name}.{key} is not used by the {engine} engine; {where}"
+            )
     run = run_settings(config, name)
     for species in ("n1", "n2"):
         if run[species] < 1:
@@ -402,22 +399,15 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
                 "compares two species, so each needs at least one particle"
             )
     where = f"cases.{name} (the `{engine}:` block with the case's values)"
-    if engine == "mc":
-        _library_check(
-            f"cases.{name}",
-            check_mc_packing,
-            {k: run[k] for k in ("n1", "n2", "radius_ratio", "box_width", "lid_height")}
-            | {"where": "with mc.n1/mc.n2/box_width/mc.lid_height"},
-        )
-        _library_check(where, mc.check_settings, run)
-    elif engine == "edmd":
-        _library_check(where, edmd.check_settings, run)
+    for check in engine_checks(engine):
+        _library_check(where, check, run)
 
     theory = config["theory"]
     z0 = case["z0"] if case["z0"] is not None else theory["z0"]
     z0_field = f"cases.{name}.z0" if case["z0"] is not None else "theory.z0"
     z_max = config["profiles"]["z_max"]
-    top = run.get("lid_height") if engine != "dem" else None
+    # an engine whose settings set a lid_height has a lid, which bounds the binned bed
+    top = run.get("lid_height")
     if not 0.0 < z0 or z0 + theory["z0_window"] > z_max or (top is not None and z0 >= top):
         raise ConfigError(
             f"config: {z0_field} = {z0} R1 (case {name}) lies outside the binned bed: it must "
@@ -466,14 +456,14 @@ def _check_figure(config: Mapping, name: str) -> None:
             f"config: figures.{name}.cases lists {len(fig['cases'])} case(s); a {kind} figure "
             f"needs at least {spec.min_cases}"
         )
-    if spec.engines:
+    if spec.engine_kinds:
         for case in fig["cases"]:
             engine = cases[case]["engine"]
-            if engine not in spec.engines:
+            if engine_spec(engine).kind not in spec.engine_kinds:
                 raise ConfigError(
                     f"config: figures.{name} is a {kind} figure of case '{case}', whose engine "
                     f"{engine} has no {kind} profile; a {kind} figure needs a case of "
-                    f"engine {' or '.join(spec.engines)}"
+                    f"engine {' or '.join(engines_of_kind(*spec.engine_kinds))}"
                 )
 
 

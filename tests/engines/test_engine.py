@@ -11,7 +11,7 @@ from granseg.engine import ENGINES, Engine, engine_class, open_engine
 
 
 def test_unknown_engine_is_refused_naming_the_field(tmp_path):
-    msg = r"cases\.x\.engine: unknown engine 'ideal'.*dem, edmd, mc"
+    msg = r"cases\.x\.engine: unknown engine 'ideal'; known engines: dem, edmd, .*mc"
     with pytest.raises(ValueError, match=msg):
         open_engine("ideal", {}, tmp_path, field="cases.x.engine")
     with pytest.raises(ValueError, match="engine: unknown engine 3"):
@@ -24,7 +24,7 @@ def test_registered_hard_sphere_engines_meet_the_protocol(name):
     assert cls.name == name and callable(cls.open)
     for attr in ("time", "advance", "metadata", "finalize"):
         assert callable(getattr(cls, attr))
-    assert set(ENGINES) == {"mc", "edmd", "dem"}
+    assert {"mc", "edmd", "dem"} <= set(ENGINES)
     assert isinstance(Engine, type)
 
 

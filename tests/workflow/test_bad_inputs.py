@@ -49,7 +49,8 @@ BAD_INPUTS = [
     (
         "MC packing 0.545",
         [(("mc", "box_width"), 8.0), (("mc", "lid_height"), 14.4)],
-        f"cases.{M}: with mc.n1/mc.n2/box_width/mc.lid_height: the particles would fill the box "
+        f"cases.{M} (the `mc:` block with the case's values): with mc.n1/mc.n2/box_width/"
+        "mc.lid_height: the particles would fill the box "
         "to a mean volume fraction 0.545, above the Monte Carlo limit 0.5",
     ),
     (
