@@ -45,8 +45,7 @@ report: "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"
-include: "workflow/rules/mc.smk"
-include: "workflow/rules/edmd.smk"
+include: "workflow/rules/simulate.smk"
 include: "workflow/rules/dem.smk"
 include: "workflow/rules/profiles.smk"
 include: "workflow/rules/theory.smk"

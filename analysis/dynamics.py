@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
+from granseg.engine import ENGINES
 from theory import fits
 from theory import transient as tr
 
@@ -369,12 +370,25 @@ def compare_dynamics(
 # ---------------------------------------------------------------------------------------------
 # workflow entry points
 # ---------------------------------------------------------------------------------------------
+def _time_scale(simulation: dict) -> float:
+    r"""Factor from the record's time unit to :math:`\sqrt{R_1/g}`: length over velocity scale.
+
+    The record's ``length_scale`` and ``velocity_scale`` (every engine's metadata has them;
+    :math:`\sqrt 2` for LAMMPS units of the large diameter :math:`d = 2R_1`), else those its
+    engine has in the registry (:data:`granseg.engine.ENGINES`), else 1.
+    """
+    if simulation.get("length_scale") is not None and simulation.get("velocity_scale") is not None:
+        return float(simulation["length_scale"]) / float(simulation["velocity_scale"])
+    spec = ENGINES.get(simulation.get("engine"))
+    return spec.length_scale / spec.velocity_scale if spec is not None else 1.0
+
+
 def frame_times_of(simulation: dict, steps: NDArray) -> NDArray:
     r"""Frame times in :math:`\sqrt{R_1/g}` from an engine's ``simulation.json``.
 
     Uses ``frame_times`` (engine contract), else ``frames.times`` (EDMD), else ``step * dt``
-    (LAMMPS), else the steps; a time unit of :math:`\sqrt{d/g}` is converted with
-    :math:`\sqrt 2` (:math:`d = 2R_1`).
+    (LAMMPS), else the steps; converted from the record's time unit with
+    :func:`_time_scale`.
     """
     if simulation.get("frame_times") is not None:
         t = np.asarray(simulation["frame_times"], dtype=float)
@@ -384,9 +398,7 @@ def frame_times_of(simulation: dict, steps: NDArray) -> NDArray:
         t = np.asarray(steps, dtype=float) * float(simulation["dt"])
     else:
         t = np.asarray(steps, dtype=float)
-    unit = str(simulation.get("time_unit", ""))
-    if simulation.get("engine") == "dem" or "d/g" in unit:
-        t = t * math.sqrt(2.0)
+    t = t * _time_scale(simulation)
     if t.size != len(steps):
         raise ValueError(f"simulation.json lists {t.size} frame times for {len(steps)} frames")
     return t
@@ -395,15 +407,13 @@ def frame_times_of(simulation: dict, steps: NDArray) -> NDArray:
 def flow_start_of(simulation: dict) -> float:
     r"""Start of the flow at the chute angle (the end of the kick) in :math:`\sqrt{R_1/g}`.
 
-    The DEM records it as ``details.kick_end_time`` [:math:`\sqrt{d/g}`, converted with
-    :math:`\sqrt 2`] and writes frames from the release of its filling at t = 0; the EDMD as
+    The DEM records it as ``details.kick_end_time`` [its time unit, converted with
+    :func:`_time_scale`] and writes frames from the release of its filling at t = 0; the EDMD as
     ``details.kick_time``, where its frames start. 0 when neither is recorded.
     """
     details = simulation.get("details") or {}
     if details.get("kick_end_time") is not None:
-        t = float(details["kick_end_time"])
-        unit = str(simulation.get("time_unit", ""))
-        return t * math.sqrt(2.0) if simulation.get("engine") == "dem" or "d/g" in unit else t
+        return float(details["kick_end_time"]) * _time_scale(simulation)
     return float(details.get("kick_time") or 0.0)
 
 

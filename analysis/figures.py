@@ -30,6 +30,7 @@ from analysis.plotting import (  # noqa: E402
     plot_theory_profiles,
     plot_volume_fraction,
 )
+from granseg.engine import engine_kind  # noqa: E402
 from theory.ablations import VARIANTS, chute_ablations, equal_size_temperature_diffusion  # noqa: E402
 from theory.fits import PolynomialTemperature  # noqa: E402
 
@@ -353,6 +354,15 @@ def _ylim_to_points(ax, profiles: list[pd.DataFrame], max_relative_error: float)
         ax.set_ylim(lo - pad, hi + pad)
 
 
+def _is_box(case: dict) -> bool:
+    """Whether a case summary is an isothermal box at its ``temperature`` (not a chute).
+
+    Its ``kind`` (``case_summary`` of the workflow), else its engine's in the registry
+    (:func:`granseg.engine.engine_kind`).
+    """
+    return engine_kind(case) == "box"
+
+
 def case_ln_ratio_slope(case: dict, prof: pd.DataFrame, max_relative_error: float) -> dict:
     """The simulated ln(n1/n2) slope of one case, as every figure reports it.
 
@@ -362,7 +372,7 @@ def case_ln_ratio_slope(case: dict, prof: pd.DataFrame, max_relative_error: floa
     case's ``agreement_height``.
     """
     width = float((prof["z_hi"] - prof["z_lo"]).iloc[0]) if "z_hi" in prof else 0.0
-    z_min = 1.0 + width if case["engine"] == "mc" else case["agreement_height"]
+    z_min = 1.0 + width if _is_box(case) else case["agreement_height"]
     return ln_ratio_slope(prof, max_relative_error, z_min=z_min)
 
 
@@ -423,7 +433,7 @@ def figure_number_ratio(
         theory_slope = line_slope(theo, fit["z_lo"], fit["z_hi"], fit)
         m2 = case["masses"][1]
         # Eq. 22 (exact for equal sizes) needs a constant T: the isothermal MC only
-        eq22 = -(1.0 - m2) / case["temperature"] if case["engine"] == "mc" else math.nan
+        eq22 = -(1.0 - m2) / case["temperature"] if _is_box(case) else math.nan
         row = {
             "case": case["case"],
             "quantity": "slope of ln(n1/n2)",
@@ -644,7 +654,7 @@ def variant_slopes(
     if all(v in variants for v in VARIANTS):
         tables = {v: variants[v] for v in VARIANTS}
     else:
-        if case["engine"] == "mc":
+        if _is_box(case):
             temperature, beta = PolynomialTemperature((case["temperature"],)), 0.0
         else:
             temperature = PolynomialTemperature(meta["temperature_fit"]["coefficients"])
@@ -655,7 +665,7 @@ def variant_slopes(
             z, meta["z0"], meta["n0"], case["radii"], case["masses"], temperature, beta
         )
         tables = {v: g for v, g in long.groupby("variant", sort=False)}
-        if case["engine"] == "mc":
+        if _is_box(case):
             tables["full"] = theo
     return {v: line_slope(tables[v], z_lo, z_hi, fit) for v in VARIANTS}
 
@@ -789,7 +799,7 @@ def figure_segregation_map(
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
     _draw_map(axes, table, x, groups)
     axes[0].set_title(title, fontsize=9)
-    if all(c["engine"] == "mc" for c in cases):
+    if all(_is_box(c) for c in cases):
         axes[0].set_title(
             f"{title}\nisothermal MC: dT/dz = 0, so no-T-diffusion = full theory; no pressure "
             "diffusion: no gravity term, uniform ratio (slope 0)",

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from granseg.engine import engine_kind
 from granseg.io import atomic_write_bytes, atomic_write_json
 
 __all__ = [
@@ -252,6 +253,7 @@ def _case_rows(name: str, files: Mapping[str, str | os.PathLike]) -> pd.DataFram
         ignore_index=True,
     )
     engine = pmeta["engine"]
+    box = engine_kind(pmeta) == "box"
     params = sim["parameters"]
     versions = sim.get("versions", {})
     code = pmeta.get("code_version", {})
@@ -262,8 +264,9 @@ def _case_rows(name: str, files: Mapping[str, str | os.PathLike]) -> pd.DataFram
         "label": str(pmeta.get("label", name)),
         "radius_ratio": _num(pmeta.get("radius_ratio")),
         "density_ratio": _num(pmeta.get("density_ratio")),
-        "temperature": _num(pmeta.get("temperature")) if engine == "mc" else math.nan,
-        "beta_deg": math.nan if engine == "mc" else _num(pmeta.get("beta_deg")),
+        # a box is isothermal at its temperature, a chute inclined at beta_deg
+        "temperature": _num(pmeta.get("temperature")) if box else math.nan,
+        "beta_deg": math.nan if box else _num(pmeta.get("beta_deg")),
         "n1_particles": int(params["n1"]),
         "n2_particles": int(params["n2"]),
         "seed": int(sim["seed"]),

@@ -4,6 +4,8 @@ import sys
 
 import yaml
 
+from granseg.engine import ENGINES, engine_spec, engines_of_kind
+
 # Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
 
 OUT = config["results_dir"]
@@ -63,7 +65,8 @@ def gate_settings():
 def profile_settings(wildcards):
     """Binning arguments of analysis.profiles.bin_profiles for one case's engine."""
     case = case_of(wildcards)
-    chute = case["engine"] in ("edmd", "dem")
+    spec = engine_spec(case["engine"])
+    chute = spec.kind == "chute"
     return {
         "bin_width": config["profiles"]["bin_width"],
         "z_max": config["profiles"]["z_max"],
@@ -74,9 +77,9 @@ def profile_settings(wildcards):
             {"stationarity_rel_tol": config["profiles"]["stationarity_rel_tol"]} if chute else {}
         ),
         "masses": {1: 1.0, 2: species(case)["masses"][1]},
-        # LAMMPS writes lengths in large diameters d and velocities in sqrt(g d) (docs/theory.md §0)
-        "length_scale": 2.0 if case["engine"] == "dem" else 1.0,
-        "velocity_scale": 2.0**0.5 if case["engine"] == "dem" else 1.0,
+        # the frames' units in R1 and sqrt(g R1) (e.g. LAMMPS: d = 2 R1, docs/theory.md §0)
+        "length_scale": spec.length_scale,
+        "velocity_scale": spec.velocity_scale,
     }
 
 
@@ -97,7 +100,7 @@ def case_label(name):
     case = CASES[name]
     if case["label"]:
         return case["label"]
-    if case["engine"] == "mc":
+    if engine_spec(case["engine"]).kind == "box":
         label = (
             f"R={case['radius_ratio']:g}, ρ={case['density_ratio']:g}, T={case['temperature']:g}"
         )
@@ -114,6 +117,8 @@ def case_summary(name):
     return {
         "case": name,
         "engine": case["engine"],
+        # box (isothermal at `temperature`) or chute (at `beta_deg`): what the figures branch on
+        "kind": engine_spec(case["engine"]).kind,
         "label": case_label(name),
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
@@ -149,6 +154,16 @@ def cases_of_engine(*engines):
     return "|".join(map(re.escape, names)) if names else "(?!)"
 
 
+def cases_of_kind(*kinds):
+    """Wildcard constraint matching the cases of engines of the given kinds (box, chute)."""
+    return cases_of_engine(*engines_of_kind(*kinds))
+
+
+def cases_with_output(output):
+    """Names of the cases whose engine publishes the further output ``output`` (EngineSpec.outputs)."""
+    return [n for n, c in CASES.items() if output in engine_spec(c["engine"]).outputs]
+
+
 def all_figures():
     names = [*FIGURES, *config["chute_theory"]]
     return [f"{OUT}/figures/{name}.{ext}" for name in names for ext in ("png", "csv")]
@@ -182,5 +197,5 @@ def figure_params(wildcards):
 
 
 def dem_checks():
-    """Chunk-check tables of every dem case (targets for rule all)."""
-    return [f"{OUT}/{n}/chunk_check.csv" for n, c in CASES.items() if c["engine"] == "dem"]
+    """Chunk-check tables of every case with in-run chunk files (targets for rule all)."""
+    return [f"{OUT}/{n}/chunk_check.csv" for n in cases_with_output("chunks_1")]

@@ -13,7 +13,12 @@ def dataset_files():
             "theory": f"{OUT}/{name}/theory.csv",
             "theory_meta": f"{OUT}/{name}/theory.json",
             "simulation": f"{OUT}/{name}/{engine}/simulation.json",
-            **({"theory_variants": f"{OUT}/{name}/theory_variants.csv"} if engine != "mc" else {}),
+            # the chute theory's ablation variants (solve_chute_case_theory)
+            **(
+                {"theory_variants": f"{OUT}/{name}/theory_variants.csv"}
+                if engine_spec(engine).kind == "chute"
+                else {}
+            ),
         }
     return files
 

@@ -6,14 +6,17 @@ DYNAMICS = config["dynamics"]
 
 
 def _check_dynamics_config():
-    for name in WIDOM["cases"]:
-        if name not in CASES or CASES[name]["engine"] != "mc":
-            raise ValueError(f"config: widom.cases names '{name}', which is not an mc case under `cases:`")
-    for name in DYNAMICS["cases"]:
-        if name not in CASES or CASES[name]["engine"] not in ("edmd", "dem"):
-            raise ValueError(
-                f"config: dynamics.cases names '{name}', which is not an edmd or dem case under `cases:`"
-            )
+    # Widom insertion needs an isothermal box (its temperature, width and lid); the dynamics a
+    # chute flow from its mixed start
+    for block, kind in ((WIDOM, "box"), (DYNAMICS, "chute")):
+        for name in block["cases"]:
+            if name not in CASES or engine_spec(CASES[name]["engine"]).kind != kind:
+                engines = " or ".join(engines_of_kind(kind))
+                where = "widom" if block is WIDOM else "dynamics"
+                raise ValueError(
+                    f"config: {where}.cases names '{name}', which is not a {kind} case (engine "
+                    f"{engines}) under `cases:`"
+                )
 
 
 _check_dynamics_config()
@@ -40,7 +43,7 @@ rule widom:
     benchmark:
         f"{OUT}/benchmarks/widom/{{case}}.tsv"
     wildcard_constraints:
-        case=cases_of_engine("mc"),
+        case=cases_of_kind("box"),
     params:
         settings=lambda wc: {
             "case": wc.case,
@@ -88,14 +91,14 @@ rule dynamics:
     benchmark:
         f"{OUT}/benchmarks/dynamics/{{case}}.tsv"
     wildcard_constraints:
-        case=cases_of_engine("edmd", "dem"),
+        case=cases_of_kind("chute"),
     params:
         settings=lambda wc: {
             "case": wc.case,
             "engine": case_of(wc)["engine"],
             **species(case_of(wc)),
             "beta_deg": case_of(wc)["beta_deg"],
-            "length_scale": 2.0 if case_of(wc)["engine"] == "dem" else 1.0,
+            "length_scale": engine_spec(case_of(wc)["engine"]).length_scale,
             **{k: DYNAMICS[k] for k in DYNAMICS if k != "cases"},
         },
     threads: 1
@@ -117,7 +120,7 @@ rule figure_dynamics:
         ),
         csv=f"{OUT}/figures/dynamics_{{engine}}.csv",
     wildcard_constraints:
-        engine="edmd|dem",
+        engine="|".join(map(re.escape, engines_of_kind("chute"))),
     log:
         "logs/figure_dynamics/{engine}.log",
     params:

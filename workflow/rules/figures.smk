@@ -35,7 +35,7 @@ rule figure:
 
 
 def chute_case_names():
-    return [n for n, c in CASES.items() if c["engine"] in ("edmd", "dem")]
+    return [n for n, c in CASES.items() if engine_spec(c["engine"]).kind == "chute"]
 
 
 def gate_targets():
@@ -60,7 +60,7 @@ rule figure_convergence:
         ),
         csv=f"{OUT}/figures/convergence_{{case}}.csv",
     wildcard_constraints:
-        case=cases_of_engine("edmd", "dem"),
+        case=cases_of_kind("chute"),
     log:
         "logs/figure_convergence/{case}.log",
     params:

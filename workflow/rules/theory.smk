@@ -1,5 +1,5 @@
 # Kinetic-theory profiles for each case, with the boundary densities n_i(z0) from its simulation:
-# isothermal Eq. 11 for the MC box, the chute equilibrium Eq. 27 for the chute engines.
+# isothermal Eq. 11 for the box engines (MC), the chute equilibrium Eq. 27 for the chute engines.
 
 
 rule solve_theory:
@@ -11,7 +11,7 @@ rule solve_theory:
     log:
         "logs/solve_theory/{case}.log",
     wildcard_constraints:
-        case=cases_of_engine("mc"),
+        case=cases_of_kind("box"),
     params:
         settings=lambda wc: {
             **species(case_of(wc)),
@@ -34,7 +34,7 @@ rule solve_chute_case_theory:
     log:
         "logs/solve_chute_case_theory/{case}.log",
     wildcard_constraints:
-        case=cases_of_engine("edmd", "dem"),
+        case=cases_of_kind("chute"),
     params:
         settings=lambda wc: {
             **species(case_of(wc)),
