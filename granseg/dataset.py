@@ -93,11 +93,11 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "radius_ratio": ("R2/R1", "-", "float64"),
     "density_ratio": ("rho2/rho1", "-", "float64"),
     "temperature": (
-        "imposed temperature T/(m1 g R1) of the mc box; missing for chutes",
+        "imposed temperature T/(m1 g R1) of a box case (e.g. mc); missing for chutes",
         "-",
         "float64",
     ),
-    "beta_deg": ("chute inclination; missing for the mc box", "deg", "float64"),
+    "beta_deg": ("chute inclination; missing for box cases", "deg", "float64"),
     "n1_particles": ("number of species-1 particles", "-", "int64"),
     "n2_particles": ("number of species-2 particles", "-", "int64"),
     "seed": ("random seed of the simulation (as recorded by the engine)", "-", "int64"),
