@@ -122,6 +122,17 @@ BAD_INPUTS = [
     ),
     ("n1 on an MC case", [(("cases", M, "n1"), 10)], f"cases.{M}.n1 is not used by the mc engine"),
     (
+        "box_width on a chute case",
+        [(("cases", E, "box_width"), 10.0)],
+        f"cases.{E}.box_width is not used by the edmd engine; set edmd.box_width or "
+        f"cases.{E}.settings.box_width",
+    ),
+    (
+        "temperature on a chute case",
+        [(("cases", E, "temperature"), 2.0)],
+        f"cases.{E}.temperature is not used by the edmd engine; its case fields are radius_ratio",
+    ),
+    (
         "number_density of two cases",
         [(("figures", "fig03", "cases"), [M, "R0.7_T1"])],
         "figures.fig03.cases lists 2 cases; a number_density figure draws exactly one",
