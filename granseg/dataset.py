@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from granseg.engine import engine_kind
 from granseg.io import atomic_write_bytes, atomic_write_json
 
 __all__ = [
@@ -92,11 +93,11 @@ COLUMNS: dict[str, tuple[str, str, str]] = {
     "radius_ratio": ("R2/R1", "-", "float64"),
     "density_ratio": ("rho2/rho1", "-", "float64"),
     "temperature": (
-        "imposed temperature T/(m1 g R1) of the mc box; missing for chutes",
+        "imposed temperature T/(m1 g R1) of a box case (e.g. mc); missing for chutes",
         "-",
         "float64",
     ),
-    "beta_deg": ("chute inclination; missing for the mc box", "deg", "float64"),
+    "beta_deg": ("chute inclination; missing for box cases", "deg", "float64"),
     "n1_particles": ("number of species-1 particles", "-", "int64"),
     "n2_particles": ("number of species-2 particles", "-", "int64"),
     "seed": ("random seed of the simulation (as recorded by the engine)", "-", "int64"),
@@ -252,6 +253,7 @@ def _case_rows(name: str, files: Mapping[str, str | os.PathLike]) -> pd.DataFram
         ignore_index=True,
     )
     engine = pmeta["engine"]
+    box = engine_kind(pmeta) == "box"
     params = sim["parameters"]
     versions = sim.get("versions", {})
     code = pmeta.get("code_version", {})
@@ -262,8 +264,9 @@ def _case_rows(name: str, files: Mapping[str, str | os.PathLike]) -> pd.DataFram
         "label": str(pmeta.get("label", name)),
         "radius_ratio": _num(pmeta.get("radius_ratio")),
         "density_ratio": _num(pmeta.get("density_ratio")),
-        "temperature": _num(pmeta.get("temperature")) if engine == "mc" else math.nan,
-        "beta_deg": math.nan if engine == "mc" else _num(pmeta.get("beta_deg")),
+        # a box is isothermal at its temperature, a chute inclined at beta_deg
+        "temperature": _num(pmeta.get("temperature")) if box else math.nan,
+        "beta_deg": math.nan if box else _num(pmeta.get("beta_deg")),
         "n1_particles": int(params["n1"]),
         "n2_particles": int(params["n2"]),
         "seed": int(sim["seed"]),

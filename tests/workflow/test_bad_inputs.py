@@ -49,7 +49,8 @@ BAD_INPUTS = [
     (
         "MC packing 0.545",
         [(("mc", "box_width"), 8.0), (("mc", "lid_height"), 14.4)],
-        f"cases.{M}: with mc.n1/mc.n2/box_width/mc.lid_height: the particles would fill the box "
+        f"cases.{M} (the `mc:` block with the case's values): with mc.n1/mc.n2/box_width/"
+        "mc.lid_height: the particles would fill the box "
         "to a mean volume fraction 0.545, above the Monte Carlo limit 0.5",
     ),
     (
@@ -120,6 +121,17 @@ BAD_INPUTS = [
         f"cases.{M}.theory_temperature applies to chute engines only",
     ),
     ("n1 on an MC case", [(("cases", M, "n1"), 10)], f"cases.{M}.n1 is not used by the mc engine"),
+    (
+        "box_width on a chute case",
+        [(("cases", E, "box_width"), 10.0)],
+        f"cases.{E}.box_width is not used by the edmd engine; set edmd.box_width or "
+        f"cases.{E}.settings.box_width",
+    ),
+    (
+        "temperature on a chute case",
+        [(("cases", E, "temperature"), 2.0)],
+        f"cases.{E}.temperature is not used by the edmd engine; its case fields are radius_ratio",
+    ),
     (
         "number_density of two cases",
         [(("figures", "fig03", "cases"), [M, "R0.7_T1"])],
