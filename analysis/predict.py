@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -270,20 +271,72 @@ def chute_prediction(
     profiles = pd.read_csv(profiles_csv)
     # chute beds are layered throughout: average n_i over one large diameter around z0
     n0, n0_se = boundary_densities(profiles, z0, 1.0, method="layer_mean")
-    ok = well_measured(profiles, max_relative_error) & (profiles["z"] >= fit_z_min).to_numpy()
-    ok &= np.isfinite(profiles["T"].to_numpy()) & (profiles["T_se"].to_numpy() > 0)
+    ok = _temperature_bins(profiles, max_relative_error, fit_z_min, profiles_csv)
     sel = profiles[ok]
-    if len(sel) < 4:
-        raise ValueError(
-            f"chute theory: only {len(sel)} well-measured bins above z = {fit_z_min} R1 in "
-            f"{profiles_csv}; run longer or lower theory.z0 / the case's agreement height"
-        )
     tfit = fit_temperature_polynomial(sel["z"], sel["T"], sel["T_se"], degree=2)
     z_lo, z_hi = float(sel["z"].min()), float(sel["z"].max())
-    z = np.arange(z_lo, min(z_max, z_hi + 2.0) + 0.5 * dz, dz)
+    z = _theory_grid(tfit, z_lo, min(z_max, z_hi + 2.0), dz)
+    meta = _chute_meta(temperature_mode, closure, beta_deg, z0, n0, n0_se, radii, masses, tfit)
+    case = {
+        "profiles": profiles,
+        "ok": ok,
+        "measured": tfit.profile,
+        "z0": z0,
+        "n0": n0,
+        "radii": radii,
+        "masses": masses,
+        "density_ratio": density_ratio,
+        "beta_deg": beta_deg,
+        "max_relative_error": max_relative_error,
+        "fit_z_min": fit_z_min,
+        "closure": closure,
+    }
+    if temperature_mode not in _VARIANTS_OF_MODE:
+        raise ValueError(
+            f"temperature_mode must be measured, effective_constant or effective_linear; got "
+            f"{temperature_mode!r}"
+        )
+    variants = _VARIANTS_OF_MODE[temperature_mode](case, meta)
+    table = chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
+    main_label = next(iter(variants))
+    main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
+    main["ln_ratio_eq21"] = number_ratio_line(
+        main["z"], z0, n0, masses, float(tfit.profile.value(z0)), math.cos(math.radians(beta_deg))
+    )
+    meta["variant_slopes"] = _variant_slopes(table, z_lo, z_hi)
+    atomic_write_text(out_csv, main.to_csv(index=False))
+    atomic_write_text(out_variants, table.to_csv(index=False))
+    atomic_write_json(out_meta, meta)
+    return main
+
+
+def _temperature_bins(
+    profiles: pd.DataFrame, max_relative_error: float, fit_z_min: float, source
+) -> np.ndarray:
+    """Bins of the temperature and slope fits: well measured, above ``fit_z_min``, with a T."""
+    ok = well_measured(profiles, max_relative_error) & (profiles["z"] >= fit_z_min).to_numpy()
+    ok &= np.isfinite(profiles["T"].to_numpy()) & (profiles["T_se"].to_numpy() > 0)
+    if ok.sum() < 4:
+        raise ValueError(
+            f"chute theory: only {int(ok.sum())} well-measured bins above z = {fit_z_min} R1 in "
+            f"{source}; run longer or lower theory.z0 / the case's agreement height"
+        )
+    return ok
+
+
+def _theory_grid(tfit, z_lo: float, z_top: float, dz: float) -> np.ndarray:
+    """Heights of the theory: z_lo … z_top, cut to the fit's domain if T̄ ≤ 0 somewhere on it."""
+    z = np.arange(z_lo, z_top + 0.5 * dz, dz)
     if tfit.profile.minimum_on(float(z[0]), float(z[-1]))[0] <= 0:
         z = z[(z >= tfit.domain[0]) & (z <= tfit.domain[1])]
-    meta = {
+    return z
+
+
+def _chute_meta(
+    temperature_mode, closure, beta_deg, z0, n0, n0_se, radii, masses, tfit
+) -> dict[str, Any]:
+    """The sidecar's model, boundary densities and measured-temperature fit."""
+    return {
         "model": "chute equilibrium, Eq. 27 (docs/theory.md §3.6), revised-Enskog first Sonine",
         "temperature_mode": temperature_mode,
         "closure": closure,
@@ -303,86 +356,89 @@ def chute_prediction(
             "domain": list(tfit.domain),
         },
     }
-    measured = tfit.profile
-    if temperature_mode == "measured":
-        variants = {
-            "full": (measured, True, True),
-            "no temperature diffusion": (measured, False, True),
-            "no pressure diffusion": (measured, True, False),
-        }
-    elif temperature_mode == "effective_constant":
-        slope = ln_ratio_slope(profiles, max_relative_error, z_min=fit_z_min)
-        teff = effective_temperature_from_slope(
-            slope["slope"], slope["slope_se"], density_ratio, beta_deg, include_cos_beta=True
-        )
-        meta["ln_ratio_slope"] = slope
-        meta["effective_temperature"] = {
-            "value": teff.value,
-            "standard_error": teff.standard_error,
-            "definition": "T_eff = -(1 - rho) cos(beta) / M (cos beta included: the chute's "
-            "normal gravity is g cos(beta))",
-        }
-        variants = {
-            "effective T": (teff.profile, True, True),
-            "measured T": (measured, True, True),
-        }
-    elif temperature_mode == "effective_linear":
-        prof = profiles[ok & np.isfinite(profiles["ln_ratio"]).to_numpy()]
-        try:
-            lin = fit_linear_effective_temperature(
-                prof["z"],
-                prof["ln_ratio"],
-                prof["ln_ratio_se"],
-                z0,
-                n0,
-                radii,
-                masses,
-                beta_deg,
-                closure=closure,
-            )
-        except ValueError as err:
-            # e.g. a bed at nu ~ 0.6 whose segregation only a trial T that packs it beyond
-            # random close packing could reproduce: no linear effective T exists in the fluid
-            # theory. Reported, and the measured-T theory is drawn alone.
-            log.warning("chute theory: no linear effective temperature: %s", err)
-            meta["effective_temperature"] = {
-                "fit_failed": str(err),
-                "definition": "T = a + b z fitted by least squares of the theory's ln(n1/n2)",
-            }
-            variants = {"measured T": (measured, True, True)}
-        else:
-            meta["effective_temperature"] = {
-                "a": lin.a,
-                "a_se": lin.a_se,
-                "b": lin.b,
-                "b_se": lin.b_se,
-                "chi2": lin.chi2,
-                "dof": lin.dof,
-                "domain": list(lin.domain),
-                "definition": "T = a + b z fitted by least squares of the theory's ln(n1/n2)",
-            }
-            variants = {
-                "effective T": (lin.profile, True, True),
-                "measured T": (measured, True, True),
-            }
-    else:
-        raise ValueError(
-            f"temperature_mode must be measured, effective_constant or effective_linear; got "
-            f"{temperature_mode!r}"
-        )
-    table = chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
-    main_label = next(iter(variants))
-    main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
-    main["ln_ratio_eq21"] = number_ratio_line(
-        main["z"], z0, n0, masses, float(measured.value(z0)), math.cos(math.radians(beta_deg))
+
+
+def _measured_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
+    """``measured``: full theory, no temperature diffusion, no pressure diffusion."""
+    measured = case["measured"]
+    return {
+        "full": (measured, True, True),
+        "no temperature diffusion": (measured, False, True),
+        "no pressure diffusion": (measured, True, False),
+    }
+
+
+def _effective_constant_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
+    """``effective_constant``: T̄_eff = −(1−ρ̄)cosβ/M from the slope M, and the measured T."""
+    slope = ln_ratio_slope(case["profiles"], case["max_relative_error"], z_min=case["fit_z_min"])
+    teff = effective_temperature_from_slope(
+        slope["slope"],
+        slope["slope_se"],
+        case["density_ratio"],
+        case["beta_deg"],
+        include_cos_beta=True,
     )
-    # slopes of each variant over the fitted range, for the comparison tables
-    meta["variant_slopes"] = {}
+    meta["ln_ratio_slope"] = slope
+    meta["effective_temperature"] = {
+        "value": teff.value,
+        "standard_error": teff.standard_error,
+        "definition": "T_eff = -(1 - rho) cos(beta) / M (cos beta included: the chute's "
+        "normal gravity is g cos(beta))",
+    }
+    return {"effective T": (teff.profile, True, True), "measured T": (case["measured"], True, True)}
+
+
+def _effective_linear_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
+    """``effective_linear``: T̄ = a + b z̄ fitted to the simulated ln(n1/n2), and the measured T."""
+    profiles = case["profiles"]
+    prof = profiles[case["ok"] & np.isfinite(profiles["ln_ratio"]).to_numpy()]
+    definition = "T = a + b z fitted by least squares of the theory's ln(n1/n2)"
+    try:
+        lin = fit_linear_effective_temperature(
+            prof["z"],
+            prof["ln_ratio"],
+            prof["ln_ratio_se"],
+            case["z0"],
+            case["n0"],
+            case["radii"],
+            case["masses"],
+            case["beta_deg"],
+            closure=case["closure"],
+        )
+    except ValueError as err:
+        # e.g. a bed at nu ~ 0.6 whose segregation only a trial T that packs it beyond
+        # random close packing could reproduce: no linear effective T exists in the fluid
+        # theory. Reported, and the measured-T theory is drawn alone.
+        log.warning("chute theory: no linear effective temperature: %s", err)
+        meta["effective_temperature"] = {"fit_failed": str(err), "definition": definition}
+        return {"measured T": (case["measured"], True, True)}
+    meta["effective_temperature"] = {
+        "a": lin.a,
+        "a_se": lin.a_se,
+        "b": lin.b,
+        "b_se": lin.b_se,
+        "chi2": lin.chi2,
+        "dof": lin.dof,
+        "domain": list(lin.domain),
+        "definition": definition,
+    }
+    return {"effective T": (lin.profile, True, True), "measured T": (case["measured"], True, True)}
+
+
+#: Theory variants of each ``temperature_mode`` of :func:`chute_prediction`; the first is the
+#: main table's.
+_VARIANTS_OF_MODE = {
+    "measured": _measured_variants,
+    "effective_constant": _effective_constant_variants,
+    "effective_linear": _effective_linear_variants,
+}
+
+
+def _variant_slopes(table: pd.DataFrame, z_lo: float, z_hi: float) -> dict[str, float]:
+    """Least-squares slope of each variant's ln(n1/n2) over the fitted range [z_lo, z_hi]."""
+    out = {}
     for label, g in table.groupby("variant", sort=False):
         g = g[np.isfinite(g["ln_ratio"]) & (g["z"] >= z_lo) & (g["z"] <= z_hi)]
         if len(g) > 2:
-            meta["variant_slopes"][label] = float(np.polyfit(g["z"], g["ln_ratio"], 1)[0])
-    atomic_write_text(out_csv, main.to_csv(index=False))
-    atomic_write_text(out_variants, table.to_csv(index=False))
-    atomic_write_json(out_meta, meta)
-    return main
+            out[label] = float(np.polyfit(g["z"], g["ln_ratio"], 1)[0])
+    return out

@@ -111,15 +111,13 @@ cases:
   dem_rho0.5:  {engine: dem, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 24.0, seed: 401, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant,
                 # a second, slow stage of the gap lasts past t = 2500 (README): a longer budget
                 settings: {convergence: {max_time: 4000.0}}}
-  dem_rho0.75: {engine: dem, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 24.0, seed: 403, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
-  dem_rho0.25: {engine: dem, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 24.0, seed: 402, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   # Frictional chute, equal density, different sizes (Figs. 19-21): base beads d/4 (the paper's),
-  # equal solid volume of the two species (N2 = N1/R^3), beta = 24 deg (26 for R = 0.7, as in the
-  # paper), the same 7 x 7 d cross-section and bed depth as the density cases.
+  # equal solid volume of the two species (N2 = N1/R^3), beta = 24 deg, the same 7 x 7 d
+  # cross-section and bed depth as the density case.
   dem_R0.9: {engine: dem, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 24.0, seed: 501, n1: 175, n2: 240, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
-  dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 175, n2: 510, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
-  # R = 0.5 (1575 grains + 754 base beads, 1.6 CPU s per sqrt(d/g)) needs more than 1000 sqrt(d/g) to
-  # relax, about 30 CPU-min: it is a case of config/paper.yaml, not of the 30-minute default.
+  # A LAMMPS run until converged costs 6-12 CPU-min (1000-3200 sqrt(d/g)), so the 30-minute
+  # default holds one case per DEM family; config/full.yaml adds rho = 0.25, 0.75 and R = 0.7 at
+  # the same settings (Figs. 10 and 20 complete), config/paper.yaml the paper's cross-section.
 
 figures:
   fig03: {kind: number_density,  paper_figure: 3,  cases: [rho0.5_T1]}
@@ -135,10 +133,10 @@ figures:
   fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.5, edmd_R0.7, edmd_R0.9]}
   fig17: {kind: temperature,     paper_figure: 17, cases: [edmd_R0.7]}
   fig09: {kind: number_density,  paper_figure: 9,  cases: [dem_rho0.5]}
-  fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5, dem_rho0.25, dem_rho0.75]}
+  fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5]}  # + rho 0.25, 0.75: config/full.yaml
   fig11: {kind: temperature,     paper_figure: 11, cases: [dem_rho0.5]}
   fig19: {kind: number_density,  paper_figure: 19, cases: [dem_R0.9]}
-  fig20: {kind: number_ratio,    paper_figure: 20, cases: [dem_R0.7, dem_R0.9]}  # R = 0.5: config/paper.yaml
+  fig20: {kind: number_ratio,    paper_figure: 20, cases: [dem_R0.9]}  # + R 0.7: config/full.yaml, + 0.5: paper.yaml
   fig21: {kind: volume_fraction, paper_figure: 21, cases: [dem_R0.9]}
   # Segregation map of the size sweep `mc_R` below with the hand-written R0.5_T1, R0.7_T1, R0.9_T1
   # (same box, T = 1, equal density): slope of ln(n1/n2) against R with the three theories
@@ -209,7 +207,7 @@ widom:
 
 dynamics:
   cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
-          dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.7, dem_R0.9]
+          dem_rho0.5, dem_R0.9]
   closure: enskog
   nu_min: 0.001
   nu_smoothing: 2.0         # R1: running mean of the measured nu(z) (one large diameter)

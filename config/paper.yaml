@@ -40,13 +40,17 @@ cases:
                 settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
   edmd14_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 14.0, seed: 333, z0: 4.0, agreement_height: 2.0,
                 settings: {lid_height: 16.0, kick_angle: 16.0, kick_time: 50.0, equilibration_time: 500.0, production_time: 2000.0}}
-  # the DEM size cases at equal solid volume on 14 x 10 d
+  # the DEM cases of config/full.yaml (not in the default), here on 14 x 10 d; size cases at equal
+  # solid volume
+  dem_rho0.75: {engine: dem, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 24.0, seed: 403, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
+  dem_rho0.25: {engine: dem, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 24.0, seed: 402, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_constant}
   dem_R0.9: {n1: 500, n2: 686}
-  dem_R0.7: {n1: 500, n2: 1458}
+  dem_R0.7: {engine: dem, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 26.0, seed: 502, n1: 500, n2: 1458, z0: 10.0, agreement_height: 8.0, theory_temperature: effective_linear}
   dem_R0.5: {engine: dem, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 24.0, seed: 503, n1: 500, n2: 4000, z0: 10.0,
              agreement_height: 8.0, theory_temperature: effective_linear}
 
 figures:
+  fig10: {kind: number_ratio, paper_figure: 10, cases: [dem_rho0.5, dem_rho0.25, dem_rho0.75]}
   fig07_12deg: {kind: number_ratio, paper_figure: 7, cases: [edmd12_rho0.5, edmd12_rho0.25, edmd12_rho0.75], title: "Fig. 7 at 12 degrees with a free surface"}
   fig20: {kind: number_ratio, paper_figure: 20, cases: [dem_R0.5, dem_R0.7, dem_R0.9]}
   fig16_14deg: {kind: number_ratio, paper_figure: 16, cases: [edmd14_R0.5, edmd14_R0.7, edmd14_R0.9], title: "Fig. 16 at 14 degrees under a lid 16 R1 high"}

@@ -271,3 +271,23 @@ def test_parse_cache_is_ignored_when_the_dump_changed_or_the_cache_is_damaged(tm
     (tmp_path / "f.dump.parsed.npz").unlink()
     with pytest.raises(ValueError, match="4 frames given for a dump of 5"):
         write_frame_cache(path, list(read_frames(path))[:4])
+
+
+@pytest.mark.parametrize("vel", [True, False])
+def test_write_frame_writes_the_bytes_of_numpy_savetxt(vel):
+    import io
+
+    frame = _frames(n_frames=1, n=57, vel=vel, seed=3)[0]
+    frame.pos[0] = [1e-12, -3.5e7, 0.0]  # exponent and sign formats
+    got = io.StringIO()
+    write_frame(got, frame, boundary="pp pp fm")
+    cols = [frame.ids[:, None], frame.types[:, None], frame.radius[:, None], frame.pos]
+    cols += [frame.vel] if vel else []
+    ref = io.StringIO()
+    ref.write(f"ITEM: TIMESTEP\n{frame.step}\nITEM: NUMBER OF ATOMS\n{len(frame.ids)}\n")
+    ref.write("ITEM: BOX BOUNDS pp pp fm\n")
+    ref.write("".join(f"{lo:.10g} {hi:.10g}\n" for lo, hi in frame.box))
+    ref.write("ITEM: ATOMS id type radius x y z" + (" vx vy vz" if vel else "") + "\n")
+    data = np.column_stack([np.asarray(c, dtype=float) for c in cols])
+    np.savetxt(ref, data, fmt=["%d", "%d"] + ["%.10g"] * (data.shape[1] - 2))
+    assert got.getvalue() == ref.getvalue()

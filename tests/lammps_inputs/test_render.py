@@ -93,7 +93,8 @@ def test_config_names_reach_the_template():
     assert p["base_diameter"] == 0.5
 
 
-# tests/data/lammps_inputs: chute.in.j2 rendered for every dem case of config/config.yaml and
+# tests/data/lammps_inputs: chute.in.j2 rendered for every dem case of the default settings
+# (config/config.yaml, config/full.yaml) and
 # four variants (Hertz, no limit_damping, sorted and reverse starts) before the template took
 # the config's parameter names (see its README). The names of the header changed, nothing else.
 _DATA = ROOT / "tests" / "data" / "lammps_inputs"
