@@ -44,6 +44,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/theory.py
 	$(BIN)/python benchmarks/edmd.py
 	$(BIN)/python benchmarks/lammps.py
+	$(BIN)/python benchmarks/reader.py
 
 clean:
 	rm -rf results logs .snakemake report.html

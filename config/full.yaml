@@ -1,8 +1,8 @@
 # The default pipeline with every DEM case of the default settings: `make report CONFIG=config/full.yaml`.
 # Extends config/config.yaml (same results folder, so the default's finished runs are reused and
 # only the cases below are added) with the other two density ratios of Fig. 10 and the R = 0.7 size
-# case of Fig. 20, at the default's 7 x 7 d cross-section, dt = t_c/25 and budgets: about 50 min
-# on 2 cores from scratch, 20 min after a default run.
+# case of Fig. 20, at the default's 7 x 7 d cross-section, dt = t_c/25 and budgets: 27 CPU-min of
+# LAMMPS more than the default, about 14 min on 2 cores after a default run, 35 min from scratch.
 extends: config/config.yaml
 
 cases:
