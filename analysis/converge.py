@@ -148,10 +148,11 @@ class FrameObservables:
 
     The run-until-converged loop asks for the observables after every chunk; the frames file
     only grows between two calls, so the rows of the frames already seen are kept and only the
-    new frames are read (parsing a dump is the dominant cost of an assessment: a DEM case of
-    16 chunks would otherwise parse its first chunk 16 times). The cached rows are dropped when
-    the file no longer starts with the frames seen (fewer frames, or another step at the last
-    seen frame), e.g. after an engine truncated its frames to a checkpoint.
+    new frames are read (parsing a dump is the dominant cost of an assessment: the default
+    ρ̄ = 0.5 DEM case is assessed 14 times and would otherwise parse its first chunk 14 times).
+    The cached rows are dropped when the file no longer starts with the frames seen (fewer
+    frames, or another step at the last seen frame), e.g. after an engine truncated its frames
+    to a checkpoint.
     """
 
     def __init__(self, keep_frames: bool = False) -> None:

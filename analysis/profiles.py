@@ -534,20 +534,14 @@ def bin_profiles(
     pandas.DataFrame
         The profile table (one row per bin; columns in :data:`PROFILE_COLUMNS`).
     """
-    from analysis.reader import cache_is_current, read_frames, scan_dump, write_frame_cache
+    from analysis.reader import load_frames, scan_dump
     from analysis.steady import assess_convergence, observable_series
 
     index = scan_dump(frames_path)
     n_total = index.n_frames
     # parsed once: the gate's series and the binning of its window use the same frames
-    cached = cache_is_current(frames_path)
-    all_frames = list(
-        read_frames(frames_path, length_scale=length_scale, velocity_scale=velocity_scale)
-    )
-    if not cached:  # kept for the later readers of the same dump (dynamics, insertion)
-        write_frame_cache(
-            frames_path, all_frames, length_scale=length_scale, velocity_scale=velocity_scale
-        )
+    # from the parse cache, or parsed and cached for the later readers (dynamics, insertion)
+    all_frames = load_frames(frames_path, length_scale=length_scale, velocity_scale=velocity_scale)
     obs = observable_series(all_frames, masses, species, z_origin=z_origin, times=times)
     gate_kw = {"min_blocks": int(n_blocks), **dict(convergence or {})}
     report = assess_convergence(

@@ -58,6 +58,7 @@ __all__ = [
     "cache_path",
     "count_frames",
     "file_digest",
+    "load_frames",
     "read_frames",
     "scan_dump",
     "write_frame_cache",
@@ -448,6 +449,34 @@ def _cached_frames(data, frames: range) -> Iterator[Frame]:
             pos=data["pos"][k],
             vel=None if vel is None else vel[k],
         )
+
+
+def load_frames(
+    path: str | os.PathLike, length_scale: float = 1.0, velocity_scale: float = 1.0
+) -> list[Frame]:
+    """Every frame of a dump, from its parse cache or parsed now and then cached.
+
+    :func:`read_frames` of the whole file; when no cache of the file's current bytes exists, the
+    parsed frames are kept as one (:func:`write_frame_cache`) for the next reader of the same
+    dump. The digest is computed once when the cache is used.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The dump.
+    length_scale, velocity_scale : float
+        As in :func:`read_frames`.
+
+    Returns
+    -------
+    list of Frame
+    """
+    cached = _cached(path, length_scale, velocity_scale)
+    if cached is not None:
+        return list(_cached_frames(cached, range(len(cached["steps"]))))
+    frames = list(read_frames(path, length_scale=length_scale, velocity_scale=velocity_scale))
+    write_frame_cache(path, frames, length_scale=length_scale, velocity_scale=velocity_scale)
+    return frames
 
 
 def read_frames(

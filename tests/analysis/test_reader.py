@@ -291,3 +291,20 @@ def test_write_frame_writes_the_bytes_of_numpy_savetxt(vel):
     data = np.column_stack([np.asarray(c, dtype=float) for c in cols])
     np.savetxt(ref, data, fmt=["%d", "%d"] + ["%.10g"] * (data.shape[1] - 2))
     assert got.getvalue() == ref.getvalue()
+
+
+def test_load_frames_parses_once_and_leaves_the_cache(tmp_path, monkeypatch):
+    import MDAnalysis
+
+    from analysis.reader import cache_is_current, load_frames
+
+    path = _write(tmp_path / "f.dump", _frames(n_frames=4))
+    first = load_frames(path, 2.0, np.sqrt(2.0))
+    _same_frames(first, list(read_frames(path, 2.0, np.sqrt(2.0))))
+    assert cache_is_current(path)
+
+    def no_parse(*args, **kwargs):
+        raise AssertionError("parsed again although the cache is current")
+
+    monkeypatch.setattr(MDAnalysis, "Universe", no_parse)
+    _same_frames(load_frames(path, 2.0, np.sqrt(2.0)), first)
