@@ -53,6 +53,7 @@ include: "workflow/rules/figures.smk"
 include: "workflow/rules/chute_theory.smk"
 include: "workflow/rules/dynamics.smk"
 include: "workflow/rules/dataset.smk"
+include: "workflow/rules/regime.smk"
 
 
 rule all:

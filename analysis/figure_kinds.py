@@ -19,7 +19,8 @@ start-up configuration checks read this table without importing matplotlib or th
 Examples
 --------
 >>> sorted(FIGURE_KINDS)  # doctest: +NORMALIZE_WHITESPACE
-['number_density', 'number_ratio', 'segregation_map', 'temperature', 'volume_fraction']
+['number_density', 'number_ratio', 'regime_map', 'segregation_map', 'temperature',
+ 'volume_fraction']
 >>> figure_kind("histogram", field="figures.f1.kind")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
@@ -59,6 +60,11 @@ class FigureKind:
         (None: any).
     min_cases : int
         Fewest cases the figure needs.
+    source : str
+        Which configuration block the figure's ``cases`` names: ``"cases"`` (simulated cases;
+        the plotting function gets their ``profiles.csv`` and ``theory.csv``) or
+        ``"regime_maps"`` (regime maps; it gets the ``regime.json`` record of every point of
+        the named maps as ``profiles`` and no theory).
     """
 
     function: str
@@ -66,6 +72,7 @@ class FigureKind:
     single_case: bool = False
     engine_kinds: tuple[str, ...] | None = None
     min_cases: int = 1
+    source: str = "cases"
 
 
 #: kind -> :class:`FigureKind`. The ``kind`` enum of the schema holds exactly these names.
@@ -93,6 +100,11 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         "analysis.figures:figure_segregation_map",
         "steady ln(n1/n2) slope against the swept parameter: simulation and three theories",
         min_cases=2,
+    ),
+    "regime_map": FigureKind(
+        "analysis.regime:figure_regime_map",
+        "regime map of the frictionless chute: rest / steady / runaway against angle, base and lid",
+        source="regime_maps",
     ),
 }
 

@@ -18,6 +18,10 @@ Successive frames of a simulation are correlated, so the naive standard error
   statistical inefficiency
   :math:`g = N\,\mathrm{Var}(\bar x)/\mathrm{Var}(x) \approx 1 + 2\tau_{int}`.
 
+A third helper, :func:`delta_method`, propagates an input covariance through a vector function
+to first order (finite-difference Jacobian, :math:`J\Sigma J^\mathsf{T}`); the theory curves,
+computed from measured inputs, get their standard errors from it.
+
 References
 ----------
 H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989), doi:10.1063/1.457480.
@@ -27,6 +31,7 @@ M. P. Allen and D. J. Tildesley, Computer Simulation of Liquids, 2nd ed. (2017),
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,6 +44,7 @@ __all__ = [
     "block_means",
     "block_se",
     "blocking_analysis",
+    "delta_method",
     "statistical_inefficiency",
 ]
 
@@ -311,3 +317,91 @@ def statistical_inefficiency(x: np.ndarray) -> float:
         g [-].
     """
     return blocking_analysis(x).statistical_inefficiency
+
+
+def delta_method(
+    f: Callable[[np.ndarray], np.ndarray],
+    x: np.ndarray,
+    cov: np.ndarray,
+    rel_step: float = 1e-4,
+    full: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    r"""First-order (delta-method) propagation of an input covariance through a vector function.
+
+    The Jacobian is taken by central finite differences,
+
+    .. math::
+
+        J_{:,j} = \frac{f(x + h_j e_j) - f(x - h_j e_j)}{2 h_j}, \qquad
+        h_j = \epsilon\,\max(|x_j|, \sigma_j), \qquad \sigma_j = \sqrt{\Sigma_{jj}},
+
+    and the output covariance is :math:`J\,\Sigma\,J^\mathsf{T}`. The step is relative to the
+    input (or to its standard error for an input near zero, e.g. a small polynomial
+    coefficient); an input with :math:`x_j = \sigma_j = 0` is held fixed (its column of J is 0).
+    The truncation error of a central difference is :math:`O(h^2)` (third derivative of f), the
+    round-off error :math:`O(\delta/h)` for a function computed to relative accuracy
+    :math:`\delta`: with the default :math:`\epsilon = 10^{-4}` and an ODE solved to
+    :math:`10^{-10}`, both are about :math:`10^{-6}` relative. The result is exact for a linear
+    ``f`` and first order otherwise: it needs the inputs' errors small on the scale over which
+    ``f`` bends.
+
+    An output that is not finite at ``x`` or at a shifted input gets a NaN row of J, hence NaN in
+    its row and column of the covariance.
+
+    Parameters
+    ----------
+    f : callable
+        ``f(x) -> array`` of shape (m,), the same length for every input.
+    x : array_like, shape (p,)
+        Inputs (the central values).
+    cov : array_like, shape (p, p)
+        Covariance Σ of the inputs (symmetric, positive semi-definite).
+    rel_step : float
+        :math:`\epsilon` above.
+    full : bool
+        Return the full output covariance (m, m); else only its diagonal, the variances (m,),
+        without forming the m × m matrix.
+
+    Returns
+    -------
+    y : numpy.ndarray, shape (m,)
+        ``f(x)``.
+    jac : numpy.ndarray, shape (m, p)
+        The Jacobian J.
+    cov_y : numpy.ndarray, shape (m, m), or (m,) when ``full`` is False
+        :math:`J\Sigma J^\mathsf{T}` (or its diagonal).
+
+    Examples
+    --------
+    >>> y, jac, var = delta_method(
+    ...     lambda v: np.array([v[0] * v[1]]), [2.0, 3.0], np.diag([0.1**2, 0.2**2]), full=False
+    ... )
+    >>> round(float(np.sqrt(var[0])), 10)  # sqrt((3 * 0.1)^2 + (2 * 0.2)^2)
+    0.5
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    cov = np.asarray(cov, dtype=float)
+    p = x.size
+    if cov.shape != (p, p):
+        raise ValueError(f"delta_method: cov must have shape ({p}, {p}), got {cov.shape}")
+    if not rel_step > 0.0:
+        raise ValueError(f"delta_method: rel_step must be positive, got {rel_step}")
+    y = np.asarray(f(x), dtype=float).ravel()
+    jac = np.zeros((y.size, p))
+    sigma = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    for j in range(p):
+        h = rel_step * max(abs(x[j]), sigma[j])
+        if h == 0.0:
+            continue
+        up, down = x.copy(), x.copy()
+        up[j] += h
+        down[j] -= h
+        fu = np.asarray(f(up), dtype=float).ravel()
+        fd = np.asarray(f(down), dtype=float).ravel()
+        if fu.shape != y.shape or fd.shape != y.shape:
+            raise ValueError("delta_method: f must return the same number of outputs for every x")
+        jac[:, j] = (fu - fd) / (up[j] - down[j])
+    jac[~np.isfinite(y)] = np.nan
+    if full:
+        return y, jac, jac @ cov @ jac.T
+    return y, jac, np.einsum("ij,jk,ik->i", jac, cov, jac)

@@ -87,6 +87,10 @@ __all__ = [
     "F_VIRIAL",
     "F_ELOSS",
     "F_MAXOVER",
+    "F_BASE_DE",
+    "F_BASE_DPX",
+    "F_BASE_VX",
+    "F_BASE_N",
     "N_FSTATS",
     "run_events",
     "rebuild",
@@ -119,7 +123,12 @@ N_STATS = 9
 F_VIRIAL = 0  # sum over pair collisions of r_ij . Delta p_i  [m1 R1^2 / t]
 F_ELOSS = 1  # kinetic energy dissipated in collisions [m1 g R1]
 F_MAXOVER = 2  # largest relative overlap 1 - r/sigma met at an execution
-N_FSTATS = 3
+# exchange with the base (beads and floor), for the fluctuation-energy flux through the base:
+F_BASE_DE = 3  # kinetic energy change of the particles in base collisions (<= 0) [m1 g R1]
+F_BASE_DPX = 4  # x-momentum given to the particles in base collisions (< 0: drag) [m1 sqrt(g R1)]
+F_BASE_VX = 5  # sum of the pre-collision u_x of the particles in executed base collisions
+F_BASE_N = 6  # number of those collisions (float)
+N_FSTATS = 7
 
 # float geometry layout: L(3) lo(3) w(3) a(3) z_floor z_lid t_c bead_radius
 G_L = 0
@@ -1108,10 +1117,15 @@ def run_events(
                 e, trig = _tc_restitution(EB[SP[i]], t, i, -1, TCOLL, tc)
                 if trig:
                     STATS[S_TC] += 1
+                FSTATS[F_BASE_VX] += V[i, 0]
+                FSTATS[F_BASE_N] += 1.0
                 V[i, 0] -= (1.0 + e) * vn * nx
                 V[i, 1] -= (1.0 + e) * vn * ny
                 V[i, 2] -= (1.0 + e) * vn * nz
-                FSTATS[F_ELOSS] += 0.5 * MASS[i] * (1.0 - e * e) * vn * vn
+                de = 0.5 * MASS[i] * (1.0 - e * e) * vn * vn
+                FSTATS[F_ELOSS] += de
+                FSTATS[F_BASE_DE] -= de
+                FSTATS[F_BASE_DPX] -= MASS[i] * (1.0 + e) * vn * nx
             else:
                 STATS[S_GRAZE] += 1
             STATS[S_BEAD] += 1
@@ -1123,7 +1137,12 @@ def run_events(
                 if trig:
                     STATS[S_TC] += 1
                 V[i, 2] = -e * vz
-                FSTATS[F_ELOSS] += 0.5 * MASS[i] * (1.0 - e * e) * vz * vz
+                de = 0.5 * MASS[i] * (1.0 - e * e) * vz * vz
+                FSTATS[F_ELOSS] += de
+                if ck == K_FLOOR:
+                    FSTATS[F_BASE_DE] -= de
+                    FSTATS[F_BASE_VX] += V[i, 0]
+                    FSTATS[F_BASE_N] += 1.0
             if ck == K_FLOOR:
                 STATS[S_FLOOR] += 1
             else:

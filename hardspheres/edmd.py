@@ -99,6 +99,7 @@ __all__ = [
     "make_base",
     "chute_system",
     "run_edmd",
+    "run_regime_point",
     "EDMDEngine",
     "check_settings",
     "kolafa_z",
@@ -125,7 +126,7 @@ class ChuteStopped(RuntimeError):
         self.reason = reason
 
 
-_CKPT_VERSION = 2
+_CKPT_VERSION = 3
 _STAT_NAMES = (
     "pair",
     "bead",
@@ -1080,6 +1081,12 @@ class EDMDEngine(ChunkedRun):
             "zcm": [],
             "T": [],
             "collisions": [],
+            # cumulative exchange with the base (beads and floor) since t = 0, for the
+            # fluctuation-energy flux through the base (analysis.regime.base_energy_flux)
+            "base_de": [],
+            "base_dpx": [],
+            "base_vx": [],
+            "base_n": [],
         }
         self.n_coll_total = 0
         self.t_last_ckpt = 0.0
@@ -1145,6 +1152,11 @@ class EDMDEngine(ChunkedRun):
         series["zcm"].append(float(np.sum(m * s.pos[:, 2]) / mt))
         series["T"].append(float(np.sum(m * np.sum(c * c, axis=1)) / (3 * s.n)))
         series["collisions"].append(self.n_coll_total)
+        fs = s.fstats
+        series["base_de"].append(float(fs[K.F_BASE_DE]))
+        series["base_dpx"].append(float(fs[K.F_BASE_DPX]))
+        series["base_vx"].append(float(fs[K.F_BASE_VX]))
+        series["base_n"].append(float(fs[K.F_BASE_N]))
         _check_jam(series["T"], t_k, self.params)
 
     def _run_to(self, fh, until: float) -> None:
@@ -1469,6 +1481,56 @@ def run_edmd(
     }
     eng.publish(frames_path, meta_path, legacy)
     return legacy
+
+
+def run_regime_point(
+    frames_path, meta_path, *, duration: float, settings: dict[str, Any]
+) -> dict[str, Any]:
+    """Run one point of a regime map for a fixed time and record how the flow ended.
+
+    Unlike a case of the workflow, a point is not run until converged: it runs ``duration``
+    time units from the (kicked) start, and a bed that comes to rest or collapses inelastically
+    is an outcome, not an error: :class:`ChuteStopped` is caught and recorded under
+    ``stopped`` (``reason``, ``time``, ``message``), with the frames and the time series up to
+    the stop. The classification (rest, steady, runaway) is the analysis's
+    (:func:`analysis.regime.classify_regime`). Frames are written from the end of the kick on;
+    a killed run resumes from its checkpoint.
+
+    Parameters
+    ----------
+    frames_path, meta_path : str or os.PathLike
+        Published frames (LAMMPS dump text) and metadata (JSON).
+    duration : float
+        Simulated time from t = 0 (kick included) [√(R1/g)].
+    settings : dict
+        The chute's settings as for :meth:`EDMDEngine.open` (the ``edmd`` block with the
+        point's angle, base and boundary, and ``radius_ratio``, ``density_ratio``, ``seed``).
+
+    Returns
+    -------
+    dict
+        The metadata written to ``meta_path`` (the engine record plus ``stopped`` and
+        ``duration``).
+    """
+    params = _validate(_with_defaults(EDMDEngine._settings(settings)))
+    if not duration > 0.0:
+        raise ValueError(f"regime point: duration must be positive, got {duration!r}")
+    frames_path, meta_path = Path(frames_path), Path(meta_path)
+    kick = params["kick_time"] if params["kick_angle"] is not None else 0.0
+    eng = EDMDEngine(
+        params,
+        frames_path.with_name(frames_path.name + ".partial"),
+        frames_path.with_name(frames_path.name + ".ckpt"),
+        frames_start=kick,
+    )
+    stopped = None
+    try:
+        eng.advance(float(duration))
+    except ChuteStopped as err:
+        stopped = {"reason": err.reason, "time": float(err.time), "message": str(err)}
+    meta = {**eng.metadata(), "stopped": stopped, "duration": float(duration)}
+    eng.publish(frames_path, meta_path, meta)
+    return meta
 
 
 def _chute_gravity(beta_deg: float) -> np.ndarray:

@@ -33,6 +33,7 @@ __all__ = [
     "check_config",
     "check_finite",
     "run_settings",
+    "regime_points",
 ]
 
 
@@ -338,6 +339,79 @@ def _library_check(where: str, check, settings: dict) -> None:
         raise ConfigError(f"config: {where}: {err}") from None
 
 
+def regime_points(config: Mapping) -> dict[str, dict[str, Any]]:
+    """Every point of every ``regime_maps:`` entry: name -> point record with its run settings.
+
+    A map ``{name: {mixtures, beta_deg, bases, boundaries, duration, seed, settings, rule}}``
+    has one point per mixture x base x boundary x angle, named
+    ``<map>_R<R>_rho<rho>_<layout><spacing>[j<jitter>]_<free|lid<h>>_beta<beta>`` and seeded
+    by :func:`point_seed` of the map's seed and the name. Its settings are the ``edmd:`` block,
+    the map's ``settings:`` and the point's angle, base and boundary (the engine's
+    :meth:`hardspheres.edmd.EDMDEngine.open` settings).
+
+    Raises
+    ------
+    ConfigError
+        A point's settings that the EDMD refuses (naming the map and the point).
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for mname, m in (config.get("regime_maps") or {}).items():
+        for mix in m["mixtures"]:
+            for base in m["bases"]:
+                for lid in m["boundaries"]:
+                    for beta in m["beta_deg"]:
+                        jit = base.get("base_jitter", 0.0)
+                        part = (
+                            f"R{_token(float(mix['radius_ratio']))}"
+                            f"_rho{_token(float(mix['density_ratio']))}"
+                            f"_{base['base_layout']}{_token(float(base['base_spacing']))}"
+                            + (f"j{_token(float(jit))}" if jit else "")
+                            + ("_free" if lid is None else f"_lid{_token(float(lid))}")
+                            + f"_beta{_token(float(beta))}"
+                        )
+                        name = f"{mname}_{part}"
+                        settings = {
+                            **{k: v for k, v in config["edmd"].items() if k != "convergence"},
+                            **m["settings"],
+                            **base,
+                            "lid_height": lid,
+                            "beta_deg": float(beta),
+                            "radius_ratio": float(mix["radius_ratio"]),
+                            "density_ratio": float(mix["density_ratio"]),
+                            "seed": point_seed(m["seed"], part),
+                        }
+                        out[name] = {
+                            "name": name,
+                            "map": mname,
+                            "beta_deg": float(beta),
+                            **{k: base[k] for k in base},
+                            "base_jitter": float(jit),
+                            "lid_height": lid,
+                            "radius_ratio": float(mix["radius_ratio"]),
+                            "density_ratio": float(mix["density_ratio"]),
+                            "kick_angle": settings.get("kick_angle"),
+                            "duration": float(m["duration"]),
+                            "rule": dict(m["rule"]),
+                            "settings": settings,
+                        }
+    return out
+
+
+def _check_regime_maps(config: Mapping) -> None:
+    """Each regime-map point's settings pass the EDMD's own checks; the duration fits the kick."""
+    for name, point in regime_points(config).items():
+        where = f"regime_maps.{point['map']} (point {name})"
+        s = point["settings"]
+        kick = s.get("kick_time", 0.0) if s.get("kick_angle") is not None else 0.0
+        if point["duration"] <= kick + 20 * s["frame_interval"]:
+            raise ConfigError(
+                f"config: {where}: duration {point['duration']} leaves fewer than 20 frame "
+                f"intervals after the kick ({kick}); raise regime_maps.{point['map']}.duration"
+            )
+        for check in engine_checks("edmd"):
+            _library_check(where, check, s)
+
+
 def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
     from theory._inputs import require_inclination
 
@@ -435,6 +509,20 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
 def _check_figure(config: Mapping, name: str) -> None:
     fig = config["figures"][name]
     cases = config["cases"]
+    try:
+        spec0 = figure_kind(fig["kind"], field=f"config: figures.{name}.kind")
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
+    if spec0.source == "regime_maps":
+        maps = config.get("regime_maps") or {}
+        for m in fig["cases"]:
+            if m not in maps:
+                raise ConfigError(
+                    f"config: figures.{name}.cases names '{m}', which is not under "
+                    f"`regime_maps:` (a {fig['kind']} figure draws regime maps); known maps: "
+                    f"{', '.join(maps) or 'none'}"
+                )
+        return
     for case in fig["cases"]:
         if case not in cases:
             raise ConfigError(
@@ -526,3 +614,4 @@ def check_config(config: Mapping, schema: Mapping) -> None:
             ) from None
     for name in config["chute_theory"]:
         _check_chute_theory(config, name)
+    _check_regime_maps(config)

@@ -88,8 +88,25 @@ def test_caption_section_renders_for_its_kind(kind):
             "z0_window": 1.5,
         },
     }
+    regime = {
+        "map": "m",
+        "mixtures": [{"radius_ratio": 1.0, "density_ratio": 0.5}],
+        "beta_deg": [12.0, 25.0],
+        "bases": [{"base_layout": "square", "base_spacing": 1.4}],
+        "boundaries": [None, 10.0],
+        "duration": 600.0,
+        "seed": 7,
+        "rule": {"window_fraction": 0.5, "drift_tol": 0.1, "rest_velocity": 0.05},
+    }
+
+    def figure_of(k):  # a regime-map figure names maps, the others cases
+        if FIGURE_KINDS[k].source == "regime_maps":
+            return {**figure, "cases": [regime]}
+        return figure
+
     sm = SimpleNamespace(
-        params=SimpleNamespace(kind=kind, figure=figure), wildcards=SimpleNamespace(figure="f")
+        params=SimpleNamespace(kind=kind, figure=figure_of(kind)),
+        wildcards=SimpleNamespace(figure="f"),
     )
     texts = [
         env.from_string((REPORT / c).read_text()).render(snakemake=sm).strip()
@@ -101,7 +118,7 @@ def test_caption_section_renders_for_its_kind(kind):
         k: env.from_string((REPORT / "figure.rst").read_text())
         .render(
             snakemake=SimpleNamespace(
-                params=SimpleNamespace(kind=k, figure=figure), wildcards=sm.wildcards
+                params=SimpleNamespace(kind=k, figure=figure_of(k)), wildcards=sm.wildcards
             )
         )
         .strip()

@@ -4,6 +4,7 @@ import sys
 
 import yaml
 
+from analysis.figure_kinds import figure_kind
 from granseg.engine import ENGINES, engine_spec, engines_of_kind
 
 # Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
@@ -170,7 +171,11 @@ def all_figures():
 
 
 def figure_inputs(wildcards):
-    cases = FIGURES[wildcards.figure]["cases"]
+    fig = FIGURES[wildcards.figure]
+    cases = fig["cases"]
+    if figure_kind(fig["kind"]).source == "regime_maps":
+        points = [n for n, p in config_checks.regime_points(config).items() if p["map"] in cases]
+        return {"profiles": [f"{OUT}/regime/{n}/regime.json" for n in points], "theory": []}
     return {
         "profiles": [f"{OUT}/{c}/profiles.csv" for c in cases],
         "theory": [f"{OUT}/{c}/theory.csv" for c in cases],
@@ -183,7 +188,11 @@ def figure_params(wildcards):
         "name": wildcards.figure,
         "paper_figure": fig["paper_figure"],
         "title": fig["title"] or f"Fig. {fig['paper_figure']} (Khakhar, McCarthy & Ottino 1999)",
-        "cases": [case_summary(c) for c in fig["cases"]],
+        "cases": (
+            [{"map": m, **config["regime_maps"][m]} for m in fig["cases"]]
+            if figure_kind(fig["kind"]).source == "regime_maps"
+            else [case_summary(c) for c in fig["cases"]]
+        ),
         "comparison": {
             k: config["theory"][k]
             for k in (

@@ -572,6 +572,20 @@ properties:
     additionalProperties:
       $ref: "#/$defs/sweep"
 
+  regime_maps:
+    type: object
+    description: >
+      Regime maps of the frictionless chute (analysis.regime): each entry runs one EDMD point per
+      mixture x base x boundary x angle for a fixed time (hardspheres.edmd.run_regime_point), classifies
+      it as rest, steady, runaway or undecided by its written rule and measures the steady ones (nu of
+      the lowest layer, slip ratio, dT/dz in the dense region, fluctuation-energy flux through the base,
+      gap and slope with block SEs). A figure of kind regime_map names maps in its `cases`.
+    default: {}
+    propertyNames:
+      pattern: "^[A-Za-z0-9][A-Za-z0-9_.-]*$"
+    additionalProperties:
+      $ref: "#/$defs/regime_map"
+
   figures:
     type: object
     description: Figures of the report, each drawn from one or more cases.
@@ -708,6 +722,87 @@ properties:
         minimum: 1
 
 $defs:
+  regime_map:
+    type: object
+    additionalProperties: false
+    required: [mixtures, beta_deg, bases, boundaries, duration, seed]
+    properties:
+      mixtures:
+        type: array
+        description: Mixtures of the map, each {radius_ratio, density_ratio} [-].
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [radius_ratio, density_ratio]
+          properties:
+            radius_ratio: {type: number, minimum: 0.1, maximum: 1.0, description: "R̄ = R2/R1 [-]."}
+            density_ratio: {type: number, exclusiveMinimum: 0.0, maximum: 10.0, description: "ρ̄ [-]."}
+      beta_deg:
+        type: array
+        description: Inclinations of the map [deg].
+        minItems: 1
+        items: {type: number, minimum: 0.0, exclusiveMaximum: 90.0}
+      bases:
+        type: array
+        description: >
+          Bases of the map, each {base_layout, base_spacing[, base_jitter]} as in the `edmd:` block.
+        minItems: 1
+        items:
+          type: object
+          additionalProperties: false
+          required: [base_layout, base_spacing]
+          properties:
+            base_layout: {type: string, enum: [square, hex, random], description: "Bead arrangement."}
+            base_spacing: {type: number, minimum: 1.0, maximum: 4.0, description: "Bead spacing in bead diameters [-]."}
+            base_jitter: {type: number, minimum: 0.0, maximum: 1.0, description: "Vertical bead offsets as a fraction of the bead radius [-]."}
+      boundaries:
+        type: array
+        description: Upper boundaries, each a lid height [R1] or null for a free surface.
+        minItems: 1
+        items: {type: [number, "null"], exclusiveMinimum: 2.0}
+      duration:
+        type: number
+        description: Simulated time of each point from t = 0, kick included [sqrt(R1/g)].
+        exclusiveMinimum: 0.0
+      seed:
+        type: integer
+        description: Seed of the map; each point's seed is derived from it and the point's name.
+        minimum: 1
+      settings:
+        type: object
+        description: >
+          Overrides of the `edmd:` block for every point of the map (e.g. kick_angle, kick_time,
+          frame_interval, max_collision_rate); checked by the EDMD's own checks.
+        default: {}
+      rule:
+        type: object
+        description: Thresholds of the classification (analysis.regime.RegimeRule).
+        additionalProperties: false
+        default: {window_fraction: 0.5, drift_tol: 0.1, rest_velocity: 0.05}
+        properties:
+          window_fraction:
+            type: number
+            description: The classification window is this last fraction of the run [-].
+            default: 0.5
+            exclusiveMinimum: 0.0
+            maximum: 1.0
+          drift_tol:
+            type: number
+            description: Largest fitted change of u_x and z_cm across the window, relative to its scale, of a steady run [-].
+            default: 0.1
+            exclusiveMinimum: 0.0
+          rest_velocity:
+            type: number
+            description: Mean u_x over the last tenth below which a bed is at rest [sqrt(g R1)].
+            default: 0.05
+            minimum: 0.0
+      dense_nu:
+        type: number
+        description: Solids fraction that marks the dense lower region of the dT/dz fit [-].
+        default: 0.3
+        exclusiveMinimum: 0.0
+        exclusiveMaximum: 0.74
   chute_theory_figure:
     type: object
     additionalProperties: false
@@ -896,6 +991,13 @@ $defs:
           name: {type: string}
           point: {type: object}
           sweep_seed: {type: integer}
+      regime:
+        type: [string, "null"]
+        description: >
+          Flow regime the case is in, in words (e.g. "dense free surface, 13 deg" or "paper's stated
+          angle, 25 deg under a lid: sheared gas"), named on its claims-table rows and figure
+          captions; null: none stated.
+        default: null
       theory_temperature:
         type: string
         description: >
@@ -917,8 +1019,9 @@ $defs:
           number_ratio (ln(n1/n2) vs z̄ of several cases with theory), volume_fraction (ν vs z̄ of several cases),
           temperature (granular temperature T̄(z̄) of one chute case with the quadratic fit the theory uses),
           segregation_map (steady ln(n1/n2) slope of two or more cases against the parameter that varies
-          across them, e.g. a sweep's, with the full, no-T-diffusion and no-p-diffusion theories).
-        enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map]
+          across them, e.g. a sweep's, with the full, no-T-diffusion and no-p-diffusion theories),
+          regime_map (the classified runs of the regime maps its `cases` name, `regime_maps:`).
+        enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map, regime_map]
       cases:
         type: array
         description: Cases drawn in the figure.
