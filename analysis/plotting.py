@@ -7,7 +7,11 @@ returns the Axes. Theory may be one DataFrame or a dict ``label -> DataFrame`` o
 full / no T-diffusion / no p-diffusion, docs/theory.md §3.6), drawn with different line styles.
 
 Artists carry a ``gid``: ``"simulation"`` for the error-bar data lines and ``"theory"`` or
-``"fit"`` for lines, so callers and tests can find them.
+``"fit"`` for lines, so callers and tests can find them. A theory table with a standard-error
+column beside a drawn one (``n1_se``, ``n2_se``, ``ln_ratio_se``: the input errors propagated by
+:func:`analysis.predict.theory_errors`) also gets a ±1 SE band in the line's colour
+(``fill_between``, alpha 0.25, gid ``"theory_band"``, no legend entry); tables without them are
+drawn as lines alone.
 """
 
 from __future__ import annotations
@@ -70,11 +74,25 @@ def _points(ax: Axes, z, y, yerr, *, label, color, marker, filled=True, **kw):
     return cont
 
 
-def _theory_line(ax: Axes, z, y, *, color, linestyle, label, lw=1.4):
+#: Opacity of the ±1 SE band of a theory line.
+BAND_ALPHA = 0.25
+
+
+def _theory_line(ax: Axes, z, y, *, color, linestyle, label, lw=1.4, se=None):
+    """A theory line and, when ``se`` is given, its ±1 SE band (where the SE is finite)."""
     z, y = np.asarray(z, dtype=float), np.asarray(y, dtype=float)
     ok = np.isfinite(z) & np.isfinite(y)
     (line,) = ax.plot(z[ok], y[ok], color=color, ls=linestyle, lw=lw, label=label)
     line.set_gid("theory")
+    if se is not None:
+        se = np.asarray(se, dtype=float)[ok]
+        band = np.isfinite(se)
+        if band.any():
+            yy = y[ok]
+            poly = ax.fill_between(
+                z[ok], yy - se, yy + se, where=band, color=color, alpha=BAND_ALPHA, lw=0
+            )
+            poly.set_gid("theory_band")
     return line
 
 
@@ -100,8 +118,9 @@ def plot_number_density(
     profiles : pandas.DataFrame
         Profile table (``z``, ``n1``, ``n1_se``, ``n2``, ``n2_se``).
     theory : DataFrame or dict label -> DataFrame, optional
-        Theory profiles with columns ``z``, ``n1``, ``n2``; several variants are drawn with
-        different line styles and labelled ``"<species label>, <variant>"``.
+        Theory profiles with columns ``z``, ``n1``, ``n2`` (and optionally ``n1_se``, ``n2_se``,
+        drawn as ±1 SE bands); several variants are drawn with different line styles and
+        labelled ``"<species label>, <variant>"``.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on (a new Figure's when None).
     labels : sequence of str
@@ -138,6 +157,7 @@ def plot_number_density(
                 color=f"C{i}",
                 linestyle=_LINESTYLES[j % len(_LINESTYLES)],
                 label=f"{lab}, {name}" if name else f"{lab}, theory",
+                se=th.get(f"n{s}_se"),
             )
     ax.set_xlabel(Z_LABEL)
     ax.set_ylabel(r"$\bar n_i$")
@@ -166,6 +186,9 @@ def _series_plot(ax, series, column, se_column, theory_values, **kw) -> Axes:
                 color=color,
                 linestyle=_LINESTYLES[j % len(_LINESTYLES)],
                 label=f"{label}, {name}" if name else None,
+                # a band only for a column the table holds with its SE (not for ln(n1/n2)
+                # computed here from n1 and n2)
+                se=th.get(f"{column}_se") if column in th else None,
             )
     ax.set_xlabel(Z_LABEL)
     _legend(ax)
@@ -192,8 +215,8 @@ def plot_number_ratio(
     series : sequence of (label, profiles, theory)
         One entry per case: its legend label, its profile table (``z``, ``ln_ratio``,
         ``ln_ratio_se``) and its theory (None, a DataFrame with ``z`` and ``ln_ratio`` or
-        ``n1``, ``n2``, or a dict label -> DataFrame of variants); a case's points and lines
-        share a colour.
+        ``n1``, ``n2``, or a dict label -> DataFrame of variants; a theory ``ln_ratio_se`` is
+        drawn as a ±1 SE band); a case's points and lines share a colour.
     ax : matplotlib.axes.Axes, optional
         Axes to draw on.
     **kw
@@ -326,8 +349,9 @@ def plot_theory_profiles(
     Parameters
     ----------
     variants : mapping label -> DataFrame
-        One profile table (``z`` and the ``columns``) per variant, e.g. full / no temperature
-        diffusion / no pressure diffusion; each variant gets its own line style.
+        One profile table (``z`` and the ``columns``, each optionally with its ``<column>_se``,
+        drawn as a ±1 SE band) per variant, e.g. full / no temperature diffusion / no pressure
+        diffusion; each variant gets its own line style.
     columns : sequence of str
         Columns drawn, each in its own colour (e.g. ``("n1", "n2")`` or ``("ln_ratio",)``).
     labels : sequence of str
@@ -352,6 +376,7 @@ def plot_theory_profiles(
                 color=f"C{i}",
                 linestyle=_LINESTYLES[j % len(_LINESTYLES)],
                 label=f"{lab}, {name}",
+                se=th.get(f"{col}_se"),
             )
     ax.set_xlabel(Z_LABEL)
     if ylabel:

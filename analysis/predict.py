@@ -2,12 +2,20 @@
 
 This module is the bridge the workflow calls: it reads a binned profile table, estimates
 n_i(z0) there (Eq. 12) and integrates the equilibrium ODE up and down from z0.
+
+Every theory curve inherits the errors of its measured inputs: the boundary densities n_i(z0)
+and, for the chute theory, the parameters of the temperature profile. :func:`theory_errors`
+propagates them to first order (delta method, :func:`granseg.stats.delta_method`) into the
+columns ``n1_se``, ``n2_se``, ``ln_ratio_se`` of the theory tables and into the standard errors
+of the variants' ln(n1/n2) slopes (docs/theory.md §3.8).
 """
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +23,9 @@ import numpy as np
 import pandas as pd
 
 from analysis.compare import ln_ratio_slope, well_measured
+from analysis.profiles import read_profile_blocks
 from granseg.io import atomic_write_json, atomic_write_text
+from granseg.stats import delta_method
 from theory.ablations import chute_variants
 from theory.equilibrium import (
     isothermal_profile,
@@ -24,6 +34,7 @@ from theory.equilibrium import (
     solve_with_truncation,
 )
 from theory.fits import (
+    PolynomialTemperature,
     effective_temperature_from_slope,
     fit_linear_effective_temperature,
     fit_temperature_polynomial,
@@ -35,9 +46,128 @@ __all__ = [
     "isothermal_prediction",
     "chute_prediction",
     "slab_volume_fraction",
+    "theory_errors",
+    "ERROR_REL_STEP",
+    "SE_COLUMNS",
 ]
 
 log = logging.getLogger(__name__)
+
+#: Relative finite-difference step of the error propagation (:func:`granseg.stats.delta_method`):
+#: an input x is shifted by ±1e-4·max(|x|, SE(x)). The profiles are solved to a relative 1e-10,
+#: so the difference quotients carry ~1e-6 of round-off and ~1e-8 of truncation error.
+ERROR_REL_STEP = 1e-4
+
+#: Standard-error columns that the theory tables gain (NaN where the value is NaN).
+SE_COLUMNS = ("n1_se", "n2_se", "ln_ratio_se")
+
+#: What the sidecars record about the propagation.
+_ERROR_NOTE = {
+    "method": "delta method: J Sigma J^T, J by central differences (granseg.stats.delta_method)",
+    "relative_step": ERROR_REL_STEP,
+    "assumption": "n1(z0) and n2(z0) independent of each other and of the temperature "
+    "parameters (Sigma block-diagonal); the temperature parameters with their fit covariance",
+}
+
+
+@contextlib.contextmanager
+def _quiet_truncation() -> Iterator[None]:
+    """Silence the truncation warning of the shifted solves (the central solve has logged it)."""
+    logger = logging.getLogger("theory.equilibrium")
+    level = logger.level
+    logger.setLevel(logging.ERROR)
+    try:
+        yield
+    finally:
+        logger.setLevel(level)
+
+
+def theory_errors(
+    solve: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    z: np.ndarray,
+    n0: np.ndarray,
+    n0_se: np.ndarray,
+    t_params: np.ndarray | None = None,
+    t_cov: np.ndarray | None = None,
+    slope_range: tuple[float, float] | None = None,
+    rel_step: float = ERROR_REL_STEP,
+) -> tuple[pd.DataFrame, float]:
+    r"""Standard errors of a theory profile from the errors of its inputs (delta method).
+
+    The inputs are the boundary densities :math:`n_{i0} = n_i(z_0)` with standard errors
+    ``n0_se`` and the parameters θ of the temperature profile with covariance ``t_cov`` (the
+    three coefficients of the quadratic fit of the measured T, the constant
+    :math:`ar T_{eff}`, or (a, b) of the linear effective T; none for the isothermal theory,
+    whose T is imposed). Their covariance is taken block-diagonal,
+
+    .. math::
+
+        \Sigma = \mathrm{diag}(\sigma_{n_{10}}^2,\ \sigma_{n_{20}}^2) \oplus \Sigma_	heta ,
+
+    i.e. **the two boundary densities are independent of each other and of the temperature
+    parameters** (they come from different columns of the profile; the small covariance that
+    shared frames induce is neglected, and a linear effective T fitted through the theory from
+    the same n_i0 is treated as independent of them too). The outputs
+    :math:`y = (n_1(z), n_2(z), \ln(n_1/n_2)(z), M)` on the theory grid, with M the slope of
+    ln(n1/n2) over ``slope_range`` (the unweighted least-squares line of
+    :func:`chute_prediction`, on the heights where the central solution is finite), get the
+    covariance :math:`J\Sigma J^\mathsf{T}`, J by central differences with relative step
+    ``rel_step`` (:func:`granseg.stats.delta_method`). This is first order in the input errors:
+    for errors of a few per cent the neglected terms are of relative order
+    :math:`(\sigma/x)^2`.
+
+    Parameters
+    ----------
+    solve : callable
+        ``solve(n0, theta) -> n``, shape (2, len(z)), NaN where there is no fluid solution.
+    z : numpy.ndarray
+        Heights of the theory grid [R1].
+    n0, n0_se : numpy.ndarray
+        Boundary densities and their standard errors, shape (2,) [R1^-3].
+    t_params, t_cov : numpy.ndarray, optional
+        Temperature parameters θ, shape (p,), and their covariance (p, p).
+    slope_range : (float, float), optional
+        Height range of the slope M; None: no slope.
+    rel_step : float
+        Relative finite-difference step.
+
+    Returns
+    -------
+    errors : pandas.DataFrame
+        ``n1_se``, ``n2_se``, ``ln_ratio_se`` at each z (NaN where the central value is NaN).
+    slope_se : float
+        Standard error of M (NaN when ``slope_range`` is None or the slope is undefined).
+    """
+    z = np.asarray(z, dtype=float)
+    n0 = np.asarray(n0, dtype=float)
+    theta = np.zeros(0) if t_params is None else np.asarray(t_params, dtype=float).ravel()
+    t_cov = np.zeros((0, 0)) if t_cov is None else np.asarray(t_cov, dtype=float)
+    m, k = len(z), theta.size
+    cov = np.zeros((2 + k, 2 + k))
+    cov[0, 0], cov[1, 1] = np.asarray(n0_se, dtype=float) ** 2
+    cov[2:, 2:] = t_cov
+    x = np.concatenate([n0, theta])
+    in_range = np.zeros(m, dtype=bool)
+    if slope_range is not None:
+        central = solve(n0, theta)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            finite = np.isfinite(np.log(central[0] / central[1]))
+        in_range = finite & (z >= slope_range[0]) & (z <= slope_range[1])
+    zs = z[in_range]
+
+    def outputs(v: np.ndarray) -> np.ndarray:
+        n = solve(v[:2], v[2:])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = np.log(n[0] / n[1])
+        slope = np.polyfit(zs, ratio[in_range], 1)[0] if zs.size > 2 else np.nan
+        return np.concatenate([n[0], n[1], ratio, [slope]])
+
+    with _quiet_truncation(), np.errstate(invalid="ignore"):
+        y, _, var = delta_method(outputs, x, cov, rel_step=rel_step, full=False)
+        se = np.sqrt(np.maximum(var, 0.0))
+    se[~np.isfinite(y)] = np.nan
+    errors = pd.DataFrame({c: se[i * m : (i + 1) * m] for i, c in enumerate(SE_COLUMNS)})
+    return errors, float(se[-1])
 
 
 def boundary_densities(
@@ -145,7 +275,8 @@ def isothermal_prediction(
         Binned simulation profile (``analysis.profiles`` table).
     out_csv, out_meta : path
         Theory table (columns ``z``, ``n1``, ``n2``, ``nu``, ``nu_slab``, ``ln_ratio``,
-        ``ln_ratio_eq21``)
+        ``ln_ratio_eq21``, and the standard errors ``n1_se``, ``n2_se``, ``ln_ratio_se``
+        propagated from those of n_i(z0) by :func:`theory_errors`)
         and JSON sidecar (z0, n0 with errors, valid range).
     radii, masses : list of float
         [1, R̄] and [1, m̄] [R1, m1].
@@ -166,9 +297,16 @@ def isothermal_prediction(
     profiles = pd.read_csv(profiles_csv)
     n0, n0_se = boundary_densities(profiles, z0, z0_window)
     z = np.arange(min(radii), z_max + 0.5 * dz, dz)
+
+    def solve(n0_, _theta=None):
+        return solve_with_truncation(
+            lambda zz: isothermal_profile(zz, z0, n0_, radii, masses, temperature), z, z0
+        )[0]
+
     n, z_valid = solve_with_truncation(
         lambda zz: isothermal_profile(zz, z0, n0, radii, masses, temperature), z, z0
     )
+    errors, _ = theory_errors(solve, z, n0, n0_se)
     nu = np.where(np.isfinite(n[0]), volume_fraction(np.nan_to_num(n.T), np.asarray(radii)), np.nan)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.log(n[0] / n[1])
@@ -181,6 +319,7 @@ def isothermal_prediction(
             "nu_slab": slab_volume_fraction(z, n, radii),
             "ln_ratio": ratio,
             "ln_ratio_eq21": number_ratio_line(z, z0, n0, masses, temperature),
+            **{c: errors[c].to_numpy() for c in SE_COLUMNS},
         }
     )
     atomic_write_text(out_csv, table.to_csv(index=False))
@@ -195,6 +334,7 @@ def isothermal_prediction(
         "temperature": temperature,
         "z_lowest_valid": z_valid,
         "truncated_below": z_valid if z_valid > z.min() else None,
+        "error_propagation": {**_ERROR_NOTE, "inputs": ["n0"]},
     }
     atomic_write_json(out_meta, meta)
     return table
@@ -240,9 +380,14 @@ def chute_prediction(
     profiles_csv : path
         Binned chute profile (with ``T``, ``T_se`` and the ln-ratio columns).
     out_csv, out_variants, out_meta : path
-        Main theory table (the case's temperature mode, full theory; same columns as
-        :func:`isothermal_prediction`), long table of every variant, and JSON sidecar with the
-        temperature fits (coefficients, covariances, effective temperatures) and slopes.
+        Main theory table (the case's temperature mode, full theory; the columns of
+        :func:`isothermal_prediction` and ``T``), long table of every variant (with
+        ``variant``), and JSON sidecar with the temperature fits (coefficients, covariances,
+        effective temperatures) and slopes. Both tables carry ``n1_se``, ``n2_se``,
+        ``ln_ratio_se``, propagated from the errors of n_i(z0) and of the variant's temperature
+        parameters (:func:`theory_errors`); the sidecar's ``variant_slopes`` {variant: slope of
+        ln(n1/n2) over ``variant_slopes_z_range``} has its standard errors in
+        ``variant_slopes_se``.
     radii, masses : list of float
         [1, R̄] and [1, m̄].
     density_ratio : float
@@ -279,8 +424,10 @@ def chute_prediction(
     meta = _chute_meta(temperature_mode, closure, beta_deg, z0, n0, n0_se, radii, masses, tfit)
     case = {
         "profiles": profiles,
+        "blocks": read_profile_blocks(profiles_csv),  # per-block n_i: block SE of the slope
         "ok": ok,
         "measured": tfit.profile,
+        "measured_cov": np.asarray(tfit.covariance),
         "z0": z0,
         "n0": n0,
         "radii": radii,
@@ -297,17 +444,84 @@ def chute_prediction(
             f"{temperature_mode!r}"
         )
     variants = _VARIANTS_OF_MODE[temperature_mode](case, meta)
-    table = chute_variants(z, z0, n0, radii, masses, beta_deg, variants, closure)
+    table = chute_variants(
+        z, z0, n0, radii, masses, beta_deg, {k: v[:3] for k, v in variants.items()}, closure
+    )
+    table, slopes_se = _chute_errors(table, variants, case, z, n0_se, (z_lo, z_hi))
     main_label = next(iter(variants))
     main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
     main["ln_ratio_eq21"] = number_ratio_line(
         main["z"], z0, n0, masses, float(tfit.profile.value(z0)), math.cos(math.radians(beta_deg))
     )
-    meta["variant_slopes"] = _variant_slopes(table, z_lo, z_hi)
+    main = main[[c for c in main.columns if c not in SE_COLUMNS] + list(SE_COLUMNS)]
+    slopes = _variant_slopes(table, z_lo, z_hi)
+    meta["variant_slopes"] = slopes
+    meta["variant_slopes_se"] = {k: slopes_se[k] for k in slopes}
+    meta["variant_slopes_z_range"] = [z_lo, z_hi]
+    meta["error_propagation"] = {
+        **_ERROR_NOTE,
+        "inputs": {
+            k: ["n0", _T_PARAMETERS.get(len(v[0].coefficients), "temperature coefficients")]
+            for k, v in variants.items()
+        },
+    }
     atomic_write_text(out_csv, main.to_csv(index=False))
     atomic_write_text(out_variants, table.to_csv(index=False))
     atomic_write_json(out_meta, meta)
     return main
+
+
+#: The temperature parameters of a variant, by their number (sidecar wording).
+_T_PARAMETERS = {
+    1: "T_eff (effective_temperature standard_error)",
+    2: "a, b of the linear effective T (effective_temperature covariance)",
+    3: "quadratic coefficients of the measured T (temperature_fit covariance)",
+}
+
+
+def _chute_errors(
+    table: pd.DataFrame,
+    variants: dict[str, tuple],
+    case: dict[str, Any],
+    z: np.ndarray,
+    n0_se: np.ndarray,
+    slope_range: tuple[float, float],
+) -> tuple[pd.DataFrame, dict[str, float]]:
+    """The variants' table with the propagated standard errors, and each variant's slope SE.
+
+    Each variant's inputs are n_i(z0) and the coefficients of its temperature profile (a
+    :class:`theory.fits.PolynomialTemperature`) with the covariance its fit gave
+    (:func:`theory_errors`).
+    """
+    out, slopes_se = [], {}
+    for label, (temperature, tdiff, pdiff, t_cov) in variants.items():
+
+        def solve(n0_, theta, label=label, tdiff=tdiff, pdiff=pdiff):
+            spec = {label: (PolynomialTemperature(tuple(theta)), tdiff, pdiff)}
+            t = chute_variants(
+                z,
+                case["z0"],
+                n0_,
+                case["radii"],
+                case["masses"],
+                case["beta_deg"],
+                spec,
+                case["closure"],
+            )
+            return t[["n1", "n2"]].to_numpy().T
+
+        g = table[table["variant"] == label]
+        errors, slopes_se[label] = theory_errors(
+            solve,
+            z,
+            case["n0"],
+            n0_se,
+            np.asarray(temperature.coefficients),
+            t_cov,
+            slope_range,
+        )
+        out.append(pd.concat([g.reset_index(drop=True), errors], axis=1))
+    return pd.concat(out, ignore_index=True), slopes_se
 
 
 def _temperature_bins(
@@ -358,19 +572,26 @@ def _chute_meta(
     }
 
 
+# Each variant: label -> (temperature profile, temperature_diffusion, pressure_diffusion,
+# covariance of the profile's coefficients); the first three go to chute_variants.
 def _measured_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
     """``measured``: full theory, no temperature diffusion, no pressure diffusion."""
-    measured = case["measured"]
+    measured, cov = case["measured"], case["measured_cov"]
     return {
-        "full": (measured, True, True),
-        "no temperature diffusion": (measured, False, True),
-        "no pressure diffusion": (measured, True, False),
+        "full": (measured, True, True, cov),
+        "no temperature diffusion": (measured, False, True, cov),
+        "no pressure diffusion": (measured, True, False, cov),
     }
 
 
 def _effective_constant_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
     """``effective_constant``: T̄_eff = −(1−ρ̄)cosβ/M from the slope M, and the measured T."""
-    slope = ln_ratio_slope(case["profiles"], case["max_relative_error"], z_min=case["fit_z_min"])
+    slope = ln_ratio_slope(
+        case["profiles"],
+        case["max_relative_error"],
+        z_min=case["fit_z_min"],
+        blocks=case.get("blocks"),
+    )
     teff = effective_temperature_from_slope(
         slope["slope"],
         slope["slope_se"],
@@ -385,7 +606,10 @@ def _effective_constant_variants(case: dict[str, Any], meta: dict[str, Any]) -> 
         "definition": "T_eff = -(1 - rho) cos(beta) / M (cos beta included: the chute's "
         "normal gravity is g cos(beta))",
     }
-    return {"effective T": (teff.profile, True, True), "measured T": (case["measured"], True, True)}
+    return {
+        "effective T": (teff.profile, True, True, np.array([[teff.standard_error**2]])),
+        "measured T": (case["measured"], True, True, case["measured_cov"]),
+    }
 
 
 def _effective_linear_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
@@ -411,18 +635,22 @@ def _effective_linear_variants(case: dict[str, Any], meta: dict[str, Any]) -> di
         # theory. Reported, and the measured-T theory is drawn alone.
         log.warning("chute theory: no linear effective temperature: %s", err)
         meta["effective_temperature"] = {"fit_failed": str(err), "definition": definition}
-        return {"measured T": (case["measured"], True, True)}
+        return {"measured T": (case["measured"], True, True, case["measured_cov"])}
     meta["effective_temperature"] = {
         "a": lin.a,
         "a_se": lin.a_se,
         "b": lin.b,
         "b_se": lin.b_se,
+        "covariance": np.asarray(lin.covariance).tolist(),
         "chi2": lin.chi2,
         "dof": lin.dof,
         "domain": list(lin.domain),
         "definition": definition,
     }
-    return {"effective T": (lin.profile, True, True), "measured T": (case["measured"], True, True)}
+    return {
+        "effective T": (lin.profile, True, True, np.asarray(lin.covariance)),
+        "measured T": (case["measured"], True, True, case["measured_cov"]),
+    }
 
 
 #: Theory variants of each ``temperature_mode`` of :func:`chute_prediction`; the first is the
