@@ -14,6 +14,14 @@ tables (:mod:`analysis.figures`), and turns each claim into numbers with errors 
 - ``not converged (...)`` — a case it rests on was refused by the convergence gate; the
   would-be verdict is kept in brackets.
 
+A verdict that compares a simulated slope with a theory slope measures their difference in
+units of the combined error :math:`\sqrt{\sigma_{sim}^2 + \sigma_{theory}^2}`
+(:func:`analysis.compare.deviation_in_se`; the theory's SE from the figure table's
+``theory_se``, 0 when absent). The column ``short_window`` names the cases of a row whose
+analysed window spans fewer than 10 integrated autocorrelation times of the gap
+(``profiles.json`` ``short_window``, :func:`analysis.steady.window_check`): their errors rest on
+few independent frames.
+
 Nothing here is hand-entered: each verdict is a function of the numbers in the row.
 """
 
@@ -28,10 +36,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from analysis.compare import deviation_in_se
+
 __all__ = ["CLAIM_COLUMNS", "claims_html", "claims_table", "convergence_summary"]
 
 #: Columns of the claims table.
-CLAIM_COLUMNS = ("claim", "paper", "cases", "finding", "value", "se", "verdict")
+CLAIM_COLUMNS = ("claim", "paper", "cases", "finding", "value", "se", "verdict", "short_window")
 
 #: Sign test threshold [SE]; agreement threshold [SE].
 SIGN_Z = 3.0
@@ -288,7 +298,9 @@ def _frictionless_chute_claims(run: _Run) -> list[dict]:
         and not bool(r.get("theory_temperature_fitted", False))
     ]
     for t, r in free:
-        dev = float(r["dev_from_theory_in_se"])
+        th_se = r.get("theory_se", 0.0)
+        th_se = float(th_se) if th_se is not None and np.isfinite(th_se) else 0.0
+        dev = deviation_in_se(r["sim_slope"], r["sim_slope_se"], r["theory_slope"], th_se)
         ratio = r["theory_slope"] / r["sim_slope"] if r["sim_slope"] else math.nan
         verdict = (
             "reproduced"
@@ -301,7 +313,8 @@ def _frictionless_chute_claims(run: _Run) -> list[dict]:
                 "ln(n1/n2) away from the base (no adjustable parameter)",
                 f"Fig. {t['paper_figure']}",
                 [r["case"]],
-                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory {r['theory_slope']:.4g}",
+                f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory "
+                f"{_fmt(r['theory_slope'], th_se, 4)} (deviation in combined SE)",
                 r["sim_slope"],
                 r["sim_slope_se"],
                 verdict,
@@ -645,7 +658,15 @@ def claims_table(
         chute_theory_tables=chute_theory_tables,
     )
     rows = [row for claims in _CLAIMS for row in claims(run)]
+    for row in rows:
+        row["short_window"] = _short_window_cases(run, row["cases"])
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
+def _short_window_cases(run: _Run, cases: str) -> str:
+    """The cases of a row (comma-separated) whose window the profiles.json flags short."""
+    names = [c.strip() for c in cases.split(",") if c.strip()]
+    return ", ".join(n for n in names if run.meta.get(n, {}).get("short_window"))
 
 
 def claims_html(table: pd.DataFrame, convergence: pd.DataFrame) -> str:
@@ -676,6 +697,13 @@ def claims_html(table: pd.DataFrame, convergence: pd.DataFrame) -> str:
     else:
         parts.append("<p class='bad'>NOT CONVERGED: " + ", ".join(bad["case"]) + "</p>")
         parts.append(bad.to_html(index=False, escape=True, na_rep=""))
+    if "short_window" in convergence:
+        short = convergence[convergence["short_window"] == True]  # noqa: E712
+        if not short.empty:
+            parts.append(
+                "<p class='bad'>Short window (fewer than 10 integrated autocorrelation times of "
+                "the gap): " + ", ".join(short["case"]) + "</p>"
+            )
     parts.append("<h2>All cases</h2>")
     parts.append(convergence.to_html(index=False, escape=True, na_rep="", float_format="%.4g"))
     parts.append("<h2>The paper's claims</h2>")
@@ -706,6 +734,8 @@ def convergence_summary(cases: Sequence[Mapping], profiles_meta: Mapping[str, st
                 "slope": sl.get("mean"),
                 "slope_se": sl.get("se"),
                 "n_blocks": rep.get("n_blocks"),
+                "window_over_tau_int": m.get("window_over_tau_int"),
+                "short_window": m.get("short_window"),
                 "engine_record": m.get("convergence_agreement"),
                 "reasons": "; ".join(rep.get("reasons", [])),
             }

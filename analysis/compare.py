@@ -7,12 +7,18 @@ by a number that could have come out otherwise.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
+
 import numpy as np
 import pandas as pd
+
+from granseg.stats import block_se
 
 __all__ = [
     "well_measured",
     "ln_ratio_slope",
+    "deviation_in_se",
     "region_agreement",
     "interpolate_theory",
     "theory_on_bins",
@@ -45,14 +51,28 @@ def ln_ratio_slope(
     max_relative_error: float,
     z_min: float = -np.inf,
     z_max: float = np.inf,
+    blocks: Mapping[str, np.ndarray] | None = None,
 ) -> dict[str, float]:
     r"""Weighted least-squares slope M of :math:`\ln(n_1/n_2)` against z̄ (paper Fig. 4).
 
     .. math:: \ln(n_1/n_2) = c + M\,\bar z, \qquad w_k = 1/\sigma_k^2
 
-    with :math:`\sigma_k` the block standard error of bin k. The standard error of M is the
-    least-squares one, scaled by :math:`\sqrt{\chi^2_\nu}` when the scatter exceeds the error bars
-    (never scaled down), so an over-confident fit cannot pass a test against theory.
+    with :math:`\sigma_k` the block standard error of bin k.
+
+    The standard error of M comes from the sampling noise of the run, not from the misfit of
+    the line: with ``blocks`` (the per-block number densities of the profile,
+    :func:`analysis.profiles.read_profile_blocks`) the same estimator, on the same bins with the
+    same weights as the full-window fit, is applied to each block b's
+    :math:`\ln(n_{1,b}/n_{2,b})`, and
+
+    .. math:: \mathrm{SE}(M) = \mathrm{std}(\{M_b\}, \mathrm{ddof}=1)/\sqrt{n_b}
+
+    (blocks longer than the correlation time, chosen by the convergence gate; a block with an
+    empty selected bin has no M_b and is left out, as in :func:`granseg.stats.block_se`). Without
+    blocks, the plain weighted-least-squares SE :math:`[(A^\mathsf{T}WA)^{-1}]_{MM}^{1/2}`. The
+    :math:`\chi^2` per degree of freedom is the misfit of a straight line (the curvature of
+    ln(n1/n2), which a theory line summarised by the same estimator shares): it is reported and
+    never scales the SE.
 
     Parameters
     ----------
@@ -62,18 +82,24 @@ def ln_ratio_slope(
         Bin selection, see :func:`well_measured`.
     z_min, z_max : float
         Height range of the fit [R1].
+    blocks : mapping, optional
+        ``z`` (bin centres, matched to the table's ``z``), ``n1`` and ``n2`` (block means,
+        shape (n_blocks, n_bins)).
 
     Returns
     -------
     dict
-        ``slope``, ``slope_se``, ``intercept``, ``chi2_per_dof``, ``n_bins``, ``z_lo``, ``z_hi``,
-        and the bins used with their weights (``z_used``, ``weights``), so that a theory curve can
-        be fitted with the same estimator (:func:`analysis.figures.line_slope`).
+        ``slope``, ``slope_se`` (block SE with ``blocks``, else the WLS SE), ``slope_se_fit``
+        (the WLS SE), ``slope_se_method`` (``"blocks"`` or ``"wls"``), ``chi2_per_dof``
+        (straight-line misfit), ``intercept``, ``n_bins``, ``z_lo``, ``z_hi``, the bins used with
+        their weights (``z_used``, ``weights``), so that a theory curve can be fitted with the
+        same estimator (:func:`analysis.figures.line_slope`); with ``blocks`` also
+        ``block_slopes`` and ``n_blocks_used``.
 
     Raises
     ------
     ValueError
-        With fewer than three usable bins.
+        With fewer than three usable bins, or blocks whose bins do not match the table's.
     """
     z = profiles["z"].to_numpy()
     sel = well_measured(profiles, max_relative_error) & (z >= z_min) & (z <= z_max)
@@ -87,13 +113,17 @@ def ln_ratio_slope(
     w = 1.0 / profiles["ln_ratio_se"].to_numpy()[sel] ** 2
     a = np.vstack([np.ones_like(x), x]).T
     cov = np.linalg.inv(a.T @ (w[:, None] * a))
-    coef = cov @ (a.T @ (w * y))
+    proj = cov @ (a.T * w)  # (2, k): coefficients = proj @ y
+    coef = proj @ y
     resid = y - a @ coef
     dof = max(len(x) - 2, 1)
     chi2 = float(np.sum(w * resid**2) / dof)
-    return {
+    se_fit = float(np.sqrt(cov[1, 1]))
+    out = {
         "slope": float(coef[1]),
-        "slope_se": float(np.sqrt(cov[1, 1]) * max(1.0, np.sqrt(chi2))),
+        "slope_se": se_fit,
+        "slope_se_fit": se_fit,
+        "slope_se_method": "wls",
         "intercept": float(coef[0]),
         "chi2_per_dof": chi2,
         "n_bins": int(sel.sum()),
@@ -102,6 +132,45 @@ def ln_ratio_slope(
         "z_used": x.tolist(),
         "weights": w.tolist(),
     }
+    if blocks is not None:
+        m_b = _block_slopes(blocks, x, proj[1])
+        ok = np.isfinite(m_b)
+        out["block_slopes"] = m_b.tolist()
+        out["n_blocks_used"] = int(ok.sum())
+        out["slope_se"] = float(block_se(m_b))
+        out["slope_se_method"] = "blocks"
+    return out
+
+
+def _block_slopes(blocks: Mapping[str, np.ndarray], x: np.ndarray, row: np.ndarray) -> np.ndarray:
+    """The slope estimator ``row @ ln(n1_b/n2_b)`` on the bins at heights x, per block."""
+    zb = np.asarray(blocks["z"], dtype=float)
+    idx = np.searchsorted(zb, x)
+    idx = np.clip(idx, 0, zb.size - 1)
+    tol = 1e-6 * max(1.0, float(np.max(np.abs(zb))))
+    if not np.all(np.abs(zb[idx] - x) <= tol):
+        raise ValueError("ln_ratio_slope: the blocks' bins do not match the profile table's")
+    n1 = np.asarray(blocks["n1"], dtype=float)[:, idx]
+    n2 = np.asarray(blocks["n2"], dtype=float)[:, idx]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ln_b = np.where((n1 > 0) & (n2 > 0), np.log(n1) - np.log(n2), np.nan)
+    m_b = ln_b @ row
+    return np.where(np.isfinite(ln_b).all(axis=1), m_b, np.nan)
+
+
+def deviation_in_se(a: float, se_a: float, b: float, se_b: float = 0.0) -> float:
+    r"""Difference of two independent estimates in units of its standard error.
+
+    .. math:: d = (a - b)/\sqrt{\sigma_a^2 + \sigma_b^2}
+
+    (NaN when either value or the combined error is not finite, or the error is 0). Used for
+    every verdict that compares a simulated slope with a theory slope: the theory slope
+    inherits an error from its measured inputs (``variant_slopes_se`` of ``theory.json``).
+    """
+    s = math.hypot(float(se_a), float(se_b))
+    if not (np.isfinite(a) and np.isfinite(b) and np.isfinite(s)) or s == 0:
+        return math.nan
+    return (float(a) - float(b)) / s
 
 
 def interpolate_theory(theory: pd.DataFrame, z: np.ndarray, column: str) -> np.ndarray:

@@ -22,7 +22,12 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis.atomic import atomic_figure_and_table  # noqa: E402
-from analysis.compare import ln_ratio_slope, region_agreement, well_measured  # noqa: E402
+from analysis.compare import (  # noqa: E402
+    deviation_in_se,
+    ln_ratio_slope,
+    region_agreement,
+    well_measured,
+)
 from analysis.plotting import (  # noqa: E402
     plot_number_density,
     plot_number_ratio,
@@ -30,6 +35,7 @@ from analysis.plotting import (  # noqa: E402
     plot_theory_profiles,
     plot_volume_fraction,
 )
+from analysis.profiles import read_profile_blocks  # noqa: E402
 from granseg.engine import engine_kind  # noqa: E402
 
 __all__ = [
@@ -60,6 +66,7 @@ def _load(profiles: list[str], theory: list[str]):
         prof = pd.read_csv(p)
         prof_meta = Path(p).with_suffix(".json")
         prof.attrs["meta"] = json.loads(prof_meta.read_text()) if prof_meta.exists() else {}
+        prof.attrs["blocks"] = read_profile_blocks(p)  # per-block n_i: the slope's block SE
         out.append((prof, pd.read_csv(t), meta))
     return out
 
@@ -367,11 +374,29 @@ def case_ln_ratio_slope(case: dict, prof: pd.DataFrame, max_relative_error: floa
     :func:`analysis.compare.ln_ratio_slope` over the well-measured bins from the case's lowest
     compared height: for the MC the first bin above the floor contact bin (the contact bin's ratio
     of bin averages is weighted toward the contact peak, not the bin centre), for chutes the
-    case's ``agreement_height``.
+    case's ``agreement_height``. Its standard error comes from the profile's blocks
+    (``prof.attrs["blocks"]``, ``profiles_blocks.npz`` beside the table) when they were written,
+    else it is the plain weighted-least-squares one.
     """
     width = float((prof["z_hi"] - prof["z_lo"]).iloc[0]) if "z_hi" in prof else 0.0
     z_min = 1.0 + width if _is_box(case) else case["agreement_height"]
-    return ln_ratio_slope(prof, max_relative_error, z_min=z_min)
+    return ln_ratio_slope(prof, max_relative_error, z_min=z_min, blocks=prof.attrs.get("blocks"))
+
+
+#: ``theory_se_source`` of a slope table when theory.json has no ``variant_slopes_se`` entry.
+THEORY_SE_MISSING = "not in theory.json variant_slopes_se: taken as 0"
+
+
+def theory_slope_se(meta: dict, variant: str) -> tuple[float, str]:
+    """Standard error of a theory variant's ln(n1/n2) slope from ``theory.json``, and its source.
+
+    ``variant_slopes_se`` {variant: se} (the theory's inputs propagated to its slope); a missing
+    entry counts as 0, and the returned source says so (:data:`THEORY_SE_MISSING`).
+    """
+    se = (meta.get("variant_slopes_se") or {}).get(variant)
+    if se is None or not np.isfinite(se):
+        return 0.0, THEORY_SE_MISSING
+    return float(se), "theory.json variant_slopes_se"
 
 
 def line_slope(table: pd.DataFrame, z_lo: float, z_hi: float, fit: dict | None = None) -> float:
@@ -409,7 +434,11 @@ def figure_number_ratio(
     The table holds, per case, the fitted slope M of ln(n1/n2) over the well-measured bins with its
     standard error, the theory's slope over the same range, the equal-size prediction
     :math:`M = -(1-\bar m)/\bar T` (Eq. 22), and their difference in standard errors; plus the
-    region agreement of ln(n1/n2) with the full theory line.
+    region agreement of ln(n1/n2) with the full theory line. M's SE is the block SE of the
+    estimator (:func:`case_ln_ratio_slope`); the deviation from the theory slope is in units of
+    :math:`\sqrt{\sigma_{sim}^2 + \sigma_{theory}^2}`, with the theory's SE from
+    ``theory.json`` ``variant_slopes_se`` (``theory_se``; 0 when missing, as
+    ``theory_se_source`` says). ``fit_chi2_per_dof`` is the straight line's misfit (curvature).
     """
     data = _load(profiles, theory)
     cases, bad = _flag_cases(cases, data)
@@ -429,6 +458,10 @@ def figure_number_ratio(
     for case, (prof, theo, meta) in zip(cases, data, strict=True):
         fit = case_ln_ratio_slope(case, prof, comparison["max_relative_error"])
         theory_slope = line_slope(theo, fit["z_lo"], fit["z_hi"], fit)
+        # the main theory line is the first variant of a chute theory, "full" otherwise
+        theory_se, theory_se_source = theory_slope_se(
+            meta, next(iter(meta.get("variants") or {}), "full")
+        )
         m2 = case["masses"][1]
         # Eq. 22 (exact for equal sizes) needs a constant T: the isothermal MC only
         eq22 = -(1.0 - m2) / case["temperature"] if _is_box(case) else math.nan
@@ -438,10 +471,18 @@ def figure_number_ratio(
             "region": f"{fit['z_lo']:.2f} <= z <= {fit['z_hi']:.2f}",
             "sim_slope": fit["slope"],
             "sim_slope_se": fit["slope_se"],
+            "sim_slope_se_method": fit["slope_se_method"],
+            "sim_slope_se_fit": fit["slope_se_fit"],
             "theory_slope": theory_slope,
+            "theory_se": theory_se,
+            "theory_se_source": theory_se_source,
             "eq22_slope": eq22,
             "dev_from_eq22_in_se": (fit["slope"] - eq22) / fit["slope_se"],
-            "dev_from_theory_in_se": (fit["slope"] - theory_slope) / fit["slope_se"],
+            # sqrt(se_sim^2 + se_theory^2): both slopes are estimates
+            "dev_from_theory_in_se": deviation_in_se(
+                fit["slope"], fit["slope_se"], theory_slope, theory_se
+            ),
+            # straight-line misfit (curvature of ln(n1/n2)); it does not scale the SE
             "fit_chi2_per_dof": fit["chi2_per_dof"],
             "n_bins": fit["n_bins"],
         }
@@ -450,11 +491,12 @@ def figure_number_ratio(
             if np.isfinite(slope):
                 row[f"slope, theory {label}"] = slope
         if "measured T" in meta.get("variants", {}):
-            row["measured-T slope / simulated slope"] = (
-                row["slope, theory measured T"] / fit["slope"]
-            )
-            row["measured-T slope / simulated slope se"] = abs(
-                row["measured-T slope / simulated slope"] * fit["slope_se"] / fit["slope"]
+            ratio = row["slope, theory measured T"] / fit["slope"]
+            mt_se = theory_slope_se(meta, "measured T")[0]
+            row["measured-T slope / simulated slope"] = ratio
+            # relative errors of both slopes combined
+            row["measured-T slope / simulated slope se"] = abs(ratio) * math.hypot(
+                fit["slope_se"] / fit["slope"], mt_se / row["slope, theory measured T"]
             )
         fitted = temperature_is_fitted(meta)
         row["theory_temperature_fitted"] = fitted
@@ -684,6 +726,7 @@ def _map_rows(cases, data, fields, values, comparison) -> list[dict]:
             {
                 "sim_slope": fit["slope"],
                 "sim_slope_se": fit["slope_se"],
+                "sim_slope_se_method": fit["slope_se_method"],
                 "z_lo": fit["z_lo"],
                 "z_hi": fit["z_hi"],
                 "n_bins": fit["n_bins"],
@@ -692,9 +735,15 @@ def _map_rows(cases, data, fields, values, comparison) -> list[dict]:
                 "gate_slope_se": gate.get("se", math.nan),
             }
         )
+        sources = set()
         for v, slope in slopes.items():
+            th_se, source = theory_slope_se(meta, v)
+            sources.add(source)
             row[f"theory {v}"] = slope
-            row[f"dev {v} in se"] = (fit["slope"] - slope) / fit["slope_se"]
+            row[f"theory {v} se"] = th_se
+            # combined error sqrt(se_sim^2 + se_theory^2)
+            row[f"dev {v} in se"] = deviation_in_se(fit["slope"], fit["slope_se"], slope, th_se)
+        row["theory_se_source"] = "; ".join(sorted(sources))
         fitted = temperature_is_fitted(meta)
         row["theory_temperature_fitted"] = fitted
         rows.append(row)
@@ -945,7 +994,10 @@ def figure_convergence(
     per-frame ln(n1/n2) slope (:func:`analysis.steady.segregation_slope`) with the window.
     Right: the standard error of the gap's window mean against block length
     (:func:`analysis.steady.block_se_curve`), with the block length used for the profile errors.
-    A case the gate refused is titled NOT CONVERGED with the gate's reasons and hatched.
+    A case the gate refused is titled NOT CONVERGED with the gate's reasons and hatched; a case
+    whose window spans fewer than 10 integrated autocorrelation times of the gap
+    (``profiles.json`` ``short_window``, :func:`analysis.steady.window_check`) says "short
+    window" in its title.
 
     Returns
     -------
@@ -1040,6 +1092,10 @@ def figure_convergence(
     ax.set_xlabel("block length (time)")
     ax.set_ylabel("block SE")
     status = "converged" if meta["converged"] else NOT_CONVERGED
+    if meta.get("short_window"):
+        # window < 10 tau_int of the gap (analysis.steady.window_check): too few independent
+        # frames for the window to check itself
+        status += f"; short window ({_window_taus(meta)})"
     head = f"Convergence of {case['case']} ({case['label']}): {status}"
     if not meta["converged"]:
         head += "\n" + "; ".join(rep.get("reasons", [])[:3])
@@ -1085,11 +1141,23 @@ def figure_convergence(
         "slope_se_method": sl.get("se_method"),
         "reasons": "; ".join(rep.get("reasons", [])),
         "engine_record_agreement": meta.get("convergence_agreement"),
+        "gap_tau_int_frames": (meta.get("gap_tau_int") or {}).get("frames"),
+        "gap_tau_int_time": (meta.get("gap_tau_int") or {}).get("time"),
+        "window_frames": meta.get("window_frames"),
+        "window_over_tau_int": meta.get("window_over_tau_int"),
+        "short_window": meta.get("short_window"),
+        "thirds_difference_in_se": (meta.get("window_thirds") or {}).get("difference_in_se"),
     }
     table = pd.DataFrame([summary, *rows])
     fig.tight_layout()
     _save(fig, png, table, csv)
     return table
+
+
+def _window_taus(meta: dict) -> str:
+    """'window = x tau_int of the gap' of a profiles.json (n/a when not measured)."""
+    r = meta.get("window_over_tau_int")
+    return f"window = {r:.3g} τ_int of the gap" if r is not None else "τ_int of the gap n/a"
 
 
 def _mark_not_converged_quiet(ax) -> None:

@@ -28,7 +28,10 @@ Standard errors come from block averaging over frames (:mod:`granseg.stats`): th
 ``n_blocks`` contiguous blocks, each at least ``block_taus`` correlation times of the slowest
 watched series long, each quantity is evaluated from each block's sums,
 and SE = std(block values, ddof=1)/sqrt(n_blocks). ln(n1/n2) takes its error from the block
-covariance of n1 and n2 (delta method, negative variances clamped to 0).
+covariance of n1 and n2 (delta method, negative variances clamped to 0). The per-block number
+densities are written beside the table (``profiles_blocks.npz``, :func:`read_profile_blocks`),
+so that an estimator of the whole profile (the ln(n1/n2) slope,
+:func:`analysis.compare.ln_ratio_slope`) can take its error from the same blocks.
 
 :class:`ProfileBinner` follows the shape of MDAnalysis's ``AnalysisBase`` (style.md §15):
 ``run(start, stop, step)`` calls ``_prepare``, ``_single_frame`` per frame and ``_conclude``,
@@ -38,6 +41,7 @@ results in ``self.results``; :func:`bin_profiles` is the one call of the ``bin_p
 from __future__ import annotations
 
 import importlib.metadata
+import io
 import json
 import math
 import os
@@ -51,14 +55,19 @@ import numpy as np
 import pandas as pd
 
 from analysis.steady import frame_observables
+from granseg.engine import engine_kind
 from granseg.frames import Frame
-from granseg.io import atomic_write_text, json_default
+from granseg.io import atomic_write_bytes, atomic_write_text, json_default
 from granseg.stats import block_index, block_se
 
 __all__ = [
+    "PROFILE_BLOCKS_NAME",
     "PROFILE_COLUMNS",
     "ProfileBinner",
+    "ProfileBlocks",
     "bin_profiles",
+    "blocks_path_of",
+    "read_profile_blocks",
     "read_profiles",
     "slab_volume_profile",
     "sphere_slab_volume",
@@ -95,6 +104,64 @@ PROFILE_COLUMNS: dict[str, str] = {
 }
 
 _REQUIRED_COLUMNS = ("z", "n1", "n2", "n1_se", "n2_se", "nu", "nu_se")
+
+#: File name of the per-block number densities beside ``profiles.csv``.
+PROFILE_BLOCKS_NAME = "profiles_blocks.npz"
+
+
+class ProfileBlocks:
+    """Per-block number densities of a profile table (``profiles_blocks.npz``).
+
+    Indexable like the archive: ``blocks["z"]`` (bin centres, shape (K,)), ``blocks["n1"]``,
+    ``blocks["n2"]``, ... (block means of the number density of each species, shape
+    (n_blocks, K) [R1^-3]), ``blocks["frames_in_block"]`` (n_blocks,). Equality is identity, so
+    that a DataFrame may carry it in ``attrs`` through pandas operations that compare attrs.
+    """
+
+    __slots__ = ("_arrays",)
+
+    def __init__(self, arrays: Mapping[str, np.ndarray]) -> None:
+        self._arrays = {str(k): np.asarray(v) for k, v in arrays.items()}
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        return self._arrays[key]
+
+    def __contains__(self, key: object) -> bool:
+        return key in self._arrays
+
+    def keys(self):
+        return self._arrays.keys()
+
+    @property
+    def n_blocks(self) -> int:
+        """Number of blocks."""
+        return int(self._arrays["n1"].shape[0])
+
+    def __repr__(self) -> str:
+        shapes = {k: v.shape for k, v in self._arrays.items()}
+        return f"ProfileBlocks({shapes})"
+
+
+def blocks_path_of(csv_path: str | os.PathLike) -> Path:
+    """Path of the per-block densities written beside a ``profiles.csv``."""
+    return Path(csv_path).with_name(PROFILE_BLOCKS_NAME)
+
+
+def read_profile_blocks(path: str | os.PathLike) -> ProfileBlocks | None:
+    """Per-block number densities written by :func:`bin_profiles`, or None when absent.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The ``profiles_blocks.npz`` itself, or the ``profiles.csv`` beside it.
+    """
+    p = Path(path)
+    if p.suffix != ".npz":
+        p = blocks_path_of(p)
+    if not p.exists():
+        return None
+    with np.load(p) as npz:
+        return ProfileBlocks({k: npz[k] for k in npz.files})
 
 
 def sphere_slab_volume(
@@ -213,9 +280,10 @@ class ProfileBinner:
     ----------
     results : MDAnalysis.analysis.base.Results
         After :meth:`run`: ``bin_edges``, ``z``, ``n`` / ``n_se`` / ``counts`` (dict species ->
-        array), ``nu``, ``nu_se``, ``ln_ratio``, ``ln_ratio_se``; with velocities ``ux``,
-        ``ux_se``, ``T``, ``T_se`` and per species ``T_i``, ``T_i_se``, ``ux_i``, ``ux_i_se``
-        (dicts); ``n_frames``, ``steps`` (used), ``has_velocities``, ``observables``
+        array), ``n_blocks_values`` (dict species -> block means, (n_blocks, K)),
+        ``frames_in_block``, ``nu``, ``nu_se``, ``ln_ratio``, ``ln_ratio_se``; with velocities
+        ``ux``, ``ux_se``, ``T``, ``T_se`` and per species ``T_i``, ``T_i_se``, ``ux_i``,
+        ``ux_i_se`` (dicts); ``n_frames``, ``steps`` (used), ``has_velocities``, ``observables``
         (per-frame :func:`analysis.steady.frame_observables`) and ``table`` (the CSV rows).
     """
 
@@ -354,6 +422,8 @@ class ProfileBinner:
         n_blk = self._dens / fb[:, None, None]  # (nb, S, K)
         n_mean = self._dens.sum(axis=0) / nf  # (S, K)
         res.n = {s: n_mean[i] for i, s in enumerate(self.species)}
+        res.n_blocks_values = {s: n_blk[:, i] for i, s in enumerate(self.species)}
+        res.frames_in_block = fb
         res.n_se = {s: block_se(n_blk[:, i]) for i, s in enumerate(self.species)}
         res.counts = {s: self._count.sum(axis=0)[i] for i, s in enumerate(self.species)}
         res.nu = self._vol.sum(axis=0) / nf
@@ -473,6 +543,7 @@ def bin_profiles(
     convergence_csv: str | os.PathLike | None = None,
     loop_convergence: Mapping[str, Any] | None = None,
     t_min: float | None = None,
+    blocks_path: str | os.PathLike | None = None,
 ) -> pd.DataFrame:
     """Bin a dump file into ``profiles.csv`` plus a JSON sidecar (the ``bin_profiles`` rule).
 
@@ -528,6 +599,14 @@ def bin_profiles(
         recorded beside the gate's, with whether the two agree.
     t_min : float, optional
         Earliest time the gate may use (the engine's ``analysis_start``, e.g. the end of a kick).
+    blocks_path : str or os.PathLike, optional
+        Where to write the per-block number densities (``z``, ``z_lo``, ``z_hi``,
+        ``frames_in_block``, ``n<s>`` of shape (n_blocks, n_bins); :func:`read_profile_blocks`).
+
+    For a chute case (``meta`` with a chute ``engine`` or ``kind``) the sidecar also records
+    whether the window is long enough to check itself (:func:`analysis.steady.window_check` on
+    the gap series of the window): ``gap_tau_int``, ``window_frames``, ``window_over_tau_int``,
+    ``short_window`` (window < 10 τ_int) and ``window_thirds``.
 
     Returns
     -------
@@ -592,9 +671,45 @@ def bin_profiles(
     }
     if loop_convergence is not None:
         sidecar.update(_engine_record(loop_convergence, report.converged))
+    if _is_chute_case(meta):
+        sidecar.update(_window_record(obs, discard, report.tau_seg))
     series = obs.assign(in_window=np.arange(len(obs)) >= discard)
+    if blocks_path is not None:
+        _write_blocks(blocks_path, binner)
     _write_profile_outputs(csv_path, meta_path, convergence_csv, table, sidecar, series)
     return table
+
+
+def _is_chute_case(meta: Mapping[str, Any] | None) -> bool:
+    """Whether the case metadata names a chute engine (or kind)."""
+    if not meta or (meta.get("kind") is None and meta.get("engine") is None):
+        return False
+    return engine_kind(meta) == "chute"
+
+
+def _window_record(obs: pd.DataFrame, discard: int, tau_seg: float | None) -> dict[str, Any]:
+    """:func:`analysis.steady.window_check` of the gap over the analysed window."""
+    from analysis.steady import window_check
+
+    t = obs["t"].to_numpy()[discard:]
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    return window_check(obs["gap"].to_numpy()[discard:], dt, tau_seg=tau_seg)
+
+
+def _write_blocks(path: str | os.PathLike, binner: ProfileBinner) -> None:
+    """The per-block number densities of the binner, atomically (:func:`read_profile_blocks`)."""
+    r = binner.results
+    arrays = {
+        "z": r.z,
+        "z_lo": r.bin_edges[:-1],
+        "z_hi": r.bin_edges[1:],
+        "frames_in_block": r.frames_in_block,
+        **{f"n{s}": v for s, v in r.n_blocks_values.items()},
+    }
+    buf = io.BytesIO()
+    np.savez(buf, **arrays)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def _analysed_window(

@@ -73,6 +73,7 @@ __all__ = [
     "is_stationary",
     "observable_series",
     "run_record_frames",
+    "window_check",
 ]
 
 
@@ -790,18 +791,134 @@ def _json_safe(obj):
     return obj
 
 
-def _thirds_z(x: np.ndarray) -> float:
-    """(mean of last third − mean of first third) / combined blocking SE."""
+def _thirds(x: np.ndarray) -> dict[str, float]:
+    """Means of the first and last thirds, their blocking SEs and (last − first) / combined SE."""
     k = x.size // 3
-    a, b = x[:k], x[-k:]
+    nan = float("nan")
     if k < 4:
-        return float("nan")
+        return {"mean_first": nan, "se_first": nan, "mean_last": nan, "se_last": nan, "z": nan}
+    a, b = x[:k], x[-k:]
     sa, sb = blocking_analysis(a).se, blocking_analysis(b).se
     s = np.hypot(sa, sb)
     diff = b.mean() - a.mean()
     if s == 0:
-        return 0.0 if diff == 0 else float(np.sign(diff) * np.inf)
-    return float(diff / s)
+        z = 0.0 if diff == 0 else float(np.sign(diff) * np.inf)
+    else:
+        z = float(diff / s)
+    return {
+        "mean_first": float(a.mean()),
+        "se_first": float(sa),
+        "mean_last": float(b.mean()),
+        "se_last": float(sb),
+        "z": z,
+    }
+
+
+def _thirds_z(x: np.ndarray) -> float:
+    """(mean of last third − mean of first third) / combined blocking SE."""
+    return _thirds(x)["z"]
+
+
+#: A window shorter than this many integrated autocorrelation times of the gap is flagged short.
+SHORT_WINDOW_TAUS = 10.0
+
+
+def window_check(
+    gap: np.ndarray,
+    dt: float = 1.0,
+    short_taus: float = SHORT_WINDOW_TAUS,
+    c: float = 5.0,
+    tau_seg: float | None = None,
+) -> dict:
+    r"""Whether an analysed window is long enough to check itself, from its gap series.
+
+    The integrated autocorrelation time :math:`\tau_{int}` of the per-frame gap z̄1 − z̄2 over
+    the window (:func:`granseg.stats.integrated_autocorrelation_time`: Sokal's automatic window,
+    the smallest W with :math:`W \ge c\,\tau_{int}(W)`; :math:`\tau_{int} = 1 + 2\sum\rho_k`,
+    so window/τ_int is the number of effectively independent frames). The window is
+    ``short_window`` when it spans fewer than ``short_taus`` τ_int: too few independent samples
+    for its block errors and drift test to be trusted. As a steadiness check, the means of the
+    window's first and last thirds with their blocking (autocorrelation-corrected) standard
+    errors and their difference in units of the combined SE (the gate's ``thirds_z`` of the gap).
+
+    The window's own estimate of τ_int is biased low when the window is short, since the mean is
+    estimated from the same frames: for AR(1) series the median estimated window/τ_int is about
+    15 at a true 5 and 21 at a true 10, so ``short_window`` fires only on windows that are far
+    too short. As a cross-check that does not share this bias, the τ_int of an exponential
+    autocorrelation with the gate's relaxation time τ_seg (Onsager regression, as in
+    :func:`relaxation_mean_se`), :math:`(1+q)/(1-q)` with :math:`q = e^{-\Delta t/\tau_{seg}}`,
+    and the window in its units are recorded beside it (``short_window_tau_seg``); it does not
+    set ``short_window``.
+
+    Parameters
+    ----------
+    gap : array_like
+        Gap of each frame of the window (non-finite frames are dropped).
+    dt : float
+        Time between frames.
+    short_taus : float
+        Windows shorter than this many τ_int are short.
+    c : float
+        Sokal's window constant.
+    tau_seg : float, optional
+        The gate's relaxation time of the gap (time unit of ``dt``), for the cross-check.
+
+    Returns
+    -------
+    dict
+        ``gap_tau_int`` (``frames``, ``time``, ``sokal_window_frames``, ``sokal_c``,
+        ``window_resolved``: False when no W satisfies the rule, τ_int then a lower bound, and
+        the window is short; ``from_tau_seg_frames``), ``window_frames``,
+        ``window_over_tau_int``, ``short_window``, ``short_window_taus``,
+        ``window_over_tau_int_from_tau_seg``, ``short_window_tau_seg`` (None without τ_seg) and
+        ``window_thirds`` (``gap_first``, ``gap_first_se``, ``gap_last``, ``gap_last_se``,
+        ``difference``, ``difference_in_se``).
+    """
+    from granseg.stats import integrated_autocorrelation_time
+
+    x = np.asarray(gap, dtype=float).ravel()
+    x = x[np.isfinite(x)]
+    n = int(x.size)
+    nan = float("nan")
+    tau, w = integrated_autocorrelation_time(x, c) if n >= 2 else (nan, 0)
+    resolved = bool(n >= 2 and w < n - 1)
+    ratio = n / tau if np.isfinite(tau) and tau > 0 else nan
+    # a window whose τ_int cannot be resolved, or is not measurable, cannot check itself either
+    short = bool(not resolved or not np.isfinite(ratio) or ratio < short_taus)
+    tau_seg_frames = ratio_seg = short_seg = None
+    if tau_seg is not None and tau_seg > 0 and dt > 0:
+        q = np.exp(-dt / tau_seg)
+        tau_seg_frames = float((1.0 + q) / (1.0 - q)) if q < 1 else float("inf")
+        ratio_seg = n / tau_seg_frames
+        short_seg = bool(ratio_seg < short_taus)
+    th = _thirds(x)
+    return _json_safe(
+        {
+            "gap_tau_int": {
+                "frames": tau,
+                "time": tau * dt,
+                "sokal_window_frames": int(w),
+                "sokal_c": c,
+                "window_resolved": resolved,
+                "definition": "1 + 2 sum_k rho_k of the per-frame gap over the analysed window",
+                "from_tau_seg_frames": tau_seg_frames,
+            },
+            "window_frames": n,
+            "window_over_tau_int": ratio,
+            "short_window": short,
+            "short_window_taus": short_taus,
+            "window_over_tau_int_from_tau_seg": ratio_seg,
+            "short_window_tau_seg": short_seg,
+            "window_thirds": {
+                "gap_first": th["mean_first"],
+                "gap_first_se": th["se_first"],
+                "gap_last": th["mean_last"],
+                "gap_last_se": th["se_last"],
+                "difference": th["mean_last"] - th["mean_first"],
+                "difference_in_se": th["z"],
+            },
+        }
+    )
 
 
 def _usable_series(

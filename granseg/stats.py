@@ -27,6 +27,8 @@ References
 H. Flyvbjerg and H. G. Petersen, J. Chem. Phys. 91, 461 (1989), doi:10.1063/1.457480.
 M. Jonsson, Phys. Rev. E 98, 043304 (2018), doi:10.1103/PhysRevE.98.043304.
 M. P. Allen and D. J. Tildesley, Computer Simulation of Liquids, 2nd ed. (2017), §8.4.
+A. D. Sokal, in Functional Integration (Cargèse 1996), NATO ASI Series B 361, 131 (1997),
+doi:10.1007/978-1-4899-0319-8_6 (the automatic window of :func:`integrated_autocorrelation_time`).
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ __all__ = [
     "block_se",
     "blocking_analysis",
     "delta_method",
+    "integrated_autocorrelation_time",
     "statistical_inefficiency",
 ]
 
@@ -317,6 +320,60 @@ def statistical_inefficiency(x: np.ndarray) -> float:
         g [-].
     """
     return blocking_analysis(x).statistical_inefficiency
+
+
+def integrated_autocorrelation_time(x: np.ndarray, c: float = 5.0) -> tuple[float, int]:
+    r"""Integrated autocorrelation time of a series with Sokal's automatic window.
+
+    .. math::
+
+        \tau_{int}(W) = 1 + 2\sum_{k=1}^{W}\hat\rho_k, \qquad
+        W = \min\{W : W \ge c\,\tau_{int}(W)\},
+
+    with :math:`\hat\rho_k` the sample autocorrelation (FFT, about the sample mean, biased
+    normalisation). In this convention (that of emcee) :math:`\tau_{int}` is the statistical
+    inefficiency: :math:`(1+\varphi)/(1-\varphi)` for an AR(1) process with coefficient
+    :math:`\varphi`, and :math:`N/\tau_{int}` the number of effectively independent samples. It
+    is twice Sokal's :math:`\tau_{int}` and :math:`1 + 2\tau_{corr}/\Delta t` of
+    :func:`analysis.steady.correlation_time`, which gets g by blocking instead.
+
+    Parameters
+    ----------
+    x : array_like
+        Time series, shape (N,), N >= 2.
+    c : float
+        Window constant (Sokal recommends 4-10; 5 here).
+
+    Returns
+    -------
+    tau_int : float
+        τ_int in samples (below 1 for an anticorrelated series; NaN for a
+        constant series).
+    window : int
+        The chosen W; ``N - 1`` when no W satisfies the rule (the series is shorter than about
+        c τ_int, and τ_int is then an underestimate).
+
+    Examples
+    --------
+    >>> tau, w = integrated_autocorrelation_time(np.tile([1.0, -1.0], 50))
+    >>> tau < 1.0
+    True
+    """
+    x = np.asarray(x, dtype=float).ravel()
+    n = x.size
+    if n < 2:
+        raise ValueError("integrated_autocorrelation_time needs at least 2 samples")
+    y = x - x.mean()
+    nfft = 1 << int(2 * n - 1).bit_length()
+    f = np.fft.rfft(y, nfft)
+    acov = np.fft.irfft(f * np.conjugate(f), nfft)[:n]
+    if acov[0] <= 0:
+        return float("nan"), 0
+    rho = acov / acov[0]
+    taus = 2.0 * np.cumsum(rho) - 1.0  # taus[W] = 1 + 2 sum_{k=1}^{W} rho_k
+    ok = np.arange(n) >= c * taus
+    window = int(np.argmax(ok)) if ok.any() else n - 1
+    return float(taus[window]), window
 
 
 def delta_method(

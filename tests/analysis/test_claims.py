@@ -155,3 +155,39 @@ def test_a_degenerate_fit_is_not_testable():
     assert not _degenerate(10.7, 0.63)
     assert not _degenerate(0.5, 6.0)  # merely inconclusive
     assert _degenerate_verdict("dT_eff/dz", -168.0, 7.6e6).startswith("not testable here")
+
+
+def test_theory_slope_error_enters_the_verdict_and_short_windows_are_named(tmp_path):
+    """Frictionless chute: (M - M_theory)/sqrt(se_sim^2 + se_theory^2); short windows marked."""
+    cases = [_case("edmd_a", "edmd"), _case("edmd_b", "edmd")]
+    prof = {n: _profiles(tmp_path, n, -1.0, 0.05) for n in ("edmd_a", "edmd_b")}
+    p = json.loads(open(prof["edmd_b"]).read())
+    p.update(short_window=True, window_over_tau_int=6.0)
+    open(prof["edmd_b"], "w").write(json.dumps(p))
+    base = {"quantity": "slope of ln(n1/n2)", "fit_chi2_per_dof": 30.0, "n_bins": 12}
+    rows = [
+        # 0.10 apart: 5 SE of the simulation alone, 0.10/sqrt(0.02^2 + 0.04^2) = 2.2 combined
+        {**base, "case": "edmd_a", "sim_slope": -0.50, "sim_slope_se": 0.02,
+         "theory_slope": -0.60, "theory_se": 0.04, "dev_from_theory_in_se": 5.0},
+        # without theory_se (older table): taken as 0, 5 SE
+        {**base, "case": "edmd_b", "sim_slope": -0.50, "sim_slope_se": 0.02,
+         "theory_slope": -0.60, "dev_from_theory_in_se": 5.0},
+    ]  # fmt: skip
+    pd.DataFrame(rows).to_csv(tmp_path / "fig07.csv", index=False)
+    fig = {"name": "fig07", "kind": "number_ratio", "paper_figure": 7}
+    figs = [{**fig, "csv": str(tmp_path / "fig07.csv")}]
+    t = claims_table(cases, prof, {}, figs)
+    chute = t[t["claim"].str.startswith("frictionless chute")].set_index("cases")
+    assert chute.loc["edmd_a", "verdict"] == "reproduced"
+    assert (
+        chute.loc["edmd_b", "verdict"].startswith("differs")
+        and "+5.0 SE" in chute.loc["edmd_b", "verdict"]
+    )
+    assert (
+        chute.loc["edmd_a", "short_window"] == ""
+        and chute.loc["edmd_b", "short_window"] == "edmd_b"
+    )
+    assert set(t[t["cases"] == "edmd_b"]["short_window"]) == {"edmd_b"}
+    summary = convergence_summary(cases, prof).set_index("case")
+    assert summary.loc["edmd_b", "short_window"] == True  # noqa: E712
+    assert "Short window" in claims_html(t, summary.reset_index())

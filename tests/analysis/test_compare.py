@@ -6,7 +6,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.compare import interpolate_theory, ln_ratio_slope, region_agreement, well_measured
+from analysis.compare import (
+    deviation_in_se,
+    interpolate_theory,
+    ln_ratio_slope,
+    region_agreement,
+    well_measured,
+)
 
 
 def synthetic_profile(slope: float, se: float, seed: int, n: int = 60) -> pd.DataFrame:
@@ -37,14 +43,91 @@ def test_slope_recovered_within_its_error():
     assert 0.90 <= hits / 200 <= 0.99
 
 
-def test_slope_error_inflated_by_excess_scatter():
-    # error bars claimed 5x smaller than the real scatter: chi2/dof ~ 25, SE scaled up by ~5
+def test_slope_error_is_not_scaled_by_the_misfit():
+    # error bars claimed 5x smaller than the real scatter: chi2/dof ~ 25 is reported as the
+    # line's misfit but no longer inflates the SE (no Birge factor): slope_se is the plain WLS SE
     prof = synthetic_profile(-0.5, 0.05, 1)
     honest = ln_ratio_slope(prof, 0.3)
     prof["ln_ratio_se"] = 0.01
     over = ln_ratio_slope(prof, 0.3)
     assert over["chi2_per_dof"] == pytest.approx(25 * honest["chi2_per_dof"], rel=1e-9)
-    assert over["slope_se"] == pytest.approx(honest["slope_se"], rel=0.35)
+    assert over["slope_se"] == pytest.approx(honest["slope_se"] / 5, rel=1e-9)
+    assert over["slope_se"] == over["slope_se_fit"] and over["slope_se_method"] == "wls"
+
+
+def _blocks_from_slopes(z, block_slopes, intercept=0.3, curvature=0.0):
+    """Per-block n1, n2 whose ln(n1/n2) is intercept + M_b z + curvature z^2 exactly."""
+    ln = intercept + np.outer(block_slopes, z) + curvature * z**2
+    n1 = np.full_like(ln, 0.05)
+    return {"z": z, "n1": n1, "n2": n1 / np.exp(ln)}
+
+
+def _profile_of_blocks(blocks, se):
+    """Profile table with the block-mean densities and a given ln_ratio_se."""
+    n1, n2 = blocks["n1"].mean(axis=0), blocks["n2"].mean(axis=0)
+    return pd.DataFrame(
+        {
+            "z": blocks["z"],
+            "n1": n1,
+            "n2": n2,
+            "n1_se": 0.01 * n1,
+            "n2_se": 0.01 * n2,
+            "ln_ratio": np.log(n1 / n2),
+            "ln_ratio_se": se,
+        }
+    )
+
+
+def test_block_slope_se_matches_the_known_per_block_slope_spread():
+    # 10 blocks whose ln(n1/n2) are straight lines with slopes drawn with sd 0.02: the block SE
+    # estimates 0.02/sqrt(10) = 0.00632 (times c4 = 0.973, the bias of a sample sd of 10
+    # values); its own relative sampling error is 1/sqrt(2 * 9) = 24 %, so the mean of 400
+    # repetitions lies within 1.2 % (1 sigma; tolerance 4 %, 3.4 sigma); seed 7 gives 0.963
+    # (-1.0 % from c4), spread 23 %, and the scatter of the slopes 1.03 x 0.00632
+    nb, sd = 10, 0.02
+    z = np.arange(30) * 0.5 + 0.25
+    rng = np.random.default_rng(7)
+    ses, slopes = [], []
+    for _ in range(400):
+        blocks = _blocks_from_slopes(z, -0.5 + rng.normal(0.0, sd, nb))
+        fit = ln_ratio_slope(_profile_of_blocks(blocks, 0.05), 0.3, blocks=blocks)
+        assert fit["slope_se_method"] == "blocks" and fit["n_blocks_used"] == nb
+        ses.append(fit["slope_se"])
+        slopes.append(fit["slope"])
+    ses = np.asarray(ses)
+    c4 = 0.9727  # E[s]/sigma for 10 samples
+    assert ses.mean() == pytest.approx(c4 * sd / np.sqrt(nb), rel=0.04)
+    assert ses.std() / ses.mean() == pytest.approx(1 / np.sqrt(2 * (nb - 1)), rel=0.2)
+    # and the SE describes the scatter of the full-window slope about the truth
+    assert np.std(slopes) == pytest.approx(sd / np.sqrt(nb), rel=0.1)
+
+
+def test_curved_profile_with_identical_blocks_has_no_slope_noise():
+    # a noiseless curved ln(n1/n2): a straight line misfits badly (chi2/dof >> 1, which the
+    # Birge factor would have turned into a large SE), but every block gives the same slope,
+    # so the slope's sampling error is 0
+    z = np.arange(30) * 0.5 + 0.25
+    blocks = _blocks_from_slopes(z, np.full(8, -0.5), curvature=0.02)
+    prof = _profile_of_blocks(blocks, 0.01)
+    fit = ln_ratio_slope(prof, 0.3, blocks=blocks)
+    assert fit["chi2_per_dof"] > 100
+    assert fit["slope_se"] < 1e-12
+    assert fit["slope_se_fit"] == pytest.approx(ln_ratio_slope(prof, 0.3)["slope_se"])
+    assert fit["slope_se_fit"] > 1e-4
+
+
+def test_blocks_must_match_the_bins():
+    z = np.arange(30) * 0.5 + 0.25
+    blocks = _blocks_from_slopes(z, np.full(4, -0.5))
+    prof = _profile_of_blocks(blocks, 0.05)
+    with pytest.raises(ValueError, match="do not match"):
+        ln_ratio_slope(prof, 0.3, blocks={**blocks, "z": z + 0.1})
+
+
+def test_deviation_in_combined_error():
+    assert deviation_in_se(1.0, 0.3, 0.0, 0.4) == pytest.approx(2.0)
+    assert deviation_in_se(1.0, 0.3, 0.0) == pytest.approx(1.0 / 0.3)
+    assert np.isnan(deviation_in_se(1.0, 0.0, 0.0, 0.0))
 
 
 def test_slope_refuses_too_few_bins():

@@ -288,3 +288,107 @@ def test_convergence_panel_of_a_refused_run(tmp_path):
     gap_row = table[table["series"] == "gap"].iloc[0]
     assert not gap_row["stationary"] and gap_row["drift"] < 0
     assert (tmp_path / "f.png").stat().st_size > 10_000
+
+
+def test_window_check_flags_a_window_shorter_than_ten_tau_int():
+    from analysis.steady import window_check
+
+    rng = np.random.default_rng(21)
+    # AR(1) with phi = 0.9: tau_int = 19 frames; 4000 frames = 210 tau_int, not short (the
+    # estimate from 4000 frames scatters by ~30 %, with a heavy upper tail: 47 for this seed)
+    long = window_check(-1.0 + _ar1(rng, 4000, phi=0.9, sigma=0.05), dt=2.0)
+    assert 5 < long["gap_tau_int"]["frames"] < 60
+    assert long["gap_tau_int"]["time"] == pytest.approx(2.0 * long["gap_tau_int"]["frames"])
+    assert long["window_over_tau_int"] > 10 and long["short_window"] is False
+    # phi = 0.9999: tau_int = 2e4 frames, 2000 frames = 0.1 tau_int: Sokal's window finds no
+    # W >= 5 tau_int(W) (or a ratio below 10), and the window is short
+    short = window_check(-1.0 + _ar1(rng, 2000, phi=0.9999, sigma=0.05), dt=2.0)
+    assert short["short_window"] is True
+    assert not short["gap_tau_int"]["window_resolved"] or short["window_over_tau_int"] < 10
+    # the cross-check from the relaxation time: exp(-|t|/tau_seg) gives tau_int = 2 tau_seg/dt
+    # (to O(dt/tau_seg)^2): tau_seg = 100, dt = 2 -> 100 frames; 4000 frames = 40 tau_int
+    x = -1.0 + _ar1(rng, 4000, phi=0.9, sigma=0.05)
+    ok = window_check(x, dt=2.0, tau_seg=100.0)
+    assert ok["gap_tau_int"]["from_tau_seg_frames"] == pytest.approx(100.0, rel=1e-3)
+    assert ok["window_over_tau_int_from_tau_seg"] == pytest.approx(40.0, rel=1e-3)
+    assert ok["short_window_tau_seg"] is False
+    assert window_check(x, dt=2.0, tau_seg=500.0)["short_window_tau_seg"] is True  # 8 tau_int
+    assert window_check(x, dt=2.0)["short_window_tau_seg"] is None
+    # first and last thirds: means with blocking SEs and their difference in SE
+    th = ok["window_thirds"]
+    k = x.size // 3
+    assert th["gap_first"] == pytest.approx(x[:k].mean())
+    assert th["gap_last"] == pytest.approx(x[-k:].mean())
+    assert th["difference_in_se"] == pytest.approx(
+        (th["gap_last"] - th["gap_first"]) / math.hypot(th["gap_first_se"], th["gap_last_se"])
+    )
+
+
+def test_bin_profiles_of_a_chute_writes_blocks_and_the_window_check(tmp_path):
+    from analysis.compare import ln_ratio_slope
+    from analysis.profiles import read_profile_blocks, read_profiles
+
+    rng = np.random.default_rng(13)
+    path = tmp_path / "f.dump"
+    n = 200
+    with open(path, "w") as fh:
+        for k in range(120):
+            types = 1 + np.arange(n) % 2
+            z = 1.0 + rng.exponential(np.where(types == 1, 2.0, 4.0))
+            pos = np.column_stack([rng.uniform(0, 10, n), rng.uniform(0, 10, n), z])
+            write_frame(
+                fh,
+                Frame(
+                    step=k,
+                    box=np.array([[0, 10.0], [0, 10], [0, 100]]),
+                    ids=np.arange(1, n + 1),
+                    types=types,
+                    radius=np.ones(n),
+                    pos=pos,
+                    vel=rng.normal(size=(n, 3)),
+                ),
+            )
+    kw = dict(bin_width=1.0, z_max=30.0, masses={1: 1.0, 2: 0.5}, n_blocks=5, discard_frames="auto")
+    bin_profiles(
+        path,
+        tmp_path / "profiles.csv",
+        tmp_path / "profiles.json",
+        meta={"case": "c", "engine": "edmd"},
+        convergence_csv=tmp_path / "convergence.csv",
+        blocks_path=tmp_path / "profiles_blocks.npz",
+        **kw,
+    )
+    meta = json.loads((tmp_path / "profiles.json").read_text())
+    prof = read_profiles(tmp_path / "profiles.csv")
+    blocks = read_profile_blocks(tmp_path / "profiles.csv")
+    nb = meta["n_blocks"]
+    assert blocks["n1"].shape == (nb, len(prof)) and blocks["n2"].shape == (nb, len(prof))
+    # the block means average to the table's densities (blocks of near-equal frame counts)
+    w = blocks["frames_in_block"][:, None] / blocks["frames_in_block"].sum()
+    assert np.allclose((w * blocks["n1"]).sum(axis=0), prof["n1"], rtol=1e-8)
+    # independent frames: tau_int ~ 1, the window of 120 frames is not short
+    assert meta["window_frames"] == meta["frames_used"]
+    assert meta["gap_tau_int"]["frames"] == pytest.approx(1.0, abs=0.5)
+    assert meta["short_window"] is False
+    assert set(meta["window_thirds"]) >= {"gap_first", "gap_last", "difference_in_se"}
+    fit = ln_ratio_slope(prof, 0.3, z_min=1.0, blocks=blocks)
+    assert fit["slope_se_method"] == "blocks" and fit["n_blocks_used"] >= 2
+    # the slope of exp(-z/2) over exp(-z/4): -1/4; block SE and WLS SE of the same order
+    assert abs(fit["slope"] + 0.25) < 5 * fit["slope_se"]
+    assert 0.3 < fit["slope_se"] / fit["slope_se_fit"] < 3
+    # a box case records no window check
+    bin_profiles(
+        path, tmp_path / "b.csv", tmp_path / "b.json", meta={"case": "b", "engine": "mc"}, **kw
+    )
+    assert "short_window" not in json.loads((tmp_path / "b.json").read_text())
+    # the convergence panel's table carries the flag
+    from analysis.figures import figure_convergence
+
+    table = figure_convergence(
+        tmp_path / "convergence.csv",
+        tmp_path / "profiles.json",
+        tmp_path / "f.png",
+        tmp_path / "f.csv",
+        case={"case": "c", "label": "c"},
+    )
+    assert table.iloc[0]["short_window"] == False  # noqa: E712

@@ -11,6 +11,7 @@ from granseg.stats import (
     block_means,
     block_se,
     blocking_analysis,
+    integrated_autocorrelation_time,
     statistical_inefficiency,
 )
 
@@ -94,3 +95,18 @@ def test_statistical_inefficiency_of_white_noise_is_one():
     rng = np.random.default_rng(3)
     g = statistical_inefficiency(rng.normal(size=2**15))
     assert abs(g - 1) < 0.1  # 3 sd of a variance from ~2^12 blocks at the chosen level
+
+
+def test_integrated_autocorrelation_time_of_ar1_with_sokal_window():
+    # tau_int = 1 + 2 sum rho_k = (1 + phi)/(1 - phi): 9 for phi = 0.8, 19 for phi = 0.9, 1 for
+    # white noise. With N = 2e5 the estimate's relative sd is sqrt(2 (2W + 1)/N) = 3 % at
+    # W ~ 5 tau = 45 (6 % at phi = 0.9): within 10 %. The window satisfies W >= 5 tau_int(W).
+    rng = np.random.default_rng(3)
+    for phi in (0.0, 0.8, 0.9):
+        x = _ar1(rng, 200_000, phi=phi)
+        tau, window = integrated_autocorrelation_time(x)
+        exact = (1 + phi) / (1 - phi)
+        assert abs(tau / exact - 1) < 0.10, (phi, tau)
+        assert window >= 5 * tau and window < 5 * exact + 10
+        # the same quantity as blocking's statistical inefficiency g
+        assert abs(tau / statistical_inefficiency(x) - 1) < 0.15

@@ -10,6 +10,8 @@ rule bin_profiles:
         csv=f"{OUT}/{{case}}/profiles.csv",
         meta=f"{OUT}/{{case}}/profiles.json",
         convergence=f"{OUT}/{{case}}/convergence.csv",
+        # per-block n1, n2: the block SE of the ln(n1/n2) slope (analysis.compare.ln_ratio_slope)
+        blocks=f"{OUT}/{{case}}/profiles_blocks.npz",
     log:
         "logs/bin_profiles/{case}.log",
     params:

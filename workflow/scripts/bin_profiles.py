@@ -17,6 +17,7 @@ def main(
     convergence_csv: str,
     binning: dict,
     case: dict,
+    blocks: str | None = None,
 ) -> None:
     with open(sim_meta) as fh:
         simulation = json.load(fh)
@@ -34,6 +35,7 @@ def main(
         t_min=run["t_min"],
         convergence_csv=convergence_csv,
         loop_convergence=simulation.get("convergence"),
+        blocks_path=blocks,
         **binning,
     )
 
@@ -52,4 +54,5 @@ if __name__ == "__main__":
         snakemake.output.convergence,
         binning,
         dict(snakemake.params.case),
+        snakemake.output.blocks,
     )
