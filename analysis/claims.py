@@ -20,7 +20,9 @@ units of the combined error :math:`\sqrt{\sigma_{sim}^2 + \sigma_{theory}^2}`
 ``theory_se``, 0 when absent). The column ``short_window`` names the cases of a row whose
 analysed window spans fewer than 10 integrated autocorrelation times of the gap
 (``profiles.json`` ``short_window``, :func:`analysis.steady.window_check`): their errors rest on
-few independent frames.
+few independent frames. The column ``regime`` names the flow regime of the row's cases (each
+case's ``regime`` label of the configuration, e.g. the dense free-surface chute or the paper's
+stated 25° under a lid), so a verdict is read for the regime it was measured in.
 
 Nothing here is hand-entered: each verdict is a function of the numbers in the row.
 """
@@ -41,7 +43,17 @@ from analysis.compare import deviation_in_se
 __all__ = ["CLAIM_COLUMNS", "claims_html", "claims_table", "convergence_summary"]
 
 #: Columns of the claims table.
-CLAIM_COLUMNS = ("claim", "paper", "cases", "finding", "value", "se", "verdict", "short_window")
+CLAIM_COLUMNS = (
+    "claim",
+    "paper",
+    "cases",
+    "regime",
+    "finding",
+    "value",
+    "se",
+    "verdict",
+    "short_window",
+)
 
 #: Sign test threshold [SE]; agreement threshold [SE].
 SIGN_Z = 3.0
@@ -660,7 +672,22 @@ def claims_table(
     rows = [row for claims in _CLAIMS for row in claims(run)]
     for row in rows:
         row["short_window"] = _short_window_cases(run, row["cases"])
+        row["regime"] = _regimes(run, row["cases"])
     return pd.DataFrame(rows, columns=list(CLAIM_COLUMNS))
+
+
+def _regimes(run: _Run, cases: str) -> str:
+    """The flow regimes of a row's cases (the cases' ``regime`` labels, each once, in order).
+
+    A case without a label is named by its kind: ``isothermal box`` for an MC case.
+    """
+    by_name, out = run.by_name, []
+    for n in (c.strip() for c in cases.split(",") if c.strip()):
+        c = by_name.get(n, {})
+        label = c.get("regime") or ("isothermal box" if c.get("kind") == "box" else "")
+        if label and label not in out:
+            out.append(label)
+    return "; ".join(out)
 
 
 def _short_window_cases(run: _Run, cases: str) -> str:

@@ -847,8 +847,10 @@ def window_check(
     too short. As a cross-check that does not share this bias, the τ_int of an exponential
     autocorrelation with the gate's relaxation time τ_seg (Onsager regression, as in
     :func:`relaxation_mean_se`), :math:`(1+q)/(1-q)` with :math:`q = e^{-\Delta t/\tau_{seg}}`,
-    and the window in its units are recorded beside it (``short_window_tau_seg``); it does not
-    set ``short_window``.
+    and the window in its units are recorded beside it (``short_window_tau_seg``). The window
+    is ``short_window`` when **either** estimate says so (``short_window_by`` names which): a
+    window long in its own biased estimate but shorter than ``short_taus`` τ_int of the
+    relaxation the gate measured has too few independent samples all the same.
 
     Parameters
     ----------
@@ -869,7 +871,8 @@ def window_check(
         ``gap_tau_int`` (``frames``, ``time``, ``sokal_window_frames``, ``sokal_c``,
         ``window_resolved``: False when no W satisfies the rule, τ_int then a lower bound, and
         the window is short; ``from_tau_seg_frames``), ``window_frames``,
-        ``window_over_tau_int``, ``short_window``, ``short_window_taus``,
+        ``window_over_tau_int``, ``short_window`` (either estimate), ``short_window_by``,
+        ``short_window_own_tau_int``, ``short_window_taus``,
         ``window_over_tau_int_from_tau_seg``, ``short_window_tau_seg`` (None without τ_seg) and
         ``window_thirds`` (``gap_first``, ``gap_first_se``, ``gap_last``, ``gap_last_se``,
         ``difference``, ``difference_in_se``).
@@ -891,6 +894,7 @@ def window_check(
         tau_seg_frames = float((1.0 + q) / (1.0 - q)) if q < 1 else float("inf")
         ratio_seg = n / tau_seg_frames
         short_seg = bool(ratio_seg < short_taus)
+    by = [name for name, flag in (("own tau_int", short), ("tau_seg", short_seg)) if flag]
     th = _thirds(x)
     return _json_safe(
         {
@@ -905,7 +909,9 @@ def window_check(
             },
             "window_frames": n,
             "window_over_tau_int": ratio,
-            "short_window": short,
+            "short_window": bool(by),
+            "short_window_by": by,
+            "short_window_own_tau_int": short,
             "short_window_taus": short_taus,
             "window_over_tau_int_from_tau_seg": ratio_seg,
             "short_window_tau_seg": short_seg,

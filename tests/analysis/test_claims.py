@@ -191,3 +191,16 @@ def test_theory_slope_error_enters_the_verdict_and_short_windows_are_named(tmp_p
     summary = convergence_summary(cases, prof).set_index("case")
     assert summary.loc["edmd_b", "short_window"] == True  # noqa: E712
     assert "Short window" in claims_html(t, summary.reset_index())
+
+
+def test_every_row_names_the_regime_of_its_cases(tmp_path):
+    """The claims table's regime column: the cases' labels, each once; MC is an isothermal box."""
+    a = {**_case("edmd_dense", "edmd"), "kind": "chute", "regime": "dense free surface, 13 deg"}
+    b = {**_case("edmd_25", "edmd"), "kind": "chute", "regime": "stated angle, lid: gas"}
+    m = {**_case("mc_a", "mc"), "kind": "box"}
+    prof = {n: _profiles(tmp_path, n, -1.0, 0.05) for n in ("edmd_dense", "edmd_25", "mc_a")}
+    t = claims_table([a, b, m], prof, {}, [])
+    by_case = t[t["cases"].isin(["edmd_dense", "edmd_25", "mc_a"])].set_index("cases")["regime"]
+    assert set(by_case.loc[["edmd_dense"]]) == {"dense free surface, 13 deg"}
+    assert set(by_case.loc[["edmd_25"]]) == {"stated angle, lid: gas"}
+    assert set(by_case.loc[["mc_a"]]) == {"isothermal box"}

@@ -313,6 +313,7 @@ def test_window_check_flags_a_window_shorter_than_ten_tau_int():
     assert ok["window_over_tau_int_from_tau_seg"] == pytest.approx(40.0, rel=1e-3)
     assert ok["short_window_tau_seg"] is False
     assert window_check(x, dt=2.0, tau_seg=500.0)["short_window_tau_seg"] is True  # 8 tau_int
+    assert window_check(x, dt=2.0, tau_seg=500.0)["short_window"] is True  # either estimate flags
     assert window_check(x, dt=2.0)["short_window_tau_seg"] is None
     # first and last thirds: means with blocking SEs and their difference in SE
     th = ok["window_thirds"]
