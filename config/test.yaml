@@ -63,6 +63,18 @@ figures:
   fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.7]}
   # segregation map over the size sweep below plus the hand-written R0.7_T1 (same density and T)
   map_R: {kind: segregation_map, paper_figure: 13, cases: [R0.7_T1, mcR], title: "ln(n1/n2) slope against R"}
+  regime: {kind: regime_map, paper_figure: 5, cases: [tiny]}
+
+# a tiny regime map: the dense 12-degree free-surface flow and a 30-degree runaway
+regime_maps:
+  tiny:
+    mixtures: [{radius_ratio: 1.0, density_ratio: 0.5}]
+    beta_deg: [12.0, 30.0]
+    bases: [{base_layout: square, base_spacing: 1.5}]
+    boundaries: [null]
+    duration: 300.0
+    seed: 31
+    settings: {frame_interval: 4.0}
 
 # a tiny sweep: two generated MC cases (mcR_R0.5, mcR_R1), seeds derived from seed 21
 sweeps:

@@ -73,6 +73,7 @@ def test_caption_section_renders_for_its_kind(kind):
         "agreement_height": 6.0,
         "beta_deg": 25.0,
         "theory_temperature": "measured",
+        "regime": "dense, lid 9 R1",
         "radii": [1.0, 0.7],
         "masses": [1.0, 0.343],
     }
@@ -113,6 +114,8 @@ def test_caption_section_renders_for_its_kind(kind):
         for c in ("figure.rst", "comparison_table.rst")
     ]
     assert all(len(t) > 100 for t in texts), texts
+    if FIGURE_KINDS[kind].source == "cases":  # the caption names the regime of its cases
+        assert "Flow regime of the cases: dense, lid 9 R1." in texts[0]
     others = [k for k in FIGURE_KINDS if k != kind]
     rendered = {
         k: env.from_string((REPORT / "figure.rst").read_text())

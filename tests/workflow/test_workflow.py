@@ -259,6 +259,27 @@ def test_sweep_cases_and_segregation_map(finished_run, test_config):
     assert (unequal["sim_slope"] + 3 * unequal["sim_slope_se"] < 0).all()
 
 
+def test_regime_map_classifies_and_measures_each_point(finished_run, test_config):
+    """The tiny regime map: one row per point with its seed; the 30-degree free-surface bed runs
+    away (u_x grows ~0.2 g per unit time, docs/theory.md); the 12-degree bed on the rough square
+    base does not, and a steady point carries its measures."""
+    work, _ = finished_run
+    out = work / test_config["results_dir"]
+    table = pd.read_csv(out / "figures" / "regime.csv").set_index("beta_deg")
+    assert sorted(table.index) == [12.0, 30.0]
+    assert table.loc[30.0, "regime"] == "runaway"
+    assert table.loc[30.0, "dux_dt"] > 0.05
+    assert table.loc[12.0, "regime"] != "runaway"
+    assert table["seed"].nunique() == 2
+    steady = table[table["regime"] == "steady"]
+    assert steady["nu_lowest"].between(0.0, 0.74).all()
+    assert steady["base_role"].isin(["source", "sink", "neutral"]).all()
+    # the frames of a point are temporary; its record stays
+    point = table.loc[30.0, "point"]
+    assert (out / "regime" / point / "regime.json").exists()
+    assert not (out / "regime" / point / "frames.dump").exists()
+
+
 def test_nothing_to_do_after_a_run(finished_run):
     work, cfg = finished_run
     proc = snakemake(work, cfg, "-n")
