@@ -19,12 +19,17 @@ DynamO build, which is not part of this repository): the same elastic periodic b
 equilibrated for 10⁶ events, then timed by DynamO itself over ``--events`` events (its
 ``Avg. events/s`` line, events over wall seconds). granseg runs the same N and density in the
 same call, and ``edmd/dynamo_*`` prints the ratio.
+
+``--quick`` (or ``GRANSEG_BENCH_QUICK=1``): 2e4 collisions per measurement after short warm-ups
+(t = 5 and t = 1 of the chutes, 10⁴ box collisions); the same systems and code paths in a few
+seconds, noisier numbers (what ``tests/test_benchmarks.py`` runs).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
 import subprocess
 import tempfile
@@ -105,7 +110,17 @@ def main(argv: list[str] | None = None) -> None:
         help="directory with dynamod and dynarun of a DynamO build: time the peer "
         "on the same elastic boxes, side by side",
     )
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
+        help="2e4 collisions per measurement after short warm-ups (also GRANSEG_BENCH_QUICK=1)",
+    )
     args = ap.parse_args(argv)
+    warm = {"steady": 100.0, "beta25": 5.0, "box": 100_000}
+    if args.quick:
+        args.events = min(args.events, 20_000)
+        warm = {"steady": 5.0, "beta25": 1.0, "box": 10_000}
 
     if args.dynamo is not None:
         for n, layout in (
@@ -133,19 +148,19 @@ def main(argv: list[str] | None = None) -> None:
     )
     chute = chute_system(beta_deg=12.0, base_layout="square", base_spacing=1.5, **common)
     chute.run(n_events=1000)  # compile
-    chute.run(t_stop=100.0)
+    chute.run(t_stop=warm["steady"])
     rate, rate_all = _measure(chute, args.events)
     print(f"edmd_chute_N600: {rate:.4g} events/s", flush=True)
     print(f"edmd_chute_N600_all: {rate_all:.4g} events/s", flush=True)
 
     chute = chute_system(beta_deg=25.0, base_layout="random", base_jitter=0.5, **common)
-    chute.run(t_stop=5.0)
+    chute.run(t_stop=warm["beta25"])
     rate, rate_all = _measure(chute, min(args.events, 200_000))
     print(f"edmd_chute_N600_beta25: {rate:.4g} events/s", flush=True)
     print(f"edmd_chute_N600_beta25_all: {rate_all:.4g} events/s", flush=True)
 
     box = EDMDSystem.random_box(10_000, 0.3 * 6.0 / math.pi, seed=1)
-    box.run(n_events=100_000)
+    box.run(n_events=warm["box"])
     rate, rate_all = _measure(box, args.events)
     print(f"edmd_box_N10000_nu0.3: {rate:.4g} events/s", flush=True)
     print(f"edmd_box_N10000_nu0.3_all: {rate_all:.4g} events/s", flush=True)

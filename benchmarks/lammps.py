@@ -1,7 +1,7 @@
 """Speed of the rendered LAMMPS chute against LAMMPS's own chute benchmark, side by side.
 
 Prints one ``<name>: <value> <unit>`` line per measurement, ending with
-``rendered/reference: <ratio>`` (issue 5 goal: >= 0.9).
+``rendered/reference: <ratio> ratio`` (issue 5 goal: >= 0.9).
 
 What is compared, on the same flowing configuration (a chute of ~1000 grains, ρ̄ = 0.5,
 β = 24°, Hooke + coeff_restitution, taken at the start of production):
@@ -16,9 +16,20 @@ What is compared, on the same flowing configuration (a chute of ~1000 grains, ρ
   ``boundary p p fs``, ``thermo 100``, no output files);
 * the rendered input with the dump and the binning made rare, to price them.
 
+Each rendered variant prepares its own flowing state: its input is run from t = 0 to the end of
+the preparation in ``prep_<variant>``, and every measured run starts from a copy of that
+directory (input, restart files and ``.run_lammps.json``), so :func:`run_lammps` finds restart
+files written by the same input and the same LAMMPS (its fingerprint) and resumes from them,
+as the DEM engine's chunks do (``continue_finished``). The variants differ only in their output
+intervals, which do not change the trajectory.
+
 Rates are per CPU second (LAMMPS's wall-clock rate divided by its "% CPU use"), since the
 machine is shared. Each variant runs ``--repeats`` times, alternating, and the best rate is
 kept (the least disturbed run). Run with ``nice``.
+
+``--quick`` (or ``GRANSEG_BENCH_QUICK=1``): 200 grains, short stages, one repeat; the same
+code paths in a few seconds, for the test that keeps the benchmark running
+(``tests/test_benchmarks.py``), not for the numbers.
 """
 
 from __future__ import annotations
@@ -26,6 +37,7 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import math
+import os
 import re
 import shutil
 import subprocess
@@ -61,20 +73,20 @@ def _cpu_rate(log_text: str) -> float:
     return float(rate) / (float(cpu) / 100.0)
 
 
-def _params(n: int) -> dict:
-    # stages of 5 time units and restarts every 5: the restart 5 units into the flow
-    # is the measured run's starting point for every variant
+def _params(n: int, stage: float = 5.0) -> dict:
+    # stages of ``stage`` time units and restarts every ``stage``: the restart ``stage``
+    # units into the flow is the measured run's starting point for every variant
     return chute_params(
         seed=2024,
         files=FILES,
         n1=n // 2,
         n2=n - n // 2,
         density_ratio=0.5,
-        t_settle=5.0,
-        t_kick=5.0,
+        t_settle=stage,
+        t_kick=stage,
         dump_interval=1.0,
         sample_interval=0.1,
-        restart_interval=5.0,
+        restart_interval=stage,
     )
 
 
@@ -91,17 +103,40 @@ def _blocks(params: dict, t: float) -> int:
     return block * max(1, math.ceil(t / (block * params["dt"]) - 1e-9))
 
 
-def _rendered_rate(root: Path, name: str, restart: Path, params: dict, end: int) -> float:
+def _prepare(root: Path, name: str, params: dict, end_flow: int) -> Path:
+    """Run a variant's input from t = 0 to ``end_flow`` in ``prep_<name>``; that directory."""
+    prep = root / f"prep_{name}"
+    shutil.rmtree(prep, ignore_errors=True)
+    prep.mkdir()
+    render_input("chute.in.j2", params, prep / "in.chute")
+    run_lammps(
+        prep / "in.chute", prep / "log.lammps", workdir=prep, variables={"end_step": end_flow}
+    )
+    restart = prep / FILES["restart_file_end"]
+    if restart_step(restart) != end_flow:
+        raise RuntimeError(f"{restart}: not at the end of the preparation (step {end_flow})")
+    return prep
+
+
+def _rendered_rate(root: Path, name: str, prep: Path, start: int, end: int) -> float:
+    """Rate of the production run ``start`` -> ``end`` resumed from a copy of ``prep``."""
     work = root / name
     shutil.rmtree(work, ignore_errors=True)
-    work.mkdir()
-    shutil.copy(restart, work / "restart.a")
-    render_input("chute.in.j2", params, work / "in.chute")
+    # the input, its restart files and the run state (.run_lammps.json) travel together:
+    # the restart files carry the fingerprint of this very input, so the run resumes
+    shutil.copytree(prep, work)
     result = run_lammps(
-        work / "in.chute", work / "log.lammps", workdir=work, variables={"end_step": end}
+        work / "in.chute",
+        work / "log.lammps",
+        workdir=work,
+        variables={"end_step": end},
+        continue_finished=True,
     )
-    if result["resumed_from"] is None:
-        raise RuntimeError("the benchmark run did not resume from the prepared restart")
+    if result["resumed_from"] is None or result["restart_step"] != start:
+        reason = result.get("fresh_start_reason") or f"resumed at step {result['restart_step']}"
+        raise RuntimeError(
+            f"the benchmark run did not resume from the prepared restart at step {start} ({reason})"
+        )
     return _cpu_rate((work / "log.lammps").read_text())
 
 
@@ -145,24 +180,26 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--production", type=float, default=5.0, help="time units measured")
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--keep", type=Path, default=None, help="keep the run files here")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
+        help="200 grains, stages of 1 time unit, 1 unit measured once (also "
+        "GRANSEG_BENCH_QUICK=1): exercises the code, the numbers are noise",
+    )
     args = ap.parse_args(argv)
+    stage = 5.0
+    if args.quick:
+        args.grains, args.production, args.repeats, stage = 200, 1.0, 1, 1.0
 
     root = Path(args.keep or tempfile.mkdtemp(prefix="granseg-bench-lammps-"))
     root.mkdir(parents=True, exist_ok=True)
-    full = _params(args.grains)
+    full = _params(args.grains, stage)
 
-    # prepare the flowing state: settle, kick and 5 units of flow once, keep its restart
-    prep = root / "prep"
-    shutil.rmtree(prep, ignore_errors=True)
-    prep.mkdir()
-    end_flow = full["steps_settle"] + full["steps_kick"] + _blocks(full, 5.0)
-    render_input("chute.in.j2", full, prep / "in.chute")
-    run_lammps(
-        prep / "in.chute", prep / "log.lammps", workdir=prep, variables={"end_step": end_flow}
-    )
-    restart = prep / "restart.end"
-    if restart_step(restart) != end_flow:
-        raise RuntimeError(f"{restart}: not at the end of the preparation (step {end_flow})")
+    # the flowing state: settle, kick and ``stage`` units of flow
+    end_flow = full["steps_settle"] + full["steps_kick"] + _blocks(full, stage)
+    prep = _prepare(root, "rendered", full, end_flow)
+    restart = prep / FILES["restart_file_end"]
     data_file = root / "data.flowing"
     subprocess.run(
         [find_lmp(), "-restart2data", str(restart), str(data_file), "-log", "none"],
@@ -186,13 +223,18 @@ def main(argv: list[str] | None = None) -> None:
         "rendered_dump_only": dump_only,  # one binning sample per dump: prices the other 9
         "rendered_bare": bare,  # no dump frame and one binning sample in the run
     }
+    # each variant's own input runs to the same flowing state (outputs do not change it)
+    preps = {
+        name: prep if name == "rendered" else _prepare(root, name, params, end_flow)
+        for name, params in variants.items()
+    }
     best: dict[str, float] = {}
     for _ in range(args.repeats):
         best["reference"] = max(
             best.get("reference", 0.0), _reference_rate(root, data_file, full, n_steps)
         )
-        for name, params in variants.items():
-            rate = _rendered_rate(root, name, restart, params, end_flow + n_steps)
+        for name in variants:
+            rate = _rendered_rate(root, name, preps[name], end_flow, end_flow + n_steps)
             best[name] = max(best.get(name, 0.0), rate)
 
     ref_log = (root / "reference" / "log.lammps").read_text()
@@ -219,8 +261,8 @@ def main(argv: list[str] | None = None) -> None:
     mod_bare, loop_bare = _section_seconds(logs["rendered_bare"], "Modify")
     extra = mod_full / loop_full - mod_bare / loop_bare
     print(f"binning_modify_time: {100 * extra:.2f} % of the loop time (Modify, rendered - bare)")
-    print(f"rendered_bare/reference: {best['rendered_bare'] / best['reference']:.3f}")
-    print(f"rendered/reference: {best['rendered'] / best['reference']:.3f}")
+    print(f"rendered_bare/reference: {best['rendered_bare'] / best['reference']:.3f} ratio")
+    print(f"rendered/reference: {best['rendered'] / best['reference']:.3f} ratio")
     if args.keep is None:
         shutil.rmtree(root, ignore_errors=True)
 

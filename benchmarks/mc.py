@@ -10,13 +10,15 @@ which is less sensitive to other processes sharing the machine:
 - ``mc_N10000_nu0.3``: 10^4 equal spheres at packing fraction 0.3 (T = 1e6, so gravity is
   negligible and the fluid is uniform; the lid height gives nu = 0.3 in a 50 x 50 box).
 
-Usage: ``python benchmarks/mc.py [--quick]`` (``--quick``: shorter runs, noisier numbers).
+Usage: ``python benchmarks/mc.py [--quick]`` (``--quick`` or ``GRANSEG_BENCH_QUICK=1``: runs a
+fifth as long, noisier numbers; what ``tests/test_benchmarks.py`` runs).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import tempfile
 import warnings
 from pathlib import Path
@@ -112,5 +114,10 @@ def main(quick: bool = False) -> None:
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true", help="shorter runs (noisier)")
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
+        help="shorter runs, noisier (also GRANSEG_BENCH_QUICK=1)",
+    )
     main(p.parse_args().quick)

@@ -9,12 +9,14 @@ default Monte Carlo case (600 spheres) and of a default DEM case (396 atoms with
   ``bin_profiles``, ``dynamics`` and ``widom`` read, in ms/frame (digest check included);
 * ``write_frame_<case>``: :func:`granseg.frames.write_frame`, in ms/frame.
 
-Run: ``.venv/bin/python benchmarks/reader.py [n_frames]`` (default 300 frames).
+Run: ``.venv/bin/python benchmarks/reader.py [n_frames]`` (default 300 frames; ``--quick`` or
+``GRANSEG_BENCH_QUICK=1``: 20 frames, what ``tests/test_benchmarks.py`` runs).
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -66,4 +68,13 @@ def main(n_frames: int = 300) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 300)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("n_frames", type=int, nargs="?", default=None, help="frames (default 300)")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
+        help="20 frames (also GRANSEG_BENCH_QUICK=1)",
+    )
+    args = ap.parse_args()
+    main(args.n_frames or (20 if args.quick else 300))

@@ -15,11 +15,14 @@ one warm-up solve that loads the compiled kernels). Cases:
   quadratic T(z), beta = 25 deg, 40 cells on [0, 10], from a mixed start to t = 300 (about 25
   relaxation times), in s.
 
-Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/theory.py``.
+Run: ``NUMBA_CACHE_DIR=.numba_cache .venv/bin/python benchmarks/theory.py [--quick]``
+(``--quick`` or ``GRANSEG_BENCH_QUICK=1``: one timed solve per case and the transient solve to
+t = 30 only; the same code paths, noisier numbers; what ``tests/test_benchmarks.py`` runs).
 """
 
 from __future__ import annotations
 
+import argparse
 import os
 import statistics
 import sys
@@ -55,7 +58,7 @@ def median_ms(fn: Callable[[], object], repeat: int) -> float:
     return 1e3 * statistics.median(times)
 
 
-def main() -> None:
+def main(quick: bool = False) -> None:
     z = np.linspace(0.0, 40.0, 81)
     z0 = 3.0
     n0 = state_from_nu(0.4, 0.7)
@@ -84,7 +87,7 @@ def main() -> None:
         ),
     }
     for name, (fn, repeat) in cases.items():
-        print(f"{name}: {median_ms(fn, repeat):.2f} ms", flush=True)
+        print(f"{name}: {median_ms(fn, 1 if quick else repeat):.2f} ms", flush=True)
 
     R = 0.9
     n09 = state_from_nu(0.4, R)
@@ -99,11 +102,13 @@ def main() -> None:
             zd, y, np.full(zd.size, 0.02), z0, n09, [1, R], [1, R**3], 24.0
         )
 
-    print(f"fit_linear_effective_temperature_R0.9: {median_ms(fit, 3):.1f} ms", flush=True)
+    ms = median_ms(fit, 1 if quick else 3)
+    print(f"fit_linear_effective_temperature_R0.9: {ms:.1f} ms", flush=True)
 
     from theory import transient  # noqa: PLC0415
 
     grid = transient.uniform_grid(0.0, 10.0, 40)
+    t_end = 30.0 if quick else 300.0
 
     def solve() -> None:
         transient.segregation_transient(
@@ -113,12 +118,19 @@ def main() -> None:
             masses,
             fits.PolynomialTemperature((2.0, -0.08)),
             beta_deg=25.0,
-            t_end=300.0,
-            t_eval=[0.0, 300.0],
+            t_end=t_end,
+            t_eval=[0.0, t_end],
         )
 
     print(f"transient_solve_R0.7_chute: {median_ms(solve, 1) / 1e3:.2f} s", flush=True)
 
 
 if __name__ == "__main__":
-    main()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
+        help="one timed solve per case, transient to t = 30 (also GRANSEG_BENCH_QUICK=1)",
+    )
+    main(ap.parse_args().quick)

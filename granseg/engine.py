@@ -100,6 +100,10 @@ class EngineSpec:
     ranks_threads : tuple of (str, str) or None
         Keys of the run settings giving the MPI ranks and the OpenMP threads per rank of a job
         (its threads are their product; on a cluster one task per rank); None: one thread.
+    frame_interval_key : str or None
+        Key of the engine block holding the interval between two frames, in the engine's time
+        unit (that of ``convergence.max_time``); the start-up resource check estimates a case's
+        frames from it. None: not known (no estimate).
     """
 
     implementation: str
@@ -113,6 +117,7 @@ class EngineSpec:
     writes_own_log: bool = False
     priority: int = 0
     ranks_threads: tuple[str, str] | None = None
+    frame_interval_key: str | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in ENGINE_KINDS:
@@ -126,12 +131,14 @@ ENGINES: dict[str, EngineSpec] = {
         kind="box",
         case_fields=("temperature", "box_width"),
         checks=("hardspheres.mc:check_packing", "hardspheres.mc:check_settings"),
+        frame_interval_key="frame_interval",  # sweeps
     ),
     "edmd": EngineSpec(
         "hardspheres.edmd:EDMDEngine",
         kind="chute",
         case_fields=("beta_deg", "n1", "n2"),
         checks=("hardspheres.edmd:check_settings",),
+        frame_interval_key="frame_interval",  # sqrt(R1/g)
     ),
     "dem": EngineSpec(
         "lammps_inputs.engine:DEMEngine",
@@ -148,6 +155,7 @@ ENGINES: dict[str, EngineSpec] = {
         # the end instead of one DEM run trailing alone
         priority=50,
         ranks_threads=("mpi_ranks", "omp_threads"),
+        frame_interval_key="dump_interval",  # sqrt(d/g)
     ),
 }
 

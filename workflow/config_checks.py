@@ -80,6 +80,12 @@ NAME_TOKENS = {
 #: Case fields a sweep never sets per point.
 UNSWEPT = ("engine", "seed", "settings", "label", "sweep")
 _NAME = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]*$")
+#: Most profile bins (``profiles.z_max / profiles.bin_width``) the binning may allocate.
+MAX_PROFILE_BINS = 100_000
+#: Most memory the frames of one case may need when kept in memory [bytes].
+MAX_FRAMES_BYTES = 8 * 2**30
+#: float64 values kept per particle and frame: position (3), velocity (3), type and radius (2).
+FLOATS_PER_PARTICLE = 3 + 3 + 2
 
 
 def _token(value: Any) -> str:
@@ -332,6 +338,87 @@ def run_settings(config: Mapping, name: str) -> dict[str, Any]:
     return out
 
 
+def _check_budget(conv: Mapping[str, Any], field_of, first: str = "max_time") -> None:
+    """Refuse a ``convergence`` budget whose max_time is below its min_time or its chunk.
+
+    ``field_of(key)`` is the config field a key came from; ``first`` the key named first (the
+    one the case itself sets, when a case overrides a single key).
+    """
+    lo, hi = float(conv["min_time"]), float(conv["max_time"])
+    if hi < lo:
+        f_lo, f_hi = field_of("min_time"), field_of("max_time")
+        why = "the run would stop at its time budget before the time it must reach"
+        if first == "min_time":
+            raise ConfigError(
+                f"config: {f_lo} = {lo:g} is above {f_hi} = {hi:g}: {why}; lower {f_lo} to at "
+                f"most {hi:g} or set a max_time of at least {lo:g} beside it"
+            )
+        raise ConfigError(
+            f"config: {f_hi} = {hi:g} is below {f_lo} = {lo:g}: {why}; raise {f_hi} to at "
+            f"least {lo:g} or lower {f_lo}"
+        )
+    chunk = float(conv["chunk"])
+    if hi < chunk:
+        raise ConfigError(
+            f"config: {field_of('max_time')} = {hi:g} is below {field_of('chunk')} = {chunk:g}: "
+            f"the budget must hold at least one chunk; raise {field_of('max_time')} or lower "
+            f"{field_of('chunk')}"
+        )
+
+
+def _check_engine_budgets(config: Mapping) -> None:
+    """Each engine block's ``convergence`` budget (cases that override it: :func:`_check_case`)."""
+    for engine in ENGINES:
+        conv = (config.get(engine) or {}).get("convergence")
+        if conv:
+            _check_budget(conv, lambda key, e=engine: f"{e}.convergence.{key}")
+
+
+def _check_profile_bins(config: Mapping) -> None:
+    """The binning allocates ``z_max / bin_width`` bins per profile: refuse an absurd number."""
+    width, z_max = config["profiles"]["bin_width"], config["profiles"]["z_max"]
+    n_bins = math.ceil(z_max / width)
+    if n_bins > MAX_PROFILE_BINS:
+        raise ConfigError(
+            f"config: profiles.bin_width = {width:g} R1 gives {n_bins} bins up to "
+            f"profiles.z_max = {z_max:g} R1, more than the {MAX_PROFILE_BINS} the binning "
+            f"allows; raise profiles.bin_width (to at least {z_max / MAX_PROFILE_BINS:g} R1) or "
+            "lower profiles.z_max"
+        )
+
+
+def _check_frames_memory(config: Mapping, name: str, run: Mapping[str, Any]) -> None:
+    """The frames of case ``name`` up to its ``convergence.max_time`` must fit in memory.
+
+    Frames: max_time / the engine's frame interval (:attr:`EngineSpec.frame_interval_key`),
+    plus the first; each holds :data:`FLOATS_PER_PARTICLE` float64 per particle.
+    """
+    case = config["cases"][name]
+    engine = case["engine"]
+    key = engine_spec(engine).frame_interval_key
+    if key is None or "convergence" not in run:
+        return
+    over = case["settings"]
+
+    def field(k: str, conv: bool = False) -> str:
+        local = (over.get("convergence") or {}) if conv else over
+        prefix = "convergence." if conv else ""
+        return f"cases.{name}.settings.{prefix}{k}" if k in local else f"{engine}.{prefix}{k}"
+
+    interval, max_time = float(run[key]), float(run["convergence"]["max_time"])
+    frames = math.floor(max_time / interval + 1e-9) + 1
+    particles = int(run["n1"]) + int(run["n2"])
+    need = frames * particles * FLOATS_PER_PARTICLE * 8
+    if need > MAX_FRAMES_BYTES:
+        raise ConfigError(
+            f"config: cases.{name}: its frames would need {need / 2**30:.1f} GiB in memory "
+            f"({frames} frames = {field('max_time', True)} {max_time:g} / {field(key)} "
+            f"{interval:g}, x {particles} particles x {FLOATS_PER_PARTICLE} float64), more than "
+            f"the {MAX_FRAMES_BYTES / 2**30:g} GiB limit; raise {field(key)}, lower "
+            f"{field('max_time', True)} or the number of particles"
+        )
+
+
 def _library_check(where: str, check, settings: dict) -> None:
     try:
         check(**settings)
@@ -433,6 +520,17 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
             f"config: cases.{name}.settings.{field}: {err.message} "
             f"(schema of the `{engine}:` block)"
         ) from None
+    over = case["settings"].get("convergence") or {}
+    if over:  # the block's own budget passed _check_engine_budgets
+        _check_budget(
+            engine_settings(config, name)["convergence"],
+            lambda key: (
+                f"cases.{name}.settings.convergence.{key}"
+                if key in over
+                else f"{engine}.convergence.{key}"
+            ),
+            first="min_time" if "max_time" not in over and "min_time" in over else "max_time",
+        )
     if spec.kind == "chute":
         if case["beta_deg"] is None:
             raise ConfigError(
@@ -475,6 +573,7 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
     where = f"cases.{name} (the `{engine}:` block with the case's values)"
     for check in engine_checks(engine):
         _library_check(where, check, run)
+    _check_frames_memory(config, name, run)
 
     theory = config["theory"]
     z0 = case["z0"] if case["z0"] is not None else theory["z0"]
@@ -602,6 +701,9 @@ def check_config(config: Mapping, schema: Mapping) -> None:
         )
     for name in config["figures"]:
         _check_figure(config, name)
+    # resources before any job: bins the binning allocates, budgets, then each case's frames
+    _check_profile_bins(config)
+    _check_engine_budgets(config)
     for name, case in config["cases"].items():
         try:
             _check_case(config, schema, name)

@@ -184,7 +184,81 @@ BAD_INPUTS = [
         [(("chute_theory", "fig08", "temperature_coefficients"), [0.5, NAN])],
         "chute_theory.fig08.temperature_coefficients[1] = nan is not a finite",
     ),
+    # resources and budgets (issue 18 item 8): the rows of FIRST_LINES give the whole first line
+    ("bin_width 1e-9", [(("profiles", "bin_width"), 1e-9)], "config: profiles.bin_width = 1e-09"),
+    (
+        "mc max_time below min_time",
+        [(("mc", "convergence", "max_time"), 1000)],
+        "config: mc.convergence.max_time = 1000 is below mc.convergence.min_time = 1800",
+    ),
+    (
+        "edmd max_time below min_time",
+        [(("edmd", "convergence", "max_time"), 500.0)],
+        "config: edmd.convergence.max_time = 500 is below edmd.convergence.min_time = 700",
+    ),
+    (
+        "dem max_time below min_time",
+        [
+            (
+                ("dem", "convergence"),
+                {"chunk": 100.0, "min_time": 600.0, "max_time": 300.0, "max_wall_s": 60},
+            )
+        ],
+        "config: dem.convergence.max_time = 300 is below dem.convergence.min_time = 600",
+    ),
+    (
+        "case max_time below min_time",
+        [(("cases", "edmd_R0.7", "settings", "convergence"), {"max_time": 500.0})],
+        "config: cases.edmd_R0.7.settings.convergence.max_time = 500 is below "
+        "edmd.convergence.min_time = 700",
+    ),
+    (
+        "case min_time above max_time",
+        [(("cases", "edmd_R0.7", "settings", "convergence"), {"min_time": 900.0})],
+        "config: cases.edmd_R0.7.settings.convergence.min_time = 900 is above "
+        "edmd.convergence.max_time = 700",
+    ),
+    (
+        "max_time below chunk",
+        [(("edmd", "convergence", "chunk"), 800.0), (("edmd", "convergence", "min_time"), 0.0)],
+        "config: edmd.convergence.max_time = 700 is below edmd.convergence.chunk = 800",
+    ),
+    (
+        "frames beyond memory",
+        [(("edmd", "frame_interval"), 1e-5)],
+        f"config: cases.{E}: its frames would need 2503.4 GiB in memory",
+    ),
+    (
+        "case frames beyond memory",
+        [(("cases", "edmd_R0.7", "settings", "frame_interval"), 1e-5)],
+        "config: cases.edmd_R0.7: its frames would need 2503.4 GiB in memory",
+    ),
 ]
+
+_BUDGET = "the run would stop at its time budget before the time it must reach"
+#: the whole first line of the error of some rows of BAD_INPUTS (README table)
+FIRST_LINES = {
+    "bin_width 1e-9": "config: profiles.bin_width = 1e-09 R1 gives 40000000000 bins up to "
+    "profiles.z_max = 40 R1, more than the 100000 the binning allows; raise profiles.bin_width "
+    "(to at least 0.0004 R1) or lower profiles.z_max",
+    "edmd max_time below min_time": "config: edmd.convergence.max_time = 500 is below "
+    f"edmd.convergence.min_time = 700: {_BUDGET}; raise edmd.convergence.max_time to at least "
+    "700 or lower edmd.convergence.min_time",
+    "case max_time below min_time": "config: cases.edmd_R0.7.settings.convergence.max_time = "
+    f"500 is below edmd.convergence.min_time = 700: {_BUDGET}; raise "
+    "cases.edmd_R0.7.settings.convergence.max_time to at least 700 or lower "
+    "edmd.convergence.min_time",
+    "case min_time above max_time": "config: cases.edmd_R0.7.settings.convergence.min_time = "
+    f"900 is above edmd.convergence.max_time = 700: {_BUDGET}; lower "
+    "cases.edmd_R0.7.settings.convergence.min_time to at most 700 or set a max_time of at "
+    "least 900 beside it",
+    "case frames beyond memory": "config: cases.edmd_R0.7: its frames would need 2503.4 GiB in "
+    "memory (70000001 frames = edmd.convergence.max_time 700 / "
+    "cases.edmd_R0.7.settings.frame_interval 1e-05, x 600 particles x 8 float64), more than "
+    "the 8 GiB limit; raise cases.edmd_R0.7.settings.frame_interval, lower "
+    "edmd.convergence.max_time or the number of particles",
+}
+_ROW = {r[0]: r for r in BAD_INPUTS}
 
 
 def base_config() -> dict:
@@ -234,6 +308,27 @@ def test_bad_input_is_refused_with_its_field(edits, expected):
     assert expected in message
 
 
+@pytest.mark.parametrize("name", sorted(FIRST_LINES))
+def test_first_line_names_the_field_and_the_fix(name):
+    with pytest.raises(checks.ConfigError) as info:
+        validate(edited(base_config(), _ROW[name][1]))
+    assert str(info.value).splitlines()[0] == FIRST_LINES[name]
+
+
+def test_resource_limits_leave_the_shipped_configs():
+    # the defaults and the test configuration stay far below the limits they enforce
+    cfg = base_config()
+    checks.fill_defaults(cfg, SCHEMA)
+    profiles = cfg["profiles"]
+    assert profiles["z_max"] / profiles["bin_width"] < checks.MAX_PROFILE_BINS / 100
+    for name, case in cfg["cases"].items():
+        run = checks.run_settings(cfg, name)
+        key = checks.engine_spec(case["engine"]).frame_interval_key
+        frames = run["convergence"]["max_time"] / run[key] + 1
+        need = frames * (run["n1"] + run["n2"]) * checks.FLOATS_PER_PARTICLE * 8
+        assert need < checks.MAX_FRAMES_BYTES / 100, name
+
+
 def snakemake_first_line(workdir: Path, cfg: dict, *args: str) -> tuple[int, str, str]:
     path = workdir / "config.yaml"
     path.write_text(yaml.safe_dump(cfg, sort_keys=False))
@@ -259,7 +354,11 @@ def snakemake_first_line(workdir: Path, cfg: dict, *args: str) -> tuple[int, str
     return proc.returncode, out.splitlines()[0] if out else "", out
 
 
-@pytest.mark.parametrize("row", [BAD_INPUTS[0], BAD_INPUTS[5], BAD_INPUTS[13]], ids=lambda r: r[0])
+@pytest.mark.parametrize(
+    "row",
+    [BAD_INPUTS[0], BAD_INPUTS[5], BAD_INPUTS[13], _ROW["bin_width 1e-9"]],
+    ids=lambda r: r[0],
+)
 def test_first_line_of_the_dry_run_is_the_message(tmp_path, row):
     _, edits, expected = row
     rc, first, _ = snakemake_first_line(tmp_path, edited(base_config(), edits))
