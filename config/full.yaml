@@ -17,4 +17,5 @@ figures:
 
 dynamics:
   cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
+          edmd25_rho0.5, edmd25_rho0.25, edmd25_rho0.75, edmd25_R0.5, edmd25_R0.7, edmd25_R0.9,
           dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.7, dem_R0.9]

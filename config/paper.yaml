@@ -13,7 +13,7 @@ mc:
   checkpoint_interval: 50000
   convergence: {chunk: 500000, min_time: 2020000, max_time: 4020000, max_wall_s: 7200}
 
-edmd:                       # the 25-degree lidded chutes of the default, about eight times longer
+edmd:                       # the default's frictionless chutes (both regimes), about eight times longer
   convergence: {chunk: 1000.0, min_time: 10000.0, max_time: 20000.0, max_wall_s: 7200}
 
 dem:
@@ -70,6 +70,21 @@ sweeps:
     grid: {radius_ratio: [0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]}
     seed: 351
 
+# The cluster-sized regime map: both mixtures, ten angles, five bases (two layouts besides the
+# default's square lattices), free surface and three lids; 400 runs of 2000 time units.
+regime_maps:
+  frictionless:
+    beta_deg: [10.0, 11.0, 12.0, 13.0, 14.0, 15.0, 17.0, 20.0, 22.5, 25.0]
+    bases:
+      - {base_layout: hex, base_spacing: 1.7}
+      - {base_layout: hex, base_spacing: 1.5}
+      - {base_layout: square, base_spacing: 1.4}
+      - {base_layout: square, base_spacing: 1.25}
+      - {base_layout: random, base_spacing: 1.0}
+    boundaries: [null, 9.0, 10.0, 16.0]
+    duration: 2000.0
+
 dynamics:                   # the default's chute cases and the R = 0.5 DEM case
   cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
+          edmd25_rho0.5, edmd25_rho0.25, edmd25_rho0.75, edmd25_R0.5, edmd25_R0.7, edmd25_R0.9,
           dem_rho0.5, dem_rho0.25, dem_rho0.75, dem_R0.5, dem_R0.7, dem_R0.9]
