@@ -55,7 +55,10 @@ from granseg.stats import block_means, block_se, integrated_autocorrelation_time
 
 __all__ = [
     "REGIMES",
+    "DENSE_BED_NU",
+    "SIGN_SE",
     "RegimeRule",
+    "paper_signatures",
     "classify_regime",
     "base_energy_flux",
     "measure_regime_point",
@@ -450,8 +453,17 @@ REGIME_COLUMNS: tuple[str, ...] = (
     "slope",
     "slope_se",
     "T_mean",
+    "paper_signatures",
     "seed",
 )
+
+#: The paper's described phenomenology of its frictionless chute (Sec. IV B: "a dense bed layered
+#: near the lower surface", "the denser particles sink", small particles high), written as
+#: criteria on the measured quantities only (no theory): a point shows the paper's signatures
+#: when it is steady, its lowest layer is dense (ν ≥ ``DENSE_BED_NU``) and species 1 (heavy or
+#: large) lies lower than species 2 by more than ``SIGN_SE`` standard errors of the gap.
+DENSE_BED_NU = 0.5
+SIGN_SE = 2.0
 
 
 def _row(rec: Mapping[str, Any]) -> dict[str, Any]:
@@ -495,7 +507,33 @@ def _row(rec: Mapping[str, Any]) -> dict[str, Any]:
             slope_se=rec["slope"]["se"],
             T_mean=rec["T_mean"],
         )
+    row["paper_signatures"] = paper_signatures(row)
     return {k: row.get(k, nan) for k in REGIME_COLUMNS}
+
+
+def paper_signatures(row: Mapping[str, Any]) -> bool:
+    """Whether a regime-map row shows the paper's frictionless-chute phenomenology.
+
+    Steady, a dense lowest layer (``nu_lowest`` ≥ :data:`DENSE_BED_NU`) and species 1 lower
+    (``gap + SIGN_SE * gap_se < 0``). The sign of dT/dz and the base's role are reported beside
+    it, not required. The criteria involve no theory, so a point chosen by them cannot have been
+    chosen for agreeing with it.
+
+    Examples
+    --------
+    >>> paper_signatures({"regime": "steady", "nu_lowest": 0.6, "gap": -1.0, "gap_se": 0.1})
+    True
+    >>> paper_signatures({"regime": "steady", "nu_lowest": 0.3, "gap": -1.0, "gap_se": 0.1})
+    False
+    """
+    try:
+        return bool(
+            row["regime"] == "steady"
+            and float(row["nu_lowest"]) >= DENSE_BED_NU
+            and float(row["gap"]) + SIGN_SE * float(row["gap_se"]) < 0
+        )
+    except (KeyError, TypeError, ValueError):
+        return False
 
 
 def regime_table(records: Sequence[Mapping[str, Any]]):
@@ -533,7 +571,8 @@ def figure_regime_map(
     ``profiles`` are the measurement records of the map's points
     (:func:`measure_regime_point`); ``theory`` is unused (the map compares no theory). The
     table behind it (:func:`regime_table`) is written to ``csv``. Steady points are annotated
-    with ν of the lowest layer and the sign of the base's energy flux (+ source, − sink).
+    with ν of the lowest layer and the sign of the base's energy flux (+ source, − sink); a star
+    marks the points that show the paper's signatures (:func:`paper_signatures`).
     """
     import json
 
@@ -564,6 +603,8 @@ def figure_regime_map(
             for _, q in pts.iterrows():
                 mk, col = _MARKERS[q["regime"]]
                 ax.scatter(q["beta_deg"], y, marker=mk, color=col, s=70)
+                if q["paper_signatures"]:
+                    ax.scatter(q["beta_deg"], y, marker="*", color="k", s=30, zorder=3)
                 if q["regime"] == "steady":
                     role = {"source": "+", "sink": "−"}.get(q["base_role"], "0")
                     ax.annotate(
@@ -580,6 +621,7 @@ def figure_regime_map(
         ax.set_title(f"R̄ = {rr:g}, ρ̄ = {dr:g}", fontsize=10)
     for reg, (mk, col) in _MARKERS.items():
         axes[0][0].scatter([], [], marker=mk, color=col, label=reg)
+    axes[0][0].scatter([], [], marker="*", color="k", label="paper's signatures")
     axes[0][0].legend(fontsize=7, loc="lower right")
     fig.suptitle(title or "Regime map of the frictionless chute (EDMD, e = 0.9)", fontsize=11)
     fig.tight_layout()

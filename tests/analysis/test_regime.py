@@ -80,4 +80,6 @@ def test_table_has_one_row_per_run_with_the_measures_of_steady_ones():
     assert list(df["regime"]) == ["rest", "steady"]
     row = df.iloc[1]
     assert row["base_role"] == "sink" and row["boundary"] == "free"
+    assert row["paper_signatures"]  # steady, nu 0.6 >= 0.5, gap -3.0 +- 0.05 < 0
+    assert not df.iloc[0]["paper_signatures"]
     assert np.isnan(df.iloc[0]["nu_lowest"])
