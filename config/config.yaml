@@ -97,21 +97,24 @@ cases:
   # a bed about 14 R1 deep with nu ~ 0.5 at the bottom; a shorter run (it is used by `widom:` only).
   R0.7_T1_box14: {engine: mc, radius_ratio: 0.7, density_ratio: 1.0, temperature: 1.0, seed: 204, box_width: 14.0,
                   settings: {lid_height: 60.0, production_sweeps: 40000}}
-  # Inelastic frictionless chute (e = 0.9 for particles and base), two regimes (README, regime map).
-  # The paper's regime: a dense steady bed, layered at the base, the heavy/large species low. It is
-  # found on the hex base of spacing 1.7 (pockets that stop even R = 0.5 spheres) with an elastic lid
-  # 9 R1 above the base, "not far from the particles": without a lid the size mixtures have no steady
-  # flow at any angle (R = 0.7: at rest up to 13.9 deg, running away from 14 deg), the density
-  # mixtures only below 13.5 deg. 15 deg is where all six families flow steadily and densely; a kick
-  # at 16 deg for 30 time units starts the beds, which jam from rest.
-  edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 15.0, seed: 301, z0: 3.0, agreement_height: 2.0,
-                 settings: &dense {base_layout: hex, base_spacing: 1.7, lid_height: 9.0, kick_angle: 16.0, kick_time: 30.0},
-                 regime: &dense_regime "dense, hex 1.7 base, lid 9 R1, 15 deg"}
-  edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 15.0, seed: 302, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
-  edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 15.0, seed: 303, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
-  edmd_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 15.0, seed: 321, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
-  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 15.0, seed: 322, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
-  edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 15.0, seed: 323, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
+  # Inelastic frictionless chute (e = 0.9 for particles and base), two regimes (README "Regimes of
+  # the frictionless chute"; config/regime.yaml, config/regime_scan.yaml). The paper's regime: a
+  # steady bed, dense at the base (nu of the lowest layer >= 0.5) with the heavy/large species
+  # lower, chosen by these measured signatures alone (analysis.regime.paper_signatures), never by
+  # the theory. It exists with a free surface on the square base of spacing 1.25 (which R = 0.5
+  # spheres cannot pass) at 10 deg for every family but R = 0.5; at 10.5 deg the beds are hot and
+  # dilute at the base, from 11 deg on they run away. R = 0.5 comes to rest at 10 deg (t = 667)
+  # and is steady but dilute at 10.5 deg: it is run there, and says so. A kick at 16 deg for 30
+  # time units starts the beds, which jam from rest.
+  edmd_rho0.5:  {engine: edmd, radius_ratio: 1.0, density_ratio: 0.5,  beta_deg: 10.0, seed: 301, z0: 3.0, agreement_height: 2.0,
+                 settings: &dense {lid_height: null, base_spacing: 1.25, kick_angle: 16.0, kick_time: 30.0},
+                 regime: &dense_regime "dense free surface, 10 deg, square 1.25 base"}
+  edmd_rho0.25: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.25, beta_deg: 10.0, seed: 302, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
+  edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 10.0, seed: 303, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
+  edmd_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 10.5, seed: 321, z0: 3.0, agreement_height: 2.0, settings: *dense,
+              regime: "free surface, 10.5 deg, square 1.25 base: steady but dilute at the base (at rest at 10 deg)"}
+  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 10.0, seed: 322, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
+  edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 10.0, seed: 323, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
   # The paper's stated angle, 25 deg, under the lid of the edmd block (10 R1, square base 1.25;
   # without a lid every 25-degree flow runs away): a sheared gas heated by the slipping base, T
   # falling with height. Same families, figures fig05_25deg ... fig17_25deg.
@@ -141,13 +144,13 @@ figures:
   fig12: {kind: number_density,  paper_figure: 12, cases: [R0.7_T1]}
   fig13: {kind: number_ratio,    paper_figure: 13, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
   fig14: {kind: volume_fraction, paper_figure: 14, cases: [R0.5_T1, R0.7_T1, R0.9_T1]}
-  # frictionless chute in the paper's regime (dense, 15 deg, lid 9 R1) ...
-  fig05: {kind: number_density,  paper_figure: 5,  cases: [edmd_rho0.5], title: "Fig. 5, dense regime (15°, hex 1.7 base, lid 9 R1)"}
-  fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5], title: "Fig. 6, dense regime (15°, hex 1.7 base, lid 9 R1)"}
-  fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75], title: "Fig. 7, dense regime (15°, hex 1.7 base, lid 9 R1)"}
-  fig15: {kind: number_density,  paper_figure: 15, cases: [edmd_R0.7], title: "Fig. 15, dense regime (15°, hex 1.7 base, lid 9 R1)"}
-  fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.5, edmd_R0.7, edmd_R0.9], title: "Fig. 16, dense regime (15°, hex 1.7 base, lid 9 R1)"}
-  fig17: {kind: temperature,     paper_figure: 17, cases: [edmd_R0.7], title: "Fig. 17, dense regime (15°, hex 1.7 base, lid 9 R1)"}
+  # frictionless chute in the paper's regime (dense, free surface, 10 deg) ...
+  fig05: {kind: number_density,  paper_figure: 5,  cases: [edmd_rho0.5], title: "Fig. 5, dense free-surface regime (10°, square 1.25 base)"}
+  fig06: {kind: temperature,     paper_figure: 6,  cases: [edmd_rho0.5], title: "Fig. 6, dense free-surface regime (10°, square 1.25 base)"}
+  fig07: {kind: number_ratio,    paper_figure: 7,  cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75], title: "Fig. 7, dense free-surface regime (10°, square 1.25 base)"}
+  fig15: {kind: number_density,  paper_figure: 15, cases: [edmd_R0.7], title: "Fig. 15, dense free-surface regime (10°, square 1.25 base)"}
+  fig16: {kind: number_ratio,    paper_figure: 16, cases: [edmd_R0.5, edmd_R0.7, edmd_R0.9], title: "Fig. 16, free surface, square 1.25 base: R̄ 0.7, 0.9 dense at 10°, R̄ 0.5 at 10.5°"}
+  fig17: {kind: temperature,     paper_figure: 17, cases: [edmd_R0.7], title: "Fig. 17, dense free-surface regime (10°, square 1.25 base)"}
   # ... and at the paper's stated angle (25 deg, lid 10 R1, square base 1.25: a sheared gas)
   fig05_25deg: {kind: number_density, paper_figure: 5,  cases: [edmd25_rho0.5], title: "Fig. 5 at the stated 25° (lid 10 R1, square 1.25 base): sheared gas"}
   fig06_25deg: {kind: temperature,    paper_figure: 6,  cases: [edmd25_rho0.5], title: "Fig. 6 at the stated 25° (lid 10 R1, square 1.25 base): sheared gas"}
@@ -177,15 +180,15 @@ figures:
 regime_maps:
   frictionless:
     mixtures: [{radius_ratio: 1.0, density_ratio: 0.5}, {radius_ratio: 0.7, density_ratio: 1.0}]
-    beta_deg: [10.0, 12.0, 13.0, 15.0, 17.0, 20.0, 25.0]
+    beta_deg: [10.0, 12.0, 15.0, 20.0, 25.0]
     bases:
+      - {base_layout: square, base_spacing: 1.25}  # the smoothest square lattice tried; R = 0.5 cannot pass
       - {base_layout: hex, base_spacing: 1.7}      # deep pockets; R = 0.5 spheres cannot pass
-      - {base_layout: square, base_spacing: 1.4}   # the roughest square lattice R = 0.5 cannot pass
-      - {base_layout: square, base_spacing: 1.25}  # the stated-angle cases' base
     boundaries: [null, 9.0]                        # free surface; lid 9 R1
-    duration: 800.0
+    duration: 500.0
     seed: 701
     settings: {kick_angle: 16.0, kick_time: 30.0, frame_interval: 5.0, max_collision_rate: 3000.0}
+  # config/regime.yaml: the 84-run map of the README (seven angles, a third base, 800 time units)
 
 # Parameter sweeps (workflow/config_checks.py expand_sweeps): one generated case per grid point,
 # named <sweep>_<field><value> (R = radius_ratio) and seeded from `seed` and the point.
