@@ -971,7 +971,14 @@ def fit_relaxation_time(t: ArrayLike, gap: ArrayLike, t_min: float = 0.0) -> Rel
     except np.linalg.LinAlgError:
         ltau_se = math.inf
     tau = math.exp(ltau)
-    g0_abs = ginf + (g0 - ginf) * math.exp(t.min() / tau) if t.min() > 0 else g0
+    # the gap at t = 0 extrapolated back from the first fitted time; a relaxation much faster
+    # than that (t_min/τ beyond exp's range) leaves it undetermined
+    if t.min() <= 0:
+        g0_abs = g0
+    elif t.min() / tau < 700.0:
+        g0_abs = ginf + (g0 - ginf) * math.exp(t.min() / tau)
+    else:
+        g0_abs = math.nan
     return RelaxationFit(
         tau=tau, tau_se=tau * ltau_se, g0=float(g0_abs), g_inf=float(ginf), rms=math.sqrt(s2)
     )

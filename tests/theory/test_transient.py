@@ -222,3 +222,16 @@ def test_prescribed_bed_at_high_peclet_stays_physical_and_segregates_fully():
     assert np.max(np.abs(res.inventory / res.inventory[0] - 1.0)) < 1e-10
     assert res.settings["peclet_max"] > 2.0
     assert res.gap[-1] == pytest.approx(-4.0, abs=0.1)
+
+
+def test_relaxation_fit_of_a_gap_settled_before_the_first_time_is_finite():
+    """A gap that has relaxed long before t_min: tau far below t_min, no overflow; g0 unknown."""
+    import math
+
+    from theory.transient import fit_relaxation_time
+
+    t = np.linspace(100.0, 400.0, 120)
+    g = -0.5 + 1e-3 * np.sin(t)  # flat: settled within the kick
+    fit = fit_relaxation_time(t, g, t_min=100.0)
+    assert math.isfinite(fit.g_inf) and abs(fit.g_inf + 0.5) < 1e-2
+    assert math.isnan(fit.g0) or math.isfinite(fit.g0)
