@@ -113,7 +113,10 @@ cases:
   edmd_rho0.75: {engine: edmd, radius_ratio: 1.0, density_ratio: 0.75, beta_deg: 10.0, seed: 303, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
   edmd_R0.5: {engine: edmd, radius_ratio: 0.5, density_ratio: 1.0, beta_deg: 10.5, seed: 321, z0: 3.0, agreement_height: 2.0, settings: *dense,
               regime: "free surface, 10.5 deg, square 1.25 base: steady but dilute at the base (at rest at 10 deg)"}
-  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 10.0, seed: 322, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
+  # the dense R = 0.7 bed creeps (T ~ 0.05): its gap relaxes with tau_seg ~ 1100, so a longer budget
+  edmd_R0.7: {engine: edmd, radius_ratio: 0.7, density_ratio: 1.0, beta_deg: 10.0, seed: 322, z0: 3.0, agreement_height: 2.0,
+              settings: {lid_height: null, base_spacing: 1.25, kick_angle: 16.0, kick_time: 30.0, convergence: {max_time: 10000.0}},
+              regime: *dense_regime}
   edmd_R0.9: {engine: edmd, radius_ratio: 0.9, density_ratio: 1.0, beta_deg: 10.0, seed: 323, z0: 3.0, agreement_height: 2.0, settings: *dense, regime: *dense_regime}
   # The paper's stated angle, 25 deg, under the lid of the edmd block (10 R1, square base 1.25;
   # without a lid every 25-degree flow runs away): a sheared gas heated by the slipping base, T
@@ -207,35 +210,34 @@ sweeps:
 
 chute_theory:
   # Theory-only chute figures (Eq. 27): full theory, no temperature diffusion (B_i = 0), no pressure
-  # diffusion (no m_i g cos(beta) term), with the quadratic T(z) fitted to the measured 25-degree
-  # EDMD runs of the default (edmd_rho0.5, edmd_R0.7: lid 10 R1, base spacing 1.25; bins 2.25-8.75 R1),
-  # and nu0, x0 the measured layer means over z0 +- 1 R1. Measured T falls with height (heated at
-  # the base), where the paper's Figs. 6 and 17 rise. The same variants with each case's own fit are
-  # the lines of Figs. 5, 7, 15 and 16.
+  # diffusion (no m_i g cos(beta) term), with the quadratic T(z) fitted to the measured dense
+  # free-surface EDMD runs of the default (edmd_rho0.5, edmd_R0.7: 10 deg, square base 1.25; bins
+  # 2.25-5.75 and 2.25-4.75 R1), and nu0, x0 the measured layer means over z0 +- 1 R1. The same
+  # variants with each case's own fit are the lines of Figs. 5, 7, 15 and 16.
   fig08:
     paper_figure: 8
     radius_ratio: 1.0
     density_ratio: 0.5
-    beta_deg: 25.0
+    beta_deg: 10.0
     z0: 3.0
-    nu0: 0.30
-    x0: 0.5
-    temperature_coefficients: [4.798, -0.7084, 0.03778]
-    temperature_source: "quadratic fit to the 25-degree EDMD T(z), rho = 0.5, lid 10 R1 (falls with height; the paper's Fig. 6 rises)"
+    nu0: 0.407
+    x0: 0.558
+    temperature_coefficients: [0.2351, -0.01622, 0.000959]
+    temperature_source: "quadratic fit to the dense 10-degree EDMD T(z), rho = 0.5, free surface (nearly flat, falling with height)"
     z_min: 2.0
-    z_max: 9.0
+    z_max: 7.0
   fig18:
     paper_figure: 18
     radius_ratio: 0.7
     density_ratio: 1.0
-    beta_deg: 25.0
+    beta_deg: 10.0
     z0: 3.0
-    nu0: 0.21
-    x0: 0.5
-    temperature_coefficients: [6.113, -0.8503, 0.04664]
-    temperature_source: "quadratic fit to the 25-degree EDMD T(z), R = 0.7, lid 10 R1 (falls with height; the paper's Fig. 17 rises)"
+    nu0: 0.448
+    x0: 0.552
+    temperature_coefficients: [0.002445, 0.02562, -0.003223]
+    temperature_source: "quadratic fit to the dense 10-degree EDMD T(z), R = 0.7, free surface (rising from the base, as in the paper's Fig. 17)"
     z_min: 2.0
-    z_max: 9.0
+    z_max: 6.0
 
 # Beyond the paper (workflow/rules/dynamics.smk): Widom insertion into the MC frames (P_i^ins(z),
 # mu_i^E(z), the Eq. 61 flux-reversal test) and the segregation dynamics of the chutes (measured gap
