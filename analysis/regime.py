@@ -177,7 +177,8 @@ def classify_regime(
         out.update(regime="rest", reason=f"decelerating (u_x drift {du:+.3f}) to rest")
     elif abs(du) <= tol and abs(dz) <= tol:
         out.update(
-            regime="steady", reason=f"u_x drift {du:+.3f}, z_cm drift {dz:+.3f} (|.| <= {tol})"
+            regime="steady",
+            reason=f"u_x drift {du:+.3f}, z_cm drift {dz:+.3f} (both within ±{tol})",
         )
     else:
         out.update(regime="undecided", reason=f"u_x drift {du:+.3f}, z_cm drift {dz:+.3f}")
