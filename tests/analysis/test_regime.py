@@ -28,7 +28,9 @@ def test_runaway_series_is_runaway():
 
 
 def test_rest_from_the_engine_stop_from_a_halted_bed_and_from_deceleration():
-    assert classify_regime(T, T, T, stopped={"reason": "collapse", "time": 62.0})["regime"] == "rest"
+    assert (
+        classify_regime(T, T, T, stopped={"reason": "collapse", "time": 62.0})["regime"] == "rest"
+    )
     ux = np.where(T < 300, 1.0, 0.01)
     assert classify_regime(T, ux, 3.0 + 0 * T)["regime"] == "rest"
     # decelerating linearly to zero at t = 700: reaches rest within one more window
@@ -61,8 +63,15 @@ def test_base_flux_splits_into_slip_work_and_dissipation():
 
 def test_table_has_one_row_per_run_with_the_measures_of_steady_ones():
     rest = {
-        "point": {"name": "a", "beta_deg": 10.0, "base_layout": "hex", "base_spacing": 1.7,
-                  "lid_height": None, "radius_ratio": 1.0, "density_ratio": 0.5},
+        "point": {
+            "name": "a",
+            "beta_deg": 10.0,
+            "base_layout": "hex",
+            "base_spacing": 1.7,
+            "lid_height": None,
+            "radius_ratio": 1.0,
+            "density_ratio": 0.5,
+        },
         "seed": 1,
         "classification": classify_regime(T, T, T, stopped={"reason": "jammed", "time": 40.0}),
     }
@@ -70,10 +79,13 @@ def test_table_has_one_row_per_run_with_the_measures_of_steady_ones():
         "point": {**rest["point"], "name": "b", "beta_deg": 12.0},
         "seed": 2,
         "classification": classify_regime(T, 1.0 + 0 * T, 3.0 + 0 * T),
-        "nu_lowest": 0.6, "slip_ratio": 0.3, "T_mean": 0.2,
+        "nu_lowest": 0.6,
+        "slip_ratio": 0.3,
+        "T_mean": 0.2,
         "dTdz": {"dTdz": 0.01, "dTdz_se": 0.002, "sign": "+"},
         "base_flux": {"q": -0.5, "q_se": 0.1},
-        "gap": {"mean": -3.0, "se": 0.05}, "slope": {"mean": -1.5, "se": 0.03},
+        "gap": {"mean": -3.0, "se": 0.05},
+        "slope": {"mean": -1.5, "se": 0.03},
     }
     df = regime_table([steady, rest])
     assert list(df["beta_deg"]) == [10.0, 12.0]
