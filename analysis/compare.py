@@ -224,7 +224,10 @@ def region_agreement(
                    {\sqrt{\sigma_k^2 + (\epsilon\,y^{\rm th}(z_k))^2}}
 
     where :math:`\epsilon` is the relative error the theory inherits from its boundary densities
-    n_i(z0). Reported: :math:`\chi^2` per bin (1 when the deviations are purely statistical), the
+    n_i(z0). When the theory table carries the propagated standard error of the column
+    (``<column>_se``, :func:`analysis.predict.theory_errors`: boundary densities and the
+    temperature fit), its bin average replaces :math:`\epsilon\,y^{\rm th}` (the combined error
+    of both sides). Reported: :math:`\chi^2` per bin (1 when the deviations are purely statistical), the
     fraction of bins within 2σ (0.95 expected), the largest :math:`|d_k|` and the mean signed
     deviation :math:`\langle d_k\rangle`.
 
@@ -249,6 +252,10 @@ def region_agreement(
     se = profiles[f"{column}_se"].to_numpy()
     th = theory_on_bins(theory, profiles, column)
     th_err = theory_relative_error if column == "ln_ratio" else theory_relative_error * np.abs(th)
+    se_col = f"{column}_se"
+    if column != "nu" and se_col in theory:
+        propagated = theory_on_bins(theory, profiles, se_col)
+        th_err = np.where(np.isfinite(propagated), propagated, th_err)
     sigma = np.sqrt(se**2 + th_err**2)
     ok = mask & np.isfinite(th) & np.isfinite(y) & (sigma > 0)
     if not ok.any():

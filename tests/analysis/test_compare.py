@@ -181,3 +181,21 @@ def test_theory_bin_average_of_an_exponential():
     assert avg[0] == pytest.approx(exact, rel=1e-6)  # trapezoid error (k dz)^2/12 ~ 6e-8
     assert avg[0] / np.exp(-0.85 * 5.25) == pytest.approx(1 + (0.85 * 0.5) ** 2 / 24, rel=1e-3)
     assert np.isnan(avg[1])  # bin sticks out of the solved range
+
+
+def test_region_agreement_uses_the_propagated_theory_error_when_present():
+    """Simulation 1 SE above the theory, theory SE equal to the simulation's: d = 1/sqrt(2)."""
+    import numpy as np
+    import pandas as pd
+
+    from analysis.compare import region_agreement
+
+    z = np.arange(0.25, 5.0, 0.5)
+    prof = pd.DataFrame({"z": z, "n1": 2.0 + 0.1 * np.ones_like(z), "n1_se": 0.1})
+    theo = pd.DataFrame({"z": np.linspace(0.0, 5.0, 501), "n1": 2.0})
+    mask = np.ones(len(z), bool)
+    alone = region_agreement(prof, theo, "n1", mask)
+    assert np.isclose(alone["chi2_per_bin"], 1.0)
+    theo["n1_se"] = 0.1
+    both = region_agreement(prof, theo, "n1", mask)
+    assert np.isclose(both["chi2_per_bin"], 0.5) and np.isclose(both["mean_dev"], 1 / np.sqrt(2))
