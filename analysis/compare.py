@@ -228,8 +228,8 @@ def region_agreement(
     (``<column>_se``, :func:`analysis.predict.theory_errors`: boundary densities and the
     temperature fit), its bin average replaces :math:`\epsilon\,y^{\rm th}` (the combined error
     of both sides). Reported: :math:`\chi^2` per bin (1 when the deviations are purely
-    statistical), the fraction of bins within 2σ (0.95 expected), the largest :math:`|d_k|` and the mean signed
-    deviation :math:`\langle d_k\rangle`.
+    statistical), the fraction of bins within 2σ (0.95 expected), the largest :math:`|d_k|` and
+    the mean signed deviation :math:`\langle d_k\rangle`.
 
     Parameters
     ----------
