@@ -97,12 +97,12 @@ def theory_errors(
     The inputs are the boundary densities :math:`n_{i0} = n_i(z_0)` with standard errors
     ``n0_se`` and the parameters θ of the temperature profile with covariance ``t_cov`` (the
     three coefficients of the quadratic fit of the measured T, the constant
-    :math:`ar T_{eff}`, or (a, b) of the linear effective T; none for the isothermal theory,
+    :math:`\bar T_{eff}`, or (a, b) of the linear effective T; none for the isothermal theory,
     whose T is imposed). Their covariance is taken block-diagonal,
 
     .. math::
 
-        \Sigma = \mathrm{diag}(\sigma_{n_{10}}^2,\ \sigma_{n_{20}}^2) \oplus \Sigma_	heta ,
+        \Sigma = \mathrm{diag}(\sigma_{n_{10}}^2,\ \sigma_{n_{20}}^2) \oplus \Sigma_\theta ,
 
     i.e. **the two boundary densities are independent of each other and of the temperature
     parameters** (they come from different columns of the profile; the small covariance that
@@ -156,7 +156,14 @@ def theory_errors(
     zs = z[in_range]
 
     def outputs(v: np.ndarray) -> np.ndarray:
-        n = solve(v[:2], v[2:])
+        try:
+            n = solve(v[:2], v[2:])
+        except (ValueError, RuntimeError) as err:
+            # an input one step away has no theory solution (e.g. a degenerate effective-T fit
+            # whose SE exceeds its value drives T negative): the linearisation does not hold
+            # there, and the errors it would give are undetermined
+            log.warning("theory errors undetermined: a perturbed input fails (%s)", err)
+            return np.full(3 * m + 1, np.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.log(n[0] / n[1])
         slope = np.polyfit(zs, ratio[in_range], 1)[0] if zs.size > 2 else np.nan

@@ -336,3 +336,30 @@ def test_theory_lines_get_bands_only_with_se_columns():
     ax = plot_theory_profiles({"full": _theory(True)}, ("n1", "n2"), ("1", "2"))
     assert len(_bands(ax)) == 2
     assert not _bands(plot_theory_profiles({"full": _theory(False)}, ("ln_ratio",), ("r",)))
+
+
+def test_a_perturbed_input_without_a_solution_leaves_the_errors_undetermined():
+    """A temperature parameter whose SE exceeds its value: one finite-difference step makes the
+    solve impossible (as for a degenerate effective-T fit); the SE is NaN, not an exception."""
+    import numpy as np
+
+    from analysis.predict import theory_errors
+
+    z = np.linspace(0.0, 5.0, 11)
+
+    def solve(n0, theta):
+        if theta[0] <= 0:  # T <= 0 somewhere: no fluid solution
+            raise ValueError("chute_profile: the temperature profile gives T <= 0")
+        return np.vstack([n0[0] * np.exp(-z / theta[0]), n0[1] * np.exp(-0.5 * z / theta[0])])
+
+    errors, slope_se = theory_errors(
+        solve, z, np.array([0.1, 0.1]), np.array([0.001, 0.001]),
+        t_params=np.array([1e-6]), t_cov=np.array([[1.0]]), slope_range=(0.0, 5.0),
+    )  # fmt: skip
+    assert np.isnan(errors["n1_se"]).all() and np.isnan(slope_se)
+    # and with a small error the same solve propagates: ln ratio slope -1/(2 T)
+    errors, slope_se = theory_errors(
+        solve, z, np.array([0.1, 0.1]), np.array([0.001, 0.001]),
+        t_params=np.array([1.0]), t_cov=np.array([[1e-4]]), slope_range=(0.0, 5.0),
+    )  # fmt: skip
+    assert np.isclose(slope_se, 0.5 * 1e-2, rtol=1e-3)  # |dM/dT| sigma_T = 0.5 * 0.01
