@@ -188,10 +188,13 @@ regime_maps:
       - {base_layout: square, base_spacing: 1.25}  # the smoothest square lattice tried; R = 0.5 cannot pass
       - {base_layout: hex, base_spacing: 1.7}      # deep pockets; R = 0.5 spheres cannot pass
     boundaries: [null, 9.0]                        # free surface; lid 9 R1
-    duration: 500.0
+    # 800, not less: near the critical angles the start-up transient lasts ~300 time units (a 500-
+    # unit run classified ρ = 0.5 at 10 deg on square 1.25 undecided, an 800-unit one steady)
+    duration: 800.0
     seed: 701
     settings: {kick_angle: 16.0, kick_time: 30.0, frame_interval: 5.0, max_collision_rate: 3000.0}
-  # config/regime.yaml: the 84-run map of the README (seven angles, a third base, 800 time units)
+  # config/regime.yaml: the 84-run map of the README (seven angles and a third base; the same
+  # seeds, so its runs at these points are these)
 
 # Parameter sweeps (workflow/config_checks.py expand_sweeps): one generated case per grid point,
 # named <sweep>_<field><value> (R = radius_ratio) and seeded from `seed` and the point.

@@ -11,4 +11,3 @@ regime_maps:
       - {base_layout: hex, base_spacing: 1.7}
       - {base_layout: square, base_spacing: 1.4}
       - {base_layout: square, base_spacing: 1.25}
-    duration: 800.0
