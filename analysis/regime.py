@@ -401,7 +401,7 @@ def measure_regime_point(
         z90 = float(np.quantile(zs, 0.9)) + z_origin
         u_base = _layer_mean(z, table["ux"], bead_top, bead_top + 2.0)
         u_surf = _layer_mean(z, table["ux"], z90 - 1.0, z90 + 1.0)
-        sel = (ts_t := t) >= t0 - 1e-9
+        sel = t >= t0 - 1e-9
         area = float(meta["parameters"]["box_width"]) ** 2
         rec.update(
             nu_lowest=_layer_mean(z, table["nu"], bead_top, bead_top + 2.0),
@@ -412,7 +412,7 @@ def measure_regime_point(
             T_mean=float(np.mean(ts["T"][first:])) if len(ts["T"]) > first else math.nan,
             dTdz=_dense_gradient(table, bead_top, dense_nu),
             base_flux=base_energy_flux(
-                ts_t[sel],
+                t[sel],
                 np.asarray(ts["base_de"])[sel],
                 np.asarray(ts["base_dpx"])[sel],
                 np.asarray(ts["base_vx"])[sel],

@@ -175,7 +175,8 @@ def figure_inputs(wildcards):
     fig = FIGURES[wildcards.figure]
     cases = fig["cases"]
     if figure_kind(fig["kind"]).source == "regime_maps":
-        points = [n for n, p in config_checks.regime_points(config).items() if p["map"] in cases]
+        # REGIME_POINTS: expanded once, in regime.smk (included after this file, read at DAG time)
+        points = [n for n, p in REGIME_POINTS.items() if p["map"] in cases]
         return {"profiles": [f"{OUT}/regime/{n}/regime.json" for n in points], "theory": []}
     return {
         "profiles": [f"{OUT}/{c}/profiles.csv" for c in cases],
