@@ -165,11 +165,20 @@ def test_profiles_do_not_depend_on_stiffness(runs):
     assert out["nu_bulk_k2e4"] == pytest.approx(out["nu_bulk_k1e4"], abs=0.02)
 
 
-def test_hertz_restitution_curve_report(tmp_path):
-    # gran/hertz/history with gamma_n calibrated on the 1-1 pair at v* = 1: measured e(v) for
-    # the pairs of a density case, against the Hertz ODE (docs/theory.md §8.2, §11)
+@pytest.mark.parametrize("limit_damping", [True, False], ids=["limit_damping", "no_limit"])
+def test_hertz_restitution_curve_report(tmp_path, limit_damping):
+    """gran/hertz/history with gamma_n calibrated on the 1-1 pair at v* = 1: measured e(v) for
+    the pairs of a density case, against the Hertz ODE (docs/theory.md §8.2, §11).
+
+    The calibration, the ODE and the rendered input must agree on ``limit_damping``: with it the
+    contact ends where the normal force would turn attractive, which raises e. Up to cd27cde
+    the input took ``collision_params``' default (``limit_damping`` on since aba2cc5) while
+    gamma_n and the ODE were the unclipped ones: 1-1 at v = 1 realised e = 0.7084 against the
+    unclipped ODE's 0.700 (1.2 % allowed); the clipped ODE gives 0.7091 (0.1 % off). Both
+    settings are checked here, each against its own ODE (measured: within 0.4 % everywhere).
+    """
     k = 1.0e5
-    g = contact.hertz_gamma_n(k, 0.7, 0.5, 0.25, 1.0)
+    g = contact.hertz_gamma_n(k, 0.7, 0.5, 0.25, 1.0, limit_damping)
     pairs = {
         "1-1": ((1.0, 1.0), (1.0, 1.0), False),
         "2-2 (m=0.5)": ((1.0, 1.0), (0.5, 0.5), False),
@@ -189,11 +198,17 @@ def test_hertz_restitution_curve_report(tmp_path):
                 diameters=d,
                 masses=m,
                 frozen_2=frozen,
+                limit_damping=limit_damping,
             )
             render_input("collision.in.j2", p, tmp_path / "in.c")
             run_lammps(tmp_path / "in.c", tmp_path / "log.lammps", workdir=tmp_path)
             e = read_collision_trace(tmp_path / "trace.txt", d, p["dt"])["e"]
-            e_ode = contact.hertz_restitution(k, g, m_eff, 0.25, v)
-            table[f"{name} v={v}"] = (round(e, 4), round(float(e_ode), 4))
-            assert e == pytest.approx(e_ode, rel=0.012)  # dt = t_c/50 phase effect (1.1 %)
-    print("HERTZ_E_OF_V", json.dumps(table))
+            e_ode = contact.hertz_restitution(k, g, m_eff, 0.25, v, limit_damping)
+            table[f"{name} v={v}"] = (e, float(e_ode))
+    print(
+        "HERTZ_E_OF_V",
+        "limit_damping" if limit_damping else "no_limit",
+        json.dumps({key: (round(e, 4), round(o, 4)) for key, (e, o) in table.items()}),
+    )
+    for key, (e, e_ode) in table.items():
+        assert e == pytest.approx(e_ode, rel=0.012), key  # dt = t_c/50 phase effect (1.1 %)
