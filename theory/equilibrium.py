@@ -37,8 +37,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from theory import _ghd_kernels as GK
 from theory import _kernels as K
-from theory import thermo
+from theory import ghd, thermo
 from theory._inputs import require_finite, require_inclination
 from theory.transport import CLOSURES
 
@@ -398,6 +399,8 @@ def chute_profile(
     pressure_diffusion: bool = True,
     closure: str = "enskog",
     transport: Callable | None = None,
+    restitution: ArrayLike | None = None,
+    temperature_ratio: float | None = None,
     nu_max: float = NU_MAX_DEFAULT,
     rtol: float = _RTOL,
     atol: float = _ATOL,
@@ -437,9 +440,14 @@ def chute_profile(
         Keep the :math:`B_i\,dT/dz` term (default True).
     pressure_diffusion : bool, optional
         Keep the :math:`m_i\cos\beta` term (default True).
-    closure : {"enskog", "none"}, optional
+    closure : {"enskog", "none", "ghd"}, optional
         Thermal-diffusion closure of ``theory.transport.transport_coefficients``: "enskog"
-        (default, docs/theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`).
+        (default, docs/theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`);
+        or "ghd", the inelastic Garzó-Hrenya-Dufty theory (:mod:`theory.ghd`,
+        docs/theory.md §12.5): zero mass flux of species 1 and the momentum balance
+        :math:`dp/dz = -\rho g\cos\beta` with the GHD pressure, in place of Eq. 27. The
+        ablations keep their meaning: ``temperature_diffusion=False`` drops every dT/dz term,
+        ``pressure_diffusion=False`` drops gravity.
     transport : callable, optional
         ``transport(n, radii, masses, T, closure) -> object with attribute B`` (shape (2,)).
         Default None: the compiled kernel that
@@ -447,6 +455,11 @@ def chute_profile(
         inside the compiled right-hand side. Pass another model of B_i (or
         ``theory.transport.transport_coefficients``, the same numbers through the NumPy API,
         about 20x slower) to use it.
+    restitution : float or array_like, shape (2, 2), optional
+        Pair restitution coefficients; required by (and only used with) ``closure="ghd"``.
+    temperature_ratio : float, optional
+        With ``closure="ghd"``: impose :math:`T_1/T_2` (e.g. the measured bulk value) instead
+        of the local HCS ratio.
     nu_max : float, optional
         Volume fraction at which the solve stops with :class:`ProfileError`.
     rtol, atol : float, optional
@@ -490,9 +503,16 @@ def chute_profile(
     g1 = float(masses[0]) * cosb if pressure_diffusion else 0.0
     g2 = float(masses[1]) * cosb if pressure_diffusion else 0.0
 
-    if closure not in CLOSURES:
-        raise ValueError(f"{name}: closure must be one of {CLOSURES}; got {closure!r}")
     m1, m2 = float(masses[0]), float(masses[1])
+    if closure == "ghd":
+        return _chute_profile_ghd(
+            name, z, z0, n0, radii, masses, temp, temperature, cosb, restitution,
+            temperature_ratio, temperature_diffusion, pressure_diffusion, nu_max, rtol, atol,
+        )  # fmt: skip
+    if closure not in CLOSURES:
+        raise ValueError(f"{name}: closure must be one of {CLOSURES + ('ghd',)}; got {closure!r}")
+    if restitution is not None or temperature_ratio is not None:
+        raise ValueError(f"{name}: restitution and temperature_ratio belong to closure='ghd'")
     consts = K.bracket_constants(m1, m2)
     enskog = closure == "enskog"
 
@@ -526,6 +546,45 @@ def chute_profile(
             h2 += b2 * dT
         d1, d2, _ = K.dlogn_dz(y[0], y[1], r1, r2, h1 / T, h2 / T)
         return np.array([d1, d2])
+
+    return _integrate(rhs, z, z0, n0, radii, nu_max, name, rtol, atol)
+
+
+def _chute_profile_ghd(
+    name, z, z0, n0, radii, masses, temp, temperature, cosb, restitution, tau,
+    tdiff, pdiff, nu_max, rtol, atol,
+):  # fmt: skip
+    """The ``closure="ghd"`` branch of :func:`chute_profile` (docs/theory.md §12.5)."""
+    if restitution is None:
+        raise ValueError(f"{name}: closure='ghd' needs the pair restitution coefficients")
+    e = ghd.restitution_matrix(restitution)
+    if tau is not None and not (math.isfinite(float(tau)) and float(tau) > 0.0):
+        raise ValueError(f"{name}: temperature_ratio must be finite and positive; got {tau!r}")
+    tau_f = 0.0 if tau is None else float(tau)
+    r1, r2 = float(radii[0]), float(radii[1])
+    m1, m2 = float(masses[0]), float(masses[1])
+    a11, a12, a22 = float(e[0, 0]), float(e[0, 1]), float(e[1, 1])
+    coef = getattr(temp, "coefficients", None)
+    if not callable(temperature):
+        coef = (float(temperature),)
+    if coef is not None:
+        coef_a = np.asarray(coef, dtype=float)
+
+        def rhs(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+            return GK.chute_rhs_ghd(
+                zz, y, coef_a, r1, r2, m1, m2, a11, a12, a22, cosb, tau_f, tdiff, pdiff
+            )
+
+    else:
+
+        def rhs(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+            T, dT = (float(v) for v in temp(zz))
+            if not T > 0.0:
+                raise ValueError(f"the temperature profile gives T = {T:.6g} <= 0 at z = {zz:.6g}")
+            d1, d2, _ = GK.dlogn_dz_ghd(
+                y[0], y[1], r1, r2, m1, m2, a11, a12, a22, T, dT, cosb, tau_f, tdiff, pdiff
+            )
+            return np.array([d1, d2])
 
     return _integrate(rhs, z, z0, n0, radii, nu_max, name, rtol, atol)
 
