@@ -23,8 +23,9 @@ where the force term vanishes for gravity (:math:`\mathbf F_l = m_l\mathbf g`).
 Pair contact values :math:`\chi_{ij}` are BMCSL (:func:`theory._kernels.contact_values`) and the
 excess chemical potentials those of :func:`theory._kernels.jacobian_excess` (the revised Enskog
 theory). The partial derivatives at constant T with respect to :math:`n_j` of the HCS
-quantities (:math:`T_l`, :math:`\zeta^{(0)}`, :math:`p`) are central differences with the
-relative step ``_H`` of the exact HCS solution.
+quantities (:math:`T_l`, :math:`\zeta^{(0)}`, :math:`p`) follow from the implicit function
+theorem on the HCS condition, with five-point central differences (step ``_H``) of smooth
+functions for the partials.
 
 References
 ----------
@@ -54,8 +55,9 @@ SQRT_PI = math.sqrt(math.pi)
 FOUR_PI_3 = 4.0 * math.pi / 3.0
 TWO_PI_3 = 2.0 * math.pi / 3.0
 
-#: Step of the central differences in n_j, relative to the total number density.
-_H = 1e-6
+#: Step of the five-point central differences, relative to the total number density (in n_j)
+#: and to T1/T2 (in the ratio): truncation O(h^4) ~ 1e-12, round-off ~ 1e-13.
+_H = 1e-3
 
 #: Names of the values :func:`coefficients` returns, in order.
 COEFFICIENTS = (
@@ -182,7 +184,7 @@ def hcs_ratio(
 
 
 @njit(cache=True)
-def hcs_state(
+def state_at_ratio(
     n1: float,
     n2: float,
     r1: float,
@@ -193,16 +195,15 @@ def hcs_state(
     a12: float,
     a22: float,
     T: float,
-    tau: float,
+    r: float,
 ) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
-    """(T1, T2, zeta0, p) at mixture temperature T.
+    """(T1, T2, zeta_1, p) at mixture temperature T and temperature ratio T1/T2 = r.
 
-    ``tau`` > 0 imposes T1/T2 = tau; otherwise the HCS ratio (:func:`hcs_ratio`). The
-    partial temperatures follow from n T = n1 T1 + n2 T2; zeta0 = zeta_1 (which equals zeta_2
-    in the HCS); the pressure is GHD07-I Eq. 4.x:
-    p = n T + (2 pi/3) sum_ij mu_ji (1 + a_ij) sigma_ij^3 chi_ij n_i n_j T_i.
+    The partial temperatures follow from n T = n1 T1 + n2 T2; the pressure is GHD07-I's
+    p = n T + (2 pi/3) sum_ij mu_ji (1 + a_ij) sigma_ij^3 chi_ij n_i n_j T_i. Smooth in
+    (n1, n2, r), also through n_j = 0 (the central differences of :func:`coefficients` use
+    that).
     """
-    r = tau if tau > 0.0 else hcs_ratio(n1, n2, r1, r2, m1, m2, a11, a12, a22)
     n = n1 + n2
     T2 = n * T / (n1 * r + n2)
     T1 = r * T2
@@ -218,6 +219,47 @@ def hcs_state(
         + 0.5 * (1 + a22) * s22**3 * g22 * n2 * n2 * T2
     )
     return T1, T2, z1, n * T + TWO_PI_3 * pc
+
+
+@njit(cache=True)
+def hcs_state(
+    n1: float,
+    n2: float,
+    r1: float,
+    r2: float,
+    m1: float,
+    m2: float,
+    a11: float,
+    a12: float,
+    a22: float,
+    T: float,
+    tau: float,
+) -> tuple[float, float, float, float]:  # pragma: no cover - compiled
+    """(T1, T2, zeta0, p) at mixture temperature T (:func:`state_at_ratio`).
+
+    ``tau`` > 0 imposes T1/T2 = tau; otherwise the HCS ratio (:func:`hcs_ratio`), where
+    zeta0 = zeta_1 = zeta_2.
+    """
+    r = tau if tau > 0.0 else hcs_ratio(n1, n2, r1, r2, m1, m2, a11, a12, a22)
+    return state_at_ratio(n1, n2, r1, r2, m1, m2, a11, a12, a22, T, r)
+
+
+@njit(cache=True)
+def _ratio_residual(
+    n1: float,
+    n2: float,
+    r1: float,
+    r2: float,
+    m1: float,
+    m2: float,
+    a11: float,
+    a12: float,
+    a22: float,
+    r: float,
+) -> float:  # pragma: no cover - compiled
+    """zeta_1 - zeta_2 at T1 = r, T2 = 1 (zero at the HCS ratio; smooth in n and r)."""
+    z1, z2 = cooling_rates(n1, n2, r1, r2, m1, m2, a11, a12, a22, r, 1.0)
+    return z1 - z2  # fmt: skip
 
 
 @njit(cache=True)
@@ -272,8 +314,10 @@ def coefficients(
                  - n_i sigma_ii^3 d chi_ii/d n_j - n_l sigma_il^3 d chi_il/d n_j]
                 / (chi_il sigma_il^3)).
     Mass conservation (sum_i m_i D_ij = 0, sum_i D^T_i = 0) closes both 2x2 systems from the
-    equation of species 2 alone, which stays regular in the elastic limit (zeta0 -> 0, where
-    the full systems become singular).
+    equation of one species alone, which stays regular in the elastic limit (zeta0 -> 0, where
+    the full systems become singular); the minority species' equation is used (no
+    cancellation for a dilute species). The two equations agree to the differences' precision
+    (tested), since sum_i m_i b_ij = 0.
     """
     out = np.empty(12)
     T1, T2, z0, p = hcs_state(n1, n2, r1, r2, m1, m2, a11, a12, a22, T, tau)
@@ -286,24 +330,45 @@ def coefficients(
     chi = ((g11, g12), (g12, g22))
     rho = m1 * n1 + m2 * n2
 
-    # derivatives at constant T by central differences of the HCS solution
+    # derivatives at constant T. The HCS ratio r(n) is the root of F(n, r) = zeta_1 - zeta_2,
+    # so dr/dn_j = -F_nj/F_r (implicit function theorem); then dQ/dn_j = Q_nj + Q_r dr/dn_j
+    # for Q = T_l, zeta0, p. Every partial is a five-point central difference of a smooth
+    # function (no root solve inside a difference: its stopping rule would be noise), with
+    # steps on the scale of the total density (n_j - 2h < 0 is allowed, the formulas are
+    # smooth through n_j = 0) and of r.
+    r = T1 / T2
+    hn = _H * (n1 + n2)
+    hr = _H * r
+    w = (1.0 / 12.0, -8.0 / 12.0, 8.0 / 12.0, -1.0 / 12.0)
+    off = (-2.0, -1.0, 1.0, 2.0)
+    dr = np.zeros(2)
+    if tau <= 0.0 and not (a11 == 1.0 and a12 == 1.0 and a22 == 1.0):
+        Fr = 0.0
+        Fn = np.zeros(2)
+        for k in range(4):
+            Fr += w[k] * _ratio_residual(n1, n2, r1, r2, m1, m2, a11, a12, a22, r + off[k] * hr)
+            Fn[0] += w[k] * _ratio_residual(n1 + off[k] * hn, n2, r1, r2, m1, m2, a11, a12, a22, r)
+            Fn[1] += w[k] * _ratio_residual(n1, n2 + off[k] * hn, r1, r2, m1, m2, a11, a12, a22, r)
+        dr[0] = -(Fn[0] / hn) / (Fr / hr)
+        dr[1] = -(Fn[1] / hn) / (Fr / hr)
+    Qr = np.zeros(4)
+    Qn = np.zeros((2, 4))
+    for k in range(4):
+        a = state_at_ratio(n1, n2, r1, r2, m1, m2, a11, a12, a22, T, r + off[k] * hr)
+        b = state_at_ratio(n1 + off[k] * hn, n2, r1, r2, m1, m2, a11, a12, a22, T, r)
+        c = state_at_ratio(n1, n2 + off[k] * hn, r1, r2, m1, m2, a11, a12, a22, T, r)
+        for q in range(4):
+            Qr[q] += w[k] * a[q] / hr
+            Qn[0, q] += w[k] * b[q] / hn
+            Qn[1, q] += w[k] * c[q] / hn
     dT = np.empty((2, 2))  # dT[l, j] = d T_l / d n_j
     dz = np.empty(2)
     dp = np.empty(2)
     for j in range(2):
-        # a step on the scale of the total density: the HCS formulas are smooth through
-        # n_j = 0, so n_j - h < 0 is allowed, and a dilute species keeps an accurate derivative
-        h = _H * (n1 + n2)
-        if j == 0:
-            a = hcs_state(n1 + h, n2, r1, r2, m1, m2, a11, a12, a22, T, tau)
-            b = hcs_state(n1 - h, n2, r1, r2, m1, m2, a11, a12, a22, T, tau)
-        else:
-            a = hcs_state(n1, n2 + h, r1, r2, m1, m2, a11, a12, a22, T, tau)
-            b = hcs_state(n1, n2 - h, r1, r2, m1, m2, a11, a12, a22, T, tau)
-        dT[0, j] = (a[0] - b[0]) / (2 * h)
-        dT[1, j] = (a[1] - b[1]) / (2 * h)
-        dz[j] = (a[2] - b[2]) / (2 * h)
-        dp[j] = (a[3] - b[3]) / (2 * h)
+        dT[0, j] = Qn[j, 0] + Qr[0] * dr[j]
+        dT[1, j] = Qn[j, 1] + Qr[1] * dr[j]
+        dz[j] = Qn[j, 2] + Qr[2] * dr[j]
+        dp[j] = Qn[j, 3] + Qr[3] * dr[j]
 
     # collision frequencies
     nu = np.empty((2, 2))
@@ -315,7 +380,12 @@ def coefficients(
         nu[i, i] = pref * nn[k] * mm[k] / (mm[i] + mm[k])
         nu[i, k] = -pref * nn[i] * mm[i] / (mm[i] + mm[k])
 
-    # thermal diffusion D^T from the equation of species 2 and D^T_1 = -D^T_2
+    # Both 2x2 systems are closed by mass conservation and solved from the equation of the
+    # minority species i (by number): its right-hand sides carry the factor n_i explicitly,
+    # whereas the other species' equation gives the O(n_i) coefficients of a dilute species i
+    # as a difference of O(1) terms (catastrophic cancellation near a free surface).
+    ri = 0 if n1 <= n2 else 1
+    rk = 1 - ri
     bT = np.empty(2)
     for i in range(2):
         s2 = 0.0
@@ -325,8 +395,9 @@ def coefficients(
         bT[i] = -p * nn[i] * mm[i] / rho**2 * (1.0 - rho * Ti[i] / (mm[i] * p)) + (
             TWO_PI_3 * nn[i] / rho * s2
         )
-    DT2 = bT[1] / ((nu[1, 1] - z0) - nu[1, 0])
-    DT1 = -DT2
+    DTs = np.empty(2)
+    DTs[ri] = bT[ri] / ((nu[ri, ri] - z0) - nu[ri, rk])
+    DTs[rk] = -DTs[ri]
 
     # chemical-potential terms I_ilj (binary, MHG)
     jex11, jex12, jex22, _ = K.jacobian_excess(n1, n2, r1, r2)
@@ -345,10 +416,10 @@ def coefficients(
                 - nn[l] * sil**3 * dchi[i, l, j]
             ) / (chi[i][l] * sil**3)
 
-    # mass diffusion D_2j from the equation of species 2 and m1 D_1j = -m2 D_2j
-    i = 1
-    DTi = DT2
-    D2 = np.empty(2)
+    # mass diffusion D_ij from the equation of species i and m_i D_ij = -m_k D_kj
+    i, k = ri, rk
+    DTi = DTs[i]
+    D = np.empty((2, 2))
     for j in range(2):
         S = 0.0
         for l in range(2):  # noqa: E741
@@ -367,13 +438,13 @@ def coefficients(
             - nn[i] / mm[j] * dp[j]
             + TWO_PI_3 * rho * nn[i] / mm[j] * S
         )
-        # sum_l (nu_2l - z0 delta_2l / 2) (m_l/m_2) D_lj with D_1j = -(m2/m1) D_2j
-        D2[j] = bij / ((nu[1, 1] - 0.5 * z0) - nu[1, 0])
+        # sum_l (nu_il - z0 delta_il / 2) (m_l/m_i) D_lj with D_kj = -(m_i/m_k) D_ij
+        D[i, j] = bij / ((nu[i, i] - 0.5 * z0) - nu[i, k])
+        D[k, j] = -(mm[i] / mm[k]) * D[i, j]
     out[0], out[1], out[2], out[3] = T1, T2, z0, p
     out[4], out[5] = dp[0], dp[1]
-    out[6], out[7] = DT1, DT2
-    out[8], out[9] = -(m2 / m1) * D2[0], -(m2 / m1) * D2[1]
-    out[10], out[11] = D2[0], D2[1]
+    out[6], out[7] = DTs[0], DTs[1]
+    out[8], out[9], out[10], out[11] = D[0, 0], D[0, 1], D[1, 0], D[1, 1]
     return out
 
 
