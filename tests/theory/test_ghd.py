@@ -45,7 +45,9 @@ def test_against_the_mfix_oracle(row):
     np.testing.assert_allclose(c.cooling_rate, row["zeta0"], rtol=RTOL_ORACLE)
     np.testing.assert_allclose(c.pressure, row["p"], rtol=RTOL_ORACLE)
     scale_T = abs(row["DT1"]) + 1e-12
-    np.testing.assert_allclose(c.DT, [row["DT1"], row["DT2"]], rtol=RTOL_ORACLE, atol=1e-9 * scale_T)
+    np.testing.assert_allclose(
+        c.DT, [row["DT1"], row["DT2"]], rtol=RTOL_ORACLE, atol=1e-9 * scale_T
+    )
     D_ref = np.array([[row["D11"], row["D12"]], [row["D21"], row["D22"]]])
     np.testing.assert_allclose(c.D, D_ref, rtol=RTOL_ORACLE_D, atol=1e-9 * np.abs(D_ref).max())
 
