@@ -26,6 +26,7 @@ from analysis.compare import ln_ratio_slope, well_measured
 from analysis.profiles import read_profile_blocks
 from granseg.io import atomic_write_json, atomic_write_text
 from granseg.stats import delta_method
+from theory import ghd
 from theory.ablations import chute_variants
 from theory.equilibrium import (
     isothermal_profile,
@@ -49,6 +50,8 @@ __all__ = [
     "theory_errors",
     "ERROR_REL_STEP",
     "SE_COLUMNS",
+    "GHD_PREFIX",
+    "temperature_ratio_comparison",
 ]
 
 log = logging.getLogger(__name__)
@@ -364,6 +367,8 @@ def chute_prediction(
     fit_z_min: float,
     closure: str = "enskog",
     dz: float = 0.05,
+    restitution: float | list = 1.0,
+    frictional: bool = False,
 ) -> pd.DataFrame:
     r"""Chute-flow theory profiles (Eq. 27) for one simulated chute case.
 
@@ -414,6 +419,15 @@ def chute_prediction(
         Thermal-diffusion closure (theory.transport).
     dz : float
         Grid spacing [R1].
+    restitution : float or list
+        Particle-particle restitution (scalar or 2x2) for the inelastic GHD variants: every
+        mode adds ``ghd, HCS T1/T2`` (the local homogeneous-cooling-state ratio) and
+        ``ghd, measured T1/T2`` (the measured bulk ratio imposed), both with the measured T
+        (docs/theory.md §12.5). The sidecar's ``temperature_ratio`` has the measured
+        T1/T2(z) beside the HCS prediction at the measured densities, and ``ghd_validity``
+        the plain statements of :func:`theory.ghd.validity`.
+    frictional : bool
+        The particles are rough (DEM): recorded among the GHD validity statements.
 
     Returns
     -------
@@ -451,8 +465,9 @@ def chute_prediction(
             f"{temperature_mode!r}"
         )
     variants = _VARIANTS_OF_MODE[temperature_mode](case, meta)
+    variants.update(_ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit))
     table = chute_variants(
-        z, z0, n0, radii, masses, beta_deg, {k: v[:3] for k, v in variants.items()}, closure
+        z, z0, n0, radii, masses, beta_deg, {k: _spec(v) for k, v in variants.items()}, closure
     )
     table, slopes_se = _chute_errors(table, variants, case, z, n0_se, (z_lo, z_hi))
     main_label = next(iter(variants))
@@ -501,10 +516,10 @@ def _chute_errors(
     (:func:`theory_errors`).
     """
     out, slopes_se = [], {}
-    for label, (temperature, tdiff, pdiff, t_cov) in variants.items():
+    for label, (temperature, tdiff, pdiff, t_cov, *rest) in variants.items():
 
-        def solve(n0_, theta, label=label, tdiff=tdiff, pdiff=pdiff):
-            spec = {label: (PolynomialTemperature(tuple(theta)), tdiff, pdiff)}
+        def solve(n0_, theta, label=label, tdiff=tdiff, pdiff=pdiff, rest=rest):
+            spec = {label: (PolynomialTemperature(tuple(theta)), tdiff, pdiff, *rest)}
             t = chute_variants(
                 z,
                 case["z0"],
@@ -580,7 +595,147 @@ def _chute_meta(
 
 
 # Each variant: label -> (temperature profile, temperature_diffusion, pressure_diffusion,
-# covariance of the profile's coefficients); the first three go to chute_variants.
+# covariance of the profile's coefficients[, chute_profile options]); all but the covariance
+# go to chute_variants (:func:`_spec`).
+def _spec(variant: tuple) -> tuple:
+    """The chute_variants entry of a variant: its tuple without the covariance."""
+    return variant[:3] + variant[4:]
+
+
+#: Label prefix of the inelastic (Garzó-Hrenya-Dufty) variants.
+GHD_PREFIX = "ghd"
+
+
+def _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit) -> dict[str, tuple]:
+    """The GHD variants with the measured T, and the T1/T2 comparison in the sidecar.
+
+    ``ghd, HCS T1/T2`` takes the local HCS ratio, ``ghd, measured T1/T2`` the measured bulk
+    ratio. A variant without a solution on the grid (e.g. where the first-Sonine thermal
+    diffusion coefficient diverges at strong inelasticity) is left out and named in the
+    sidecar's ``ghd_failed``.
+    """
+    e = ghd.restitution_matrix(restitution)
+    profiles = case["profiles"][case["ok"]]
+    ratio = temperature_ratio_comparison(profiles, case["radii"], case["masses"], e)
+    meta["temperature_ratio"] = ratio
+    meta["restitution"] = e.tolist()
+    sel = profiles[(profiles["n1"] > 0) & (profiles["n2"] > 0)]
+    dlnT = tfit.profile(sel["z"].to_numpy())[1] / np.maximum(
+        tfit.profile(sel["z"].to_numpy())[0], 1e-300
+    )
+    meta["ghd_validity"] = ghd.validity(
+        sel[["n1", "n2"]].to_numpy(),
+        case["radii"],
+        dlnT,
+        frictional=frictional,
+        nu=sel["nu"].to_numpy() if "nu" in sel else None,
+    )
+    measured, cov = case["measured"], case["measured_cov"]
+    out = {
+        f"{GHD_PREFIX}, HCS T1/T2": (
+            measured,
+            True,
+            True,
+            cov,
+            {"closure": "ghd", "restitution": e},
+        )
+    }
+    if math.isfinite(ratio["measured"]):
+        out[f"{GHD_PREFIX}, measured T1/T2"] = (
+            measured, True, True, cov,
+            {"closure": "ghd", "restitution": e, "temperature_ratio": ratio["measured"]},
+        )  # fmt: skip
+    failed = {}
+    for label, v in list(out.items()):
+        try:
+            chute_variants(
+                z,
+                z0,
+                n0,
+                case["radii"],
+                case["masses"],
+                case["beta_deg"],
+                {label: _spec(v)},
+                "none",
+            )
+        except ValueError as err:
+            log.warning("chute theory: variant %r has no solution: %s", label, err)
+            failed[label] = str(err)
+            del out[label]
+    meta["ghd_failed"] = failed
+    return out
+
+
+def temperature_ratio_comparison(
+    profiles: pd.DataFrame, radii, masses, restitution
+) -> dict[str, Any]:
+    r"""Measured species-temperature ratio T1/T2 against the GHD (HCS) prediction.
+
+    The measured bulk ratio weights the bins by their particles,
+    :math:`T_i^{bulk} = \sum_b n_{i,b}T_{i,b}/\sum_b n_{i,b}`, and its SE propagates the bins'
+    block SEs of :math:`T_i` (bins taken as independent). The prediction is the HCS ratio
+    (:func:`theory.ghd.homogeneous_cooling_state`) at the bins' mean densities (layer-averaged),
+    and per bin at the bin's densities where its volume fraction is below 0.6 (single bins of
+    a layered bed exceed close packing).
+
+    Parameters
+    ----------
+    profiles : pandas.DataFrame
+        Binned profile rows (``z``, ``n1``, ``n2``, ``T``, ``T1``, ``T1_se``, ``T2``,
+        ``T2_se``) of the comparison range.
+    radii, masses : sequence of float
+    restitution : float or array_like
+        Pair restitution.
+
+    Returns
+    -------
+    dict
+        ``measured``, ``measured_se``, ``predicted`` (bulk), and per bin ``z``,
+        ``measured_bins``, ``measured_bins_se``, ``predicted_bins``.
+    """
+    cols = ["z", "n1", "n2", "T", "T1", "T1_se", "T2", "T2_se"]
+    p = profiles[[c for c in cols if c in profiles]].dropna()
+    nan = float("nan")
+    if not {"T1", "T2"} <= set(p.columns):
+        return {"measured": nan, "measured_se": nan, "predicted": nan, "z": []}
+    p = p[(p["n1"] > 0) & (p["n2"] > 0) & (p["T1"] > 0) & (p["T2"] > 0) & (p["T"] > 0)]
+    if len(p) == 0:
+        return {"measured": nan, "measured_se": nan, "predicted": nan, "z": []}
+    n1, n2 = p["n1"].to_numpy(), p["n2"].to_numpy()
+    T1, T2 = p["T1"].to_numpy(), p["T2"].to_numpy()
+    s1, s2 = p["T1_se"].to_numpy(), p["T2_se"].to_numpy()
+    a, b = np.sum(n1 * T1) / n1.sum(), np.sum(n2 * T2) / n2.sum()
+    sa = math.sqrt(np.sum((n1 * s1) ** 2)) / n1.sum()
+    sb = math.sqrt(np.sum((n2 * s2) ** 2)) / n2.sum()
+    measured = a / b
+    measured_se = measured * math.hypot(sa / a, sb / b)
+    # the bulk prediction at the range's mean densities (layer-averaged: in a layered dense
+    # bed single bins of point densities exceed close packing); per bin where nu < 0.6
+    nbar = np.array([[n1.mean(), n2.mean()]])
+    predicted = float(ghd.homogeneous_cooling_state(nbar, radii, masses, restitution).ratio[0])
+    nu = volume_fraction(np.stack([n1, n2], axis=1), np.asarray(radii, dtype=float))
+    per_bin = np.full(len(p), nan)
+    fluid = nu < 0.6
+    if fluid.any():
+        per_bin[fluid] = ghd.homogeneous_cooling_state(
+            np.stack([n1[fluid], n2[fluid]], axis=1), radii, masses, restitution
+        ).ratio
+    rb = T1 / T2
+    return {
+        "measured": float(measured),
+        "measured_se": float(measured_se),
+        "predicted": float(predicted),
+        "z": p["z"].tolist(),
+        "measured_bins": rb.tolist(),
+        "measured_bins_se": (rb * np.hypot(s1 / T1, s2 / T2)).tolist(),
+        "predicted_bins": per_bin.tolist(),
+        "weighting": "measured: bins weighted by their particles, independent in the SE; "
+        "predicted: the HCS ratio at the mean densities of the bins (per bin where nu < 0.6)",
+    }
+
+
+# Each variant: label -> (temperature profile, temperature_diffusion, pressure_diffusion,
+# covariance of the profile's coefficients); see _spec.
 def _measured_variants(case: dict[str, Any], meta: dict[str, Any]) -> dict[str, tuple]:
     """``measured``: full theory, no temperature diffusion, no pressure diffusion."""
     measured, cov = case["measured"], case["measured_cov"]

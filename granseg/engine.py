@@ -104,6 +104,12 @@ class EngineSpec:
         Key of the engine block holding the interval between two frames, in the engine's time
         unit (that of ``convergence.max_time``); the start-up resource check estimates a case's
         frames from it. None: not known (no estimate).
+    restitution_key : str or None
+        Key of the engine block holding the particle-particle coefficient of normal
+        restitution (a scalar or a 2x2 pair matrix), which the inelastic (GHD) theory takes;
+        None: elastic particles (e = 1).
+    frictional : bool
+        The particles have tangential friction (outside the smooth-sphere theories).
     """
 
     implementation: str
@@ -118,6 +124,8 @@ class EngineSpec:
     priority: int = 0
     ranks_threads: tuple[str, str] | None = None
     frame_interval_key: str | None = None
+    restitution_key: str | None = None
+    frictional: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in ENGINE_KINDS:
@@ -139,6 +147,7 @@ ENGINES: dict[str, EngineSpec] = {
         case_fields=("beta_deg", "n1", "n2"),
         checks=("hardspheres.edmd:check_settings",),
         frame_interval_key="frame_interval",  # sqrt(R1/g)
+        restitution_key="restitution",
     ),
     "dem": EngineSpec(
         "lammps_inputs.engine:DEMEngine",
@@ -156,6 +165,8 @@ ENGINES: dict[str, EngineSpec] = {
         priority=50,
         ranks_threads=("mpi_ranks", "omp_threads"),
         frame_interval_key="dump_interval",  # sqrt(d/g)
+        restitution_key="e",
+        frictional=True,
     ),
 }
 

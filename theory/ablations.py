@@ -104,9 +104,12 @@ def chute_variants(
         Chute inclination β [deg].
     temperatures : dict
         label -> (temperature profile ``z -> (T, dT/dz)``, temperature_diffusion,
-        pressure_diffusion).
+        pressure_diffusion) or (..., options): ``options`` a dict of further keyword
+        arguments of :func:`theory.equilibrium.chute_profile` for that variant (e.g.
+        ``closure="ghd"``, ``restitution``, ``temperature_ratio``).
     closure : str
-        Thermal-diffusion closure of :func:`theory.transport.transport_coefficients`.
+        Thermal-diffusion closure of :func:`theory.transport.transport_coefficients` (for the
+        variants whose options do not name another).
 
     Returns
     -------
@@ -115,9 +118,10 @@ def chute_variants(
         simulation measures it), ``ln_ratio``, ``T``; NaN where a variant has no fluid solution.
     """
     frames = []
-    for label, (temperature, tdiff, pdiff) in temperatures.items():
+    for label, (temperature, tdiff, pdiff, *rest) in temperatures.items():
+        options = {"closure": closure, **(rest[0] if rest else {})}
 
-        def solve(zz, temperature=temperature, tdiff=tdiff, pdiff=pdiff):
+        def solve(zz, temperature=temperature, tdiff=tdiff, pdiff=pdiff, options=options):
             return chute_profile(
                 zz,
                 z0,
@@ -128,7 +132,7 @@ def chute_variants(
                 beta_deg=beta_deg,
                 temperature_diffusion=tdiff,
                 pressure_diffusion=pdiff,
-                closure=closure,
+                **options,
             )
 
         n, _ = solve_with_truncation(solve, z, z0)

@@ -312,6 +312,7 @@ def validity(
     dlnT_dz: ArrayLike,
     *,
     frictional: bool,
+    nu: ArrayLike | None = None,
     nu_max: float = 0.5,
     gradient_max: float = 0.2,
 ) -> list[str]:
@@ -326,6 +327,11 @@ def validity(
         :math:`\partial_z\ln T` along the profile [1/R1].
     frictional : bool
         Whether the particles have tangential friction (DEM).
+    nu : array_like, shape (m,), optional
+        Volume fractions to judge (e.g. the sphere-smeared ones a simulation measures);
+        default: those of ``n``. The Knudsen number uses the states of ``n`` whose volume
+        fraction is below 0.6 (a bin of point densities in a layered bed can exceed close
+        packing, where no mean free path is defined).
     nu_max : float
         Volume fraction above which molecular chaos is no longer a fair assumption.
     gradient_max : float
@@ -335,13 +341,16 @@ def validity(
     out = []
     if frictional:
         out.append("the particles are frictional; GHD is a theory of smooth spheres")
-    nu = thermo.volume_fraction(n, radii)
+    nu_n = thermo.volume_fraction(n, radii)
+    nu = nu_n if nu is None else np.asarray(nu, dtype=float)
     if np.nanmax(nu) > nu_max:
         out.append(
             f"the volume fraction reaches {np.nanmax(nu):.2f} > {nu_max} (velocity correlations "
             "beyond Enskog's molecular chaos)"
         )
-    kn = mean_free_path(n, radii) * np.abs(np.asarray(dlnT_dz, dtype=float))
+    fluid = nu_n < 0.6
+    grad = np.broadcast_to(np.abs(np.asarray(dlnT_dz, dtype=float)), nu_n.shape)
+    kn = mean_free_path(n[fluid], radii) * grad[fluid] if fluid.any() else np.zeros(1)
     if np.nanmax(kn) > gradient_max:
         out.append(
             f"the temperature varies on the mean free path (Knudsen number l|dlnT/dz| up to "

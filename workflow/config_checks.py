@@ -314,6 +314,18 @@ def engine_settings(config: Mapping, name: str) -> dict[str, Any]:
     return merged
 
 
+def particle_restitution(config: Mapping, name: str) -> float | list:
+    """Particle-particle restitution of case ``name`` (scalar or 2x2), 1.0 for elastic engines.
+
+    Read from the engine block's :attr:`granseg.engine.EngineSpec.restitution_key` with the
+    case's ``settings:`` overrides; the inelastic (GHD) theory variants take it.
+    """
+    spec = engine_spec(config["cases"][name]["engine"], field=f"cases.{name}.engine")
+    if spec.restitution_key is None:
+        return 1.0
+    return engine_settings(config, name)[spec.restitution_key]
+
+
 def run_settings(config: Mapping, name: str) -> dict[str, Any]:
     """The settings one case's simulation gets (the workflow's ``engine_run``).
 

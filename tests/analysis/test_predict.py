@@ -172,7 +172,8 @@ def test_effective_linear_temperature_recovers_the_temperature_that_made_the_pro
     _, meta, variants = _predict(tmp_path, prof, radii, masses, "effective_linear")
     eff = meta["effective_temperature"]
     assert eff["a"] == pytest.approx(0.8, rel=0.03) and eff["b"] == pytest.approx(0.05, rel=0.1)
-    assert set(variants["variant"]) == {"effective T", "measured T"}
+    # the elastic GHD variant (no species temperatures in this table: no measured-ratio one)
+    assert set(variants["variant"]) == {"effective T", "measured T", "ghd, HCS T1/T2"}
     # T(z) is exactly linear, so the quadratic fit of the measured T is too
     c = meta["temperature_fit"]["coefficients"]
     assert c == pytest.approx([0.8, 0.05, 0.0], abs=1e-6)
@@ -190,5 +191,57 @@ def test_effective_linear_fit_failure_is_reported_not_fatal(tmp_path, monkeypatc
     prof, radii, masses = _chute_table(0.8, 0.05)
     main, meta, variants = _predict(tmp_path, prof, radii, masses, "effective_linear")
     assert "trial profile failed" in meta["effective_temperature"]["fit_failed"]
-    assert set(variants["variant"]) == {"measured T"}
+    assert set(variants["variant"]) == {"measured T", "ghd, HCS T1/T2"}
     assert np.isfinite(main["ln_ratio"]).sum() > 10
+
+
+def test_elastic_ghd_variant_is_the_none_closure(tmp_path):
+    """At e = 1 the GHD variant with the measured T is the paper's theory with k_T = 0: its
+    slope equals the "none" closure's with the same T fit (a theory identity, not a fit)."""
+    prof, radii, masses = _chute_table(0.8, 0.05)
+    _, meta, variants = _predict(tmp_path, prof, radii, masses, "measured")
+    from analysis.predict import chute_prediction
+
+    chute_prediction(
+        tmp_path / "p.csv", tmp_path / "t2.csv", tmp_path / "v2.csv", tmp_path / "t2.json",
+        radii=radii, masses=masses, density_ratio=1.0, beta_deg=24.0,
+        temperature_mode="measured", z0=6.0, z_max=14.0, max_relative_error=0.3,
+        fit_z_min=2.0, closure="none",
+    )  # fmt: skip
+    none = json.loads((tmp_path / "t2.json").read_text())
+    assert meta["variant_slopes"]["ghd, HCS T1/T2"] == pytest.approx(
+        none["variant_slopes"]["full"], rel=1e-6
+    )
+    assert meta["ghd_failed"] == {} and meta["restitution"] == [[1.0, 1.0], [1.0, 1.0]]
+
+
+def test_temperature_ratio_comparison():
+    """Bulk T1/T2: particle-weighted measured ratio with its propagated SE, HCS prediction."""
+    from analysis.predict import temperature_ratio_comparison
+    from theory import ghd
+
+    prof = pd.DataFrame(
+        {
+            "z": [1.0, 2.0],
+            "n1": [0.02, 0.01],
+            "n2": [0.02, 0.03],
+            "T": [1.0, 1.0],
+            "T1": [1.2, 1.1],
+            "T1_se": [0.02, 0.02],
+            "T2": [1.0, 0.9],
+            "T2_se": [0.01, 0.01],
+        }
+    )
+    out = temperature_ratio_comparison(prof, [1.0, 1.0], [2.0, 1.0], 0.8)
+    a = (0.02 * 1.2 + 0.01 * 1.1) / 0.03
+    b = (0.02 * 1.0 + 0.03 * 0.9) / 0.05
+    assert out["measured"] == pytest.approx(a / b, rel=1e-12)
+    sa = np.hypot(0.02 * 0.02, 0.01 * 0.02) / 0.03
+    sb = np.hypot(0.02 * 0.01, 0.03 * 0.01) / 0.05
+    assert out["measured_se"] == pytest.approx(a / b * np.hypot(sa / a, sb / b), rel=1e-12)
+    want = ghd.homogeneous_cooling_state([0.015, 0.025], [1.0, 1.0], [2.0, 1.0], 0.8).ratio
+    assert out["predicted"] == pytest.approx(float(want), rel=1e-12)
+    assert out["predicted"] > 1.0  # the heavier species is hotter
+    # no species temperatures: NaN, and the measured-ratio variant is then left out
+    nan = temperature_ratio_comparison(prof.drop(columns=["T1", "T2"]), [1.0, 1.0], [2.0, 1.0], 0.8)
+    assert np.isnan(nan["measured"])

@@ -436,8 +436,15 @@ def _reference_manifest() -> dict:
 
 def assert_same_table(new_path: Path, ref_path: Path, tol: float = TOLERANCE) -> None:
     """The same columns in the same order, the same rows, every number within ``tol``
-    (absolute or relative), NaN where the reference has NaN, text columns equal."""
+    (absolute or relative), NaN where the reference has NaN, text columns equal.
+
+    A long table of theory variants may gain variants (e.g. the GHD ones, added after the
+    reference): only the reference's variants are compared, and all of them must be there."""
     new, ref = pd.read_csv(new_path), pd.read_csv(ref_path)
+    if "variant" in ref.columns and "variant" in new.columns:
+        missing = set(ref["variant"]) - set(new["variant"])
+        assert not missing, f"{new_path}: variants {sorted(missing)} are gone"
+        new = new[new["variant"].isin(set(ref["variant"]))].reset_index(drop=True)
     assert list(new.columns) == list(ref.columns), f"{new_path}: columns differ"
     assert len(new) == len(ref), f"{new_path}: {len(new)} rows, reference {len(ref)}"
     for col in ref.columns:

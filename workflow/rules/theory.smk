@@ -45,6 +45,9 @@ rule solve_chute_case_theory:
             "z_max": config["profiles"]["z_max"],
             "max_relative_error": config["theory"]["max_relative_error"],
             "fit_z_min": case_summary(wc.case)["agreement_height"],
+            # the inelastic (GHD) variants: the particles' restitution and whether they are rough
+            "restitution": config_checks.particle_restitution(config, wc.case),
+            "frictional": engine_spec(case_of(wc)["engine"]).frictional,
         },
     script:
         "../scripts/solve_chute_case_theory.py"
