@@ -56,6 +56,7 @@ __all__ = [
     "homogeneous_cooling_state",
     "transport_coefficients",
     "mutual_diffusivity",
+    "binary_diffusivity",
     "mean_free_path",
     "validity",
 ]
@@ -291,6 +292,35 @@ def mutual_diffusivity(
     rho = nn @ m
     ratio = c.dp_dn[..., 0] / c.dp_dn[..., 1]
     return (m[0] * c.D[..., 0, 0] - m[1] * c.D[..., 0, 1] * ratio) / rho
+
+
+def binary_diffusivity(
+    n: ArrayLike,
+    radii: ArrayLike,
+    masses: ArrayLike,
+    restitution: ArrayLike,
+    T: ArrayLike = 1.0,
+) -> NDArray[np.float64]:
+    r"""The GHD binary diffusivity in the elastic theory's normalisation [R1^2/time].
+
+    .. math::
+
+        D_{12}^{GHD}(e) = [D_{12}]_1\,rac{D_\mathrm{mut}(e)}{D_\mathrm{mut}(e=1)},
+
+    where :math:`D_\mathrm{mut}` is :func:`mutual_diffusivity`: at :math:`e = 1` GHD's mutual
+    diffusivity is the first-approximation Enskog :math:`[D_{12}]_1` times the thermodynamic
+    factor of the mixture (tested), so this is the :math:`D_{12}` that, put into the elastic
+    theory's flux (:mod:`theory.fluxes`, :mod:`theory.transient`), gives GHD's mutual
+    diffusion at uniform T and p. It is the option ``restitution=`` of
+    :func:`theory.transient.prescribed_bed_transient`.
+    """
+    from theory import transport
+
+    d1 = transport.binary_diffusivity(n, radii, masses, T, order=1)
+    ratio = mutual_diffusivity(n, radii, masses, restitution, T) / mutual_diffusivity(
+        n, radii, masses, 1.0, T
+    )
+    return d1 * ratio
 
 
 def mean_free_path(n: ArrayLike, radii: ArrayLike) -> NDArray[np.float64]:

@@ -118,6 +118,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import least_squares
 
 from theory import fluxes as _fluxes
+from theory import ghd as _ghd
 from theory import thermo
 from theory import transport as _tr
 from theory._inputs import NU_EOS_MAX
@@ -376,9 +377,11 @@ class _PrescribedBed:
         temperature_diffusion,
         pressure_diffusion,
         closure,
+        restitution=None,
     ):
         self.grid = grid
         self.radii, self.masses = radii, masses
+        self.restitution = restitution
         self.vol = _FOUR_PI_3 * radii**3
         self.nu = nu
         self.Tf, self.dTf = _temperature_on(temperature, grid.faces)
@@ -413,6 +416,13 @@ class _PrescribedBed:
         jp, jT, jfu = _fluxes.flux_components(
             nf, radii, masses, self.Tf, gp, gT, 1.0, closure=self.closure
         )
+        if self.restitution is not None:
+            # the GHD mutual diffusion: every flux component scales with D12
+            # (theory.ghd.binary_diffusivity / [D12]_2; T-independent ratio)
+            scale = _ghd.binary_diffusivity(
+                nf, radii, masses, self.restitution
+            ) / _tr.binary_diffusivity(nf, radii, masses, 1.0)
+            jp, jT, jfu = jp * scale, jT * scale, jfu * scale
         jd = jp + jT
         # central: grad f = f (1 - f) grad ln(n1/n2), exact where one species vanishes
         j_central = jd + jfu * mob * (logit[1:] - logit[:-1]) / dz
@@ -633,6 +643,7 @@ def prescribed_bed_transient(
     temperature_diffusion: bool = True,
     pressure_diffusion: bool = True,
     closure: str = "enskog",
+    restitution: ArrayLike | None = None,
     rtol: float = 1e-8,
     atol: float = 1e-14,
     method: str = "BDF",
@@ -663,6 +674,11 @@ def prescribed_bed_transient(
     radii, masses, temperature, t_end, t_eval, beta_deg, gravity, temperature_diffusion, \
 pressure_diffusion, closure, rtol, atol, method, max_rhs_evaluations, max_wall_s
         As in :func:`segregation_transient`.
+    restitution : float or array_like, shape (2, 2), optional
+        With it, the mutual diffusion is GHD's at this restitution: every flux component is
+        scaled by :math:`D_{12}^{GHD}/[D_{12}]_2` (:func:`theory.ghd.binary_diffusivity`), so
+        the steady state is unchanged and the rate is the inelastic theory's
+        (docs/theory.md §12.6). Default None: the elastic :math:`[D_{12}]_2`.
 
     Returns
     -------
@@ -702,6 +718,7 @@ pressure_diffusion, closure, rtol, atol, method, max_rhs_evaluations, max_wall_s
         temperature_diffusion,
         pressure_diffusion,
         closure,
+        None if restitution is None else _ghd.restitution_matrix(restitution),
     )
     if n1.shape != (grid.cells,) or np.any(n1 <= 0.0) or np.any(model.densities(n1)[:, 1] <= 0.0):
         raise ValueError("n1_initial must be positive with V1 n1 < nu in every cell")
@@ -724,6 +741,7 @@ pressure_diffusion, closure, rtol, atol, method, max_rhs_evaluations, max_wall_s
         temperature_diffusion=temperature_diffusion,
         pressure_diffusion=pressure_diffusion,
         closure=closure,
+        restitution=None if model.restitution is None else model.restitution.tolist(),
         rtol=rtol,
         atol=atol,
         method=method,
@@ -815,6 +833,7 @@ def slowest_mode(
             s["temperature_diffusion"],
             s["pressure_diffusion"],
             s["closure"],
+            None if s.get("restitution") is None else np.asarray(s["restitution"]),
         )
         y = result.n[-1, 0].copy()
         zeros = 1

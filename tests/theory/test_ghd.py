@@ -220,3 +220,34 @@ def test_validity_statements():
     assert any("frictional" in m for m in msgs)
     assert any("Knudsen" in m for m in msgs)
     assert ghd.validity([[0.01, 0.01]], [1.0, 0.5], [0.0], frictional=False) == []
+
+
+def test_transient_with_ghd_diffusion_keeps_the_steady_state_and_scales_the_rate():
+    """prescribed_bed_transient(restitution=e): the same steady state (only D12 changes), and
+    the slowest-mode time scaled by [D12]_2 / D12^GHD of the bed (near-uniform composition)."""
+    from theory import transient as tr
+
+    g = tr.uniform_grid(0.0, 4.0, 16)
+    nu = np.full(16, 0.3)
+    n1 = 0.5 * nu / (4 * np.pi / 3)
+    args = (g, nu, n1, [1.0, 1.0], [1.0, 0.9], 1.0)
+    a = tr.prescribed_bed_transient(*args, t_end=400.0)
+    b = tr.prescribed_bed_transient(*args, t_end=400.0, restitution=0.8)
+    np.testing.assert_allclose(b.n[-1], a.n[-1], rtol=1e-4)
+    ta, _ = tr.slowest_mode(a, [1.0, 1.0], [1.0, 0.9], 1.0, nu=nu)
+    tb, _ = tr.slowest_mode(b, [1.0, 1.0], [1.0, 0.9], 1.0, nu=nu)
+    n_mean = a.n[-1].mean(axis=-1)
+    d2 = float(tr._tr.binary_diffusivity(n_mean, [1.0, 1.0], [1.0, 0.9], 1.0))
+    dg = float(ghd.binary_diffusivity(n_mean, [1.0, 1.0], [1.0, 0.9], 0.8))
+    assert tb / ta == pytest.approx(d2 / dg, rel=0.01)
+    assert dg > float(ghd.binary_diffusivity(n_mean, [1.0, 1.0], [1.0, 0.9], 1.0))
+    assert b.settings["restitution"] == [[0.8, 0.8], [0.8, 0.8]]
+
+
+def test_ghd_binary_diffusivity_elastic_is_first_enskog():
+    n = np.array([[0.04, 0.15], [0.01, 0.01]])
+    np.testing.assert_allclose(
+        ghd.binary_diffusivity(n, [1.0, 0.6], [1.0, 0.4], 1.0, 2.0),
+        tr.binary_diffusivity(n, [1.0, 0.6], [1.0, 0.4], 2.0, order=1),
+        rtol=1e-12,
+    )
