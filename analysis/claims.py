@@ -170,6 +170,7 @@ class _Run:
     theo: dict[str, dict]
     figure_tables: Sequence[Mapping]
     chute_theory_tables: Sequence[Mapping]
+    dynamics: Mapping[str, dict] = None  # type: ignore[assignment]
 
     @property
     def by_name(self) -> dict[str, Mapping]:
@@ -622,6 +623,121 @@ def _linearity_claims(run: _Run) -> list[dict]:
 
 
 #: The claims, in the order of the table (each step returns its rows).
+#: Where the rows of the inelastic theory come from (beyond the paper).
+BEYOND = "beyond the paper: GHD 2007 (docs/theory.md §12)"
+
+
+def _inelastic_slope_rows(run: _Run) -> list[dict]:
+    """Per chute case of an inelastic_theory figure: GHD's slope against the simulated one,
+    beside the paper's theory with the measured T (both with propagated SEs)."""
+    rows = []
+    tables = [t for t in run.figure_tables if t["kind"] == "inelastic_theory"]
+    seen = set()
+    for t in tables:
+        if not Path(t["csv"]).exists():
+            continue
+        for _, r in pd.read_csv(t["csv"]).iterrows():
+            if r["case"] in seen or r["case"] not in run.by_name:
+                continue
+            seen.add(r["case"])
+            conv = [run.converged(r["case"])]
+            dev_g, dev_p = r["ghd_hcs_dev_in_se"], r["paper_dev_in_se"]
+            dev_m = r.get("ghd_measured_dev_in_se", math.nan)
+            closer = "closer to" if abs(dev_g) < abs(dev_p) else "farther from"
+            finding = (
+                f"slope simulated {_fmt(r['sim_slope'], r['sim_slope_se'])}; GHD (HCS T1/T2) "
+                f"{_fmt(r['ghd_hcs_slope'], r['ghd_hcs_slope_se'])}, {dev_g:+.1f} SE; GHD "
+                f"(measured T1/T2) "
+                f"{_fmt(r.get('ghd_measured_slope'), r.get('ghd_measured_slope_se'))}, "
+                f"{dev_m:+.1f} SE; paper's theory ({r['paper_variant']}) "
+                f"{_fmt(r['paper_slope'], r['paper_slope_se'])}, {dev_p:+.1f} SE; theory/simulated"
+                f" {r['ghd_hcs_over_sim']:.3g} (GHD) vs {r['paper_over_sim']:.3g} (paper)"
+            )
+            if isinstance(r.get("ghd_validity"), str) and r["ghd_validity"]:
+                finding += f"; outside GHD's assumptions: {r['ghd_validity']}"
+            if not np.isfinite(dev_g):
+                verdict = "not testable here: no GHD solution on the fit range"
+            elif abs(dev_g) <= AGREE_Z:
+                verdict = "reproduced"
+            else:
+                verdict = (
+                    f"differs: {dev_g:+.1f} SE ({closer} the simulation than the paper's theory, "
+                    f"{dev_p:+.1f} SE)"
+                )
+            rows.append(
+                _row(
+                    "inelastic theory (GHD, measured T, HCS T1/T2) predicts the steady "
+                    "ln(n1/n2) slope",
+                    BEYOND,
+                    [r["case"]],
+                    finding,
+                    dev_g,
+                    math.nan,
+                    verdict,
+                    conv,
+                )
+            )
+            tr_dev = r["T1_T2_dev_in_se"]
+            if np.isfinite(r["T1_T2_measured"]):
+                rows.append(
+                    _row(
+                        "inelastic theory: the homogeneous cooling state gives the species "
+                        "temperature ratio T1/T2 of the flow",
+                        BEYOND,
+                        [r["case"]],
+                        f"bulk T1/T2 measured {_fmt(r['T1_T2_measured'], r['T1_T2_measured_se'])}"
+                        f", HCS {r['T1_T2_hcs']:.4g} ({tr_dev:+.1f} SE)",
+                        r["T1_T2_measured"],
+                        r["T1_T2_measured_se"],
+                        "reproduced"
+                        if abs(tr_dev) <= AGREE_Z
+                        else f"differs: measured − HCS = {tr_dev:+.1f} SE",
+                        conv,
+                    )
+                )
+    return rows
+
+
+def _inelastic_dynamics_rows(run: _Run) -> list[dict]:
+    """Per dynamics case: tau_seg with GHD's mutual diffusion beside Enskog's."""
+    rows = []
+    for case, d in (run.dynamics or {}).items():
+        if case not in run.by_name or "tau_predicted_ghd" not in d:
+            continue
+        tm, tse = d["tau_measured"], d["tau_measured_se"]
+        tg, te = d["tau_predicted_ghd"], d["tau_predicted"]
+        z = (tg - tm) / tse if tse and np.isfinite(tse) else math.nan
+        closer = "closer to" if abs(math.log(tg / tm)) < abs(math.log(te / tm)) else "farther from"
+        rows.append(
+            _row(
+                "inelastic theory: GHD's mutual diffusion gives the segregation time",
+                BEYOND,
+                [case],
+                f"tau_seg measured {_fmt(tm, tse)}; predicted with GHD D12 {tg:.3g} "
+                f"({tg / tm:.3g}x), with Enskog D12 {te:.3g} ({te / tm:.3g}x)",
+                tg / tm,
+                math.nan,
+                "reproduced"
+                if abs(z) <= AGREE_Z
+                else f"differs: factor {tg / tm:.3g} ({closer} the measured time than Enskog's)",
+                [run.converged(case)],
+            )
+        )
+    return rows
+
+
+def _inelastic_claims(run: _Run) -> list[dict]:
+    """Beyond the paper: the GHD inelastic theory on the chute cases (slopes, T1/T2, tau_seg)."""
+    rows = _inelastic_slope_rows(run) + _inelastic_dynamics_rows(run)
+    return rows or [
+        _untestable(
+            "inelastic theory (GHD, measured T, HCS T1/T2) predicts the steady ln(n1/n2) slope",
+            BEYOND,
+            "an inelastic_theory figure of chute cases",
+        )
+    ]
+
+
 _CLAIMS = (
     _segregation_sign_claims,
     _eq22_claims,
@@ -632,6 +748,7 @@ _CLAIMS = (
     _effective_temperature_claims,
     _linear_temperature_claims,
     _linearity_claims,
+    _inelastic_claims,
 )
 
 
@@ -641,6 +758,7 @@ def claims_table(
     theory_meta: Mapping[str, str],
     figure_tables: Sequence[Mapping],
     chute_theory_tables: Sequence[Mapping] = (),
+    dynamics_meta: Mapping[str, str] | None = None,
 ) -> pd.DataFrame:
     """Build the claims table from a run's outputs.
 
@@ -656,6 +774,8 @@ def claims_table(
     chute_theory_tables : sequence of mapping
         Theory-only chute figures: ``name``, ``paper_figure``, ``radius_ratio``,
         ``density_ratio``, ``csv``.
+    dynamics_meta : mapping case -> path, optional
+        Each dynamics case's ``dynamics.json`` (:func:`analysis.dynamics.dynamics_case`).
 
     Returns
     -------
@@ -668,6 +788,7 @@ def claims_table(
         theo={c["case"]: _load_json(theory_meta.get(c["case"])) for c in cases},
         figure_tables=figure_tables,
         chute_theory_tables=chute_theory_tables,
+        dynamics={c: _load_json(p) for c, p in (dynamics_meta or {}).items()},
     )
     rows = [row for claims in _CLAIMS for row in claims(run)]
     for row in rows:

@@ -19,12 +19,12 @@ start-up configuration checks read this table without importing matplotlib or th
 Examples
 --------
 >>> sorted(FIGURE_KINDS)  # doctest: +NORMALIZE_WHITESPACE
-['number_density', 'number_ratio', 'regime_map', 'segregation_map', 'temperature',
- 'volume_fraction']
+['inelastic_theory', 'number_density', 'number_ratio', 'regime_map', 'segregation_map',
+ 'temperature', 'volume_fraction']
 >>> figure_kind("histogram", field="figures.f1.kind")  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-ValueError: figures.f1.kind: unknown figure kind 'histogram'; known kinds: number_density, ...
+ValueError: figures.f1.kind: unknown figure kind 'histogram'; known kinds: inelastic_theory, ...
 """
 
 from __future__ import annotations
@@ -105,6 +105,11 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         "analysis.regime:figure_regime_map",
         "regime map of the frictionless chute: rest / steady / runaway against angle, base and lid",
         source="regime_maps",
+    ),
+    "inelastic_theory": FigureKind(
+        "analysis.inelastic:figure_inelastic_theory",
+        "chute slopes against the paper's elastic theory and the inelastic GHD theory; T1/T2",
+        engine_kinds=("chute",),
     ),
 }
 

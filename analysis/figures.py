@@ -37,6 +37,7 @@ from analysis.plotting import (  # noqa: E402
 )
 from analysis.profiles import read_profile_blocks  # noqa: E402
 from granseg.engine import engine_kind  # noqa: E402
+from theory.ghd import VARIANT_PREFIX as GHD_PREFIX  # noqa: E402
 
 __all__ = [
     "figure_segregation_map",
@@ -139,11 +140,13 @@ FITTED_LABEL = "effective T (fitted to the simulated slope)"
 
 
 def _theory_for_plot(theo: pd.DataFrame, meta: dict, z_top: float):
-    """The main theory line, or every chute-theory variant, cropped to the figure."""
+    """The main theory line, or every chute-theory variant of the paper's theory, cropped to
+    the figure (the inelastic GHD variants have their own figure, :mod:`analysis.inelastic`)."""
     if "variants" in meta:
         return {
             (FITTED_LABEL if k == "effective T" else k): _crop(v, z_top)
             for k, v in meta["variants"].items()
+            if not k.startswith(GHD_PREFIX)
         }
     return _crop(theo, z_top)
 

@@ -603,7 +603,7 @@ def _spec(variant: tuple) -> tuple:
 
 
 #: Label prefix of the inelastic (Garzó-Hrenya-Dufty) variants.
-GHD_PREFIX = "ghd"
+GHD_PREFIX = ghd.VARIANT_PREFIX
 
 
 def _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit) -> dict[str, tuple]:
@@ -667,25 +667,29 @@ def _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit) -> dict[
 
 
 def temperature_ratio_comparison(
-    profiles: pd.DataFrame, radii, masses, restitution
+    profiles: pd.DataFrame, radii, masses, restitution, smoothing: float = 2.0
 ) -> dict[str, Any]:
     r"""Measured species-temperature ratio T1/T2 against the GHD (HCS) prediction.
 
-    The measured bulk ratio weights the bins by their particles,
-    :math:`T_i^{bulk} = \sum_b n_{i,b}T_{i,b}/\sum_b n_{i,b}`, and its SE propagates the bins'
-    block SEs of :math:`T_i` (bins taken as independent). The prediction is the HCS ratio
-    (:func:`theory.ghd.homogeneous_cooling_state`) at the bins' mean densities (layer-averaged),
-    and per bin at the bin's densities where its volume fraction is below 0.6 (single bins of
-    a layered bed exceed close packing).
+    Per bin the measured ratio is :math:`r_b = T_{1,b}/T_{2,b}` and the prediction the HCS
+    ratio (:func:`theory.ghd.homogeneous_cooling_state`) at the bin's densities averaged over
+    ``smoothing`` R1 (one large diameter: a layered dense bed has single bins of point
+    densities beyond close packing). The bulk values are means over the bins weighted by the
+    pairs they hold, :math:`w_b = n_{1,b}n_{2,b}/(n_{1,b}+n_{2,b})`, measured and predicted
+    alike (a ratio of particle-weighted species temperatures would mix non-equipartition with
+    segregation in a temperature gradient); the measured SE propagates the bins' block SEs of
+    :math:`T_i` (bins taken as independent).
 
     Parameters
     ----------
     profiles : pandas.DataFrame
-        Binned profile rows (``z``, ``n1``, ``n2``, ``T``, ``T1``, ``T1_se``, ``T2``,
-        ``T2_se``) of the comparison range.
+        Binned profile rows (``z``, ``n1``, ``n2``, ``T1``, ``T1_se``, ``T2``, ``T2_se``) of
+        the comparison range.
     radii, masses : sequence of float
     restitution : float or array_like
         Pair restitution.
+    smoothing : float
+        Width of the running mean of the densities for the prediction [R1].
 
     Returns
     -------
@@ -693,44 +697,42 @@ def temperature_ratio_comparison(
         ``measured``, ``measured_se``, ``predicted`` (bulk), and per bin ``z``,
         ``measured_bins``, ``measured_bins_se``, ``predicted_bins``.
     """
-    cols = ["z", "n1", "n2", "T", "T1", "T1_se", "T2", "T2_se"]
-    p = profiles[[c for c in cols if c in profiles]].dropna()
+    cols = ["z", "n1", "n2", "T1", "T1_se", "T2", "T2_se"]
     nan = float("nan")
-    if not {"T1", "T2"} <= set(p.columns):
-        return {"measured": nan, "measured_se": nan, "predicted": nan, "z": []}
-    p = p[(p["n1"] > 0) & (p["n2"] > 0) & (p["T1"] > 0) & (p["T2"] > 0) & (p["T"] > 0)]
+    empty = {"measured": nan, "measured_se": nan, "predicted": nan, "z": []}
+    if not set(cols) <= set(profiles.columns):
+        return empty
+    p = profiles[cols].dropna()
+    p = p[(p["n1"] > 0) & (p["n2"] > 0) & (p["T1"] > 0) & (p["T2"] > 0)]
     if len(p) == 0:
-        return {"measured": nan, "measured_se": nan, "predicted": nan, "z": []}
+        return empty
     n1, n2 = p["n1"].to_numpy(), p["n2"].to_numpy()
     T1, T2 = p["T1"].to_numpy(), p["T2"].to_numpy()
     s1, s2 = p["T1_se"].to_numpy(), p["T2_se"].to_numpy()
-    a, b = np.sum(n1 * T1) / n1.sum(), np.sum(n2 * T2) / n2.sum()
-    sa = math.sqrt(np.sum((n1 * s1) ** 2)) / n1.sum()
-    sb = math.sqrt(np.sum((n2 * s2) ** 2)) / n2.sum()
-    measured = a / b
-    measured_se = measured * math.hypot(sa / a, sb / b)
-    # the bulk prediction at the range's mean densities (layer-averaged: in a layered dense
-    # bed single bins of point densities exceed close packing); per bin where nu < 0.6
-    nbar = np.array([[n1.mean(), n2.mean()]])
-    predicted = float(ghd.homogeneous_cooling_state(nbar, radii, masses, restitution).ratio[0])
-    nu = volume_fraction(np.stack([n1, n2], axis=1), np.asarray(radii, dtype=float))
-    per_bin = np.full(len(p), nan)
-    fluid = nu < 0.6
-    if fluid.any():
-        per_bin[fluid] = ghd.homogeneous_cooling_state(
-            np.stack([n1[fluid], n2[fluid]], axis=1), radii, masses, restitution
-        ).ratio
     rb = T1 / T2
+    rb_se = rb * np.hypot(s1 / T1, s2 / T2)
+    w = n1 * n2 / (n1 + n2)
+    measured = float(np.sum(w * rb) / w.sum())
+    measured_se = float(math.sqrt(np.sum((w * rb_se) ** 2)) / w.sum())
+    z = p["z"].to_numpy()
+    near = np.abs(z[:, None] - z[None, :]) <= 0.5 * smoothing + 1e-9
+    ns = np.stack([near @ n1, near @ n2], axis=1) / near.sum(axis=1)[:, None]
+    per_bin = np.full(len(p), nan)
+    fluid = volume_fraction(ns, np.asarray(radii, dtype=float)) < 0.64
+    if fluid.any():
+        per_bin[fluid] = ghd.homogeneous_cooling_state(ns[fluid], radii, masses, restitution).ratio
+    ok = np.isfinite(per_bin)
+    predicted = float(np.sum(w[ok] * per_bin[ok]) / w[ok].sum()) if ok.any() else nan
     return {
-        "measured": float(measured),
-        "measured_se": float(measured_se),
-        "predicted": float(predicted),
-        "z": p["z"].tolist(),
+        "measured": measured,
+        "measured_se": measured_se,
+        "predicted": predicted,
+        "z": z.tolist(),
         "measured_bins": rb.tolist(),
-        "measured_bins_se": (rb * np.hypot(s1 / T1, s2 / T2)).tolist(),
+        "measured_bins_se": rb_se.tolist(),
         "predicted_bins": per_bin.tolist(),
-        "weighting": "measured: bins weighted by their particles, independent in the SE; "
-        "predicted: the HCS ratio at the mean densities of the bins (per bin where nu < 0.6)",
+        "weighting": "bins weighted by n1 n2/(n1 + n2), independent in the SE; the "
+        f"prediction at densities averaged over {smoothing:g} R1",
     }
 
 

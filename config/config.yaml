@@ -164,6 +164,12 @@ figures:
   # where each regime lies: rest / steady / runaway against angle, base and upper boundary
   regime: {kind: regime_map, paper_figure: 5, cases: [frictionless],
            title: "Regime map of the frictionless chute (EDMD, e = 0.9, 600 spheres, 15 d wide)"}
+  # beyond the paper: the inelastic (Garzó-Hrenya-Dufty) theory beside the elastic one, every chute case
+  ghd: {kind: inelastic_theory, paper_figure: 16,
+        cases: [edmd_rho0.5, edmd_rho0.25, edmd_rho0.75, edmd_R0.5, edmd_R0.7, edmd_R0.9,
+                edmd25_rho0.5, edmd25_rho0.25, edmd25_rho0.75, edmd25_R0.5, edmd25_R0.7, edmd25_R0.9,
+                dem_rho0.5, dem_R0.9],
+        title: "Elastic (paper) and inelastic (GHD) theory with the measured T, on every chute case"}
   fig09: {kind: number_density,  paper_figure: 9,  cases: [dem_rho0.5]}
   fig10: {kind: number_ratio,    paper_figure: 10, cases: [dem_rho0.5]}  # + rho 0.25, 0.75: config/full.yaml
   fig11: {kind: temperature,     paper_figure: 11, cases: [dem_rho0.5]}

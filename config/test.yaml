@@ -64,6 +64,7 @@ figures:
   # segregation map over the size sweep below plus the hand-written R0.7_T1 (same density and T)
   map_R: {kind: segregation_map, paper_figure: 13, cases: [R0.7_T1, mcR], title: "ln(n1/n2) slope against R"}
   regime: {kind: regime_map, paper_figure: 5, cases: [tiny]}
+  ghd: {kind: inelastic_theory, paper_figure: 16, cases: [edmd_rho0.5, edmd_R0.7]}
 
 # a tiny regime map: the dense 12-degree free-surface flow and a 30-degree runaway
 regime_maps:

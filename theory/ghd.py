@@ -50,6 +50,7 @@ from theory import _ghd_kernels as G
 from theory import thermo
 
 __all__ = [
+    "VARIANT_PREFIX",
     "HomogeneousCoolingState",
     "GHDCoefficients",
     "restitution_matrix",
@@ -60,6 +61,10 @@ __all__ = [
     "mean_free_path",
     "validity",
 ]
+
+
+#: Label prefix of the chute-theory variants that use this closure (theory_variants.csv).
+VARIANT_PREFIX = "ghd"
 
 
 @dataclass(frozen=True)

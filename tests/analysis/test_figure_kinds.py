@@ -150,7 +150,7 @@ def test_unknown_kind_is_refused_at_config_check_naming_the_field():
         checks.ConfigError, match=r"^config: figures\.fig03\.kind: unknown figure kind 'histogram'"
     ):
         checks.check_config(copy.deepcopy(cfg), SCHEMA)
-    with pytest.raises(ValueError, match="known kinds: number_density"):
+    with pytest.raises(ValueError, match="known kinds: inelastic_theory, number_density"):
         figure_kind("histogram")
 
 

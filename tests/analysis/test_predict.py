@@ -216,16 +216,16 @@ def test_elastic_ghd_variant_is_the_none_closure(tmp_path):
 
 
 def test_temperature_ratio_comparison():
-    """Bulk T1/T2: particle-weighted measured ratio with its propagated SE, HCS prediction."""
+    """Bulk T1/T2: the pair-weighted mean of the bins' ratios with its propagated SE, and the
+    HCS prediction at the (smoothed) densities with the same weights."""
     from analysis.predict import temperature_ratio_comparison
     from theory import ghd
 
     prof = pd.DataFrame(
         {
-            "z": [1.0, 2.0],
+            "z": [1.0, 4.0],
             "n1": [0.02, 0.01],
             "n2": [0.02, 0.03],
-            "T": [1.0, 1.0],
             "T1": [1.2, 1.1],
             "T1_se": [0.02, 0.02],
             "T2": [1.0, 0.9],
@@ -233,14 +233,16 @@ def test_temperature_ratio_comparison():
         }
     )
     out = temperature_ratio_comparison(prof, [1.0, 1.0], [2.0, 1.0], 0.8)
-    a = (0.02 * 1.2 + 0.01 * 1.1) / 0.03
-    b = (0.02 * 1.0 + 0.03 * 0.9) / 0.05
-    assert out["measured"] == pytest.approx(a / b, rel=1e-12)
-    sa = np.hypot(0.02 * 0.02, 0.01 * 0.02) / 0.03
-    sb = np.hypot(0.02 * 0.01, 0.03 * 0.01) / 0.05
-    assert out["measured_se"] == pytest.approx(a / b * np.hypot(sa / a, sb / b), rel=1e-12)
-    want = ghd.homogeneous_cooling_state([0.015, 0.025], [1.0, 1.0], [2.0, 1.0], 0.8).ratio
-    assert out["predicted"] == pytest.approx(float(want), rel=1e-12)
+    w = np.array([0.02 * 0.02 / 0.04, 0.01 * 0.03 / 0.04])
+    r = np.array([1.2 / 1.0, 1.1 / 0.9])
+    r_se = r * np.hypot([0.02 / 1.2, 0.02 / 1.1], [0.01 / 1.0, 0.01 / 0.9])
+    assert out["measured"] == pytest.approx(np.sum(w * r) / w.sum(), rel=1e-12)
+    assert out["measured_se"] == pytest.approx(np.sqrt(np.sum((w * r_se) ** 2)) / w.sum())
+    # bins 3 R1 apart: the 2 R1 running mean leaves each bin's own densities
+    want = ghd.homogeneous_cooling_state(
+        [[0.02, 0.02], [0.01, 0.03]], [1.0, 1.0], [2.0, 1.0], 0.8
+    ).ratio
+    assert out["predicted"] == pytest.approx(np.sum(w * want) / w.sum(), rel=1e-12)
     assert out["predicted"] > 1.0  # the heavier species is hotter
     # no species temperatures: NaN, and the measured-ratio variant is then left out
     nan = temperature_ratio_comparison(prof.drop(columns=["T1", "T2"]), [1.0, 1.0], [2.0, 1.0], 0.8)

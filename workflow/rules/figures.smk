@@ -75,6 +75,8 @@ rule claims_table:
         theory=[f"{OUT}/{n}/theory.json" for n in CASES],
         figures=[f"{OUT}/figures/{n}.csv" for n in FIGURES],
         chute_theory=[f"{OUT}/figures/{n}.csv" for n in CHUTE_THEORY],
+        # tau_seg with Enskog's and GHD's D12 (the inelastic-theory rows)
+        dynamics=lambda wc: [f"{OUT}/{c}/dynamics.json" for c in DYNAMICS["cases"]],
     output:
         csv=report(
             f"{OUT}/claims.csv",

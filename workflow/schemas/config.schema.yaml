@@ -1020,8 +1020,11 @@ $defs:
           temperature (granular temperature T̄(z̄) of one chute case with the quadratic fit the theory uses),
           segregation_map (steady ln(n1/n2) slope of two or more cases against the parameter that varies
           across them, e.g. a sweep's, with the full, no-T-diffusion and no-p-diffusion theories),
-          regime_map (the classified runs of the regime maps its `cases` name, `regime_maps:`).
-        enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map, regime_map]
+          regime_map (the classified runs of the regime maps its `cases` name, `regime_maps:`),
+          inelastic_theory (chute cases' ln(n1/n2) slopes against the paper's theory with the measured T
+          and the inelastic GHD theory, and the measured against predicted T1/T2).
+        enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map, regime_map,
+               inelastic_theory]
       cases:
         type: array
         description: Cases drawn in the figure.

@@ -19,12 +19,16 @@ def main(
     cases: list[dict],
     figures: list[dict],
     chute_theory: list[dict],
+    dynamics: list[str] = (),
 ) -> None:
     by_case = {Path(p).parent.name: p for p in profiles}
     theory_by_case = {Path(p).parent.name: p for p in theory}
     figure_tables = [{**f, "csv": c} for f, c in zip(figures, figure_csvs, strict=True)]
     chute_tables = [{**f, "csv": c} for f, c in zip(chute_theory, chute_theory_csvs, strict=True)]
-    table = claims_table(cases, by_case, theory_by_case, figure_tables, chute_tables)
+    dynamics_by_case = {Path(p).parent.name: p for p in dynamics}
+    table = claims_table(
+        cases, by_case, theory_by_case, figure_tables, chute_tables, dynamics_by_case
+    )
     summary = convergence_summary(cases, by_case)
     atomic_write_text(out_csv, table.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out_convergence, summary.to_csv(index=False, float_format="%.6g"))
@@ -45,4 +49,5 @@ if __name__ == "__main__":
         list(snakemake.params.cases),
         list(snakemake.params.figures),
         list(snakemake.params.chute_theory),
+        list(snakemake.input.dynamics),
     )
