@@ -10,6 +10,15 @@ one warm-up solve that loads the compiled kernels). Cases:
 * ``chute_profile_R0.7_reference_transport``: as the second, with B_i through the NumPy API
   ``theory.transport.transport_coefficients`` (the same kernel, called from Python at every
   right-hand-side evaluation) instead of inside the compiled right-hand side;
+* ``chute_profile_R0.7_ghd``: as ``chute_profile_R0.7`` with the inelastic GHD closure
+  (``closure="ghd"``, e = 0.9: the HCS and first-Sonine coefficients at every right-hand-side
+  evaluation, compiled);
+* ``ghd_state_R0.7``: one GHD state (HCS T1/T2, cooling rate, D_ij, D_i^T;
+  ``theory._ghd_kernels.coefficients``) per call, in us, the mean over a batch of 20000 states
+  at nu = 0.4, e = 0.9; beside it ``ghd_state_mfix_oracle``, the same state through MFIX's
+  GhdTheory routines (the peer, built outside the repository: tests/data/ghd_mfix_oracle.md),
+  when ``GRANSEG_GHD_ORACLE`` names its driver executable (process start included, amortised
+  over the batch);
 * ``fit_linear_effective_temperature_R0.9``: one Fig. 20 style fit (16 points), in ms;
 * ``transient_solve_R0.7_chute``: one transient segregation solve (theory.transient), R = 0.7,
   quadratic T(z), beta = 25 deg, 40 cells on [0, 10], from a mixed start to t = 300 (about 25
@@ -58,6 +67,39 @@ def median_ms(fn: Callable[[], object], repeat: int) -> float:
     return 1e3 * statistics.median(times)
 
 
+def ghd_states(n0: np.ndarray, radii, masses, count: int) -> None:
+    """Per-state time of the compiled GHD coefficients, and of the MFIX peer when available."""
+    from theory import _ghd_kernels as GK  # noqa: PLC0415
+
+    n = np.ascontiguousarray(np.tile(n0, (count, 1)))
+    T, tau = np.ones(count), np.zeros(count)
+    args = (float(radii[0]), float(radii[1]), float(masses[0]), float(masses[1]), 0.9, 0.9, 0.9)
+    GK.coefficients_many(n[:2], *args, T[:2], tau[:2])  # compile / load
+    t = time.perf_counter()
+    GK.coefficients_many(n, *args, T, tau)
+    print(f"ghd_state_R0.7: {1e6 * (time.perf_counter() - t) / count:.2f} us", flush=True)
+    oracle = os.environ.get("GRANSEG_GHD_ORACLE")
+    if not oracle:
+        return
+    import subprocess  # noqa: PLC0415
+    import tempfile  # noqa: PLC0415
+
+    phi = FOUR_PI_3 * n0 * np.asarray(radii) ** 3
+    row = f"B,{radii[0]},{radii[1]},{masses[0]},{masses[1]},{phi[0]},{phi[1]},0.9,0.9,0.9,1\n"
+    with tempfile.TemporaryDirectory() as tmp:
+        states = os.path.join(tmp, "states.csv")
+        with open(states, "w") as fh:
+            fh.write(row * count)
+        t = time.perf_counter()
+        subprocess.run(
+            [oracle, states, os.path.join(tmp, "extra.csv")],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
+        us = 1e6 * (time.perf_counter() - t) / count
+    print(f"ghd_state_mfix_oracle: {us:.2f} us", flush=True)
+
+
 def main(quick: bool = False) -> None:
     z = np.linspace(0.0, 40.0, 81)
     z0 = 3.0
@@ -86,8 +128,15 @@ def main(quick: bool = False) -> None:
             3,
         ),
     }
+    cases["chute_profile_R0.7_ghd"] = (
+        lambda: eq.chute_profile(
+            z, z0, n0, radii, masses, T_quad, beta_deg=25.0, closure="ghd", restitution=0.9
+        ),
+        10,
+    )
     for name, (fn, repeat) in cases.items():
         print(f"{name}: {median_ms(fn, 1 if quick else repeat):.2f} ms", flush=True)
+    ghd_states(n0, radii, masses, 2000 if quick else 20000)
 
     R = 0.9
     n09 = state_from_nu(0.4, R)
