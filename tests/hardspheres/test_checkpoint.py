@@ -42,6 +42,37 @@ def test_atomic_write_json_converts_numpy(tmp_path):
     assert json.loads(p.read_text()) == {"a": 1.5, "b": [0, 1, 2], "c": 7}
 
 
+def test_atomic_savez_keeps_the_name_and_round_trips(tmp_path):
+    p = tmp_path / "blocks.bin"  # numpy.savez given this name would write blocks.bin.npz
+    gio.atomic_savez(p, a=np.arange(4.0), b=np.array([[1, 2]], dtype=np.int8))
+    assert os.listdir(tmp_path) == ["blocks.bin"]
+    with np.load(p) as npz:
+        assert npz["a"].tolist() == [0.0, 1.0, 2.0, 3.0] and npz["b"].dtype == np.int8
+
+
+def test_atomic_open_error_in_the_block_keeps_the_old_file(tmp_path):
+    p = tmp_path / "table.csv"
+    gio.atomic_write_text(p, "old\n")
+    with pytest.raises(RuntimeError, match="render failed"):
+        with gio.atomic_open(p, "w") as fh:
+            fh.write("half a ta")
+            raise RuntimeError("render failed")
+    assert p.read_text() == "old\n" and os.listdir(tmp_path) == ["table.csv"]
+    with pytest.raises(ValueError, match="mode"):
+        with gio.atomic_open(p, "a"):
+            pass
+
+
+def test_atomic_copy_and_move(tmp_path):
+    src, copy, moved = tmp_path / "f.partial", tmp_path / "copy.dump", tmp_path / "f.dump"
+    src.write_bytes(b"frames\n" * 1000)
+    gio.atomic_copy(src, copy)
+    assert copy.read_bytes() == src.read_bytes()
+    gio.atomic_move(src, moved)
+    assert not src.exists() and moved.read_bytes() == copy.read_bytes()
+    assert sorted(os.listdir(tmp_path)) == ["copy.dump", "f.dump"]
+
+
 def test_checkpoint_round_trip_is_bit_exact(tmp_path):
     rng = np.random.default_rng(12345)
     rng.random(17)  # advance so the state is not the seed's
