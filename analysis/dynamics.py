@@ -29,6 +29,7 @@ import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from granseg.engine import ENGINES
+from granseg.io import atomic_savefig, atomic_write_text
 from theory import fits
 from theory import transient as tr
 
@@ -443,7 +444,6 @@ def dynamics_case(
     The series starts at the end of the kick (:func:`flow_start_of`); every
     ``frame_stride``-th frame from there is used (the gap of consecutive frames is correlated)."""
     import json
-    import os
 
     from analysis.reader import read_frames, scan_dump
 
@@ -496,10 +496,7 @@ def dynamics_case(
             f"t >= {max(t_min, t[0]):.3g}"
         ),
     )
-    tmp = f"{out_json}.tmp"
-    with open(tmp, "w") as fh:
-        json.dump(out, fh, indent=1, default=float)
-    os.replace(tmp, out_json)
+    atomic_write_text(out_json, json.dumps(out, indent=1, default=float))
     return out
 
 
@@ -509,7 +506,6 @@ def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, tit
 
     matplotlib.use("Agg")
     import json
-    import os
 
     import matplotlib.pyplot as plt
 
@@ -558,8 +554,6 @@ def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, tit
     ax.set_title(title, fontsize=9)
     ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5))
     fig.tight_layout()
-    fig.savefig(png, dpi=120)
+    atomic_savefig(fig, png, dpi=120)
     plt.close(fig)
-    tmp = f"{csv}.tmp"
-    pd.DataFrame(rows).to_csv(tmp, index=False)
-    os.replace(tmp, csv)
+    atomic_write_text(csv, pd.DataFrame(rows).to_csv(index=False))

@@ -41,7 +41,6 @@ results in ``self.results``; :func:`bin_profiles` is the one call of the ``bin_p
 from __future__ import annotations
 
 import importlib.metadata
-import io
 import json
 import math
 import os
@@ -57,7 +56,7 @@ import pandas as pd
 from analysis.steady import frame_observables
 from granseg.engine import engine_kind
 from granseg.frames import Frame
-from granseg.io import atomic_write_bytes, atomic_write_text, json_default
+from granseg.io import atomic_savez, atomic_write_text, json_default
 from granseg.stats import block_index, block_se
 
 __all__ = [
@@ -706,10 +705,8 @@ def _write_blocks(path: str | os.PathLike, binner: ProfileBinner) -> None:
         "frames_in_block": r.frames_in_block,
         **{f"n{s}": v for s, v in r.n_blocks_values.items()},
     }
-    buf = io.BytesIO()
-    np.savez(buf, **arrays)
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_savez(path, **arrays)
 
 
 def _analysed_window(

@@ -50,6 +50,7 @@ from pathlib import Path
 import numpy as np
 
 from granseg.frames import Frame
+from granseg.io import atomic_savez
 
 __all__ = [
     "DumpFormatError",
@@ -395,10 +396,7 @@ def write_frame_cache(
     if frames[0].vel is not None:
         arrays["vel"] = np.stack([f.vel for f in frames])
     target = cache_path(path)
-    tmp = target.with_name(f".{target.name}.tmp")
-    with open(tmp, "wb") as fh:
-        np.savez(fh, **arrays)
-    os.replace(tmp, target)
+    atomic_savez(target, **arrays)
     return target
 
 

@@ -579,8 +579,7 @@ def figure_regime_map(
 
     import matplotlib.pyplot as plt
 
-    from analysis.atomic import atomic_savefig
-    from granseg.io import atomic_write_text
+    from granseg.io import atomic_savefig, atomic_write_text
 
     recs = [json.loads(Path(p).read_text()) for p in profiles]
     df = regime_table(recs)

@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from granseg.io import atomic_savefig, atomic_write_text
 from granseg.stats import block_means, block_se
 
 __all__ = ["WidomProfile", "insertion_successes", "widom_profile", "path_reversal_lhs"]
@@ -554,21 +555,12 @@ def widom_case(
         ),
         "dilute": dilute_agreement(table),
     }
-    _atomic_write(out_csv, table.to_csv(index=False))
-    _atomic_write(out_json, json.dumps(summary, indent=1, default=float))
+    atomic_write_text(out_csv, table.to_csv(index=False))
+    atomic_write_text(out_json, json.dumps(summary, indent=1, default=float))
     return summary
 
 
 _FOUR_PI_3 = 4.0 * math.pi / 3.0
-
-
-def _atomic_write(path, text: str) -> None:
-    import os
-
-    tmp = f"{path}.tmp"
-    with open(tmp, "w") as fh:
-        fh.write(text)
-    os.replace(tmp, path)
 
 
 def dilute_agreement(table, nu_max: float = 0.05, min_successes: int = 1000) -> dict:
@@ -719,6 +711,6 @@ def figure_widom(csvs: list[str], jsons: list[str], labels: list[str], png: str,
         )
     axes[0][-1].legend(fontsize=6, loc="upper right")
     fig.tight_layout()
-    fig.savefig(png, dpi=120)
+    atomic_savefig(fig, png, dpi=120)
     plt.close(fig)
-    _atomic_write(csv, pd.DataFrame(rows).to_csv(index=False))
+    atomic_write_text(csv, pd.DataFrame(rows).to_csv(index=False))

@@ -22,7 +22,7 @@ from typing import Any
 import numba
 import numpy as np
 
-from granseg.io import atomic_write_json
+from granseg.io import atomic_move, atomic_write_json
 from hardspheres.checkpoint import load_matching_checkpoint, save_checkpoint
 
 __all__ = ["ChunkedRun", "versions"]
@@ -79,6 +79,8 @@ class ChunkedRun:
             self.frame_times = [float(t) for t in ck["frame_times"]]
             self._restore(ck)
             self.resumed_from = self.time()
+        # the partial frames file is grown in place (resume design: cut back to the checkpoint
+        # here, published whole by publish()); it is never a rule output while it grows
         with open(self.frames_path, "ab") as fh:
             fh.truncate(self.frames_bytes)
 
@@ -112,6 +114,8 @@ class ChunkedRun:
     # ------------------------------------------------------------------ the contract
     def advance(self, until: float) -> None:
         """Run to ``until`` (no-op if reached), append the frames, checkpoint at the end."""
+        # appended in place, not atomically: the checkpoint records the file's length and
+        # _resume() cuts anything after it (see the module docstring)
         with open(self.frames_path, "ab") as fh:
             self._run_to(fh, until)
             self._save(fh)
@@ -145,7 +149,7 @@ class ChunkedRun:
 
     def publish(self, frames_out, meta_out, meta: dict[str, Any]) -> None:
         """Move the frames to ``frames_out``, write ``meta`` and delete the checkpoint."""
-        os.replace(self.frames_path, frames_out)
+        atomic_move(self.frames_path, frames_out)
         atomic_write_json(meta_out, meta)
         try:
             os.unlink(self.checkpoint_path)

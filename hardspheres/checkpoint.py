@@ -1,7 +1,7 @@
 """Engine-agnostic checkpoints, written atomically.
 
 A simulation that can be killed at any moment must never leave a half-written output or
-checkpoint behind. A checkpoint is written with :func:`granseg.io.atomic_write_bytes`
+checkpoint behind. A checkpoint is written with :func:`granseg.io.atomic_savez`
 (temporary file in the destination's directory, fsync, ``os.replace``, atomic on POSIX), so
 a reader sees either the old file or the new one, never a mixture.
 
@@ -29,7 +29,6 @@ from __future__ import annotations
 import functools
 import hashlib
 import importlib.util
-import io
 import json
 import os
 import warnings
@@ -39,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from granseg.io import atomic_write_bytes, json_default
+from granseg.io import atomic_savez, json_default
 
 __all__ = [
     "CHECKPOINT_FORMAT",
@@ -133,9 +132,7 @@ def save_checkpoint(path: str | os.PathLike, state: dict[str, Any]) -> None:
         blob = json.dumps(other, default=json_default)
     except TypeError as exc:
         raise TypeError(f"checkpoint state is not storable: {exc}") from exc
-    buf = io.BytesIO()
-    np.savez(buf, **arrays, **{_JSON_KEY: np.frombuffer(blob.encode(), dtype=np.uint8)})
-    atomic_write_bytes(path, buf.getvalue())
+    atomic_savez(path, **arrays, **{_JSON_KEY: np.frombuffer(blob.encode(), dtype=np.uint8)})
 
 
 def load_checkpoint(path: str | os.PathLike) -> dict[str, Any] | None:

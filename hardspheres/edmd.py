@@ -59,10 +59,10 @@ diagnostic.
 
 Kill and resume
 ---------------
-Frames go to ``<frames_path>.partial`` and are moved into place with ``os.replace`` at the
-end. At every frame time all particles are brought to that time and every event is
-predicted afresh (cheap: N scans), so the state at a frame time is fully described by
-positions, velocities, last-collision times, collision counters and partners. Every
+Frames go to ``<frames_path>.partial`` and are moved into place at the end
+(:func:`granseg.io.atomic_move`). At every frame time all particles are brought to that time
+and every event is predicted afresh (cheap: N scans), so the state at a frame time is fully
+described by positions, velocities, last-collision times, collision counters and partners. Every
 ``checkpoint_interval`` time units that state, the byte length of the partial file and the
 statistics are saved atomically (:mod:`hardspheres.checkpoint`); a rerun with the same
 arguments resumes from it and writes frames byte-identical to an uninterrupted run. A

@@ -880,6 +880,7 @@ def run_mc(
     )
     total = params["equilibration_sweeps"] + params["production_sweeps"]
     if _stop_after_sweeps is not None:  # private test hook: behave as if killed here
+        # the partial frames file, appended in place as by advance() (cut back on resume)
         with open(eng.frames_path, "ab") as fh:
             eng._run_to(fh, total, stop_after=_stop_after_sweeps)
         if eng.sweep < total:

@@ -9,12 +9,13 @@ rendered input starts with a comment header that lists all parameters (sorted) a
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import jinja2
+
+from granseg.io import atomic_write_text
 
 __all__ = ["TEMPLATE_DIR", "make_header", "render_input", "render_string"]
 
@@ -106,15 +107,5 @@ def render_input(template_name: str, params: Mapping[str, Any], out_path: str | 
     text = render_string(template_name, params)
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    atomic_write_text(out, text)
     return text

@@ -64,6 +64,8 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from granseg.io import atomic_open, atomic_write_json
+
 __all__ = [
     "LammpsError",
     "LammpsTimeout",
@@ -199,12 +201,8 @@ def _truncate_dump(path: Path, step: int) -> None:
             keep = src.tell()
     if keep == path.stat().st_size:
         return
-    tmp = path.with_name(path.name + ".truncating")
-    with open(path, "rb") as src, open(tmp, "wb") as dst:
+    with open(path, "rb") as src, atomic_open(path, "wb") as dst:
         dst.write(src.read(keep))
-        dst.flush()
-        os.fsync(dst.fileno())
-    os.replace(tmp, path)
 
 
 def _truncate_chunks(path: Path, step: int) -> None:
@@ -237,10 +235,8 @@ def _truncate_chunks(path: Path, step: int) -> None:
             keep += len(line)
     if not cut:
         return
-    tmp = path.with_name(path.name + ".truncating")
-    with open(path, "rb") as src, open(tmp, "wb") as dst:
+    with open(path, "rb") as src, atomic_open(path, "wb") as dst:
         dst.write(src.read(keep))
-    os.replace(tmp, path)
 
 
 def run_fingerprint(input_path: str | PathLike) -> dict[str, str]:
@@ -266,12 +262,7 @@ def _read_state(path: Path) -> dict | None:
 
 
 def _write_state(path: Path, state: dict) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w") as fh:
-        json.dump(state, fh)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    atomic_write_json(path, state, indent=None)
 
 
 def _silent_death(rc: int, log_path: Path, screen_text: str) -> list[str]:
@@ -422,6 +413,8 @@ def run_lammps(
             _truncate_dump(p, step)
         for p in chunks:
             _truncate_chunks(p, step)
+        # the log, dump and chunk files grow in place as LAMMPS appends to them (resume design:
+        # cut back to the restart step above); only whole-file writes go through granseg.io
         with open(log_path, "a") as fh:
             fh.write(f"\n# granseg run_lammps: resuming from {restart_file} at step {step}\n")
         lmp_vars = ["-var", "resume", "1", "-var", "restart_file", str(restart_file)]

@@ -24,10 +24,8 @@ like. The measured highest bead centre and bead top are recorded next to it.
 from __future__ import annotations
 
 import math
-import os
 import re
 import subprocess
-import tempfile
 from os import PathLike
 from pathlib import Path
 from typing import Any
@@ -35,6 +33,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from granseg.io import atomic_write_text
 from lammps_inputs.chunks import chunk_profiles
 from lammps_inputs.run import find_lmp
 
@@ -234,10 +233,7 @@ def check_chunk_profiles(
     if out_csv is not None:
         out = Path(out_csv)
         out.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", dir=out.parent)
-        with os.fdopen(fd, "w", newline="") as fh:
-            table.to_csv(fh, index=False, float_format="%.6g")
-        os.replace(tmp, out)
+        atomic_write_text(out, table.to_csv(index=False, float_format="%.6g"))
     if failures:
         raise ChunkCheckError(
             f"{where}in-run chunk profiles disagree with the dump-based profiles beyond their "

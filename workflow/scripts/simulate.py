@@ -8,8 +8,6 @@ and a larger budget later continues the same run.
 """
 
 import logging
-import os
-import shutil
 import sys
 from pathlib import Path
 
@@ -22,13 +20,7 @@ from analysis.converge import (
 )
 from analysis.reader import write_frame_cache
 from granseg.engine import open_engine
-from granseg.io import atomic_write_json
-
-
-def _copy_atomic(src: Path, dst: Path) -> None:
-    tmp = dst.with_name(f".{dst.name}.tmp")
-    shutil.copyfile(src, tmp)
-    os.replace(tmp, dst)
+from granseg.io import atomic_copy, atomic_write_json
 
 
 def main(
@@ -67,7 +59,7 @@ def main(
     files = {"frames": engine.frames_path, **getattr(engine, "outputs", {})}
     for name, path in outputs.items():
         if name != "meta":
-            _copy_atomic(Path(files[name]), Path(path))
+            atomic_copy(Path(files[name]), Path(path))
     _keep_parse(Path(outputs["frames"]), observed)
     atomic_write_json(outputs["meta"], record)
 
