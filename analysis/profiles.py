@@ -40,11 +40,9 @@ results in ``self.results``; :func:`bin_profiles` is the one call of the ``bin_p
 
 from __future__ import annotations
 
-import importlib.metadata
 import json
 import math
 import os
-import subprocess
 from collections.abc import Iterable, Mapping, Sequence
 from itertools import islice
 from pathlib import Path
@@ -56,7 +54,7 @@ import pandas as pd
 from analysis.steady import frame_observables
 from granseg.engine import engine_kind
 from granseg.frames import Frame
-from granseg.io import atomic_savez, atomic_write_text, json_default
+from granseg.io import atomic_savez, atomic_write_text, json_default, provenance
 from granseg.stats import block_index, block_se
 
 __all__ = [
@@ -494,31 +492,6 @@ class ProfileBinner:
         return pd.DataFrame(cols)
 
 
-def _git_describe() -> str | None:
-    try:
-        out = subprocess.run(
-            ["git", "describe", "--always", "--dirty"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            cwd=Path(__file__).resolve().parent,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if out.returncode != 0:
-        return None
-    return out.stdout.strip() or None
-
-
-def code_version() -> dict[str, str | None]:
-    """Installed granseg version and ``git describe --always --dirty`` of the source tree."""
-    try:
-        version = importlib.metadata.version("granseg")
-    except importlib.metadata.PackageNotFoundError:
-        version = None
-    return {"granseg": version, "git": _git_describe()}
-
-
 def bin_profiles(
     frames_path: str | os.PathLike,
     csv_path: str | os.PathLike,
@@ -666,7 +639,7 @@ def bin_profiles(
             "converged": report.converged,
         },
         "columns": {c: PROFILE_COLUMNS.get(c, _describe(c)) for c in table.columns},
-        "code_version": code_version(),
+        "versions": provenance(),
     }
     if loop_convergence is not None:
         sidecar.update(_engine_record(loop_convergence, report.converged))

@@ -256,7 +256,9 @@ def _case_rows(name: str, files: Mapping[str, str | os.PathLike]) -> pd.DataFram
     box = engine_kind(pmeta) == "box"
     params = sim["parameters"]
     versions = sim.get("versions", {})
-    code = pmeta.get("code_version", {})
+    # profiles.json's provenance (granseg.io.provenance); files written before it was named
+    # "versions" like the engines' record call it "code_version"
+    code = pmeta.get("versions", pmeta.get("code_version", {}))
     conv = sim.get("convergence") or {}
     meta = {
         "case": str(pmeta["case"]),

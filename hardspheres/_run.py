@@ -14,32 +14,21 @@ killed with SIGKILL) are dropped and rewritten identically by the continuation.
 from __future__ import annotations
 
 import os
-import platform
-from importlib import metadata as _metadata
 from pathlib import Path
 from typing import Any
 
-import numba
-import numpy as np
-
-from granseg.io import atomic_move, atomic_write_json
+from granseg.io import atomic_move, atomic_write_json, provenance
 from hardspheres.checkpoint import load_matching_checkpoint, save_checkpoint
 
 __all__ = ["ChunkedRun", "versions"]
 
 
-def versions() -> dict[str, str]:
-    """Versions of granseg, NumPy, numba and Python."""
-    try:
-        granseg = _metadata.version("granseg")
-    except _metadata.PackageNotFoundError:  # pragma: no cover - source tree not installed
-        granseg = "unknown"
-    return {
-        "granseg": granseg,
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-        "python": platform.python_version(),
-    }
+def versions() -> dict[str, str | None]:
+    """The provenance record of the hard-sphere engines (:func:`granseg.io.provenance`).
+
+    Versions of granseg, NumPy, numba and Python, and ``git describe`` of the source tree.
+    """
+    return provenance(packages=("numba",))
 
 
 class ChunkedRun:

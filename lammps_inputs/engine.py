@@ -30,14 +30,13 @@ from __future__ import annotations
 import functools
 import math
 import os
-import platform
 import warnings
-from importlib import metadata as _metadata
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from granseg.io import provenance
 from lammps_inputs import contact
 from lammps_inputs.cases import INITIAL_ORDERS, chute_params
 from lammps_inputs.render import render_input, render_string
@@ -91,29 +90,21 @@ def _first_frame(path: Path) -> dict[str, np.ndarray]:
     raise RuntimeError(f"{path}: no dump frames")
 
 
-@functools.lru_cache(maxsize=1)
-def _versions_cached() -> tuple[tuple[str, str], ...]:
-    return tuple(_versions_now().items())
-
-
-def _versions() -> dict[str, str]:
-    """Versions of granseg, NumPy, Python and the LAMMPS executable."""
-    return dict(_versions_cached())
-
-
-def _versions_now() -> dict[str, str]:
+@functools.cache
+def _lammps_version() -> str:
+    """Version line of ``lmp``, asked once per process (it starts the executable)."""
     from lammps_inputs.workflow import lammps_version
 
-    try:
-        granseg = _metadata.version("granseg")
-    except _metadata.PackageNotFoundError:  # pragma: no cover - source tree not installed
-        granseg = "unknown"
-    return {
-        "granseg": granseg,
-        "numpy": np.__version__,
-        "python": platform.python_version(),
-        "lammps": lammps_version() or "unknown",
-    }
+    return lammps_version() or "unknown"
+
+
+def _versions() -> dict[str, str | None]:
+    """The provenance record of the DEM engine (:func:`granseg.io.provenance`).
+
+    Versions of granseg, NumPy, Python and the LAMMPS executable, and ``git describe`` of the
+    source tree.
+    """
+    return provenance(extra={"lammps": _lammps_version()})
 
 
 def _validated(settings: dict[str, Any]) -> dict[str, Any]:

@@ -59,7 +59,7 @@ def _case(root, name: str, engine: str, seed: int) -> dict[str, str]:
     summary = {"case": name, "engine": engine, "label": name, "radius_ratio": 0.7}
     summary |= {"density_ratio": 1.0, "temperature": 1.0, "beta_deg": None if not chute else 24.0}
     pmeta = summary | {"seed": seed, "converged": not chute, "frames_used": 40}
-    pmeta |= {"t_first_used": 10.0, "t_last_used": 50.0, "code_version": {"git": "abc1234"}}
+    pmeta |= {"t_first_used": 10.0, "t_last_used": 50.0, "versions": {"git": "abc1234"}}
     (d / "profiles.json").write_text(json.dumps(pmeta))
     (d / "theory.json").write_text(json.dumps({"model": f"{engine} model"}))
     sim = {"engine": engine, "seed": seed, "parameters": {"n1": 60, "n2": 40, "e": 0.9}}
@@ -118,6 +118,7 @@ def test_round_trip_values_dtypes_and_units(cases, tmp_path):
         ("chute", False),
     }
     assert json.loads(box["parameters"].iloc[0]) == {"n1": 60, "n2": 40, "e": 0.9}
+    assert (back["git_commit"] == "abc1234").all()  # profiles.json's "versions" record
     # units: in every row and in the sidecar, the same as the binning's column documentation
     sidecar = json.loads(side.read_text())
     assert sidecar["rows"] == len(table) and list(sidecar["columns"]) == list(COLUMNS)

@@ -227,7 +227,7 @@ def test_barometric_sample_slopes(tmp_path):
     meta = json.loads((tmp_path / "p.json").read_text())
     assert meta["case"] == "baro" and meta["frames_used"] == n_frames
     assert meta["frames_discarded"] == 0 and meta["bin_width"] == 0.5
-    assert meta["code_version"]["granseg"] is not None
+    assert meta["versions"]["granseg"] is not None
     back = read_profiles(tmp_path / "p.csv")
     np.testing.assert_allclose(back["n1"], df["n1"], rtol=1e-9)
     assert back.attrs["meta"]["frames_total"] == n_frames

@@ -73,6 +73,21 @@ def test_atomic_copy_and_move(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["copy.dump", "f.dump"]
 
 
+def test_provenance_is_the_engines_record():
+    import platform
+
+    import numba
+
+    from hardspheres._run import versions
+
+    rec = gio.provenance(packages=("numba",), extra={"lammps": "x"})
+    assert list(rec) == ["granseg", "numpy", "numba", "python", "lammps", "git"]
+    assert rec["numpy"] == np.__version__ and rec["numba"] == numba.__version__
+    assert rec["python"] == platform.python_version() and rec["granseg"] != "unknown"
+    assert versions() == {k: v for k, v in rec.items() if k != "lammps"}
+    assert gio.provenance(packages=("no-such-distribution",))["no-such-distribution"] == "unknown"
+
+
 def test_checkpoint_round_trip_is_bit_exact(tmp_path):
     rng = np.random.default_rng(12345)
     rng.random(17)  # advance so the state is not the seed's
