@@ -60,7 +60,7 @@ class ChunkedRun:
             self.checkpoint_path,
             kind=self.kind,
             version=self.version,
-            params=self._match_params(),
+            parameters=self._match_params(),
             partial_path=self.frames_path,
         )
         if ck is not None:
@@ -82,7 +82,7 @@ class ChunkedRun:
             {
                 "kind": self.kind,
                 "version": self.version,
-                "params": self._match_params(),
+                "parameters": self._match_params(),
                 "frames_bytes": self.frames_bytes,
                 "frame_times": self.frame_times,
                 "n_frames": len(self.frame_times),

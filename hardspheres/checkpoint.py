@@ -177,18 +177,17 @@ def load_matching_checkpoint(
     *,
     kind: str,
     version: int,
-    params: dict[str, Any],
+    parameters: dict[str, Any],
     partial_path: str | os.PathLike,
 ) -> dict[str, Any] | None:
     """A checkpoint that can continue this very run, or None (with a warning saying why not).
 
     Usable only if it was written by the same engine (``kind``) and checkpoint ``version``, by
     the same source code (:func:`code_fingerprint`, stored by :func:`save_checkpoint` for a
-    state with a ``kind``), with parameters equal to ``params``, and the partial frames file it
-    points into still holds at least its recorded ``frames_bytes``. Any other checkpoint is
-    ignored with a :class:`RuntimeWarning` so that a changed parameter simply reruns afresh and
-    a stale state is
-    never mixed into new output.
+    state with a ``kind``), with its ``parameters`` entry equal to ``parameters``, and the
+    partial frames file it points into still holds at least its recorded ``frames_bytes``. Any
+    other checkpoint is ignored with a :class:`RuntimeWarning` so that a changed parameter
+    simply reruns afresh and a stale state is never mixed into new output.
 
     Parameters
     ----------
@@ -196,8 +195,8 @@ def load_matching_checkpoint(
         Checkpoint file.
     kind, version : str, int
         Engine name and checkpoint format version recorded in the checkpoint.
-    params : dict
-        The call's validated parameters.
+    parameters : dict
+        The call's validated parameters (the checkpoint's ``parameters`` entry must equal them).
     partial_path : str or os.PathLike
         The run's partial frames file.
 
@@ -218,8 +217,10 @@ def load_matching_checkpoint(
             f"it was written by other source code of {kind} (fingerprint "
             f"{str(ck.get(_CODE_KEY))[:12]}, now {str(code_fingerprint(kind))[:12]})"
         )
-    elif ck.get("params") != params:
-        diff = sorted(k for k in params if ck.get("params", {}).get(k) != params[k])
+    elif ck.get("parameters") != parameters:
+        # a checkpoint that still names them "params" was written by other source code of
+        # this module (in every engine's fingerprint), so it was refused above
+        diff = sorted(k for k in parameters if ck.get("parameters", {}).get(k) != parameters[k])
         reason = f"its parameters differ from this call's ({', '.join(diff)})"
     elif not partial_path.exists() or partial_path.stat().st_size < ck["frames_bytes"]:
         reason = f"its partial frames file {partial_path} is missing or too short"

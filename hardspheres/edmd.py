@@ -1475,7 +1475,7 @@ def run_edmd(
     meta = eng.finalize()
     legacy = {
         "engine": "hardspheres.edmd",
-        "params": params,
+        "parameters": params,
         "seed": params["seed"],
         **meta["details"],
     }

@@ -153,7 +153,7 @@ def test_kick_accelerates_then_the_flow_runs_at_beta(tmp_path):
         np.sin(np.radians(45.0)) - np.sin(np.radians(25.0))
     )
     np.testing.assert_allclose(kicked["gravity"], plain["gravity"], rtol=0, atol=1e-15)
-    assert kicked["params"]["kick_angle"] == 45.0
+    assert kicked["parameters"]["kick_angle"] == 45.0
 
 
 def test_invalid_parameters_are_rejected(tmp_path):
@@ -294,7 +294,7 @@ def test_run_edmd_records_the_lid_restitution(tmp_path):
         tmp_path / "m.json",
         **{**PARAMS, "lid_height": 10.0, "restitution_lid": 0.7},
     )
-    assert meta["params"]["restitution_lid"] == [0.7, 0.7]
+    assert meta["parameters"]["restitution_lid"] == [0.7, 0.7]
     with pytest.raises(ValueError, match="restitution_lid"):
         run_edmd(
             tmp_path / "g.dump",
