@@ -152,6 +152,7 @@ def predict_gap(
     t_eval: ArrayLike,
     *,
     closure: str = "enskog",
+    restitution: ArrayLike | None = None,
     rtol: float = 1e-6,
     max_rhs_evaluations: int = 50_000,
     max_wall_s: float = 60.0,
@@ -173,6 +174,9 @@ def predict_gap(
         Output times [sqrt(R1/g)], starting at 0.
     closure : {"enskog", "none"}
         Thermal-diffusion closure.
+    restitution : float or array_like, optional
+        Use GHD's mutual diffusion at this restitution (``restitution=`` of
+        :func:`theory.transient.prescribed_bed_transient`); default: the elastic [D12]_2.
     rtol : float
         Integrator tolerance.
     max_rhs_evaluations, max_wall_s
@@ -202,6 +206,7 @@ def predict_gap(
         t_eval=np.asarray(t_eval, dtype=float),
         beta_deg=beta_deg,
         closure=closure,
+        restitution=restitution,
         rtol=rtol,
         atol=1e-12,
         max_rhs_evaluations=max_rhs_evaluations,
@@ -278,6 +283,7 @@ def compare_dynamics(
     prediction_span: float = 10.0,
     rtol: float = 1e-6,
     max_wall_s: float = 60.0,
+    restitution: ArrayLike | None = None,
 ) -> dict:
     r"""Measured against predicted segregation dynamics of one chute case.
 
@@ -303,6 +309,9 @@ def compare_dynamics(
         The prediction is sampled by ``prediction_times`` linear times over
         ``prediction_span * tau_mode`` and continues to the end of the measured series
         (:func:`prediction_times_for`).
+    restitution : float or array_like, optional
+        Also predict with GHD's mutual diffusion at this restitution (same bed, same drift):
+        ``tau_predicted_ghd``, ``tau_mode_ghd``, ``ratio_ghd`` (or ``ghd_failed``).
 
     Returns
     -------
@@ -335,7 +344,12 @@ def compare_dynamics(
             break
         scale = pfit.tau  # sample again over several fitted times
     ratio = pfit.tau / meas.tau
+    ghd_out = {} if restitution is None else _ghd_prediction(
+        bed, radii, masses, beta_deg, t, meas.tau, prediction_span, prediction_times,
+        {**kw, "restitution": restitution},
+    )  # fmt: skip
     return {
+        **ghd_out,
         "tau_measured": meas.tau,
         "tau_measured_se": meas.tau_se,
         "gap_inf_measured": meas.g_inf,
@@ -365,6 +379,27 @@ def compare_dynamics(
         "bed_z": [float(bed["z"][0]), float(bed["z"][-1])],
         "bed_nu_max": float(np.max(bed["nu"])),
         "x1": bed["x1"],
+    }
+
+
+def _ghd_prediction(bed, radii, masses, beta_deg, t, tau_measured, span, count, kw) -> dict:
+    """tau_seg with GHD's mutual diffusion on the same bed (:func:`compare_dynamics`)."""
+    try:
+        probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], **kw)
+        scale = probe["tau_mode"]
+        if not (math.isfinite(scale) and scale > 0.0):
+            scale = float(t.max()) / max(span, 1.0)
+        tp = prediction_times_for(scale, float(t.max()), span, count)
+        pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
+        fit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+    except (tr.TransientBudgetExceeded, RuntimeError, ValueError) as err:
+        return {"ghd_failed": f"{type(err).__name__}: {err}"}
+    return {
+        "restitution": np.asarray(kw["restitution"], dtype=float).tolist(),
+        "tau_predicted_ghd": fit.tau,
+        "tau_mode_ghd": pred["tau_mode"],
+        "ratio_ghd": fit.tau / tau_measured,
+        "gap_inf_predicted_ghd": fit.g_inf,
     }
 
 
@@ -438,6 +473,7 @@ def dynamics_case(
     max_wall_s: float,
     t_min: float,
     frame_stride: int = 1,
+    restitution: float | list | None = None,
 ) -> dict:
     """Measured gap series of one chute case against the prediction; writes a JSON record.
 
@@ -473,6 +509,7 @@ def dynamics_case(
             prediction_times=prediction_times,
             rtol=rtol,
             max_wall_s=max_wall_s,
+            restitution=restitution,
         )
     except (tr.TransientBudgetExceeded, RuntimeError, ValueError) as err:
         # one case that the theory cannot follow must not stop the report: record why
@@ -536,6 +573,10 @@ def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, tit
                     "peclet_max",
                     "tau_diffusive",
                     "ratio",
+                    "tau_predicted_ghd",
+                    "tau_mode_ghd",
+                    "ratio_ghd",
+                    "ghd_failed",
                     "gap_inf_measured",
                     "gap_inf_predicted",
                     "first_frame_time",

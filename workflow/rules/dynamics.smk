@@ -99,6 +99,8 @@ rule dynamics:
             **species(case_of(wc)),
             "beta_deg": case_of(wc)["beta_deg"],
             "length_scale": engine_spec(case_of(wc)["engine"]).length_scale,
+            # tau_seg also with GHD's mutual diffusion at the particles' restitution
+            "restitution": config_checks.particle_restitution(config, wc.case),
             **{k: DYNAMICS[k] for k in DYNAMICS if k != "cases"},
         },
     threads: 1
