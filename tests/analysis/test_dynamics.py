@@ -127,3 +127,29 @@ def test_fit_and_mode_agree_on_a_dilute_single_mode_bed():
         tau_d / (1.0 + (0.1 * 10.0) ** 2 / (4 * np.pi**2)), rel=0.01
     )
     assert out["ratio"] == pytest.approx(1.0 / 3.0, rel=0.06)
+
+
+def test_ghd_prediction_scales_with_the_ghd_diffusivity():
+    """Dilute equal-size bed: with restitution e the predicted tau_seg is Enskog's times
+    [D12]_2 / D12^GHD(e) (a single diffusive mode), and GHD's inelastic D12 is larger."""
+    from theory import ghd
+
+    z = np.arange(20) * 0.5 + 0.25
+    nu = np.full(z.size, 0.01)
+    n = nu / (2 * 4 * np.pi / 3)
+    table = pd.DataFrame(
+        {"z": z, "n1": n, "n2": n, "nu": nu, "T": np.ones(z.size), "T_se": np.full(z.size, 0.01)}
+    )
+    state = [n[0], n[0]]
+    d12 = float(transport.binary_diffusivity(state, [1.0, 1.0], [1.0, 0.9], 1.0))
+    dg = float(ghd.binary_diffusivity(state, [1.0, 1.0], [1.0, 0.9], 0.8))
+    tau_d = 10.0**2 / (np.pi**2 * d12)
+    t = np.linspace(0.0, 300.0 * tau_d, 301)
+    gap = -0.4 * (1.0 - np.exp(-t / (3.0 * tau_d)))
+    out = compare_dynamics(
+        t, gap, table, [1.0, 1.0], [1.0, 0.9], 0.0, smoothing=0.0, restitution=0.8
+    )
+    assert dg > d12
+    assert out["tau_mode_ghd"] == pytest.approx(out["tau_mode"] * d12 / dg, rel=0.01)
+    assert out["ratio_ghd"] == pytest.approx(out["tau_predicted_ghd"] / out["tau_measured"])
+    assert out["restitution"] == 0.8  # recorded as given
