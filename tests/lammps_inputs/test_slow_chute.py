@@ -82,6 +82,7 @@ def steady_chute(workdir, k_n):
         workdir / "chunks.2.txt",
         masses=(1.0, 0.5),
         start_step=start,
+        end_step=half,
         n_blocks=2,
     )
     second = chunk_profiles(
