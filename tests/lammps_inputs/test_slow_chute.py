@@ -92,7 +92,16 @@ def steady_chute(workdir, k_n):
         start_step=half,
         n_blocks=2,
     )
-    return p, table, first, second
+    # the last 100 time units, for the segregation, which is still developing (see
+    # test_profiles_do_not_depend_on_stiffness)
+    late = chunk_profiles(
+        workdir / "chunks.1.txt",
+        workdir / "chunks.2.txt",
+        masses=(1.0, 0.5),
+        start_step=start + production - block * math.ceil(100.0 / (block * p["dt"])),
+        n_blocks=2,
+    )
+    return p, table, first, second, late
 
 
 def _bed(table):
@@ -109,7 +118,7 @@ def runs(tmp_path_factory):
 
 
 def test_stress_ratio_is_tan_beta(runs):
-    p, table, first, second = runs[1.0e4]
+    p, table, first, second, _ = runs[1.0e4]
     nu, z_lo, z_hi = _bed(table)
     # bulk: 2 R1 above the lowest and 3 R1 below the highest occupied bins
     ratio = stress_ratio(table, z_lo + 2.0, z_hi - 3.0)
@@ -136,16 +145,61 @@ def test_stress_ratio_is_tan_beta(runs):
     assert ratio == pytest.approx(math.tan(math.radians(BETA)), rel=0.02)
 
 
+#: Run-to-run standard deviations of this chute at fixed parameters, from four runs (seeds 5
+#: and 6, k_n = 1e4 and 2e4; test_profiles_do_not_depend_on_stiffness has the numbers): the
+#: bulk u_x [sqrt(g R1)], the Bagnold-scaled bulk temperature T/(du_x/dz)^2 [-] and the
+#: segregation gap z1 - z2 of the last 100 time units [R1].
+REALISATION_SD = {"ux": 0.144, "bagnold_T": 0.047, "gap": 0.063}
+
+
+def _bulk_flow(table, sel):
+    """Bulk mean u_x, the shear rate du_x/dz (straight-line fit) and T/(du_x/dz)^2."""
+    z, ux = table["z"][sel].to_numpy(), table["ux"][sel].to_numpy()
+    shear_rate = float(np.polyfit(z, ux, 1)[0])
+    return float(ux.mean()), shear_rate, float(table["T"][sel].mean()) / shear_rate**2
+
+
+def _gap(table):
+    """Segregation gap: mean height of species 1 minus that of species 2 [R1]."""
+    z, n1, n2 = (table[c].to_numpy() for c in ("z", "n1", "n2"))
+    return float(z @ n1 / n1.sum() - z @ n2 / n2.sum())
+
+
 def test_profiles_do_not_depend_on_stiffness(runs):
-    # the paper's k1 = 1e4 may be per radius or per diameter (docs/theory.md §8.1): doubling k_n
-    # must leave ln(n1/n2), nu and u_x unchanged within their errors
+    """The paper's k1 = 1e4 may be per radius or per diameter (docs/theory.md §8.1): doubling
+    k_n must leave the segregation, nu and the flow unchanged within the scatter between runs.
+
+    Two runs are not compared bin by bin against the within-run block SEs (10 blocks of 40
+    time units): those measure the time fluctuations of one run, not the difference between
+    two runs, each with its own base pile (settled with its own dt) and start. Measured
+    2026-12-24 with seeds 5 and 6, each at k_n = 1e4 and 2e4 (bulk: the bins compared here):
+
+    * every run's flow is steady (bulk u_x of the two 200-unit halves within 2-7 %; the bulk
+      u_x decorrelates in ~15 time units), yet the bulk u_x of the four runs are 0.943, 1.083,
+      0.980, 0.740 (SE 0.02-0.03 each; the two k_n = 2e4 runs differ by 11 SE). Doubling k_n
+      changed u_x by +0.140 (seed 5: chi2/dof 177/11, T 80/11) and -0.240 (seed 6: 745/11,
+      T 647/11): no stiffness effect is resolved (-0.05 +- 0.19).
+    * T follows the shear rate: T/(du_x/dz)^2 = 1.438, 1.362, 1.445, 1.471 (Bagnold scaling of
+      the hard-particle limit), while T itself moved by +11 % and -30 % with k_n doubled.
+    * the segregation is still developing: the gap z1 - z2 goes from -2.6 to -3.0 R1 at the
+      start of the window to -4.4 to -4.5 at its end (still -0.1 to -0.2 R1 per 50 units), so
+      ln(n1/n2) averaged over it compares two transients (chi2/dof 17.6/11 for seed 5, 37/11
+      for seed 6, whose gaps agree within 0.15 R1 in every 50-unit window). The gap of the
+      last 100 units: -4.396, -4.296, -4.447, -4.389.
+    * nu in the bulk: 0.543/0.541 and 0.542/0.548.
+
+    So each quantity is compared within 3 sqrt(2) of its run-to-run SD (REALISATION_SD): the
+    gap of the last 100 units within 0.27 R1 (6 %), T/(du_x/dz)^2 within 0.20 (14 %; a softness
+    effect on the rheology changes it at a given flow), the bulk u_x within 0.61 (a jam or a
+    runaway moves it more), and nu within 0.02 as before.
+    """
     out = {}
-    _, a, _, _ = runs[1.0e4]
-    _, b, _, _ = runs[2.0e4]
+    _, a, _, _, late_a = runs[1.0e4]
+    _, b, _, _, late_b = runs[2.0e4]
     nu_a, lo, hi = _bed(a)
     nu_b, _, _ = _bed(b)
     sel = (a["z"] >= lo + 1.0) & (a["z"] <= hi - 2.0)
-    for col in ("ln_ratio", "ux", "T"):
+    for col in ("ln_ratio", "ux", "T"):  # reported, not asserted (see the docstring)
         diff = (a[col] - b[col])[sel]
         se = np.hypot(a[f"{col}_se"], b[f"{col}_se"])[sel]
         chi2 = float(np.nansum((diff / se) ** 2))
@@ -153,16 +207,20 @@ def test_profiles_do_not_depend_on_stiffness(runs):
         out[col] = {"chi2": chi2, "dof": dof, "max_abs_diff": float(np.nanmax(np.abs(diff)))}
     out["nu_bulk_k1e4"] = float(nu_a[sel].mean())
     out["nu_bulk_k2e4"] = float(nu_b[sel].mean())
+    for name, table, late in (("k1e4", a, late_a), ("k2e4", b, late_b)):
+        ux, shear_rate, bagnold = _bulk_flow(table, sel)
+        out[f"bulk_{name}"] = {
+            "ux": ux,
+            "shear_rate": shear_rate,
+            "T_over_shear2": bagnold,
+            "gap_last_100": _gap(late),
+        }
+    out["T_rel_change"] = float(np.nanmean(((b["T"] - a["T"]) / a["T"])[sel]))
     print("STIFFNESS", json.dumps(out))
-    for col in ("ln_ratio", "ux"):
-        # chi2 per degree of freedom below 3: 10 blocks of 40 time units each still carry some
-        # correlation, so the threshold is loose, but an effect of several SE per bin fails
-        assert out[col]["chi2"] / out[col]["dof"] < 3.0, col
-    # the temperature is the one profile that moves: measured 9 % lower with k doubled, about
-    # 2 SE in every bin (reported, not hidden); 15 % would be a change of the flow regime
-    rel = float(np.nanmean(((b["T"] - a["T"]) / a["T"])[sel]))
-    print("T_REL_CHANGE", rel)
-    assert abs(rel) < 0.15
+    bulk_a, bulk_b = out["bulk_k1e4"], out["bulk_k2e4"]
+    spread = 3.0 * math.sqrt(2.0)
+    for key, sd in (("gap_last_100", "gap"), ("T_over_shear2", "bagnold_T"), ("ux", "ux")):
+        assert abs(bulk_b[key] - bulk_a[key]) < spread * REALISATION_SD[sd], key
     assert out["nu_bulk_k2e4"] == pytest.approx(out["nu_bulk_k1e4"], abs=0.02)
 
 
