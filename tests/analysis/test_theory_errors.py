@@ -301,7 +301,8 @@ def test_sidecar_records_the_linear_effective_temperature_covariance(tmp_path):
     eff = meta["effective_temperature"]
     cov = np.asarray(eff["covariance"])
     assert np.sqrt(np.diag(cov)) == pytest.approx([eff["a_se"], eff["b_se"]], rel=1e-12)
-    assert set(meta["variant_slopes_se"]) == {"effective T", "measured T"}
+    # the paper's two lines and the (elastic, no T1/T2 in the table) GHD variant
+    assert set(meta["variant_slopes_se"]) == {"effective T", "measured T", "ghd, HCS T1/T2"}
     assert all(np.isfinite(v) and v > 0 for v in meta["variant_slopes_se"].values())
     assert np.isfinite(variants["ln_ratio_se"]).all()
 
