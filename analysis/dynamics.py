@@ -325,24 +325,10 @@ def compare_dynamics(
     gap = np.asarray(gap, dtype=float)
     meas = tr.fit_relaxation_time(t, gap, t_min=t_min)
     bed = chute_bed(profiles, radii, nu_min=nu_min, smoothing=smoothing)
-    # a first short solve gives the mode time; the prediction is sampled densely over several
-    # of them (a grid spaced by the measured run, often longer than tau_mode by 100x, would
-    # leave the predicted approach between its first two points and the fit unresolved) and
-    # then continues, log-spaced, to the end of the measured series
     kw = {"closure": closure, "rtol": rtol, "max_wall_s": max_wall_s}
-    probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], **kw)
-    scale = probe["tau_mode"]
-    if not (math.isfinite(scale) and scale > 0.0):
-        scale = float(t.max()) / max(prediction_span, 1.0)
-    for _ in range(3):  # a strongly nonlinear approach can be much faster than the mode time
-        tp = prediction_times_for(scale, float(t.max()), prediction_span, prediction_times)
-        pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
-        pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
-        spacing = float(tp[1] - tp[0])
-        resolved = pfit.tau > 3.0 * spacing
-        if resolved or prediction_span <= 0.0:
-            break
-        scale = pfit.tau  # sample again over several fitted times
+    probe, pred, pfit, spacing, resolved = _resolved_prediction(
+        bed, radii, masses, beta_deg, float(t.max()), prediction_span, prediction_times, kw
+    )
     ratio = pfit.tau / meas.tau
     ghd_out = {} if restitution is None else _ghd_prediction(
         bed, radii, masses, beta_deg, t, meas.tau, prediction_span, prediction_times,
@@ -382,22 +368,50 @@ def compare_dynamics(
     }
 
 
-def _ghd_prediction(bed, radii, masses, beta_deg, t, tau_measured, span, count, kw) -> dict:
-    """tau_seg with GHD's mutual diffusion on the same bed (:func:`compare_dynamics`)."""
-    try:
-        probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], **kw)
-        scale = probe["tau_mode"]
-        if not (math.isfinite(scale) and scale > 0.0):
-            scale = float(t.max()) / max(span, 1.0)
-        tp = prediction_times_for(scale, float(t.max()), span, count)
+def _resolved_prediction(bed, radii, masses, beta_deg, t_max, span, count, kw):
+    """Predicted gap series sampled densely enough for its relaxation time to be fitted.
+
+    A first short solve gives the mode time; the prediction is sampled by ``count`` times over
+    ``span`` mode times (a grid spaced by the measured run, often longer than tau_mode by 100x,
+    would leave the predicted approach between its first two points and the fit unresolved)
+    and then continues, log-spaced, to ``t_max``; a strongly nonlinear approach can be much
+    faster than the mode time, so up to three passes resample over the fitted time.
+
+    Returns
+    -------
+    tuple
+        (probe, prediction, fit, first output spacing, whether the fit is resolved).
+    """
+    probe = predict_gap(bed, radii, masses, beta_deg, [0.0, 1.0], **kw)
+    scale = probe["tau_mode"]
+    if not (math.isfinite(scale) and scale > 0.0):
+        scale = t_max / max(span, 1.0)
+    for _ in range(3):
+        tp = prediction_times_for(scale, t_max, span, count)
         pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
-        fit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+        pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+        spacing = float(tp[1] - tp[0])
+        resolved = pfit.tau > 3.0 * spacing
+        if resolved or span <= 0.0:
+            break
+        scale = pfit.tau  # sample again over several fitted times
+    return probe, pred, pfit, spacing, resolved
+
+
+def _ghd_prediction(bed, radii, masses, beta_deg, t, tau_measured, span, count, kw) -> dict:
+    """tau_seg with GHD's mutual diffusion on the same bed (:func:`compare_dynamics`), by the
+    same resolved sampling as Enskog's (:func:`_resolved_prediction`)."""
+    try:
+        _probe, pred, fit, _spacing, resolved = _resolved_prediction(
+            bed, radii, masses, beta_deg, float(t.max()), span, count, kw
+        )
     except (tr.TransientBudgetExceeded, RuntimeError, ValueError) as err:
         return {"ghd_failed": f"{type(err).__name__}: {err}"}
     return {
         "restitution": np.asarray(kw["restitution"], dtype=float).tolist(),
         "tau_predicted_ghd": fit.tau,
         "tau_mode_ghd": pred["tau_mode"],
+        "tau_predicted_ghd_resolved": bool(resolved),
         "ratio_ghd": fit.tau / tau_measured,
         "gap_inf_predicted_ghd": fit.g_inf,
     }
@@ -574,6 +588,7 @@ def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, tit
                     "tau_diffusive",
                     "ratio",
                     "tau_predicted_ghd",
+                    "tau_predicted_ghd_resolved",
                     "tau_mode_ghd",
                     "ratio_ghd",
                     "ghd_failed",
