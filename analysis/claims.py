@@ -32,7 +32,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -170,7 +170,7 @@ class _Run:
     theo: dict[str, dict]
     figure_tables: Sequence[Mapping]
     chute_theory_tables: Sequence[Mapping]
-    dynamics: Mapping[str, dict] = None  # type: ignore[assignment]
+    dynamics: Mapping[str, dict] = field(default_factory=dict)
 
     @property
     def by_name(self) -> dict[str, Mapping]:
@@ -701,7 +701,7 @@ def _inelastic_slope_rows(run: _Run) -> list[dict]:
 def _inelastic_dynamics_rows(run: _Run) -> list[dict]:
     """Per dynamics case: tau_seg with GHD's mutual diffusion beside Enskog's."""
     rows = []
-    for case, d in (run.dynamics or {}).items():
+    for case, d in run.dynamics.items():
         if case not in run.by_name or "tau_predicted_ghd" not in d:
             continue
         tm, tse = d["tau_measured"], d["tau_measured_se"]

@@ -34,11 +34,9 @@ from analysis.figures import (
     line_slope,
     theory_slope_se,
 )
+from analysis.predict import GHD_VARIANTS
 
-__all__ = ["GHD_VARIANTS", "figure_inelastic_theory", "paper_variant", "inelastic_rows"]
-
-#: The GHD variants of :func:`analysis.predict.chute_prediction`, table column stem -> label.
-GHD_VARIANTS = {"ghd_hcs": "ghd, HCS T1/T2", "ghd_measured": "ghd, measured T1/T2"}
+__all__ = ["figure_inelastic_theory", "paper_variant", "inelastic_rows"]
 
 
 def paper_variant(meta: dict) -> str:

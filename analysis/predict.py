@@ -50,7 +50,7 @@ __all__ = [
     "theory_errors",
     "ERROR_REL_STEP",
     "SE_COLUMNS",
-    "GHD_PREFIX",
+    "GHD_VARIANTS",
     "temperature_ratio_comparison",
 ]
 
@@ -465,10 +465,12 @@ def chute_prediction(
             f"{temperature_mode!r}"
         )
     variants = _VARIANTS_OF_MODE[temperature_mode](case, meta)
-    variants.update(_ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit))
     table = chute_variants(
         z, z0, n0, radii, masses, beta_deg, {k: _spec(v) for k, v in variants.items()}, closure
     )
+    ghd_variants, ghd_tables = _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit)
+    variants.update(ghd_variants)
+    table = pd.concat([table, *ghd_tables], ignore_index=True)
     table, slopes_se = _chute_errors(table, variants, case, z, n0_se, (z_lo, z_hi))
     main_label = next(iter(variants))
     main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
@@ -484,6 +486,7 @@ def chute_prediction(
         **_ERROR_NOTE,
         "inputs": {
             k: ["n0", _T_PARAMETERS.get(len(v[0].coefficients), "temperature coefficients")]
+            + (["measured T1/T2 (temperature_ratio measured_se)"] if _imposes_ratio(v) else [])
             for k, v in variants.items()
         },
     }
@@ -516,10 +519,23 @@ def _chute_errors(
     (:func:`theory_errors`).
     """
     out, slopes_se = [], {}
-    for label, (temperature, tdiff, pdiff, t_cov, *rest) in variants.items():
+    for label, variant in variants.items():
+        temperature, tdiff, pdiff, t_cov = variant[:4]
+        options = dict(_spec(variant)[3]) if len(variant) > 4 else {}
+        theta0 = np.asarray(temperature.coefficients, dtype=float)
+        cov = np.asarray(t_cov, dtype=float)
+        k = theta0.size
+        if _imposes_ratio(variant):
+            ratio_se = variant[4]["temperature_ratio_se"]
+            # an imposed measured T1/T2 is one more input, independent of the T fit
+            theta0 = np.append(theta0, options["temperature_ratio"])
+            cov = np.block([[cov, np.zeros((k, 1))], [np.zeros((1, k)), np.array([[ratio_se**2]])]])
 
-        def solve(n0_, theta, label=label, tdiff=tdiff, pdiff=pdiff, rest=rest):
-            spec = {label: (PolynomialTemperature(tuple(theta)), tdiff, pdiff, *rest)}
+        def solve(n0_, theta, label=label, tdiff=tdiff, pdiff=pdiff, options=options, k=k):
+            opts = dict(options)
+            if len(theta) > k:
+                opts["temperature_ratio"] = float(theta[k])
+            spec = {label: (PolynomialTemperature(tuple(theta[:k])), tdiff, pdiff, opts)}
             t = chute_variants(
                 z,
                 case["z0"],
@@ -534,13 +550,7 @@ def _chute_errors(
 
         g = table[table["variant"] == label]
         errors, slopes_se[label] = theory_errors(
-            solve,
-            z,
-            case["n0"],
-            n0_se,
-            np.asarray(temperature.coefficients),
-            t_cov,
-            slope_range,
+            solve, z, case["n0"], n0_se, theta0, cov, slope_range
         )
         out.append(pd.concat([g.reset_index(drop=True), errors], axis=1))
     return pd.concat(out, ignore_index=True), slopes_se
@@ -597,22 +607,38 @@ def _chute_meta(
 # Each variant: label -> (temperature profile, temperature_diffusion, pressure_diffusion,
 # covariance of the profile's coefficients[, chute_profile options]); all but the covariance
 # go to chute_variants (:func:`_spec`).
+def _imposes_ratio(variant: tuple) -> bool:
+    """Whether a variant imposes a measured T1/T2 with an SE (a further error input)."""
+    return len(variant) > 4 and variant[4].get("temperature_ratio_se") is not None
+
+
 def _spec(variant: tuple) -> tuple:
-    """The chute_variants entry of a variant: its tuple without the covariance."""
-    return variant[:3] + variant[4:]
+    """The chute_variants entry of a variant: its tuple without the covariance (and without
+    the options that only the error propagation reads)."""
+    if len(variant) < 5:
+        return variant[:3]
+    options = {k: v for k, v in variant[4].items() if k != "temperature_ratio_se"}
+    return (*variant[:3], options)
 
 
-#: Label prefix of the inelastic (Garzó-Hrenya-Dufty) variants.
-GHD_PREFIX = ghd.VARIANT_PREFIX
+#: Labels of the GHD variants (column stem of the inelastic-theory figure -> variant label).
+GHD_VARIANTS = {
+    "ghd_hcs": f"{ghd.VARIANT_PREFIX}, HCS T1/T2",
+    "ghd_measured": f"{ghd.VARIANT_PREFIX}, measured T1/T2",
+}
 
 
-def _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit) -> dict[str, tuple]:
-    """The GHD variants with the measured T, and the T1/T2 comparison in the sidecar.
+def _ghd_variants(
+    case, meta, restitution, frictional, z, z0, n0, tfit
+) -> tuple[dict[str, tuple], list[pd.DataFrame]]:
+    """The GHD variants with the measured T and their solved tables; the T1/T2 comparison and
+    the validity statements go into the sidecar.
 
     ``ghd, HCS T1/T2`` takes the local HCS ratio, ``ghd, measured T1/T2`` the measured bulk
-    ratio. A variant without a solution on the grid (e.g. where the first-Sonine thermal
-    diffusion coefficient diverges at strong inelasticity) is left out and named in the
-    sidecar's ``ghd_failed``.
+    ratio, whose SE joins the propagated errors (``temperature_ratio_se``,
+    :func:`_chute_errors`). A variant without a solution on the grid (e.g. where the
+    first-Sonine thermal diffusion coefficient diverges at strong inelasticity) is left out
+    and named in the sidecar's ``ghd_failed``.
     """
     e = ghd.restitution_matrix(restitution)
     profiles = case["profiles"][case["ok"]]
@@ -620,50 +646,44 @@ def _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit) -> dict[
     meta["temperature_ratio"] = ratio
     meta["restitution"] = e.tolist()
     sel = profiles[(profiles["n1"] > 0) & (profiles["n2"] > 0)]
-    dlnT = tfit.profile(sel["z"].to_numpy())[1] / np.maximum(
-        tfit.profile(sel["z"].to_numpy())[0], 1e-300
-    )
+    T, dT = tfit.profile(sel["z"].to_numpy())
     meta["ghd_validity"] = ghd.validity(
         sel[["n1", "n2"]].to_numpy(),
         case["radii"],
-        dlnT,
+        dT / np.maximum(T, 1e-300),
         frictional=frictional,
         nu=sel["nu"].to_numpy() if "nu" in sel else None,
     )
     measured, cov = case["measured"], case["measured_cov"]
-    out = {
-        f"{GHD_PREFIX}, HCS T1/T2": (
-            measured,
-            True,
-            True,
-            cov,
-            {"closure": "ghd", "restitution": e},
-        )
-    }
+    options = {"closure": "ghd", "restitution": e}
+    candidates = {GHD_VARIANTS["ghd_hcs"]: (measured, True, True, cov, options)}
     if math.isfinite(ratio["measured"]):
-        out[f"{GHD_PREFIX}, measured T1/T2"] = (
+        candidates[GHD_VARIANTS["ghd_measured"]] = (
             measured, True, True, cov,
-            {"closure": "ghd", "restitution": e, "temperature_ratio": ratio["measured"]},
+            {**options, "temperature_ratio": ratio["measured"],
+             "temperature_ratio_se": ratio["measured_se"]},
         )  # fmt: skip
-    failed = {}
-    for label, v in list(out.items()):
+    out, tables, failed = {}, [], {}
+    for label, v in candidates.items():
         try:
-            chute_variants(
-                z,
-                z0,
-                n0,
-                case["radii"],
-                case["masses"],
-                case["beta_deg"],
-                {label: _spec(v)},
-                "none",
+            tables.append(
+                chute_variants(
+                    z,
+                    z0,
+                    n0,
+                    case["radii"],
+                    case["masses"],
+                    case["beta_deg"],
+                    {label: _spec(v)},
+                    "none",
+                )  # fmt: skip
             )
+            out[label] = v
         except ValueError as err:
             log.warning("chute theory: variant %r has no solution: %s", label, err)
             failed[label] = str(err)
-            del out[label]
     meta["ghd_failed"] = failed
-    return out
+    return out, tables
 
 
 def temperature_ratio_comparison(

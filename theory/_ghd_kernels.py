@@ -514,11 +514,7 @@ def chute_rhs_ghd(
     pdiff: bool,
 ) -> NDArray:  # pragma: no cover - compiled
     """Right-hand side of the GHD chute equilibrium in ln n for T(z) = sum_k coef[k] z^k."""
-    T = 0.0
-    dT = 0.0
-    for k in range(coef.size - 1, -1, -1):
-        dT = dT * z + T
-        T = T * z + coef[k]
+    T, dT = K.polynomial_and_slope(coef, z)
     out = np.empty(2)
     out[0], out[1], _ = dlogn_dz_ghd(
         y[0], y[1], r1, r2, m1, m2, a11, a12, a22, T, dT, gz, tau, tdiff, pdiff

@@ -315,6 +315,17 @@ def temperature_coefficients(
 # the equilibrium ODE (KMO Eq. 27 in ln n) for a polynomial T(z)
 # ---------------------------------------------------------------------------------------------
 @njit(cache=True)
+def polynomial_and_slope(coef: NDArray, z: float) -> tuple[float, float]:  # pragma: no cover
+    """T(z) = sum_k coef[k] z^k and dT/dz (Horner), for the compiled chute right-hand sides."""
+    T = 0.0
+    dT = 0.0
+    for k in range(coef.size - 1, -1, -1):
+        dT = dT * z + T
+        T = T * z + coef[k]
+    return T, dT
+
+
+@njit(cache=True)
 def chute_rhs_polynomial(
     z: float,
     y: NDArray,
@@ -330,11 +341,7 @@ def chute_rhs_polynomial(
     tdiff: bool,
 ) -> NDArray:  # pragma: no cover - compiled
     """Right-hand side of Eq. 27 in ln n for T(z) = sum_k coef[k] z^k, all compiled."""
-    T = 0.0
-    dT = 0.0
-    for k in range(coef.size - 1, -1, -1):
-        dT = dT * z + T
-        T = T * z + coef[k]
+    T, dT = polynomial_and_slope(coef, z)
     h1, h2 = g1, g2
     if tdiff and dT != 0.0:
         b1, b2 = temperature_coefficients(math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, enskog)

@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from theory import _ghd_kernels as G
-from theory import thermo
+from theory import thermo, transport
 
 __all__ = [
     "VARIANT_PREFIX",
@@ -135,25 +135,10 @@ def restitution_matrix(restitution: ArrayLike) -> NDArray[np.float64]:
 
 
 def _prepare(n, radii, masses, restitution, T, temperature_ratio):
-    n = np.asarray(n, dtype=float)
-    radii = np.asarray(radii, dtype=float)
-    masses = np.asarray(masses, dtype=float)
-    if n.ndim == 0 or n.shape[-1] != 2:
-        raise ValueError(f"number densities must have shape (..., 2); got shape {n.shape}")
-    if radii.shape != (2,) or masses.shape != (2,):
-        raise ValueError(
-            f"radii and masses must have shape (2,); got {radii.shape}, {masses.shape}"
-        )
-    if not (np.all(radii > 0) and np.all(masses > 0) and np.all(np.isfinite(radii * masses))):
-        raise ValueError("radii and masses must be finite and positive")
-    if not (np.all(np.isfinite(n)) and np.all(n > 0.0)):
-        raise ValueError("number densities must be finite and positive (both species present)")
+    n, radii, masses, T = transport._as_state(n, radii, masses, T)
     thermo._check_packing(thermo.volume_fraction(n, radii), n)
     e = restitution_matrix(restitution)
     lead = n.shape[:-1]
-    T = np.broadcast_to(np.asarray(T, dtype=float), lead)
-    if not (np.all(np.isfinite(T)) and np.all(T > 0.0)):
-        raise ValueError("the granular temperature must be finite and positive")
     if temperature_ratio is None:
         tau = np.zeros(lead)
     else:
@@ -319,8 +304,6 @@ def binary_diffusivity(
     diffusion at uniform T and p. It is the option ``restitution=`` of
     :func:`theory.transient.prescribed_bed_transient`.
     """
-    from theory import transport
-
     d1 = transport.binary_diffusivity(n, radii, masses, T, order=1)
     ratio = mutual_diffusivity(n, radii, masses, restitution, T) / mutual_diffusivity(
         n, radii, masses, 1.0, T

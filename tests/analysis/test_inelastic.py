@@ -17,7 +17,7 @@ from theory.equilibrium import chute_profile
 from theory.fits import LinearTemperature
 
 
-def _chute_case(tmp_path, ratio: float, e: float = 0.9):
+def _chute_case(tmp_path, ratio: float, e: float = 0.9, t_rel_se: float = 0.005, name="c1"):
     """A chute profile the paper's theory produces for T = 0.8 + 0.05 z (R = 0.7, beta 24),
     with species temperatures T1 = ratio T2 at the mixture T, through chute_prediction."""
     z = np.arange(0.25, 14.0, 0.5)
@@ -42,12 +42,12 @@ def _chute_case(tmp_path, ratio: float, e: float = 0.9):
             "T": T,
             "T_se": 0.01 * T,
             "T1": ratio * T2,
-            "T1_se": 0.005 * ratio * T2,
+            "T1_se": t_rel_se * ratio * T2,
             "T2": T2,
-            "T2_se": 0.005 * T2,
+            "T2_se": t_rel_se * T2,
         }
     )
-    d = tmp_path / "c1"
+    d = tmp_path / name
     d.mkdir()
     prof.to_csv(d / "profiles.csv", index=False)
     chute_prediction(
@@ -147,3 +147,19 @@ def test_claims_rows_and_verdicts(tmp_path):
     tau = rows[rows["claim"].str.contains("segregation time")].iloc[0]
     assert tau["verdict"] == "reproduced" and tau["value"] == pytest.approx(0.99)
     assert (ghd.VARIANT_PREFIX + ", HCS T1/T2") in slope["finding"] or "GHD" in slope["finding"]
+
+
+def test_measured_ratio_error_joins_the_propagated_errors(tmp_path):
+    """The imposed measured T1/T2 is an input of its variant: ten times its SE raises that
+    variant's slope SE and leaves the HCS variant's (which does not read it) unchanged."""
+    slopes = {}
+    for name, rel in (("a", 0.001), ("b", 0.01)):
+        d, _case = _chute_case(tmp_path, ratio=1.3, t_rel_se=rel, name=name)
+        meta = json.loads((d / "theory.json").read_text())
+        slopes[name] = meta["variant_slopes_se"]
+        inputs = meta["error_propagation"]["inputs"]
+        assert any("T1/T2" in x for x in inputs["ghd, measured T1/T2"])
+        assert not any("T1/T2" in x for x in inputs["ghd, HCS T1/T2"])
+    hcs, meas = "ghd, HCS T1/T2", "ghd, measured T1/T2"
+    assert slopes["b"][hcs] == pytest.approx(slopes["a"][hcs], rel=1e-9)
+    assert slopes["b"][meas] > slopes["a"][meas] * 1.01
