@@ -41,7 +41,13 @@ except config_checks.ConfigError as err:
 config_checks.fill_defaults(config, yaml.safe_load(SCHEMA.read_text()))
 
 
-report: "workflow/report/workflow.rst"
+# The report's front page: the one rule claims_table generates from the run (verdict counts,
+# regimes, the claims table, then workflow/report/workflow.rst); the static page until then.
+FRONT_PAGE = f"{config['results_dir']}/front_page.rst"
+_front = Path(FRONT_PAGE).resolve()
+
+
+report: str(_front) if _front.exists() else "workflow/report/workflow.rst"
 
 
 include: "workflow/rules/common.smk"

@@ -40,7 +40,15 @@ import pandas as pd
 
 from analysis.compare import deviation_in_se
 
-__all__ = ["CLAIM_COLUMNS", "claims_html", "claims_table", "convergence_summary"]
+__all__ = [
+    "CLAIM_COLUMNS",
+    "VERDICTS",
+    "claims_html",
+    "claims_table",
+    "convergence_summary",
+    "front_page",
+    "verdict_category",
+]
 
 #: Columns of the claims table.
 CLAIM_COLUMNS = (
@@ -800,12 +808,16 @@ def claims_table(
 def _regimes(run: _Run, cases: str) -> str:
     """The flow regimes of a row's cases (the cases' ``regime`` labels, each once, in order).
 
-    A case without a label is named by its kind: ``isothermal box`` for an MC case.
+    A case without a label is named by its kind: ``isothermal box`` for an MC case,
+    ``frictional chute (DEM)`` for a DEM chute.
     """
     by_name, out = run.by_name, []
     for n in (c.strip() for c in cases.split(",") if c.strip()):
         c = by_name.get(n, {})
-        label = c.get("regime") or ("isothermal box" if c.get("kind") == "box" else "")
+        unlabelled = {"box": "isothermal box"}.get(c.get("kind"), "")
+        if not unlabelled and c.get("engine") == "dem":
+            unlabelled = "frictional chute (DEM)"
+        label = c.get("regime") or unlabelled
         if label and label not in out:
             out.append(label)
     return "; ".join(out)
@@ -858,6 +870,99 @@ def claims_html(table: pd.DataFrame, convergence: pd.DataFrame) -> str:
     parts.append(table.to_html(index=False, escape=True, na_rep="", float_format="%.4g"))
     parts.append("</body></html>")
     return "\n".join(parts)
+
+
+#: The verdict categories of a claims row, in the order the front page counts them (a verdict
+#: string starts with its category; ``not converged (...)`` wraps the would-be verdict).
+VERDICTS = ("reproduced", "differs", "inconclusive", "not testable here", "not converged")
+
+
+def verdict_category(verdict: str) -> str:
+    """The category (:data:`VERDICTS`) a verdict string belongs to.
+
+    Examples
+    --------
+    >>> verdict_category("differs: chi2/bin = 2.25 (> 2)")
+    'differs'
+    >>> verdict_category("not converged (reproduced)")
+    'not converged'
+    """
+    for category in VERDICTS:
+        if verdict.startswith(category):
+            return category
+    raise ValueError(f"verdict {verdict!r} starts with none of {VERDICTS}")
+
+
+def _rst_cell(text: str) -> str:
+    """One cell of an RST ``csv-table`` (quotes doubled, line breaks flattened)."""
+    return '"' + " ".join(str(text).split()).replace('"', '""') + '"'
+
+
+def front_page(table: pd.DataFrame, convergence: pd.DataFrame, template: str) -> str:
+    """The report's front page: verdict counts and regimes, the claims table, then the template.
+
+    The page opens with this run's results (they belong to the run, not to a hand-written
+    text): how many claims rows are reproduced, differ, are inconclusive, not testable or rest
+    on a case that did not converge (:data:`VERDICTS`); the same counts per flow regime; the
+    cases the gate refused or whose window is short; then the claims table, one row per claim
+    and regime with its verdict counts (the per-case numbers are in ``claims.html``). The
+    static description follows (``workflow/report/workflow.rst``: its title is kept on top).
+    The generated part is wrapped in ``{% raw %}`` so that Snakemake's Jinja rendering of the
+    page leaves the claims' text alone.
+
+    Parameters
+    ----------
+    table : pandas.DataFrame
+        :func:`claims_table`.
+    convergence : pandas.DataFrame
+        :func:`convergence_summary` (``case``, ``converged``, ``short_window``).
+    template : str
+        The static front page (RST with Jinja expressions), whose first two lines are the
+        title and its underline.
+
+    Returns
+    -------
+    str
+        RST.
+    """
+    category = table["verdict"].map(verdict_category)
+    regime = table["regime"].fillna("").replace("", "no case (theory only, or not testable)")
+    counts = category.value_counts()
+
+    def _counts(c: pd.Series) -> str:
+        return ", ".join(f"{int((c == v).sum())} {v}" for v in VERDICTS if (c == v).any())
+
+    lines = ["{% raw %}", ""]
+    lines.append(
+        f"**This run's verdicts** ({len(table)} claims rows): "
+        + ", ".join(f"**{int(counts.get(v, 0))}** {v}" for v in VERDICTS)
+        + ". Each verdict is computed from the row's numbers (claims.html_, claims.csv_)."
+    )
+    lines += ["", "**By regime** (rows per flow regime of their cases):", ""]
+    for name in dict.fromkeys(regime):
+        lines.append(f"- {name}: {_counts(category[regime == name])}")
+    bad = convergence.loc[convergence["converged"] == False, "case"]  # noqa: E712
+    lines += ["", "**Not converged**: " + (", ".join(bad) if len(bad) else "none") + "."]
+    if "short_window" in convergence:
+        short = convergence.loc[convergence["short_window"] == True, "case"]  # noqa: E712
+        lines[-1] += " **Short window**: " + (", ".join(short) if len(short) else "none") + "."
+    lines += [
+        "",
+        ".. csv-table:: The claims: verdict counts per claim and regime",
+        '   :header: "claim", "paper", "regime", "rows", "verdicts"',
+        "   :widths: 45, 12, 25, 5, 25",
+        "",
+    ]
+    grouped = table.assign(_category=category, _regime=regime).groupby(
+        ["claim", "_regime"], sort=False
+    )
+    for (claim, reg), rows in grouped:
+        cells = (claim, rows["paper"].iloc[0], reg, len(rows), _counts(rows["_category"]))
+        lines.append("   " + ", ".join(_rst_cell(c) for c in cells))
+    lines += ["", "{% endraw %}", ""]
+    title, _, rest = template.partition("\n")
+    underline, _, body = rest.partition("\n")
+    return "\n".join([title, underline, "", *lines, body.lstrip("\n")])
 
 
 def convergence_summary(cases: Sequence[Mapping], profiles_meta: Mapping[str, str]) -> pd.DataFrame:

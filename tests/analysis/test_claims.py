@@ -204,3 +204,51 @@ def test_every_row_names_the_regime_of_its_cases(tmp_path):
     assert set(by_case.loc[["edmd_dense"]]) == {"dense free surface, 13 deg"}
     assert set(by_case.loc[["edmd_25"]]) == {"stated angle, lid: gas"}
     assert set(by_case.loc[["mc_a"]]) == {"isothermal box"}
+
+
+def test_front_page_opens_with_the_verdict_counts_and_keeps_the_claims_text_verbatim():
+    """The generated front page counts verdicts per category and regime, lists the cases the
+    gate refused, and survives Snakemake's two renderings (Jinja, then docutils) with a claim
+    whose text looks like Jinja."""
+    import docutils.core
+    import jinja2
+
+    from analysis.claims import front_page, verdict_category
+
+    table = pd.DataFrame(
+        {
+            "claim": ["sink {{ x }}", "sink {{ x }}", "sink {{ x }}", "linear"],
+            "paper": ["Fig. 3", "Fig. 3", "Fig. 3", 'Sec. "VI"'],
+            "regime": ["isothermal box", "isothermal box", "sheared gas", ""],
+            "verdict": [
+                "reproduced",
+                "differs: opposite sign at 6.7 SE",
+                "not converged (reproduced)",
+                "inconclusive: 0.3 ± 0.4",
+            ],
+        }
+    )
+    convergence = pd.DataFrame(
+        {"case": ["a", "b"], "converged": [True, False], "short_window": [False, True]}
+    )
+    page = front_page(table, convergence, "Title\n=====\n\nconfig says {{ snakemake.config.x }}\n")
+    assert page.startswith("Title\n=====\n")
+    assert (
+        "**1** reproduced, **1** differs, **1** inconclusive, **0** not testable here, "
+        "**1** not converged" in page
+    )
+    assert "- isothermal box: 1 reproduced, 1 differs" in page
+    assert "**Not converged**: b." in page and "**Short window**: b." in page
+
+    class Snakemake:
+        config = {"x": 42}
+
+    links = "\n\n.. _claims.html: javascript:a()\n.. _claims.csv: javascript:b()\n"  # as Snakemake
+    rendered = jinja2.Environment().from_string(page + links).render(snakemake=Snakemake)
+    assert "sink {{ x }}" in rendered and "config says 42" in rendered
+    html = docutils.core.publish_parts(
+        rendered, writer="html", settings_overrides={"report_level": 2, "halt_level": 2}
+    )["html_body"]
+    assert html.count("<tr") == 1 + 3  # header + (sink, box), (sink, gas), (linear, no case)
+    assert "2 reproduced" not in html
+    assert verdict_category("not testable here: no DEM case") == "not testable here"

@@ -77,6 +77,8 @@ rule claims_table:
         chute_theory=[f"{OUT}/figures/{n}.csv" for n in CHUTE_THEORY],
         # tau_seg with Enskog's and GHD's D12 (the inelastic-theory rows)
         dynamics=lambda wc: [f"{OUT}/{c}/dynamics.json" for c in DYNAMICS["cases"]],
+        # the static front page, which the generated one (FRONT_PAGE) follows with
+        front_page_template=str(Path(workflow.basedir) / "workflow" / "report" / "workflow.rst"),
     output:
         csv=report(
             f"{OUT}/claims.csv",
@@ -91,6 +93,7 @@ rule claims_table:
             subcategory="Claims",
         ),
         convergence=f"{OUT}/convergence_summary.csv",
+        front_page=FRONT_PAGE,
     log:
         "logs/claims_table.log",
     params:

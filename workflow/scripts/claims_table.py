@@ -4,7 +4,7 @@ import logging
 import sys
 from pathlib import Path
 
-from analysis.claims import claims_html, claims_table, convergence_summary
+from analysis.claims import claims_html, claims_table, convergence_summary, front_page
 from granseg.io import atomic_write_text
 
 
@@ -20,6 +20,8 @@ def main(
     figures: list[dict],
     chute_theory: list[dict],
     dynamics: list[str] = (),
+    front_page_template: str | None = None,
+    out_front_page: str | None = None,
 ) -> None:
     by_case = {Path(p).parent.name: p for p in profiles}
     theory_by_case = {Path(p).parent.name: p for p in theory}
@@ -33,6 +35,9 @@ def main(
     atomic_write_text(out_csv, table.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out_convergence, summary.to_csv(index=False, float_format="%.6g"))
     atomic_write_text(out_html, claims_html(table, summary))
+    if out_front_page is not None:
+        template = Path(front_page_template).read_text()
+        atomic_write_text(out_front_page, front_page(table, summary, template))
 
 
 if __name__ == "__main__":
@@ -50,4 +55,6 @@ if __name__ == "__main__":
         list(snakemake.params.figures),
         list(snakemake.params.chute_theory),
         list(snakemake.input.dynamics),
+        snakemake.input.front_page_template,
+        snakemake.output.front_page,
     )
