@@ -172,8 +172,8 @@ def predict_gap(
         Chute angle [deg].
     t_eval : array_like
         Output times [sqrt(R1/g)], starting at 0.
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure.
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
     restitution : float or array_like, optional
         Use GHD's mutual diffusion at this restitution (``restitution=`` of
         :func:`theory.transient.prescribed_bed_transient`); default: the elastic [D12]_2.
@@ -299,8 +299,8 @@ def compare_dynamics(
         Chute angle [deg].
     t_min : float
         Start of the measured fit (the end of a kick, e.g.).
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure.
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
     nu_min, smoothing : float
         Top of the bed and the width of the nu average (:func:`chute_bed`).
     prediction_times : int

@@ -45,6 +45,11 @@ _QC = np.array([k + 2.0 - 1.0 / (k + 2.0) for k in range(_NQ)])
 #: Names of the eight unlike-pair brackets of one ordered pair (i, j), docs/theory.md §3.5.
 PAIR_BRACKETS = ("b00s", "b00c", "b01s", "b01c", "b10s", "b10c", "b11s", "b11c")
 
+#: Kernel codes of the thermal-diffusion closures (the ``closure`` argument of the kernels);
+#: the names, labels and what each closure needs are in :data:`theory.closures.CLOSURES`.
+CLOSURE_NONE = 0
+CLOSURE_ENSKOG = 1
+
 
 # ---------------------------------------------------------------------------------------------
 # BMCSL thermodynamics (docs/theory.md §1.2, §1.4)
@@ -298,17 +303,40 @@ def force_coefficients(
 
 
 @njit(cache=True)
-def temperature_coefficients(
-    n1: float, n2: float, r1: float, r2: float, m1: float, m2: float, b: NDArray, enskog: bool
-) -> tuple[float, float]:  # pragma: no cover - compiled
-    """B_i = (n/n_i)(A_i + s_i k_T), s = (+1, -1), KMO Eq. 27 (k_T = 0 unless ``enskog``)."""
+def closure_thermal_diffusion_ratio(
+    n1: float, n2: float, r1: float, r2: float, m1: float, m2: float, b: NDArray, closure: int
+) -> float:  # pragma: no cover - compiled
+    """k_T of the closure with kernel code ``closure`` (``CLOSURE_*``) at one state, T = 1.
+
+    The one place where the closures differ (NaN for a code without a branch; callers validate
+    the code against :data:`theory.closures.CLOSURES`).
+    """
+    if closure == CLOSURE_NONE:  # lowest-order Jenkins-Mancini truncation
+        return 0.0
+    if closure == CLOSURE_ENSKOG:  # first-approximation RET k_T, docs/theory.md §3.5
+        L, rT, _ = sonine_system(n1, n2, r1, r2, m1, m2, b)
+        return thermal_diffusion_ratio(L, rT, n1 + n2)
+    return math.nan
+
+
+@njit(cache=True)
+def temperature_coefficients_kT(
+    n1: float, n2: float, r1: float, r2: float, m1: float, m2: float, b: NDArray, closure: int
+) -> tuple[float, float, float]:  # pragma: no cover - compiled
+    """B_1, B_2 of :func:`temperature_coefficients` and the k_T they contain."""
     B1, B2 = force_coefficients(n1, n2, r1, r2, m1, m2)
-    if not enskog:
-        return B1, B2
-    L, rT, _ = sonine_system(n1, n2, r1, r2, m1, m2, b)
     ntot = n1 + n2
-    kT = thermal_diffusion_ratio(L, rT, ntot)
-    return B1 + ntot * kT / n1, B2 - ntot * kT / n2
+    kT = closure_thermal_diffusion_ratio(n1, n2, r1, r2, m1, m2, b, closure)
+    return B1 + ntot * kT / n1, B2 - ntot * kT / n2, kT
+
+
+@njit(cache=True)
+def temperature_coefficients(
+    n1: float, n2: float, r1: float, r2: float, m1: float, m2: float, b: NDArray, closure: int
+) -> tuple[float, float]:  # pragma: no cover - compiled
+    """B_i = (n/n_i)(A_i + s_i k_T), s = (+1, -1), KMO Eq. 27, k_T of the closure code."""
+    B1, B2, _ = temperature_coefficients_kT(n1, n2, r1, r2, m1, m2, b, closure)
+    return B1, B2
 
 
 # ---------------------------------------------------------------------------------------------
@@ -335,7 +363,7 @@ def chute_rhs_polynomial(
     m1: float,
     m2: float,
     b: NDArray,
-    enskog: bool,
+    closure: int,
     g1: float,
     g2: float,
     tdiff: bool,
@@ -344,7 +372,9 @@ def chute_rhs_polynomial(
     T, dT = polynomial_and_slope(coef, z)
     h1, h2 = g1, g2
     if tdiff and dT != 0.0:
-        b1, b2 = temperature_coefficients(math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, enskog)
+        b1, b2 = temperature_coefficients(
+            math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, b, closure
+        )
         h1 += b1 * dT
         h2 += b2 * dT
     out = np.empty(2)
@@ -428,10 +458,12 @@ def force_coefficients_many(
 
 @njit(cache=True)
 def temperature_coefficients_many(
-    n: NDArray, r1: float, r2: float, m1: float, m2: float, b: NDArray, enskog: bool
+    n: NDArray, r1: float, r2: float, m1: float, m2: float, b: NDArray, closure: int
 ) -> NDArray:  # pragma: no cover
-    """(N, 2): B_i per state (:func:`temperature_coefficients`)."""
-    out = np.empty((n.shape[0], 2))
+    """(N, 3): B_1, B_2 (:func:`temperature_coefficients`) and k_T of the closure per state."""
+    out = np.empty((n.shape[0], 3))
     for s in range(n.shape[0]):
-        out[s, 0], out[s, 1] = temperature_coefficients(n[s, 0], n[s, 1], r1, r2, m1, m2, b, enskog)
+        out[s, 0], out[s, 1], out[s, 2] = temperature_coefficients_kT(
+            n[s, 0], n[s, 1], r1, r2, m1, m2, b, closure
+        )
     return out

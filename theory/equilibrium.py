@@ -39,9 +39,8 @@ from scipy.integrate import solve_ivp
 
 from theory import _ghd_kernels as GK
 from theory import _kernels as K
-from theory import ghd, thermo
+from theory import closures, ghd, thermo
 from theory._inputs import require_finite, require_inclination
-from theory.transport import CLOSURES
 
 log = logging.getLogger(__name__)
 
@@ -440,11 +439,12 @@ def chute_profile(
         Keep the :math:`B_i\,dT/dz` term (default True).
     pressure_diffusion : bool, optional
         Keep the :math:`m_i\cos\beta` term (default True).
-    closure : {"enskog", "none", "ghd"}, optional
-        Thermal-diffusion closure of ``theory.transport.transport_coefficients``: "enskog"
-        (default, docs/theory.md §3.5) or "none" (:math:`k_T = 0`, so :math:`B_i = nA_i/n_i`);
-        or "ghd", the inelastic Garzó-Hrenya-Dufty theory (:mod:`theory.ghd`,
-        docs/theory.md §12.5): zero mass flux of species 1 and the momentum balance
+    closure : str, optional
+        Thermal-diffusion closure, a name of :data:`theory.closures.CLOSURES` (default
+        "enskog", docs/theory.md §3.5). One with a kernel code sets the :math:`k_T` of
+        :math:`B_i` (that of ``theory.transport.transport_coefficients``); one without (GHD,
+        the inelastic Garzó-Hrenya-Dufty theory of :mod:`theory.ghd`, docs/theory.md §12.5)
+        solves its own equations: zero mass flux of species 1 and the momentum balance
         :math:`dp/dz = -\rho g\cos\beta` with the GHD pressure, in place of Eq. 27. The
         ablations keep their meaning: ``temperature_diffusion=False`` drops every dT/dz term,
         ``pressure_diffusion=False`` drops gravity.
@@ -456,9 +456,10 @@ def chute_profile(
         ``theory.transport.transport_coefficients``, the same numbers through the NumPy API,
         about 20x slower) to use it.
     restitution : float or array_like, shape (2, 2), optional
-        Pair restitution coefficients; required by (and only used with) ``closure="ghd"``.
+        Pair restitution coefficients; required by (and only accepted with) the closures
+        whose entry has ``restitution`` (``"ghd"``).
     temperature_ratio : float, optional
-        With ``closure="ghd"``: impose :math:`T_1/T_2` (e.g. the measured bulk value) instead
+        With such a closure: impose :math:`T_1/T_2` (e.g. the measured bulk value) instead
         of the local HCS ratio.
     nu_max : float, optional
         Volume fraction at which the solve stops with :class:`ProfileError`.
@@ -504,17 +505,19 @@ def chute_profile(
     g2 = float(masses[1]) * cosb if pressure_diffusion else 0.0
 
     m1, m2 = float(masses[0]), float(masses[1])
-    if closure == "ghd":
+    entry = closures.get(closure, name)
+    if entry.code is None:  # a closure with its own chute equations (GHD)
         return _chute_profile_ghd(
             name, z, z0, n0, radii, masses, temp, temperature, cosb, restitution,
             temperature_ratio, temperature_diffusion, pressure_diffusion, nu_max, rtol, atol,
         )  # fmt: skip
-    if closure not in CLOSURES:
-        raise ValueError(f"{name}: closure must be one of {CLOSURES + ('ghd',)}; got {closure!r}")
-    if restitution is not None or temperature_ratio is not None:
-        raise ValueError(f"{name}: restitution and temperature_ratio belong to closure='ghd'")
+    if not entry.restitution and (restitution is not None or temperature_ratio is not None):
+        takes = " or ".join(f"closure={k!r}" for k, c in closures.CLOSURES.items() if c.restitution)
+        raise ValueError(
+            f"{name}: restitution and temperature_ratio belong to {takes}, not closure={closure!r}"
+        )
     consts = K.bracket_constants(m1, m2)
-    enskog = closure == "enskog"
+    code = entry.code
 
     coef = getattr(temp, "coefficients", None)  # polynomial profiles (theory.fits)
     if not callable(temperature):
@@ -524,7 +527,7 @@ def chute_profile(
 
         def rhs_compiled(zz: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
             return K.chute_rhs_polynomial(
-                zz, y, coef_a, r1, r2, m1, m2, consts, enskog, g1, g2, temperature_diffusion
+                zz, y, coef_a, r1, r2, m1, m2, consts, code, g1, g2, temperature_diffusion
             )
 
         return _integrate(rhs_compiled, z, z0, n0, radii, nu_max, name, rtol, atol)
@@ -538,7 +541,7 @@ def chute_profile(
         if temperature_diffusion and dT != 0.0:
             if transport is None:
                 b1, b2 = K.temperature_coefficients(
-                    math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, consts, enskog
+                    math.exp(y[0]), math.exp(y[1]), r1, r2, m1, m2, consts, code
                 )
             else:
                 b1, b2 = (float(v) for v in transport(np.exp(y), radii, masses, T, closure).B)

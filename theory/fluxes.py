@@ -315,8 +315,8 @@ def mass_flux(
         :math:`\nabla\bar n_i` along one direction [-].
     grad_T : array_like
         :math:`\nabla\bar T` along the same direction [-].
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure (``"none"``: :math:`k_T = 0`).
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
 
     Returns
     -------
@@ -382,8 +382,8 @@ def flux_components(
         Granular temperature [-].
     grad_p, grad_T, grad_f : array_like
         :math:`\nabla\bar p`, :math:`\nabla\bar T`, :math:`\nabla f` along one direction [-].
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure.
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
 
     Returns
     -------
@@ -452,8 +452,8 @@ def flux_components_ideal(
         Granular temperature [-].
     grad_p, grad_T, grad_f : array_like
         :math:`\nabla\bar p`, :math:`\nabla\bar T`, :math:`\nabla f` along one direction [-].
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure.
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
 
     Returns
     -------
@@ -521,8 +521,8 @@ def flux_components_equal_size(
         Granular temperature [-].
     grad_p, grad_T, grad_f : array_like
         :math:`\nabla\bar p`, :math:`\nabla\bar T`, :math:`\nabla f` along one direction [-].
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure.
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
 
     Returns
     -------

@@ -551,8 +551,8 @@ def segregation_transient(
         Chute angle [deg] and gravity [g]; the normal component is ``gravity * cos(beta)``.
     temperature_diffusion, pressure_diffusion : bool
         Keep the :math:`B_i\partial_zT` and the :math:`m_ig\cos\beta` terms (ablations of §3.6).
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure (:func:`theory.transport.transport_coefficients`).
+    closure : str
+        Thermal-diffusion closure with a kernel code (:data:`theory.closures.CLOSURES`).
     mechanical_stiffness : float
         :math:`\kappa`, ratio of the mechanical to the interdiffusion relaxation rate.
     rtol, atol : float

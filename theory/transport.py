@@ -51,11 +51,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from theory import _kernels as K
-from theory import thermo
+from theory import closures, thermo
 
 __all__ = [
     "TransportCoefficients",
-    "CLOSURES",
     "binary_diffusivity",
     "sonine_brackets",
     "sonine_right_hand_sides",
@@ -68,9 +67,6 @@ __all__ = [
     "zero_gravity_alpha12",
     "transport_coefficients",
 ]
-
-#: Thermal-diffusion closures accepted by :func:`transport_coefficients`.
-CLOSURES = ("enskog", "none")
 
 
 # ---------------------------------------------------------------------------------------------
@@ -110,9 +106,9 @@ def _as_state(
     return n, radii, masses, T
 
 
-def _check_closure(closure: str) -> None:
-    if closure not in CLOSURES:
-        raise ValueError(f"closure must be one of {CLOSURES}; got {closure!r}")
+def _check_closure(closure: str) -> int:
+    """The kernel code of ``closure`` (:data:`theory.closures.CLOSURES`); ValueError otherwise."""
+    return closures.get(closure, kernel=True).code
 
 
 def _check_order(order: int) -> None:
@@ -174,15 +170,16 @@ def _a_i(
 
 
 def _b_i(
-    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64], enskog: bool
-) -> NDArray[np.float64]:
-    """B_i (..., 2) of KMO Eq. 27 (docs/theory.md §3.6), the kernel the equilibrium ODE uses."""
+    n: NDArray[np.float64], radii: NDArray[np.float64], masses: NDArray[np.float64], code: int
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """B_i (..., 2) of KMO Eq. 27 (docs/theory.md §3.6), the kernel the equilibrium ODE uses,
+    and k_T (...) of the closure with kernel code ``code``."""
     m1, m2 = float(masses[0]), float(masses[1])
     consts = _bracket_constants(m1, m2)
     b = K.temperature_coefficients_many(
-        thermo._flat(n), float(radii[0]), float(radii[1]), m1, m2, consts, enskog
+        thermo._flat(n), float(radii[0]), float(radii[1]), m1, m2, consts, code
     )
-    return b.reshape(n.shape)
+    return b[:, :2].reshape(n.shape), b[:, 2].reshape(n.shape[:-1])
 
 
 def _d12_first(
@@ -674,8 +671,9 @@ def temperature_gradient_coefficients(
         Masses [-].
     T : array_like
         Granular temperature [-] (the result does not depend on it).
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure (see :func:`transport_coefficients`).
+    closure : str
+        Thermal-diffusion closure (:data:`theory.closures.CLOSURES`, see
+        :func:`transport_coefficients`).
 
     Returns
     -------
@@ -721,8 +719,9 @@ def zero_gravity_alpha12(
         Masses [-].
     T : array_like
         Granular temperature [-] (the result does not depend on it).
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure (see :func:`transport_coefficients`).
+    closure : str
+        Thermal-diffusion closure (:data:`theory.closures.CLOSURES`, see
+        :func:`transport_coefficients`).
 
     Returns
     -------
@@ -756,15 +755,17 @@ class TransportCoefficients:
     t0 : numpy.ndarray, shape (..., 2)
         :math:`t_{i0}` from :math:`[D_{12}]_2` [-] (:func:`diffusion_time_coefficients`).
     a0 : numpy.ndarray, shape (..., 2)
-        :math:`a_{i0}` [-] (:func:`thermal_diffusion_coefficients`; zero for ``closure="none"``).
+        :math:`a_{i0} = s_i\,nk_Tt_{i0}` [-] (:func:`thermal_diffusion_coefficients` for
+        ``closure="enskog"``; zero for ``"none"``).
     kT : numpy.ndarray, shape (...)
-        Thermal-diffusion ratio [-] (:func:`thermal_diffusion_ratio`; zero for ``"none"``).
+        Thermal-diffusion ratio [-] of the closure (:func:`thermal_diffusion_ratio` for
+        ``"enskog"``; zero for ``"none"``).
     A : numpy.ndarray, shape (..., 2)
         :math:`A_i` [-] (:func:`temperature_force_coefficients`).
     B : numpy.ndarray, shape (..., 2)
         :math:`B_i = (n/n_i)(A_i + s_ik_T)` [-] (:func:`temperature_gradient_coefficients`).
     closure : str
-        The thermal-diffusion closure used.
+        The thermal-diffusion closure used (:data:`theory.closures.CLOSURES`).
     """
 
     D12: NDArray[np.float64]
@@ -800,11 +801,13 @@ def transport_coefficients(
         Masses [-].
     T : array_like
         Granular temperature [-], broadcastable to ``n.shape[:-1]``.
-    closure : {"enskog", "none"}
-        Thermal-diffusion closure. ``"enskog"`` (default): the first-approximation RET closure
-        of docs/theory.md §3.5. ``"none"``: :math:`a_{i0} = 0` and :math:`k_T = 0`, the lowest-order
-        Jenkins-Mancini truncation, so :math:`B_i = nA_i/n_i`. ``D12`` and ``t0`` are
-        :math:`[D_{12}]_2`-based in both cases, so only thermal diffusion is switched off.
+    closure : str
+        Thermal-diffusion closure: a name of :data:`theory.closures.CLOSURES` with a kernel
+        code. ``"enskog"`` (default) is the first-approximation RET closure of docs/theory.md
+        §3.5; ``"none"`` the lowest-order Jenkins-Mancini truncation :math:`k_T = 0`, so
+        :math:`B_i = nA_i/n_i`. A closure sets :math:`k_T` only: ``D12``, ``t0`` and ``A`` are
+        the same for all, and :math:`a_{i0} = s_i\,nk_Tt_{i0}` (for ``"enskog"`` from the Sonine
+        thermal solution, equal to round-off).
 
     Returns
     -------
@@ -825,18 +828,18 @@ def transport_coefficients(
     ----------
     KMO Eqs. 24-30; Jenkins & Mancini (1989); docs/theory.md §3.2-3.6.
     """
-    _check_closure(closure)
+    code = _check_closure(closure)
     n, radii, masses, T = _as_state(n, radii, masses, T)
     _checked_packing(n, radii)
-    _, _, _, yT, yD, kT = _sonine_unit_T(n, radii, masses)
+    _, _, _, yT, yD, _ = _sonine_unit_T(n, radii, masses)
     d12 = _d12_second(n, masses, T, yD)
     t0 = _t0_from_d12(n, masses, T, d12)
     A = _a_i(n, radii, masses)
-    if closure == "enskog":
+    B, kT = _b_i(n, radii, masses, code)
+    if code == K.CLOSURE_ENSKOG:
+        # the Sonine thermal solution itself, which equals s_i n k_T t_i0 to round-off
         alpha = np.stack([yT[..., 0], -(n[..., 0] / n[..., 1]) * yT[..., 0]], axis=-1)
         a0 = -np.sqrt(2.0 / masses) * alpha
     else:
-        kT = np.zeros(n.shape[:-1])
-        a0 = np.zeros(n.shape)
-    B = _b_i(n, radii, masses, closure == "enskog")
+        a0 = np.array([1.0, -1.0]) * (n.sum(axis=-1) * kT)[..., None] * t0
     return TransportCoefficients(D12=d12, t0=t0, a0=a0, kT=kT, A=A, B=B, closure=closure)

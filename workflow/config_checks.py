@@ -694,6 +694,19 @@ def _check_chute_theory(config: Mapping, name: str) -> None:
         )
 
 
+def _check_closures(config: Mapping) -> None:
+    """The closures the configuration names, against their table (:data:`theory.closures.CLOSURES`:
+    ``dynamics.closure`` and the theory-only chute figures solve with the kernels' closures)."""
+    from theory import closures
+
+    named = {"dynamics.closure": config.get("dynamics", {}).get("closure")}
+    for name, fig in config["chute_theory"].items():
+        named[f"chute_theory.{name}.closure"] = fig.get("closure")
+    for where, closure in named.items():
+        if closure is not None:
+            _library_check(where, lambda c: closures.get(c, kernel=True), {"c": closure})
+
+
 def check_config(config: Mapping, schema: Mapping) -> None:
     """Every check beyond the schema, in order; raise :class:`ConfigError` at the first failure.
 
@@ -728,4 +741,5 @@ def check_config(config: Mapping, schema: Mapping) -> None:
             ) from None
     for name in config["chute_theory"]:
         _check_chute_theory(config, name)
+    _check_closures(config)
     _check_regime_maps(config)

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from theory import _kernels as K
+from theory import closures, thermo
 from theory import equilibrium as eq
-from theory import thermo
 from theory.fits import ConstantTemperature, LinearTemperature, PolynomialTemperature
 from theory.transport import (
     sonine_brackets,
@@ -141,11 +141,12 @@ def test_invalid_inputs():
 # ---------------------------------------------------------------------------------------------
 # chute ODE (Eqs. 27-30)
 # ---------------------------------------------------------------------------------------------
-@pytest.mark.parametrize("closure", ["enskog", "none"])
+@pytest.mark.parametrize("closure", closures.kernel_closures())
 def test_compiled_B_matches_both_forms_of_eq_27(closure):
     # docs/theory.md §3.6: B_i = n A_i/n_i + a_i0/(n_i t_i0) = (n/n_i)(A_i + s_i k_T). The ODE's
-    # kernel is compared with the first form, built from A_i, a_i0, t_i0 of the public API,
-    # and with the second, with k_T = alpha_1^T/alpha_1^D from a LAPACK solve of the Sonine
+    # kernel (every closure of theory.closures with a kernel code) is compared with the first
+    # form, built from A_i, a_i0, t_i0 of the public API, and with the second, with the
+    # closure's k_T; for "enskog" k_T = alpha_1^T/alpha_1^D from a LAPACK solve of the Sonine
     # system (independent of the kernel's Cramer's rule); random states with both species
     # present (x1 in [0.02, 0.98]); round-off of a 3x3 solve, 1e-12
     rng = np.random.default_rng(7)
@@ -153,15 +154,14 @@ def test_compiled_B_matches_both_forms_of_eq_27(closure):
         R, mbar = rng.uniform(0.3, 1.0), rng.uniform(0.05, 1.5)
         n = state_from_nu(rng.uniform(1e-3, 0.6), R, rng.uniform(0.02, 0.98))
         radii, masses = [1.0, R], [1.0, mbar]
-        b = K.temperature_coefficients(
-            n[0], n[1], 1.0, R, 1.0, mbar, K.bracket_constants(1.0, mbar), closure == "enskog"
-        )
+        consts, code = K.bracket_constants(1.0, mbar), closures.get(closure).code
+        b = K.temperature_coefficients(n[0], n[1], 1.0, R, 1.0, mbar, consts, code)
         tc = transport_coefficients(n, radii, masses, 1.0, closure=closure)
         np.testing.assert_allclose(b, n.sum() * tc.A / n + tc.a0 / (n * tc.t0), rtol=1e-12)
         L = sonine_brackets(n, radii, masses, 1.0)
         r_T, r_D = sonine_right_hand_sides(n, radii, masses, 1.0)
         kT = np.linalg.solve(L, r_T)[0] / np.linalg.solve(L, r_D)[0]
-        kT = kT if closure == "enskog" else 0.0
+        kT = kT if closure == "enskog" else float(tc.kT)
         np.testing.assert_allclose(b, n.sum() / n * (tc.A + np.array([1, -1]) * kT), rtol=1e-12)
 
 
@@ -174,7 +174,8 @@ def test_compiled_B_reference_values_theory_md_3_7():
         (0.5, 0.125, 0.4, (10.5155, 1.34554)),
     ]:
         n = state_from_nu(nu, R)
-        b = K.temperature_coefficients(n[0], n[1], 1.0, R, 1.0, m, K.bracket_constants(1, m), True)
+        consts = K.bracket_constants(1, m)
+        b = K.temperature_coefficients(n[0], n[1], 1.0, R, 1.0, m, consts, K.CLOSURE_ENSKOG)
         np.testing.assert_allclose(b, B, rtol=1e-5)
 
 
@@ -268,18 +269,19 @@ def test_no_pressure_diffusion_at_constant_temperature_is_uniform():
     np.testing.assert_allclose(n, np.repeat(n0[:, None], 3, axis=1), rtol=1e-12)
 
 
-def test_reference_transport_hook_gives_the_same_profile():
+@pytest.mark.parametrize("closure", closures.kernel_closures())
+def test_reference_transport_hook_gives_the_same_profile(closure):
     # the optional transport= hook (here the NumPy reference itself) reproduces the compiled
-    # path; species 1 stays >= 2 % of the mixture on this range, where the two B's agree to
-    # ~1e-13, so the profiles agree to the solver tolerance (1e-8)
+    # path, for every closure with a kernel code; species 1 stays >= 2 % of the mixture on
+    # this range, where the two B's agree to ~1e-13, so the profiles agree to the solver
+    # tolerance (1e-8)
     radii, masses, z0 = [1.0, 0.7], [1.0, 0.343], 3.0
     n0 = state_from_nu(0.35, 0.7)
     temp = LinearTemperature(0.8, 0.03)
     z = np.array([0.5, 2.0, 5.0, 8.0])
-    a = eq.chute_profile(z, z0, n0, radii, masses, temp, beta_deg=25.0)
-    b = eq.chute_profile(
-        z, z0, n0, radii, masses, temp, beta_deg=25.0, transport=transport_coefficients
-    )
+    kw = {"beta_deg": 25.0, "closure": closure}
+    a = eq.chute_profile(z, z0, n0, radii, masses, temp, **kw)
+    b = eq.chute_profile(z, z0, n0, radii, masses, temp, transport=transport_coefficients, **kw)
     np.testing.assert_allclose(a, b, rtol=1e-8)
 
 

@@ -130,10 +130,10 @@ def test_elastic_limit_is_revised_enskog_without_thermal_diffusion(n):
     T, dT, gz = 1.3, 0.2, 0.9
     got = GK.dlogn_dz_ghd(y1, y2, r1, r2, m1, m2, 1.0, 1.0, 1.0, T, dT, gz, 0.0, True, True)
     consts = K.bracket_constants(m1, m2)
-    b1, b2 = K.temperature_coefficients(n[0], n[1], r1, r2, m1, m2, consts, False)
+    b1, b2 = K.temperature_coefficients(n[0], n[1], r1, r2, m1, m2, consts, K.CLOSURE_NONE)
     want = K.dlogn_dz(y1, y2, r1, r2, (m1 * gz + b1 * dT) / T, (m2 * gz + b2 * dT) / T)
     np.testing.assert_allclose(got[:2], want[:2], rtol=1e-7)
-    b1e, b2e = K.temperature_coefficients(n[0], n[1], r1, r2, m1, m2, consts, True)
+    b1e, b2e = K.temperature_coefficients(n[0], n[1], r1, r2, m1, m2, consts, K.CLOSURE_ENSKOG)
     enskog = K.dlogn_dz(y1, y2, r1, r2, (m1 * gz + b1e * dT) / T, (m2 * gz + b2e * dT) / T)
     assert abs(enskog[0] - got[0]) > 1e-3
 

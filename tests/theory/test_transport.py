@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from theory import thermo
+from theory import closures, thermo
 from theory import transport as tr
 
 FOUR_PI_3 = 4.0 * np.pi / 3.0
@@ -416,6 +416,38 @@ def test_closure_none(state):
     np.testing.assert_allclose(none.B, n.sum() * full.A / n, rtol=1e-14)
     for name in ("D12", "t0", "A"):
         np.testing.assert_array_equal(getattr(none, name), getattr(full, name))
+
+
+@SETTINGS
+@given(physical_states(), st.sampled_from(closures.kernel_closures()))
+def test_every_closure_sets_kT_only_and_keeps_the_identities(state, closure):
+    # every closure with a kernel code (theory.closures.CLOSURES): D12, t0 and A are those of
+    # any closure; a_i0 = s_i n k_T t_i0, sum_i a_i0/t_i0 = 0 and B_i from both forms of
+    # docs/theory.md §3.6 (round-off; the "enskog" a_i0 comes from alpha^T, see
+    # test_thermal_coefficients_consistent_with_kT); B_i also from the NumPy hook of the ODE
+    n, radii, masses, T = state
+    tc = tr.transport_coefficients(n, radii, masses, T, closure=closure)
+    ref = tr.transport_coefficients(n, radii, masses, T, closure="none")
+    assert tc.closure == closure and np.isfinite(tc.kT)
+    for name in ("D12", "t0", "A"):
+        np.testing.assert_array_equal(getattr(tc, name), getattr(ref, name))
+    ntot, s = n.sum(), np.array([1.0, -1.0])
+    np.testing.assert_allclose(
+        tc.a0, s * ntot * tc.kT * tc.t0, rtol=1e-9, atol=1e-14 * np.abs(ntot * tc.t0).max()
+    )
+    assert abs((tc.a0 / tc.t0).sum()) <= 1e-10 * (np.abs(tc.a0 / tc.t0).max() + 1e-300)
+    np.testing.assert_allclose(tc.B, ntot * tc.A / n + tc.a0 / (n * tc.t0), rtol=1e-10)
+    np.testing.assert_allclose(tc.B, ntot / n * (tc.A + s * tc.kT), rtol=1e-12)
+    np.testing.assert_allclose(
+        tr.temperature_gradient_coefficients(n, radii, masses, T, closure=closure), tc.B, rtol=0
+    )
+
+
+def test_closures_without_a_kernel_code_are_refused():
+    # GHD has its own chute equations (theory.equilibrium), no first-Sonine k_T kernel
+    for name in (c.name for c in closures.CLOSURES.values() if c.code is None):
+        with pytest.raises(ValueError, match="kernel code"):
+            tr.transport_coefficients([0.01, 0.02], [1.0, 0.5], [1.0, 0.125], 1.0, closure=name)
 
 
 def test_batch_equals_loop():

@@ -233,6 +233,18 @@ BAD_INPUTS = [
         [(("cases", "edmd_R0.7", "settings", "frame_interval"), 1e-5)],
         "config: cases.edmd_R0.7: its frames would need 2503.4 GiB in memory",
     ),
+    # closures are checked against theory.closures.CLOSURES (the schema lists none): GHD has
+    # no kernel code, so neither the transient solver nor a theory-only chute figure takes it
+    (
+        "dynamics closure ghd",
+        [(("dynamics", "closure"), "ghd")],
+        "config: dynamics.closure: closure must be one of (",
+    ),
+    (
+        "chute_theory closure unknown",
+        [(("chute_theory", "fig08", "closure"), "jenkins")],
+        "config: chute_theory.fig08.closure: closure must be one of (",
+    ),
 ]
 
 _BUDGET = "the run would stop at its time budget before the time it must reach"
@@ -313,6 +325,38 @@ def test_first_line_names_the_field_and_the_fix(name):
     with pytest.raises(checks.ConfigError) as info:
         validate(edited(base_config(), _ROW[name][1]))
     assert str(info.value).splitlines()[0] == FIRST_LINES[name]
+
+
+def _closure_fields(node, path=""):
+    """Every ``closure`` property of the schema, by its path."""
+    if isinstance(node, dict):
+        for key, value in node.items():
+            where = f"{path}.{key}" if path else key
+            if key == "closure" and isinstance(value, dict) and "type" in value:
+                yield where, value
+            else:
+                yield from _closure_fields(value, where)
+
+
+def test_closures_come_from_their_table():
+    # the schema lists no closure names (a new closure would have to be added there too): the
+    # start-up check accepts exactly the kernel closures of theory.closures.CLOSURES
+    from theory import closures
+
+    fields = dict(_closure_fields(SCHEMA))
+    assert len(fields) == 2, sorted(fields)
+    for where, field in fields.items():
+        assert "enum" not in field and field["default"] in closures.kernel_closures(), where
+    for closure in closures.kernel_closures():
+        validate(
+            edited(
+                base_config(),
+                [
+                    (("dynamics", "closure"), closure),
+                    (("chute_theory", "fig08", "closure"), closure),
+                ],
+            )
+        )
 
 
 def test_resource_limits_leave_the_shipped_configs():

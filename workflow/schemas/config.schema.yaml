@@ -681,8 +681,7 @@ properties:
         default: []
       closure:
         type: string
-        enum: [enskog, none]
-        description: Thermal-diffusion closure of the prediction.
+        description: Thermal-diffusion closure of the prediction, a name of theory.closures.CLOSURES with a kernel code (checked against that table at start-up, workflow/config_checks.py).
         default: enskog
       nu_min:
         type: number
@@ -868,9 +867,8 @@ $defs:
         exclusiveMinimum: 0.0
       closure:
         type: string
-        description: Thermal-diffusion closure (`enskog`, docs/theory.md §3.5; `none`, a_i0 = 0).
+        description: Thermal-diffusion closure, a name of theory.closures.CLOSURES with a kernel code (e.g. `enskog`, docs/theory.md §3.5; checked against that table at start-up, workflow/config_checks.py).
         default: enskog
-        enum: [enskog, none]
 
   sweep:
     type: object
