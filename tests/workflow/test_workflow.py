@@ -363,13 +363,17 @@ def test_dataset_gathers_every_case(finished_run, test_config):
     assert df["unit"].notna().all()
 
 
-def test_report_builds(finished_run):
+def test_report_builds(finished_run, test_config):
     work, cfg = finished_run
     snakemake(work, cfg, "--report", "report.html")
     html = (work / "report.html").read_text(errors="replace")
     assert len(html) > 100_000
     for fig in ("fig03", "fig04", "fig14"):
         assert fig in html
+    # the front page is the one generated from the run: it opens with the verdict counts
+    page = (work / test_config["results_dir"] / "front_page.rst").read_text()
+    assert page.index("This run's verdicts") < page.index("**Pipeline.**")
+    assert "verdicts" in html and "By regime" in html
 
 
 def test_mc_resume_after_kill_in_workflow(tmp_path, test_config):
