@@ -60,7 +60,6 @@ rule all:
     input:
         all_figures(),
         dem_checks(),
-        dynamics_targets(),
-        gate_targets(),
+        claims_targets(),
         dataset_targets(),
     default_target: True

@@ -29,7 +29,7 @@ import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
 from granseg.engine import ENGINES
-from granseg.io import atomic_savefig, atomic_write_text
+from granseg.io import atomic_write_text
 from theory import fits
 from theory import transient as tr
 
@@ -549,67 +549,3 @@ def dynamics_case(
     )
     atomic_write_text(out_json, json.dumps(out, indent=1, default=float))
     return out
-
-
-def figure_dynamics(jsons: list[str], labels: list[str], png: str, csv: str, title: str) -> None:
-    """Measured and predicted gap series per case (one figure per engine) and the tau table."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import json
-
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.4, 4.2))
-    rows = []
-    for k, (j, lab) in enumerate(zip(jsons, labels, strict=True)):
-        d = json.loads(open(j).read())
-        c = f"C{k}"
-        ax.plot(d["t_measured"], d["gap_measured"], ".", ms=2, color=c, label=f"{lab} simulation")
-        ax.plot(
-            d["t_predicted"],
-            d["gap_predicted"],
-            "-",
-            color=c,
-            lw=1.2,
-            label=f"{lab} theory (Enskog D12)",
-        )
-        rows.append(
-            {
-                k2: d[k2]
-                for k2 in (
-                    "case",
-                    "tau_measured",
-                    "tau_measured_se",
-                    "tau_predicted",
-                    "tau_mode",
-                    "tau_predicted_resolved",
-                    "peclet_max",
-                    "tau_diffusive",
-                    "ratio",
-                    "tau_predicted_ghd",
-                    "tau_predicted_ghd_resolved",
-                    "tau_mode_ghd",
-                    "ratio_ghd",
-                    "ghd_failed",
-                    "gap_inf_measured",
-                    "gap_inf_predicted",
-                    "first_frame_time",
-                    "bed_z",
-                    "bed_nu_max",
-                    "verdict",
-                    "failed",
-                )
-                if k2 in d
-            }
-            | {"label": lab}
-        )
-    ax.set_xscale("symlog", linthresh=10.0)
-    ax.set_xlabel("t̄ (from the mixed start)")
-    ax.set_ylabel("z̄1 − z̄2")
-    ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=6, loc="center left", bbox_to_anchor=(1.0, 0.5))
-    fig.tight_layout()
-    atomic_savefig(fig, png, dpi=120)
-    plt.close(fig)
-    atomic_write_text(csv, pd.DataFrame(rows).to_csv(index=False))

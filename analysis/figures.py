@@ -868,36 +868,34 @@ def figure_segregation_map(
 
 
 def figure_chute_theory(
-    theory: str,
+    profiles: list[str],
+    theory: list[str],
     png: str,
     csv: str,
     *,
     name: str,
-    paper_figure: int,
-    radius_ratio: float,
-    density_ratio: float,
-    temperature_coefficients: list[float],
-    temperature_source: str,
-    beta_deg: float = 25.0,
-    z0: float = 4.0,
-    z_min: float = 1.0,
-    z_max: float = 20.0,
-    nu0: float = 0.3,
-    x0: float = 0.5,
-    closure: str = "enskog",
+    paper_figure: int | None,
+    title: str | None,
+    cases: list[dict],
+    comparison: dict,
 ) -> pd.DataFrame:
     r"""Theory-only chute figure: n̄_i(z̄) and ln(n1/n2) for the three variants (Figs. 8, 18).
 
-    The table gives, per variant, the change of ln(n1/n2) from z0 to z0 + 5 R1 and from z0 up to
-    the top of the solved range, so the effect of each mechanism is a number. For equal sizes it
-    adds the coefficients B_1 − B_2 against ν
+    ``theory`` is the one solved table (``chute_theory/<name>.csv``,
+    :func:`theory.ablations.solve_chute_theory`: ``variant``, ``z``, ``n1``, ``n2``,
+    ``ln_ratio``), ``profiles`` is empty and ``cases`` holds the one ``chute_theory:`` entry it
+    was solved with (``radius_ratio``, ``density_ratio``, ``beta_deg``, ``z0``,
+    ``temperature_source``, ...). The table gives, per variant, the change of ln(n1/n2) from z0
+    to z0 + 5 R1 and from z0 up to the top of the solved range, so the effect of each mechanism
+    is a number. For equal sizes it adds the coefficients B_1 − B_2 against ν
     (:func:`theory.ablations.equal_size_temperature_diffusion`): temperature diffusion leaves the
     equal-size number ratio unchanged only if B_1 = B_2.
-
-    ``nu0``, ``x0`` and ``closure`` are the settings the theory was solved with
-    (:func:`theory.ablations.solve_chute_theory`); they are accepted so that the figure takes
-    exactly the keys of its ``chute_theory:`` entry and a misspelt key fails.
     """
+    (entry,) = cases
+    (theory,) = theory
+    radius_ratio, density_ratio = entry["radius_ratio"], entry["density_ratio"]
+    beta_deg, z0 = entry["beta_deg"], entry["z0"]
+    temperature_source = entry["temperature_source"]
     long = pd.read_csv(theory)
     variants = {v: g for v, g in long.groupby("variant", sort=False)}
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4.2))
@@ -982,14 +980,21 @@ def figure_chute_theory(
 
 
 def figure_convergence(
-    convergence_csv: str,
-    profiles_json: str,
+    profiles: list[str],
+    theory: list[str],
     png: str,
     csv: str,
     *,
-    case: dict,
+    name: str,
+    paper_figure: int | None,
+    title: str | None,
+    cases: list[dict],
+    comparison: dict,
 ) -> pd.DataFrame:
     """Convergence panel of one chute case: gap(t), the ln(n1/n2) slope(t), block-SE plateau.
+
+    ``profiles`` is the case's ``convergence.csv`` (the per-frame series of the gate), ``theory``
+    its ``profiles.json`` (the gate's report) and ``cases`` its summary (``case``, ``label``).
 
     Left: the species mean-height gap z̄1 − z̄2 per frame from the start of the run, the
     analysed window shaded, the fitted relaxation gap(t) = g∞ + (g0 − g∞) exp(−t/τ_seg)
@@ -1008,6 +1013,7 @@ def figure_convergence(
         One row per watched series (mean, drift z, τ_corr, MSER at its cap, stationary) plus
         the case-level numbers (τ_seg, window, converged, gap and slope with their SEs).
     """
+    ((convergence_csv,), (profiles_json,), (case,)) = (profiles, theory, cases)
     series = pd.read_csv(convergence_csv)
     meta = json.loads(Path(profiles_json).read_text())
     rep = meta["convergence"]
@@ -1106,12 +1112,12 @@ def figure_convergence(
             _mark_not_converged_quiet(a)
     fig.suptitle(head, fontsize=8, color="darkred" if not meta["converged"] else "black")
     rows = []
-    for name, st in (rep.get("series") or {}).items():
+    for series_name, st in (rep.get("series") or {}).items():
         rows.append(
             {
                 "case": case["case"],
                 "converged": meta["converged"],
-                "series": name,
+                "series": series_name,
                 **{
                     k: st.get(k)
                     for k in (

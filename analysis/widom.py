@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from granseg.io import atomic_savefig, atomic_write_text
+from granseg.io import atomic_write_text
 from granseg.stats import block_means, block_se
 
 __all__ = ["WidomProfile", "insertion_successes", "widom_profile", "path_reversal_lhs"]
@@ -657,60 +657,3 @@ def eq61_test(
     res["measured_predicts_reversal"] = bool(res["lhs_measured"] > res["rhs"])
     res["bmcsl_predicts_reversal"] = bool(res["lhs_bmcsl_partial"] > res["rhs"])
     return res
-
-
-def figure_widom(csvs: list[str], jsons: list[str], labels: list[str], png: str, csv: str) -> None:
-    r"""Measured :math:`\mu_i^E(z)` against BMCSL per case, and the Eq. 61 table."""
-    import json
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import pandas as pd
-
-    fig, axes = plt.subplots(1, len(csvs), figsize=(4.2 * len(csvs), 3.8), squeeze=False)
-    rows = []
-    for ax, c, j, lab in zip(axes[0], csvs, jsons, labels, strict=True):
-        t = pd.read_csv(c)
-        meta = json.loads(open(j).read())
-        for i, col in ((1, "C0"), (2, "C3")):
-            ok = t[f"successes{i}"] >= 20
-            ax.errorbar(
-                t["z"][ok],
-                t[f"muE{i}"][ok],
-                yerr=t[f"muE{i}_se"][ok],
-                fmt="o",
-                ms=3,
-                color=col,
-                label=f"Widom, species {i}",
-            )
-            ax.plot(t["z"], t[f"muE{i}_bmcsl"], "-", color=col, lw=1, label=f"BMCSL local ν, {i}")
-            ax.plot(
-                t["z"],
-                t[f"muE{i}_bmcsl_smeared"],
-                "--",
-                color=col,
-                lw=1,
-                label=f"BMCSL exclusion-averaged, {i}",
-            )
-        ax.set_yscale("log")
-        ax.set_xlabel("z̄")
-        ax.set_ylabel("μ_i^E / (m1 g R1)")
-        ax.set_title(lab, fontsize=9)
-        e = meta["eq61"]
-        rows.append(
-            {
-                "case": meta["case"],
-                "label": lab,
-                **{k: v for k, v in e.items() if not isinstance(v, list)},
-                "z_range": e.get("z_range"),
-                "nu_range": e.get("nu_range"),
-                **{f"dilute_{s}_{k}": v for s, d in meta["dilute"].items() for k, v in d.items()},
-            }
-        )
-    axes[0][-1].legend(fontsize=6, loc="upper right")
-    fig.tight_layout()
-    atomic_savefig(fig, png, dpi=120)
-    plt.close(fig)
-    atomic_write_text(csv, pd.DataFrame(rows).to_csv(index=False))

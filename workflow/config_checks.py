@@ -22,7 +22,7 @@ from typing import Any
 import jsonschema
 import numpy as np
 
-from analysis.figure_kinds import figure_kind
+from analysis.figure_kinds import SOURCES, figure_kind
 from granseg.engine import ENGINES, case_fields, engine_checks, engine_spec, engines_of_kind
 
 __all__ = [
@@ -34,6 +34,7 @@ __all__ = [
     "check_finite",
     "run_settings",
     "regime_points",
+    "implied_figures",
 ]
 
 
@@ -617,6 +618,40 @@ def _check_case(config: Mapping, schema: Mapping, name: str) -> None:
         )
 
 
+def implied_figures(config: Mapping) -> dict[str, tuple[dict[str, Any], str]]:
+    """The figures other blocks imply: name -> (figure entry, the block that implies it).
+
+    Drawn by the same rule as the entries of ``figures:`` and shaped like them (``kind``,
+    ``cases``, ``paper_figure``, ``title``): one ``chute_theory`` figure per ``chute_theory:``
+    entry (named like it), one ``widom`` figure ``widom`` of the ``widom:`` cases, one
+    ``dynamics`` figure ``dynamics_<engine>`` per engine of the ``dynamics:`` cases and one
+    ``convergence`` panel ``convergence_<case>`` per chute case.
+    """
+    out: dict[str, tuple[dict[str, Any], str]] = {}
+    for name, entry in (config.get("chute_theory") or {}).items():
+        fig = {"kind": "chute_theory", "cases": [name], "paper_figure": entry["paper_figure"]}
+        out[name] = ({**fig, "title": None}, "`chute_theory:`")
+    widom = (config.get("widom") or {}).get("cases") or []
+    if widom:
+        fig = {"kind": "widom", "cases": list(widom), "paper_figure": None, "title": None}
+        out["widom"] = (fig, "`widom:`")
+    dynamics = (config.get("dynamics") or {}).get("cases") or []
+    cases = config["cases"]
+    for engine in sorted({cases[n]["engine"] for n in dynamics if n in cases}):
+        fig = {
+            "kind": "dynamics",
+            "cases": [n for n in dynamics if n in cases and cases[n]["engine"] == engine],
+            "paper_figure": None,
+            "title": f"Segregation dynamics, {engine.upper()} chutes: gap from the mixed start",
+        }
+        out[f"dynamics_{engine}"] = (fig, "`dynamics:`")
+    for name, case in cases.items():
+        if engine_spec(case["engine"]).kind == "chute":
+            fig = {"kind": "convergence", "cases": [name], "paper_figure": None, "title": None}
+            out[f"convergence_{name}"] = (fig, f"`cases:` (the convergence panel of {name})")
+    return out
+
+
 def _check_figure(config: Mapping, name: str) -> None:
     fig = config["figures"][name]
     cases = config["cases"]
@@ -624,15 +659,21 @@ def _check_figure(config: Mapping, name: str) -> None:
         spec0 = figure_kind(fig["kind"], field=f"config: figures.{name}.kind")
     except ValueError as err:
         raise ConfigError(str(err)) from None
-    if spec0.source == "regime_maps":
-        maps = config.get("regime_maps") or {}
+    if spec0.source != "cases":
+        block, what = SOURCES[spec0.source]
+        entries = config.get(block) or {}
         for m in fig["cases"]:
-            if m not in maps:
+            if m not in entries:
                 raise ConfigError(
                     f"config: figures.{name}.cases names '{m}', which is not under "
-                    f"`regime_maps:` (a {fig['kind']} figure draws regime maps); known maps: "
-                    f"{', '.join(maps) or 'none'}"
+                    f"`{block}:` (a {fig['kind']} figure draws {what}); known: "
+                    f"{', '.join(entries) or 'none'}"
                 )
+        if spec0.single_case and len(fig["cases"]) != 1:
+            raise ConfigError(
+                f"config: figures.{name}.cases lists {len(fig['cases'])} entries; a "
+                f"{fig['kind']} figure draws exactly one"
+            )
         return
     for case in fig["cases"]:
         if case not in cases:
@@ -705,12 +746,12 @@ def check_config(config: Mapping, schema: Mapping) -> None:
         The configuration schema (its engine blocks check the per-case ``settings``).
     """
     check_finite(config)
-    clash = set(config["figures"]) & set(config["chute_theory"])
-    if clash:
-        raise ConfigError(
-            f"config: {', '.join(sorted(clash))} named under both `figures:` and `chute_theory:`; "
-            "figure names must be unique"
-        )
+    for name, (_, origin) in implied_figures(config).items():
+        if name in config["figures"]:
+            raise ConfigError(
+                f"config: {name} named under both `figures:` and {origin}; figure names must be "
+                "unique"
+            )
     for name in config["figures"]:
         _check_figure(config, name)
     # resources before any job: bins the binning allocates, budgets, then each case's frames

@@ -22,6 +22,9 @@ from analysis.steady import (
 )
 from granseg.frames import Frame, write_frame
 
+#: The figure arguments of the convergence kind besides its case (analysis.figure_kinds).
+_FIGURE = {"name": "convergence_c", "paper_figure": None, "title": None, "comparison": {}}
+
 
 def _ar1(rng, n, phi=0.8, sigma=1.0):
     eps = rng.normal(scale=sigma, size=n)
@@ -277,11 +280,12 @@ def test_convergence_panel_of_a_refused_run(tmp_path):
     from analysis.figures import figure_convergence
 
     table = figure_convergence(
-        tmp_path / "c.csv",
-        tmp_path / "p.json",
+        [tmp_path / "c.csv"],
+        [tmp_path / "p.json"],
         tmp_path / "f.png",
         tmp_path / "f.csv",
-        case={"case": "sink", "label": "sinking"},
+        **_FIGURE,
+        cases=[{"case": "sink", "label": "sinking"}],
     )
     case_row = table[table["series"] == "case"].iloc[0]
     assert not case_row["converged"] and "gap" in case_row["reasons"]
@@ -386,10 +390,11 @@ def test_bin_profiles_of_a_chute_writes_blocks_and_the_window_check(tmp_path):
     from analysis.figures import figure_convergence
 
     table = figure_convergence(
-        tmp_path / "convergence.csv",
-        tmp_path / "profiles.json",
+        [tmp_path / "convergence.csv"],
+        [tmp_path / "profiles.json"],
         tmp_path / "f.png",
         tmp_path / "f.csv",
-        case={"case": "c", "label": "c"},
+        **_FIGURE,
+        cases=[{"case": "c", "label": "c"}],
     )
     assert table.iloc[0]["short_window"] == False  # noqa: E712

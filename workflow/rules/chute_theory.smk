@@ -1,4 +1,5 @@
 # Theory-only chute figures (paper Figs. 8, 18): Eq. 27 with each diffusion mechanism switched off.
+# Each `chute_theory:` entry implies a figure of kind chute_theory of the same name (rule figure).
 
 
 rule solve_chute_theory:
@@ -17,28 +18,3 @@ rule solve_chute_theory:
         },
     script:
         "../scripts/solve_chute_theory.py"
-
-
-rule figure_chute_theory:
-    input:
-        theory=rules.solve_chute_theory.output.csv,
-    output:
-        png=report(
-            f"{OUT}/figures/{{name}}.png",
-            caption="../report/chute_theory.rst",
-            category="Figures",
-            subcategory="Chute theory (no simulation)",
-        ),
-        csv=report(
-            f"{OUT}/figures/{{name}}.csv",
-            caption="../report/chute_theory_table.rst",
-            category="Comparison tables",
-        ),
-    log:
-        "logs/figure_chute_theory/{name}.log",
-    wildcard_constraints:
-        name="|".join(map(re.escape, CHUTE_THEORY)) or "(?!)",
-    params:
-        figure=lambda wc: {"name": wc.name, **CHUTE_THEORY[wc.name]},
-    script:
-        "../scripts/figure_chute_theory.py"

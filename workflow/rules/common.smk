@@ -4,7 +4,7 @@ import sys
 
 import yaml
 
-from analysis.figure_kinds import figure_kind
+from analysis.figure_kinds import figure_kind, input_files
 from granseg.engine import ENGINES, engine_spec, engines_of_kind
 
 # Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
@@ -86,6 +86,14 @@ def profile_settings(wildcards):
 
 _check_config()
 
+# Every figure of the report, drawn by the one rule `figure`: the entries of `figures:` and those
+# that `chute_theory:`, `widom:`, `dynamics:` and the chute cases imply
+# (config_checks.implied_figures: fig08, widom, dynamics_<engine>, convergence_<case>).
+ALL_FIGURES = {
+    **FIGURES,
+    **{name: fig for name, (fig, _) in config_checks.implied_figures(config).items()},
+}
+
 
 def case_of(wildcards):
     return CASES[wildcards.case]
@@ -124,6 +132,7 @@ def case_summary(name):
         "radius_ratio": case["radius_ratio"],
         "density_ratio": case["density_ratio"],
         "temperature": case["temperature"],
+        "box_width": case.get("box_width"),
         "seed": case["seed"],
         "z0": case["z0"] if case["z0"] is not None else config["theory"]["z0"],
         "agreement_height": (
@@ -167,44 +176,68 @@ def cases_with_output(output):
 
 
 def all_figures():
-    names = [*FIGURES, *config["chute_theory"]]
-    return [f"{OUT}/figures/{name}.{ext}" for name in names for ext in ("png", "csv")]
+    return [f"{OUT}/figures/{name}.{ext}" for name in ALL_FIGURES for ext in ("png", "csv")]
 
 
 def figure_inputs(wildcards):
-    fig = FIGURES[wildcards.figure]
-    cases = fig["cases"]
+    """The inputs of one figure, as its kind's table entry names them (FigureKind.inputs)."""
+    fig = ALL_FIGURES[wildcards.figure]
+    names = fig["cases"]
     if figure_kind(fig["kind"]).source == "regime_maps":
         # REGIME_POINTS: expanded once, in regime.smk (included after this file, read at DAG time)
-        points = [n for n, p in REGIME_POINTS.items() if p["map"] in cases]
-        return {"profiles": [f"{OUT}/regime/{n}/regime.json" for n in points], "theory": []}
-    return {
-        "profiles": [f"{OUT}/{c}/profiles.csv" for c in cases],
-        "theory": [f"{OUT}/{c}/theory.csv" for c in cases],
-    }
+        names = [n for n, p in REGIME_POINTS.items() if p["map"] in fig["cases"]]
+    return input_files(fig["kind"], names, OUT)
+
+
+def figure_summaries(fig):
+    """What a figure's `cases` name, as its plotting function gets them: case summaries, or the
+    entries of the block its kind draws from (`regime_maps:` with `map`, `chute_theory:` with
+    `name`)."""
+    source = figure_kind(fig["kind"]).source
+    if source == "cases":
+        return [case_summary(c) for c in fig["cases"]]
+    key = {"regime_maps": "map", "chute_theory": "name"}[source]
+    return [{key: n, **config[source][n]} for n in fig["cases"]]
 
 
 def figure_params(wildcards):
-    fig = FIGURES[wildcards.figure]
+    fig = ALL_FIGURES[wildcards.figure]
+    spec = figure_kind(fig["kind"])
+    paper = fig["paper_figure"]
     return {
         "name": wildcards.figure,
-        "paper_figure": fig["paper_figure"],
-        "title": fig["title"] or f"Fig. {fig['paper_figure']} (Khakhar, McCarthy & Ottino 1999)",
-        "cases": (
-            [{"map": m, **config["regime_maps"][m]} for m in fig["cases"]]
-            if figure_kind(fig["kind"]).source == "regime_maps"
-            else [case_summary(c) for c in fig["cases"]]
-        ),
+        "paper_figure": paper,
+        "title": fig["title"]
+        or (f"Fig. {paper} (Khakhar, McCarthy & Ottino 1999)" if paper else spec.caption),
+        "cases": figure_summaries(fig),
         "comparison": {
-            k: config["theory"][k]
-            for k in (
-                "max_relative_error",
-                "agreement_height",
-                "dilute_volume_fraction",
-                "z0_window",
-            )
+            **{
+                k: config["theory"][k]
+                for k in (
+                    "max_relative_error",
+                    "agreement_height",
+                    "dilute_volume_fraction",
+                    "z0_window",
+                )
+            },
+            # the settings of the block the kind measures with (e.g. `widom:`), without its cases
+            **(
+                {spec.settings: {k: v for k, v in config[spec.settings].items() if k != "cases"}}
+                if spec.settings
+                else {}
+            ),
         },
     }
+
+
+def figure_report(what):
+    """The report category or subcategory of a figure, from its kind (FigureKind.category)."""
+
+    def of(wildcards):
+        value = getattr(figure_kind(ALL_FIGURES[wildcards.figure]["kind"]), what)
+        return value.format(figure=wildcards.figure) if value else value
+
+    return of
 
 
 def dem_checks():

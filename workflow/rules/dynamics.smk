@@ -1,5 +1,6 @@
 # Beyond the paper: Widom insertion in the MC frames (flux reversal, Eq. 61) and the segregation
-# dynamics of the chutes against the transient theory (theory.transient).
+# dynamics of the chutes against the transient theory (theory.transient). `widom:` implies the
+# figure `widom` and `dynamics:` one figure `dynamics_<engine>` per engine (rule figure).
 
 WIDOM = config["widom"]
 DYNAMICS = config["dynamics"]
@@ -20,16 +21,6 @@ def _check_dynamics_config():
 
 
 _check_dynamics_config()
-
-
-def dynamics_targets():
-    """Figures and tables of this stage (targets for rule all)."""
-    out = []
-    if WIDOM["cases"]:
-        out += [f"{OUT}/figures/widom.png", f"{OUT}/figures/widom.csv"]
-    for engine in sorted({CASES[n]["engine"] for n in DYNAMICS["cases"]}):
-        out += [f"{OUT}/figures/dynamics_{engine}.png", f"{OUT}/figures/dynamics_{engine}.csv"]
-    return out
 
 
 rule widom:
@@ -56,27 +47,6 @@ rule widom:
     threads: 1
     script:
         "../scripts/widom.py"
-
-
-rule figure_widom:
-    input:
-        csv=[f"{OUT}/{c}/widom.csv" for c in WIDOM["cases"]],
-        meta=[f"{OUT}/{c}/widom.json" for c in WIDOM["cases"]],
-    output:
-        png=report(
-            f"{OUT}/figures/widom.png",
-            caption="../report/widom.rst",
-            category="Beyond the paper",
-        ),
-        csv=f"{OUT}/figures/widom.csv",
-    log:
-        "logs/figure_widom/widom.log",
-    params:
-        labels=[case_label(c) + (f", box {CASES[c]['box_width']:g}" if CASES[c]["box_width"] else "")
-                for c in WIDOM["cases"]],
-        settings={k: WIDOM[k] for k in WIDOM},
-    script:
-        "../scripts/figure_widom.py"
 
 
 rule dynamics:
@@ -106,28 +76,3 @@ rule dynamics:
     threads: 1
     script:
         "../scripts/dynamics.py"
-
-
-rule figure_dynamics:
-    input:
-        lambda wc: [
-            f"{OUT}/{c}/dynamics.json" for c in DYNAMICS["cases"] if CASES[c]["engine"] == wc.engine
-        ],
-    output:
-        png=report(
-            f"{OUT}/figures/dynamics_{{engine}}.png",
-            caption="../report/dynamics.rst",
-            category="Beyond the paper",
-            subcategory="{engine}",
-        ),
-        csv=f"{OUT}/figures/dynamics_{{engine}}.csv",
-    wildcard_constraints:
-        engine="|".join(map(re.escape, engines_of_kind("chute"))),
-    log:
-        "logs/figure_dynamics/{engine}.log",
-    params:
-        labels=lambda wc: [case_label(c) for c in DYNAMICS["cases"] if CASES[c]["engine"] == wc.engine],
-        title=lambda wc: f"Segregation dynamics, {wc.engine.upper()} chutes: gap from the mixed start",
-        settings={k: DYNAMICS[k] for k in DYNAMICS},
-    script:
-        "../scripts/figure_dynamics.py"

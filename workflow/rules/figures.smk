@@ -1,6 +1,8 @@
 # Figures of the report: simulation points with error bars under kinetic-theory lines, plus a table
-# of the quantitative comparison behind each figure. One rule for every kind of `figures:`; the
-# script calls the kind's plotting function from analysis.figure_kinds.FIGURE_KINDS.
+# of the numbers behind each figure. One rule for every figure (ALL_FIGURES: `figures:` and the
+# figures that `chute_theory:`, `widom:`, `dynamics:` and the chute cases imply); the kind's entry
+# in analysis.figure_kinds.FIGURE_KINDS names its inputs, plotting function and report category,
+# and its section of workflow/report/figure.rst is the caption of the figure and of its table.
 
 
 rule figure:
@@ -10,63 +12,33 @@ rule figure:
         png=report(
             f"{OUT}/figures/{{figure}}.png",
             caption="../report/figure.rst",
-            category="Figures",
-            subcategory="{figure}",
+            category=figure_report("category"),
+            subcategory=figure_report("subcategory"),
         ),
         csv=report(
             f"{OUT}/figures/{{figure}}.csv",
-            caption="../report/comparison_table.rst",
+            caption="../report/figure.rst",
             category="Comparison tables",
         ),
     wildcard_constraints:
-        figure="|".join(map(re.escape, FIGURES)) or "(?!)",
+        figure="|".join(map(re.escape, ALL_FIGURES)) or "(?!)",
     log:
         "logs/figure/{figure}.log",
     params:
         # the plotting function and the caption section of the figure's kind
         # (analysis.figure_kinds.FIGURE_KINDS; workflow/report/figure.rst)
-        kind=lambda wc: FIGURES[wc.figure]["kind"],
+        kind=lambda wc: ALL_FIGURES[wc.figure]["kind"],
         figure=figure_params,
     script:
         "../scripts/figure.py"
 
 
-# Convergence panel of every chute case and the claims table of the whole run (report front page).
+# The claims table of the whole run (report front page).
 
 
-def chute_case_names():
-    return [n for n, c in CASES.items() if engine_spec(c["engine"]).kind == "chute"]
-
-
-def gate_targets():
-    """Convergence panels of the chute cases and the claims table (targets for rule all)."""
-    return [
-        *(f"{OUT}/figures/convergence_{n}.{ext}" for n in chute_case_names() for ext in ("png", "csv")),
-        f"{OUT}/claims.csv",
-        f"{OUT}/claims.html",
-    ]
-
-
-rule figure_convergence:
-    input:
-        series=f"{OUT}/{{case}}/convergence.csv",
-        meta=f"{OUT}/{{case}}/profiles.json",
-    output:
-        png=report(
-            f"{OUT}/figures/convergence_{{case}}.png",
-            caption="../report/convergence.rst",
-            category="0 Claims and convergence",
-            subcategory="Convergence panels",
-        ),
-        csv=f"{OUT}/figures/convergence_{{case}}.csv",
-    wildcard_constraints:
-        case=cases_of_kind("chute"),
-    log:
-        "logs/figure_convergence/{case}.log",
-    params:
-        case=lambda wc: case_summary(wc.case),
-    script:
-        "../scripts/figure_convergence.py"
+def claims_targets():
+    """The claims table (targets for rule all)."""
+    return [f"{OUT}/claims.csv", f"{OUT}/claims.html"]
 
 
 rule claims_table:

@@ -1010,7 +1010,7 @@ $defs:
   figure:
     type: object
     additionalProperties: false
-    required: [kind, cases, paper_figure]
+    required: [kind, cases]
     properties:
       kind:
         type: string
@@ -1022,9 +1022,17 @@ $defs:
           across them, e.g. a sweep's, with the full, no-T-diffusion and no-p-diffusion theories),
           regime_map (the classified runs of the regime maps its `cases` name, `regime_maps:`),
           inelastic_theory (chute cases' ln(n1/n2) slopes against the paper's theory with the measured T
-          and the inelastic GHD theory, and the measured against predicted T1/T2).
+          and the inelastic GHD theory, and the measured against predicted T1/T2),
+          chute_theory (the theory-only profiles of the one `chute_theory:` entry its `cases` names),
+          widom (Widom insertion into MC cases: mu_i^E(z) against BMCSL and the Eq. 61 test, with the
+          settings of `widom:`), dynamics (the gap z1 - z2 of chute cases from the mixed start against
+          the transient theory, with the settings of `dynamics:`), convergence (the convergence panel
+          of one chute case). The workflow adds the chute_theory, widom, dynamics and convergence
+          figures that `chute_theory:`, `widom:`, `dynamics:` and the chute cases imply
+          (docs/figures.md); an entry here draws another. The kinds are the table
+          analysis.figure_kinds.FIGURE_KINDS.
         enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map, regime_map,
-               inelastic_theory]
+               inelastic_theory, chute_theory, widom, dynamics, convergence]
       cases:
         type: array
         description: Cases drawn in the figure.
@@ -1032,11 +1040,14 @@ $defs:
         items:
           type: string
       paper_figure:
-        type: integer
-        description: Number of the figure of Khakhar, McCarthy & Ottino (1999) that this figure reproduces.
+        type: [integer, "null"]
+        description: >
+          Number of the figure of Khakhar, McCarthy & Ottino (1999) that this figure reproduces; null
+          for a figure beyond the paper.
+        default: null
         minimum: 1
         maximum: 21
       title:
         type: [string, "null"]
-        description: Figure title; null uses the paper figure number.
+        description: Figure title; null uses the paper figure number (or the kind's caption).
         default: null

@@ -1,5 +1,5 @@
-"""Rule figure: one report figure and its table, the plotting function of its kind
-(analysis.figure_kinds.FIGURE_KINDS)."""
+"""Rule figure: one report figure and its table, drawn by the plotting function of its kind
+(analysis.figure_kinds.FIGURE_KINDS) from the inputs the kind names."""
 
 import logging
 import sys
