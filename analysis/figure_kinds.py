@@ -14,7 +14,7 @@ its table). Every plotting function is called alike::
 
     function(profiles, theory, png, csv, name=, paper_figure=, title=, cases=, comparison=)
 
-Adding a figure kind (e.g. of a new observable of the profiles) is four files:
+Adding a figure kind (e.g. of a new observable of the profiles) and drawing it is four files:
 
 1. a plotting function with that signature (``analysis.figures``, ``analysis.figures_beyond``
    or another report-side module), writing the PNG and its CSV table through :mod:`granseg.io`
@@ -23,12 +23,13 @@ Adding a figure kind (e.g. of a new observable of the profiles) is four files:
    draws, which kinds of engine, :data:`granseg.engine.ENGINE_KINDS`);
 3. its caption: a ``{% elif kind == "<kind>" %}`` section of ``workflow/report/figure.rst``
    (what the figure shows, then what its table holds);
-4. the value in the ``kind`` enum of ``$defs.figure`` in ``workflow/schemas/config.schema.yaml``.
+4. an entry under ``figures:`` of a configuration naming the kind, which draws it.
 
-A configuration then draws it with an entry under ``figures:`` naming the kind.
-``tests/analysis/test_figure_kinds.py`` fails when any of the four disagree (and renders every
-caption section). The functions are named by ``"module:attribute"`` strings and imported only
-when a figure is drawn, so the start-up configuration checks read this table without importing
+The schema lists no kinds: the start-up check (``workflow/config_checks.py``) refuses a kind
+that is not in this table, naming ``figures.<name>.kind``.
+``tests/analysis/test_figure_kinds.py`` fails when 1–3 disagree (and renders every caption
+section). The functions are named by ``"module:attribute"`` strings and imported only when a
+figure is drawn, so the start-up configuration checks read this table without importing
 matplotlib or the theory.
 
 Examples
@@ -125,7 +126,7 @@ class FigureKind:
     subcategory: str | None = "{figure}"
 
 
-#: kind -> :class:`FigureKind`. The ``kind`` enum of the schema holds exactly these names.
+#: kind -> :class:`FigureKind`: the one list of kinds (the schema lists none).
 FIGURE_KINDS: dict[str, FigureKind] = {
     "number_density": FigureKind(
         "analysis.figures:figure_number_density",

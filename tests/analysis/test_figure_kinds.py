@@ -1,7 +1,8 @@
-"""The figure-kind table, the schema's kind enum, the captions and the plotting functions agree.
+"""The figure-kind table, the captions and the plotting functions agree.
 
-A figure kind is a plotting function, its table entry, its caption sections and a schema enum
-value (analysis.figure_kinds); each test fails when one of them is added without the others. The
+A figure kind is a plotting function, its table entry and its caption sections
+(analysis.figure_kinds); each test fails when one of them is added without the others. The
+schema lists no kinds: the start-up check refuses a kind the table does not hold. The
 figures other blocks imply (config_checks.implied_figures) are entries of the same table.
 """
 
@@ -42,10 +43,10 @@ def _sections(path: Path) -> list[str]:
     return re.findall(r'kind == "(\w+)"', path.read_text())
 
 
-def test_table_holds_exactly_the_schema_enum():
-    enum = SCHEMA["$defs"]["figure"]["properties"]["kind"]["enum"]
-    assert sorted(enum) == sorted(FIGURE_KINDS)
-    assert len(enum) == len(set(enum))
+def test_the_schema_lists_no_kinds_so_the_table_is_the_one_list():
+    kind = SCHEMA["$defs"]["figure"]["properties"]["kind"]
+    assert "enum" not in kind and kind["type"] == "string"
+    assert "analysis.figure_kinds.FIGURE_KINDS" in " ".join(kind["description"].split())
 
 
 def test_every_kind_has_its_two_caption_sections_in_the_one_template():
@@ -185,12 +186,7 @@ def _validated_test_config() -> dict:
 
 
 def test_unknown_kind_is_refused_at_config_check_naming_the_field():
-    # by the schema's enum at start-up ...
-    cfg = yaml.safe_load((ROOT / "config" / "test.yaml").read_text())
-    cfg["figures"]["fig03"]["kind"] = "histogram"
-    with pytest.raises(checks.ConfigError, match=r"^config: figures\.fig03\.kind: 'histogram'"):
-        checks.check_schema(cfg, SCHEMA)
-    # ... and by the table itself, should the schema ever let one through
+    # the schema lets any string through; the table refuses it at start-up
     cfg = _validated_test_config()
     cfg["figures"]["fig03"]["kind"] = "histogram"
     with pytest.raises(

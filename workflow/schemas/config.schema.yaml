@@ -1028,9 +1028,8 @@ $defs:
           of one chute case). The workflow adds the chute_theory, widom, dynamics and convergence
           figures that `chute_theory:`, `widom:`, `dynamics:` and the chute cases imply
           (docs/figures.md); an entry here draws another. The kinds are the table
-          analysis.figure_kinds.FIGURE_KINDS.
-        enum: [number_density, number_ratio, volume_fraction, temperature, segregation_map, regime_map,
-               inelastic_theory, chute_theory, widom, dynamics, convergence]
+          analysis.figure_kinds.FIGURE_KINDS (checked against it at start-up, so the schema lists
+          no kinds and a new kind needs no schema change).
       cases:
         type: array
         description: Cases drawn in the figure.
