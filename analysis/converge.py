@@ -40,6 +40,7 @@ from typing import Any
 
 import numpy as np
 
+from granseg.engine import frame_times
 from granseg.io import atomic_write_json
 
 __all__ = [
@@ -48,7 +49,6 @@ __all__ = [
     "frame_observables_of",
     "FrameObservables",
     "budget_from_settings",
-    "time_scale",
 ]
 
 #: Tolerance for comparing simulated times, as a fraction of the chunk length (an engine that
@@ -123,22 +123,13 @@ def budget_from_settings(block: Mapping[str, Any]) -> Budget:
     return Budget(**{k: None if v is None else float(v) for k, v in block.items()})
 
 
-def time_scale(meta: Mapping[str, Any]) -> float:
-    """Factor from the engine's time unit to √(R1/g): ``length_scale / velocity_scale``.
-
-    (√2 for LAMMPS units of the large diameter d = 2 R1: √(d/g) = √2 √(R1/g); 1 for the
-    hard-sphere engines and for MC sweeps.)
-    """
-    return float(meta["length_scale"]) / float(meta["velocity_scale"])
-
-
 def frame_observables_of(engine) -> tuple[np.ndarray, Any]:
     """Time [√(R1/g), MC: sweeps] and per-frame observables of the frames written so far.
 
     :func:`analysis.steady.observable_series` on ``engine.frames_path`` with the masses, unit
     scales and height origin of the engine's metadata; times are its ``frame_times``
-    converted with :func:`time_scale`. Reads every frame; :class:`FrameObservables` reads
-    each frame once over a run.
+    (:func:`granseg.engine.frame_times`, in √(R1/g)). Reads every frame;
+    :class:`FrameObservables` reads each frame once over a run.
     """
     return FrameObservables()(engine)
 
@@ -171,7 +162,7 @@ class FrameObservables:
 
         meta = engine.metadata()
         ls, vs = float(meta["length_scale"]), float(meta["velocity_scale"])
-        t = np.asarray(meta["frame_times"], dtype=float) * time_scale(meta)
+        t = frame_times(meta)
         if len(t) == 0:
             self._obs, self.frames = None, []
             return t, None

@@ -8,7 +8,7 @@ temperature is the quadratic fit of the measured :math:`\bar T(\bar z)`, and the
 moves with the revised-Enskog fluxes (:math:`D_{12} = [D_{12}]_2`, :math:`k_T`, :math:`B_i`;
 docs/theory.md §3.4-3.6, §4). Both series are fitted with
 :math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}`
-(:func:`theory.transient.fit_relaxation_time`);
+(:func:`granseg.stats.fit_relaxation`, the convergence gate's fit of τ_seg);
 the ratio :math:`\tau_{pred}/\tau_{meas}` says by what factor the Enskog :math:`D_{12}`
 under-predicts (ratio > 1: the theory is too slow) or over-predicts (< 1) the mixing rate.
 The slowest eigenmode of the linearised prescribed-bed operator gives a second
@@ -28,8 +28,10 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from granseg.engine import ENGINES
+from analysis.steady import species_gap
+from granseg.engine import frame_times, time_scale
 from granseg.io import atomic_savefig, atomic_write_text
+from granseg.stats import fit_relaxation
 from theory import fits
 from theory import transient as tr
 
@@ -39,7 +41,8 @@ _FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 
 def gap_series(frames: Iterable, times: ArrayLike | None = None) -> tuple[NDArray, NDArray]:
-    r"""Mean-height gap :math:`\bar z_1 - \bar z_2` of every frame (types 1 and 2).
+    r"""Mean-height gap :math:`\bar z_1 - \bar z_2` of every frame (types 1 and 2), by
+    :func:`analysis.steady.species_gap` (the gate's per-frame ``gap``).
 
     Parameters
     ----------
@@ -54,8 +57,7 @@ def gap_series(frames: Iterable, times: ArrayLike | None = None) -> tuple[NDArra
     """
     steps, gaps = [], []
     for fr in frames:
-        z = fr.pos[:, 2]
-        gaps.append(float(z[fr.types == 1].mean() - z[fr.types == 2].mean()))
+        gaps.append(species_gap(fr.pos[:, 2], fr.types))
         steps.append(float(fr.step))
     t = np.asarray(steps if times is None else times, dtype=float)
     if t.size != len(gaps):
@@ -323,7 +325,9 @@ def compare_dynamics(
     """
     t = np.asarray(t, dtype=float)
     gap = np.asarray(gap, dtype=float)
-    meas = tr.fit_relaxation_time(t, gap, t_min=t_min)
+    meas = fit_relaxation(t, gap, t_min=t_min)
+    if not meas.resolved:
+        raise ValueError(f"the measured relaxation is not resolved: {meas.message}")
     bed = chute_bed(profiles, radii, nu_min=nu_min, smoothing=smoothing)
     kw = {"closure": closure, "rtol": rtol, "max_wall_s": max_wall_s}
     probe, pred, pfit, spacing, resolved = _resolved_prediction(
@@ -389,12 +393,16 @@ def _resolved_prediction(bed, radii, masses, beta_deg, t_max, span, count, kw):
     for _ in range(3):
         tp = prediction_times_for(scale, t_max, span, count)
         pred = predict_gap(bed, radii, masses, beta_deg, tp, **kw)
-        pfit = tr.fit_relaxation_time(pred["t"], pred["gap"])
+        pfit = fit_relaxation(pred["t"], pred["gap"])
         spacing = float(tp[1] - tp[0])
-        resolved = pfit.tau > 3.0 * spacing
+        resolved = pfit.resolved and pfit.tau > 3.0 * spacing
         if resolved or span <= 0.0:
             break
-        scale = pfit.tau  # sample again over several fitted times
+        # sample again over several fitted times (or, with no approach resolved between the
+        # first samples, over a tenth of the span sampled)
+        scale = pfit.tau if pfit.resolved else 0.1 * scale
+    if not pfit.resolved:
+        raise ValueError(f"the predicted relaxation is not resolved: {pfit.message}")
     return probe, pred, pfit, spacing, resolved
 
 
@@ -420,50 +428,16 @@ def _ghd_prediction(bed, radii, masses, beta_deg, t, tau_measured, span, count, 
 # ---------------------------------------------------------------------------------------------
 # workflow entry points
 # ---------------------------------------------------------------------------------------------
-def _time_scale(simulation: dict) -> float:
-    r"""Factor from the record's time unit to :math:`\sqrt{R_1/g}`: length over velocity scale.
-
-    The record's ``length_scale`` and ``velocity_scale`` (every engine's metadata has them;
-    :math:`\sqrt 2` for LAMMPS units of the large diameter :math:`d = 2R_1`), else those its
-    engine has in the registry (:data:`granseg.engine.ENGINES`), else 1.
-    """
-    if simulation.get("length_scale") is not None and simulation.get("velocity_scale") is not None:
-        return float(simulation["length_scale"]) / float(simulation["velocity_scale"])
-    spec = ENGINES.get(simulation.get("engine"))
-    return spec.length_scale / spec.velocity_scale if spec is not None else 1.0
-
-
-def frame_times_of(simulation: dict, steps: NDArray) -> NDArray:
-    r"""Frame times in :math:`\sqrt{R_1/g}` from an engine's ``simulation.json``.
-
-    Uses ``frame_times`` (engine contract), else ``frames.times`` (EDMD), else ``step * dt``
-    (LAMMPS), else the steps; converted from the record's time unit with
-    :func:`_time_scale`.
-    """
-    if simulation.get("frame_times") is not None:
-        t = np.asarray(simulation["frame_times"], dtype=float)
-    elif isinstance(simulation.get("frames"), dict) and "times" in simulation["frames"]:
-        t = np.asarray(simulation["frames"]["times"], dtype=float)
-    elif simulation.get("dt") is not None:
-        t = np.asarray(steps, dtype=float) * float(simulation["dt"])
-    else:
-        t = np.asarray(steps, dtype=float)
-    t = t * _time_scale(simulation)
-    if t.size != len(steps):
-        raise ValueError(f"simulation.json lists {t.size} frame times for {len(steps)} frames")
-    return t
-
-
 def flow_start_of(simulation: dict) -> float:
     r"""Start of the flow at the chute angle (the end of the kick) in :math:`\sqrt{R_1/g}`.
 
     The DEM records it as ``details.kick_end_time`` [its time unit, converted with
-    :func:`_time_scale`] and writes frames from the release of its filling at t = 0; the EDMD as
-    ``details.kick_time``, where its frames start. 0 when neither is recorded.
+    :func:`granseg.engine.time_scale`] and writes frames from the release of its filling at
+    t = 0; the EDMD as ``details.kick_time``, where its frames start. 0 when neither is recorded.
     """
     details = simulation.get("details") or {}
     if details.get("kick_end_time") is not None:
-        return float(details["kick_end_time"]) * _time_scale(simulation)
+        return float(details["kick_end_time"]) * time_scale(simulation)
     return float(details.get("kick_time") or 0.0)
 
 
@@ -498,7 +472,7 @@ def dynamics_case(
     from analysis.reader import read_frames, scan_dump
 
     sim = json.loads(open(simulation_json).read())
-    t = frame_times_of(sim, scan_dump(frames_path).steps)
+    t = frame_times(sim, scan_dump(frames_path).steps)
     # the relaxation from the mixed start: frames from the end of the kick (a DEM dump begins
     # with the settling of its filling under untilted gravity); only those frames are parsed
     first = int(np.flatnonzero(t >= flow_start_of(sim) - 1e-9 * max(1.0, float(t[-1])))[0])

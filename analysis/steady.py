@@ -3,9 +3,9 @@ r"""Steady-state detection and the convergence gate of simulation time series.
 A run is used for profiles only over a window that the gate (:func:`assess_convergence`) has
 checked: it watches the per-frame kinetic energy, mean u_x, centre-of-mass height above the base,
 the species mean-height gap z̄1 − z̄2 and the ln(n1/n2) slope (:func:`frame_observables`), measures
-the relaxation time of the gap from the mixed start (:func:`fit_relaxation`) and the correlation
-time of every series (:func:`correlation_time`), and records why a run is not converged. Its
-building blocks:
+the relaxation time of the gap from the mixed start (:func:`granseg.stats.fit_relaxation`) and the
+correlation time of every series (:func:`correlation_time`), and records why a run is not
+converged. Its building blocks:
 
 1. **Truncation point: MSER** (marginal standard error rule, White 1997; MSER-5 with batch means of
    5 frames, White, Cobb & Spratt 2000). For a candidate truncation :math:`d` the rule minimises
@@ -50,22 +50,21 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from granseg.engine import frame_times
 from granseg.frames import Frame
-from granseg.stats import block_average, blocking_analysis, statistical_inefficiency
+from granseg.stats import RelaxationFit, block_average, blocking_analysis, fit_relaxation
 
 __all__ = [
     "OBSERVABLES",
     "ConvergenceReport",
     "DriftTest",
-    "RelaxationFit",
     "assess_convergence",
     "block_se_curve",
     "correlation_time",
-    "fit_relaxation",
     "relaxation_mean_se",
-    "frame_times",
     "mser_truncation",
     "segregation_slope",
+    "species_gap",
     "NonStationaryError",
     "detect_steady_state",
     "drift_test",
@@ -155,6 +154,32 @@ def segregation_slope(
     return float("nan")
 
 
+def species_gap(z: np.ndarray, types: np.ndarray, species: Sequence[int] = (1, 2)) -> float:
+    r"""Gap between the species' mean heights, :math:`\bar z_1 - \bar z_2`, of one frame.
+
+    The one definition of the gap: the gate's per-frame ``gap`` (:func:`frame_observables`)
+    and the measured series of the dynamics (:func:`analysis.dynamics.gap_series`).
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights of the particles, shape (N,) [R1] (any origin: the gap is a difference).
+    types : numpy.ndarray
+        Species of each particle, shape (N,).
+    species : (int, int)
+        The two species compared (first minus second).
+
+    Returns
+    -------
+    float
+        The gap [R1]; NaN when either species has no particle. Negative: species 1 lower.
+    """
+    z = np.asarray(z, dtype=float)
+    types = np.asarray(types)
+    z1, z2 = z[types == species[0]], z[types == species[1]]
+    return float(z1.mean() - z2.mean()) if z1.size and z2.size else float("nan")
+
+
 def frame_observables(
     frame: Frame,
     masses: Mapping[int, float],
@@ -211,8 +236,7 @@ def frame_observables(
     z = frame.pos[:, 2] - z_origin
     out = {"step": int(frame.step), "z_com": float(m @ z[sel] / mtot)}
     s1, s2 = species[0], species[1]
-    z1, z2 = z[types == s1], z[types == s2]
-    out["gap"] = float(z1.mean() - z2.mean()) if z1.size and z2.size else np.nan
+    out["gap"] = species_gap(z, types, (s1, s2))
     both = (types == s1) | (types == s2)
     out["slope"] = segregation_slope(z[both], types[both] == s1, slope_window)
     if frame.vel is None:
@@ -255,7 +279,8 @@ def observable_series(
     z_origin : float
         Floor / base plane [R1, after ``length_scale``], e.g. ``simulation.json``'s ``z_origin``.
     times : array_like, optional
-        Simulated time of each frame (e.g. :func:`frame_times`); default: the frame's step.
+        Simulated time of each frame (e.g. :func:`granseg.engine.frame_times`); default: the
+        frame's step.
     slope_window : (float, float), optional
         Heights above ``z_origin`` used for the per-frame slope.
 
@@ -281,46 +306,6 @@ def observable_series(
             raise ValueError(f"times has {t.size} values for {len(df)} frames")
     df.insert(1, "t", t)
     return df
-
-
-def frame_times(simulation: Mapping, steps: np.ndarray, time_scale: float = 1.0) -> np.ndarray:
-    """Simulated time of each frame from an engine's ``simulation.json`` record.
-
-    ``simulation["frame_times"]`` or ``simulation["frames"]["times"]`` when it lists one time
-    per frame (EDMD: steps are collision counts); otherwise ``step × simulation["dt"]``
-    (LAMMPS DEM: steps are timesteps); otherwise the steps themselves (MC: sweeps). Multiplied
-    by ``time_scale`` (e.g. √2 to turn LAMMPS time in √(d/g) into √(R1/g), d = 2 R1).
-
-    Parameters
-    ----------
-    simulation : mapping
-        The engine's run record.
-    steps : array_like
-        The ``step`` of each frame.
-    time_scale : float
-        Factor to the time unit of the analysis.
-
-    Returns
-    -------
-    numpy.ndarray
-        Times, shape of ``steps``.
-    """
-    steps = np.asarray(steps, dtype=float)
-    frames = simulation.get("frames")
-    listed = simulation.get("frame_times")
-    if listed is None and isinstance(frames, Mapping):
-        listed = frames.get("times")
-    if listed is not None:
-        t = np.asarray(listed, dtype=float)
-        if t.size == steps.size:
-            return t * time_scale
-        raise ValueError(
-            f"simulation record lists {t.size} frame times for {steps.size} frames "
-            "in the dump: the dump and simulation.json are from different runs"
-        )
-    if simulation.get("dt") is not None:
-        return steps * float(simulation["dt"]) * time_scale
-    return steps * time_scale
 
 
 def _mser(x: np.ndarray, max_fraction: float) -> int:
@@ -598,120 +583,6 @@ def block_se_curve(series: np.ndarray, dt: float = 1.0, min_blocks: int = 4) -> 
         rows.append((b, b * dt, nb, float(means.std(ddof=1) / np.sqrt(nb))))
         b *= 2
     return pd.DataFrame(rows, columns=["block_frames", "block_length", "n_blocks", "se"])
-
-
-@dataclass
-class RelaxationFit:
-    """Fit of gap(t) = g_inf + (g0 - g_inf) exp(-t/tau) (see :func:`fit_relaxation`)."""
-
-    g_inf: float
-    g0: float
-    tau: float | None
-    tau_se: float | None
-    resolved: bool
-    message: str
-
-    def predict(self, t: np.ndarray) -> np.ndarray:
-        """The fitted curve at times ``t`` (constant g_inf without a resolved τ)."""
-        t = np.asarray(t, dtype=float)
-        if self.tau is None:
-            return np.full_like(t, self.g_inf)
-        return self.g_inf + (self.g0 - self.g_inf) * np.exp(-t / self.tau)
-
-
-def fit_relaxation(t: np.ndarray, x: np.ndarray, z_amplitude: float = 4.0) -> RelaxationFit:
-    r"""Relaxation time of a series from the mixed start: least-squares exponential approach.
-
-    .. math::
-
-        x(t) = x_\infty + (x_0 - x_\infty)\,e^{-t/\tau},
-
-    fitted (:func:`scipy.optimize.curve_fit`) to the whole series with :math:`t` counted from
-    the start of the run (:math:`t = 0`, the mixed state), so a file whose first frame comes
-    after an equilibration period still gives :math:`x_0` at :math:`t = 0`. The fitted τ's
-    standard error is scaled by the square root of the residuals' statistical inefficiency
-    (correlated noise). The relaxation counts as resolved when the amplitude
-    :math:`|x_0 - x_\infty|` exceeds ``z_amplitude`` standard errors and the fitted τ is shorter
-    than the series; otherwise there is no measurable relaxation in the data (``tau`` None):
-    either the series starts already relaxed, or it is still drifting linearly.
-
-    Parameters
-    ----------
-    t : array_like
-        Times from the start of the run.
-    x : array_like
-        Series (e.g. the species gap).
-    z_amplitude : float
-        Amplitude, in standard errors, for a resolved relaxation.
-
-    Returns
-    -------
-    RelaxationFit
-    """
-    from scipy.optimize import curve_fit
-
-    t = np.asarray(t, dtype=float)
-    x = np.asarray(x, dtype=float)
-    span = float(t[-1])
-    tail = x[t >= t[0] + 0.8 * (t[-1] - t[0])]
-    g_inf0 = float(tail.mean())
-
-    def model(tt, g_inf, amp, tau):
-        return g_inf + amp * np.exp(-tt / tau)
-
-    best = None
-    for tau0 in (0.05 * span, 0.2 * span, 0.5 * span):
-        amp0 = (x[: max(3, x.size // 20)].mean() - g_inf0) / max(np.exp(-t[0] / tau0), 1e-12)
-        try:
-            p, cov = curve_fit(
-                model,
-                t,
-                x,
-                p0=(g_inf0, amp0, tau0),
-                bounds=([-np.inf, -np.inf, 1e-6 * span], [np.inf, np.inf, 100.0 * span]),
-                maxfev=5000,
-            )
-        except (RuntimeError, ValueError):
-            continue
-        rss = float(np.sum((x - model(t, *p)) ** 2))
-        if best is None or rss < best[2]:
-            best = (p, cov, rss)
-    if best is None:
-        return RelaxationFit(g_inf0, float(x[0]), None, None, False, "fit did not converge")
-    p, cov, _ = best
-    resid = x - model(t, *p)
-    g = statistical_inefficiency(resid) if resid.size >= 8 else 1.0
-    se = np.sqrt(np.maximum(np.diag(cov), 0.0) * max(g, 1.0))
-    g_inf, amp, tau = (float(v) for v in p)
-    if not np.isfinite(se).all():
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            "fit covariance undefined (no measurable relaxation)",
-        )
-    if abs(amp) < z_amplitude * se[1]:
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved",
-        )
-    if tau > span:
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still "
-            "relaxing, no plateau to fit",
-        )
-    return RelaxationFit(g_inf, g_inf + amp, tau, float(se[2]), True, "ok")
 
 
 @dataclass
@@ -1255,8 +1126,8 @@ def assess_convergence(
     1. **Window start.** MSER-5 truncation of each watched series (:func:`mser_truncation`),
        searched over the first ``max_truncation`` of the run; a truncation at that cap refuses
        the run (MSER still falling: no steady state). With a resolved relaxation time of the
-       gap (:func:`fit_relaxation`, from :math:`t = 0`), the window also starts no earlier
-       than ``transient_taus`` τ_seg, where :math:`e^{-3} \approx 5\,\%` of the initial gap
+       gap (:func:`granseg.stats.fit_relaxation`, from :math:`t = 0`), the window also starts no
+       earlier than ``transient_taus`` τ_seg, where :math:`e^{-3} \approx 5\,\%` of the initial gap
        is left; if that lies beyond the cap, the run is refused as too short.
     2. **Stationarity in the window.** For every watched series, the linear-drift statistic
        :math:`|b|/\mathrm{SE}(b) < z_{max}` (:func:`drift_test`); the difference of the

@@ -49,6 +49,8 @@ __all__ = [
     "engine_class",
     "open_engine",
     "check_metadata",
+    "time_scale",
+    "frame_times",
 ]
 
 #: What an engine simulates: ``"box"``, an isothermal box at the case's ``temperature``
@@ -371,3 +373,74 @@ def check_metadata(meta: Mapping[str, Any]) -> None:
     extra = [k for k in meta if k not in METADATA_KEYS]
     if missing or extra:
         raise ValueError(f"engine metadata: missing keys {missing}, unexpected keys {extra}")
+
+
+def time_scale(record: Mapping[str, Any]) -> float:
+    r"""Factor from a run record's time unit to :math:`\sqrt{R_1/g}`: length over velocity scale.
+
+    The record's ``length_scale`` and ``velocity_scale`` (every engine's metadata has them:
+    :math:`\sqrt 2` for LAMMPS units of the large diameter, :math:`d = 2R_1`, since
+    :math:`\sqrt{d/g} = \sqrt 2\sqrt{R_1/g}`; 1 for the hard-sphere engines and MC sweeps),
+    else those of its ``engine`` in :data:`ENGINES` (older records), else 1.
+
+    Examples
+    --------
+    >>> round(time_scale({"length_scale": 2.0, "velocity_scale": math.sqrt(2.0)}), 12)
+    1.414213562373
+    >>> round(time_scale({"engine": "dem"}), 12), time_scale({})
+    (1.414213562373, 1.0)
+    """
+    if record.get("length_scale") is not None and record.get("velocity_scale") is not None:
+        return float(record["length_scale"]) / float(record["velocity_scale"])
+    spec = ENGINES.get(record.get("engine"))
+    return spec.length_scale / spec.velocity_scale if spec is not None else 1.0
+
+
+def frame_times(record: Mapping[str, Any], steps=None, scale: float | None = None):
+    """Simulated time of each frame of a run record (``simulation.json``, engine metadata).
+
+    ``record["frame_times"]`` (the contract), else ``record["frames"]["times"]`` (older EDMD
+    records: steps are collision counts), else ``step × record["dt"]`` (older LAMMPS records:
+    steps are timesteps), else the steps themselves (MC sweeps); multiplied by ``scale``
+    (default :func:`time_scale` of the record, i.e. times in √(R1/g)).
+
+    Parameters
+    ----------
+    record : mapping
+        The engine's run record or metadata.
+    steps : array_like, optional
+        The ``step`` of each frame of the dump; when given, a listed time per frame is checked
+        against it (and it is needed without listed times).
+    scale : float, optional
+        Factor to the analysis' time unit.
+
+    Returns
+    -------
+    numpy.ndarray
+
+    Raises
+    ------
+    ValueError
+        When the record lists another number of frame times than ``steps`` has frames.
+    """
+    import numpy as np
+
+    factor = time_scale(record) if scale is None else float(scale)
+    listed = record.get("frame_times")
+    frames = record.get("frames")
+    if listed is None and isinstance(frames, Mapping):
+        listed = frames.get("times")
+    if listed is not None:
+        t = np.asarray(listed, dtype=float)
+        if steps is not None and t.size != np.size(steps):
+            raise ValueError(
+                f"simulation record lists {t.size} frame times for {np.size(steps)} frames "
+                "in the dump: the dump and simulation.json are from different runs"
+            )
+        return t * factor
+    if steps is None:
+        raise ValueError("the record lists no frame times: the dump's steps are needed")
+    steps = np.asarray(steps, dtype=float)
+    if record.get("dt") is not None:
+        return steps * float(record["dt"]) * factor
+    return steps * factor

@@ -41,12 +41,14 @@ import pandas as pd
 
 __all__ = [
     "BlockingResult",
+    "RelaxationFit",
     "block_average",
     "block_index",
     "block_means",
     "block_se",
     "blocking_analysis",
     "delta_method",
+    "fit_relaxation",
     "integrated_autocorrelation_time",
     "statistical_inefficiency",
 ]
@@ -462,3 +464,158 @@ def delta_method(
     if full:
         return y, jac, jac @ cov @ jac.T
     return y, jac, np.einsum("ij,jk,ik->i", jac, cov, jac)
+
+
+#: Fewest points of a series within 3 τ of its first point (where e^-3 ≈ 5 % of the approach is
+#: left) for :func:`fit_relaxation` to count τ as resolved: a three-parameter exponential through
+#: fewer points of its approach is not a measurement of τ.
+MIN_APPROACH_POINTS = 5
+
+
+@dataclass
+class RelaxationFit:
+    """Fit of gap(t) = g_inf + (g0 - g_inf) exp(-t/tau) (see :func:`fit_relaxation`).
+
+    ``tau`` and ``tau_se`` are None when the relaxation is not resolved (``message`` says why).
+    """
+
+    g_inf: float
+    g0: float
+    tau: float | None
+    tau_se: float | None
+    resolved: bool
+    message: str
+
+    def predict(self, t: np.ndarray) -> np.ndarray:
+        """The fitted curve at times ``t`` (constant g_inf without a resolved τ)."""
+        t = np.asarray(t, dtype=float)
+        if self.tau is None:
+            return np.full_like(t, self.g_inf)
+        return self.g_inf + (self.g0 - self.g_inf) * np.exp(-t / self.tau)
+
+
+def fit_relaxation(
+    t: np.ndarray, x: np.ndarray, z_amplitude: float = 4.0, *, t_min: float | None = None
+) -> RelaxationFit:
+    r"""Relaxation time of a series from the mixed start: least-squares exponential approach.
+
+    .. math::
+
+        x(t) = x_\infty + (x_0 - x_\infty)\,e^{-t/\tau},
+
+    fitted (:func:`scipy.optimize.curve_fit`) to the whole series with :math:`t` counted from
+    the start of the run (:math:`t = 0`, the mixed state), so a file whose first frame comes
+    after an equilibration period still gives :math:`x_0` at :math:`t = 0`. The fitted τ's
+    standard error is scaled by the square root of the residuals' statistical inefficiency
+    (correlated noise). The relaxation counts as resolved when the amplitude
+    :math:`|x_0 - x_\infty|` exceeds ``z_amplitude`` standard errors and the fitted τ is shorter
+    than the series, and at least :data:`MIN_APPROACH_POINTS` points lie within 3 τ of the first
+    point; otherwise there is no measurable relaxation in the data (``tau`` None): either the
+    series starts already relaxed, or it is still drifting linearly.
+
+    This is the project's one fit of τ_seg: the convergence gate's (on the simulated gap,
+    :func:`analysis.steady.assess_convergence`), the dynamics' measured and predicted τ
+    (:func:`analysis.dynamics.compare_dynamics`) and the transient theory's. Its choices, each
+    needed for a measured gap: the origin is the mixed start (an offset start only
+    reparametrises the amplitude, τ is the same); several starting τ with bounds
+    (a single local least-squares start can stop in a local minimum of a noisy series); the
+    standard error corrected for the serial correlation of the frames (an uncorrected
+    residual-variance SE is too small by √g); and no τ where the data hold no resolved
+    relaxation (a flat or still-drifting gap would otherwise give an arbitrary number).
+
+    Parameters
+    ----------
+    t : array_like
+        Times from the start of the run.
+    x : array_like
+        Series (e.g. the species gap).
+    z_amplitude : float
+        Amplitude, in standard errors, for a resolved relaxation.
+    t_min : float, optional
+        Points before this time (and non-finite points) are left out; the times are still
+        counted from the mixed start.
+
+    Returns
+    -------
+    RelaxationFit
+    """
+    from scipy.optimize import curve_fit
+
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if t_min is not None or not (np.isfinite(t).all() and np.isfinite(x).all()):
+        keep = np.isfinite(t) & np.isfinite(x) & (t >= (-np.inf if t_min is None else t_min))
+        t, x = t[keep], x[keep]
+    if t.size < 5 or not t[-1] > t[0]:
+        raise ValueError(f"fit_relaxation needs at least 5 finite points over a span; got {t.size}")
+    span = float(t[-1])
+    tail = x[t >= t[0] + 0.8 * (t[-1] - t[0])]
+    g_inf0 = float(tail.mean())
+
+    def model(tt, g_inf, amp, tau):
+        return g_inf + amp * np.exp(-tt / tau)
+
+    best = None
+    for tau0 in (0.05 * span, 0.2 * span, 0.5 * span):
+        amp0 = (x[: max(3, x.size // 20)].mean() - g_inf0) / max(np.exp(-t[0] / tau0), 1e-12)
+        try:
+            p, cov = curve_fit(
+                model,
+                t,
+                x,
+                p0=(g_inf0, amp0, tau0),
+                bounds=([-np.inf, -np.inf, 1e-6 * span], [np.inf, np.inf, 100.0 * span]),
+                maxfev=5000,
+            )
+        except (RuntimeError, ValueError):
+            continue
+        rss = float(np.sum((x - model(t, *p)) ** 2))
+        if best is None or rss < best[2]:
+            best = (p, cov, rss)
+    if best is None:
+        return RelaxationFit(g_inf0, float(x[0]), None, None, False, "fit did not converge")
+    p, cov, _ = best
+    resid = x - model(t, *p)
+    g = statistical_inefficiency(resid) if resid.size >= 8 else 1.0
+    se = np.sqrt(np.maximum(np.diag(cov), 0.0) * max(g, 1.0))
+    g_inf, amp, tau = (float(v) for v in p)
+    if not np.isfinite(se).all():
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            "fit covariance undefined (no measurable relaxation)",
+        )
+    if abs(amp) < z_amplitude * se[1]:
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved",
+        )
+    if tau > span:
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still "
+            "relaxing, no plateau to fit",
+        )
+    sampled = int(np.count_nonzero(t < t[0] + 3.0 * tau))
+    if sampled < MIN_APPROACH_POINTS:
+        return RelaxationFit(
+            g_inf,
+            g_inf + amp,
+            None,
+            None,
+            False,
+            f"fitted tau {tau:.3g}: only {sampled} points within 3 tau of the first "
+            f"(need {MIN_APPROACH_POINTS}): the approach lies before or between the samples",
+        )
+    return RelaxationFit(g_inf, g_inf + amp, tau, float(se[2]), True, "ok")

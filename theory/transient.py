@@ -90,8 +90,8 @@ steady state.
 **Relaxation time.** :func:`slowest_mode` linearises the right-hand side about a state
 (numerically, dense Jacobian) and returns :math:`\tau_{seg} = -1/\lambda`, the smallest
 nonzero eigenvalue in magnitude (the conserved inventories give exact zero eigenvalues).
-:func:`fit_relaxation_time` fits :math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}` to a
-gap series (simulated or predicted).
+:func:`granseg.stats.fit_relaxation` (the project's one fit of τ_seg) fits
+:math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}` to a gap series (simulated or predicted).
 
 Units are the project's dimensionless ones (docs/theory.md §0: :math:`R_1 = m_1 = g = 1`, time in
 :math:`\sqrt{R_1/g}`).
@@ -134,8 +134,6 @@ __all__ = [
     "slowest_mode",
     "equilibrium_for_inventory",
     "mean_height_gap",
-    "fit_relaxation_time",
-    "RelaxationFit",
 ]
 
 _FOUR_PI_3 = 4.0 * math.pi / 3.0
@@ -929,75 +927,3 @@ def equilibrium_for_inventory(
             f"equilibrium_for_inventory: inventories matched only to {np.max(np.abs(sol.fun)):.3g}"
         )
     return profile(sol.x)
-
-
-@dataclass(frozen=True)
-class RelaxationFit:
-    """Exponential fit :math:`g(t) = g_\\infty + (g_0 - g_\\infty)e^{-t/\\tau}`."""
-
-    tau: float
-    tau_se: float
-    g0: float
-    g_inf: float
-    rms: float
-
-
-def fit_relaxation_time(t: ArrayLike, gap: ArrayLike, t_min: float = 0.0) -> RelaxationFit:
-    r"""Fit :math:`g(t) = g_\infty + (g_0 - g_\infty)e^{-t/\tau}` to a gap series.
-
-    Parameters
-    ----------
-    t : array_like, shape (m,)
-        Times from the mixed start [sqrt(R1/g)].
-    gap : array_like, shape (m,)
-        :math:`\bar z_1 - \bar z_2` [R1].
-    t_min : float
-        Ignore points before this time (a start-up stage).
-
-    Returns
-    -------
-    RelaxationFit
-        ``tau_se`` from the least-squares covariance scaled by the residual variance.
-
-    Examples
-    --------
-    >>> t = np.linspace(0.0, 50.0, 200)
-    >>> round(fit_relaxation_time(t, -1.0 + np.exp(-t / 7.0)).tau, 6)
-    7.0
-    """
-    t = np.asarray(t, dtype=float)
-    g = np.asarray(gap, dtype=float)
-    ok = np.isfinite(t) & np.isfinite(g) & (t >= t_min)
-    t, g = t[ok], g[ok]
-    if t.size < 5:
-        raise ValueError(f"fit_relaxation_time needs at least 5 finite points; got {t.size}")
-    span = float(t.max() - t.min())
-    if span <= 0.0:
-        raise ValueError("fit_relaxation_time: the times span nothing")
-    tail = g[t >= t.min() + 0.7 * span]
-    p0 = [g[0], float(np.mean(tail)), math.log(0.25 * span)]
-
-    def resid(p):
-        return p[1] + (p[0] - p[1]) * np.exp(-(t - t.min()) / np.exp(p[2])) - g
-
-    sol = least_squares(resid, p0, max_nfev=2000)
-    g0, ginf, ltau = sol.x
-    dof = max(t.size - 3, 1)
-    s2 = float(sol.fun @ sol.fun) / dof
-    try:
-        cov = np.linalg.inv(sol.jac.T @ sol.jac) * s2
-        ltau_se = math.sqrt(max(cov[2, 2], 0.0))
-    except np.linalg.LinAlgError:
-        ltau_se = math.inf
-    tau = math.exp(ltau)
-    # the gap at t = 0 extrapolated back from the first fitted time; a relaxation much faster
-    # than that (t_min/τ beyond exp's range) leaves it undetermined
-    if t.min() <= 0:
-        g0_abs = g0
-    elif t.min() / tau < 700.0:
-        g0_abs = ginf + (g0 - ginf) * math.exp(t.min() / tau)
-    else:
-        g0_abs = math.nan
-    return RelaxationFit(
-        tau=tau, tau_se=tau * ltau_se, g0=float(g0_abs), g_inf=float(ginf), rms=math.sqrt(s2)
-    )

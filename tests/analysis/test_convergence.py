@@ -14,13 +14,13 @@ from analysis.steady import (
     assess_convergence,
     block_se_curve,
     correlation_time,
-    fit_relaxation,
     frame_observables,
     mser_truncation,
     run_record_frames,
     segregation_slope,
 )
 from granseg.frames import Frame, write_frame
+from granseg.stats import fit_relaxation
 
 
 def _ar1(rng, n, phi=0.8, sigma=1.0):

@@ -13,10 +13,10 @@ from analysis.dynamics import (
     chute_bed,
     compare_dynamics,
     flow_start_of,
-    frame_times_of,
     gap_series,
     predict_gap,
 )
+from granseg.engine import frame_times
 from granseg.frames import Frame
 from theory import transport
 from theory.transient import equilibrium_for_inventory, uniform_grid
@@ -24,12 +24,12 @@ from theory.transient import equilibrium_for_inventory, uniform_grid
 
 def test_frame_times_follow_the_engine_units():
     steps = np.array([0, 10, 20])
-    assert frame_times_of({"frame_times": [0.0, 1.0, 2.0]}, steps).tolist() == [0.0, 1.0, 2.0]
-    assert frame_times_of({"frames": {"times": [5.0, 6.0, 7.0]}}, steps).tolist() == [5, 6, 7]
-    dem = frame_times_of({"engine": "dem", "dt": 0.1}, steps)
+    assert frame_times({"frame_times": [0.0, 1.0, 2.0]}, steps).tolist() == [0.0, 1.0, 2.0]
+    assert frame_times({"frames": {"times": [5.0, 6.0, 7.0]}}, steps).tolist() == [5, 6, 7]
+    dem = frame_times({"engine": "dem", "dt": 0.1}, steps)
     assert dem == pytest.approx(np.array([0.0, 1.0, 2.0]) * math.sqrt(2.0))  # sqrt(d/g) -> R1
     with pytest.raises(ValueError, match="frame times"):
-        frame_times_of({"frame_times": [0.0]}, steps)
+        frame_times({"frame_times": [0.0]}, steps)
 
 
 def test_flow_starts_at_the_end_of_the_kick():

@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from granseg.stats import fit_relaxation
 from theory import transport
 from theory.fits import PolynomialTemperature
 from theory.transient import (
     TransientBudgetExceeded,
     equilibrium_for_inventory,
-    fit_relaxation_time,
     mean_height_gap,
     prescribed_bed_transient,
     segregation_transient,
@@ -49,7 +49,7 @@ def test_heavy_large_species_sinks_and_gap_relaxes_on_the_slowest_mode(isotherma
     assert res.gap[0] == pytest.approx(0.0, abs=1e-12)
     assert res.gap[-1] < -1.5
     tau, ev = slowest_mode(res, RADII, MASSES, 1.0)
-    fit = fit_relaxation_time(res.t, res.gap, t_min=2.0)
+    fit = fit_relaxation(res.t, res.gap, t_min=2.0)
     # the gap's late approach is the slowest mode (a single exponential after the fast modes)
     assert fit.tau == pytest.approx(tau, rel=0.03)
     assert np.all(ev.real[2:] < 0.0)
@@ -200,7 +200,7 @@ def test_gap_and_fit_helpers():
     t = np.linspace(0.0, 60.0, 300)
     rng = np.random.default_rng(1)
     g = -2.0 + 2.0 * np.exp(-t / 9.0) + rng.normal(0, 0.01, t.size)
-    fit = fit_relaxation_time(t, g)
+    fit = fit_relaxation(t, g)
     assert fit.tau == pytest.approx(9.0, abs=4 * fit.tau_se)
     assert fit.g_inf == pytest.approx(-2.0, abs=0.02)
 
@@ -228,10 +228,8 @@ def test_relaxation_fit_of_a_gap_settled_before_the_first_time_is_finite():
     """A gap that has relaxed long before t_min: tau far below t_min, no overflow; g0 unknown."""
     import math
 
-    from theory.transient import fit_relaxation_time
-
     t = np.linspace(100.0, 400.0, 120)
     g = -0.5 + 1e-3 * np.sin(t)  # flat: settled within the kick
-    fit = fit_relaxation_time(t, g, t_min=100.0)
+    fit = fit_relaxation(t, g, t_min=100.0)
     assert math.isfinite(fit.g_inf) and abs(fit.g_inf + 0.5) < 1e-2
-    assert math.isnan(fit.g0) or math.isfinite(fit.g0)
+    assert not fit.resolved and fit.tau is None  # no relaxation left in the data to fit

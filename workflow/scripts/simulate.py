@@ -16,10 +16,9 @@ from analysis.converge import (
     FrameObservables,
     budget_from_settings,
     run_until_converged,
-    time_scale,
 )
 from analysis.reader import write_frame_cache
-from granseg.engine import open_engine
+from granseg.engine import open_engine, time_scale
 from granseg.io import atomic_copy, atomic_write_json
 
 
