@@ -49,6 +49,7 @@ __all__ = [
     "frame_observables_of",
     "FrameObservables",
     "budget_from_settings",
+    "gate_settings",
 ]
 
 #: Tolerance for comparing simulated times, as a fraction of the chunk length (an engine that
@@ -72,8 +73,9 @@ class Budget:
         Wall-time budget [s], summed over the invocations of this case (> 0).
     min_production_tau : float or None
         Production window the gate must see, in units of the measured relaxation time
-        τ_seg, when it differs from the gate's own setting (recorded here; the caller passes
-        it to the gate). None: the gate's setting.
+        τ_seg, when it differs from the gate's own setting (recorded here; it reaches the gate
+        through :func:`gate_settings`, the one place where the gate's arguments are resolved).
+        None: the gate's setting.
     """
 
     chunk: float
@@ -121,6 +123,87 @@ def budget_from_settings(block: Mapping[str, Any]) -> Budget:
     if missing:
         raise ValueError(f"convergence: missing keys {missing}")
     return Budget(**{k: None if v is None else float(v) for k, v in block.items()})
+
+
+#: Keyword arguments of the gate (``analysis.steady.assess_convergence``) that are settings of
+#: the run (``t_min`` is a datum of each run, ``watched`` the gate's own choice).
+GATE_SETTINGS = (
+    "min_production_taus",
+    "max_truncation",
+    "z_max",
+    "rel_tol",
+    "transient_taus",
+    "block_taus",
+    "min_blocks",
+)
+
+
+def gate_settings(
+    profiles: Mapping[str, Any], convergence: Mapping[str, Any] | None = None, *, chute: bool
+) -> dict[str, Any]:
+    """The convergence gate's settings of one case, resolved once from the config.
+
+    The one place where the gate's arguments are assembled: the run-until-converged loop
+    (workflow/scripts/simulate.py) and the profiles' gate on the published frames
+    (:func:`analysis.profiles.bin_profiles`) both get this dict whole, so the second run of
+    the gate on the same frames is a check with the same arguments. Resolved in this order:
+
+    1. the gate's own defaults (the keyword defaults of ``analysis.steady.assess_convergence``);
+    2. ``min_blocks`` = ``profiles.n_blocks`` (the blocks for the standard errors), when given;
+    3. ``profiles.convergence`` (the gate's criteria: ``min_production_taus``,
+       ``max_truncation``, ``transient_taus``, ``block_taus``, ``min_blocks``);
+    4. ``rel_tol`` = ``profiles.stationarity_rel_tol`` for a chute case, 0 for a box (the
+       relative tolerance is a chute criterion, config.schema.yaml);
+    5. the engine's override ``convergence.min_production_tau`` (the case's engine block with
+       its ``settings:``), when not None, as ``min_production_taus``.
+
+    Parameters
+    ----------
+    profiles : mapping
+        The config's ``profiles:`` block.
+    convergence : mapping, optional
+        The case's engine ``convergence:`` block (its budget; only ``min_production_tau`` is a
+        gate setting).
+    chute : bool
+        Whether the case's engine simulates a chute.
+
+    Returns
+    -------
+    dict
+        Exactly the keys of :data:`GATE_SETTINGS`.
+
+    Raises
+    ------
+    ValueError
+        For a key of ``profiles.convergence`` that is no gate setting.
+
+    Examples
+    --------
+    >>> g = gate_settings({"n_blocks": 10, "stationarity_rel_tol": 0.02}, {"min_production_tau": 6},
+    ...                   chute=True)
+    >>> g["min_blocks"], g["rel_tol"], g["min_production_taus"]
+    (10, 0.02, 6.0)
+    >>> gate_settings({"stationarity_rel_tol": 0.02}, chute=False)["rel_tol"]
+    0.0
+    """
+    import inspect
+
+    from analysis.steady import assess_convergence
+
+    params = inspect.signature(assess_convergence).parameters
+    out: dict[str, Any] = {k: params[k].default for k in GATE_SETTINGS}
+    if profiles.get("n_blocks") is not None:
+        out["min_blocks"] = int(profiles["n_blocks"])
+    criteria = dict(profiles.get("convergence") or {})
+    unknown = sorted(set(criteria) - set(GATE_SETTINGS))
+    if unknown:
+        raise ValueError(f"profiles.convergence: unknown keys {unknown}; known: {GATE_SETTINGS}")
+    out.update(criteria)
+    out["rel_tol"] = float(profiles.get("stationarity_rel_tol") or 0.0) if chute else 0.0
+    override = (convergence or {}).get("min_production_tau")
+    if override is not None:
+        out["min_production_taus"] = float(override)
+    return out
 
 
 def frame_observables_of(engine) -> tuple[np.ndarray, Any]:

@@ -516,6 +516,7 @@ def bin_profiles(
     loop_convergence: Mapping[str, Any] | None = None,
     t_min: float | None = None,
     blocks_path: str | os.PathLike | None = None,
+    gate: Mapping[str, Any] | None = None,
 ) -> pd.DataFrame:
     """Bin a dump file into ``profiles.csv`` plus a JSON sidecar (the ``bin_profiles`` rule).
 
@@ -574,6 +575,12 @@ def bin_profiles(
     blocks_path : str or os.PathLike, optional
         Where to write the per-block number densities (``z``, ``z_lo``, ``z_hi``,
         ``frames_in_block``, ``n<s>`` of shape (n_blocks, n_bins); :func:`read_profile_blocks`).
+    gate : mapping, optional
+        The gate's settings resolved once for the case (:func:`analysis.converge.gate_settings`,
+        the same dict the run-until-converged loop used), passed whole to the gate; then
+        ``stationarity_z_max``, ``stationarity_rel_tol`` and ``convergence`` must be left at
+        their defaults. Without it they are resolved here by the same function (``n_blocks``
+        as ``min_blocks`` unless ``convergence`` sets it).
 
     For a chute case (``meta`` with a chute ``engine`` or ``kind``) the sidecar also records
     whether the window is long enough to check itself (:func:`analysis.steady.window_check` on
@@ -585,6 +592,7 @@ def bin_profiles(
     pandas.DataFrame
         The profile table (one row per bin; columns in :data:`PROFILE_COLUMNS`).
     """
+    from analysis.converge import gate_settings
     from analysis.reader import load_frames, scan_dump
     from analysis.steady import assess_convergence, observable_series
 
@@ -594,15 +602,13 @@ def bin_profiles(
     # from the parse cache, or parsed and cached for the later readers (dynamics, insertion)
     all_frames = load_frames(frames_path, length_scale=length_scale, velocity_scale=velocity_scale)
     obs = observable_series(all_frames, masses, species, z_origin=z_origin, times=times)
-    gate_kw = {"min_blocks": int(n_blocks), **dict(convergence or {})}
-    report = assess_convergence(
-        obs["t"].to_numpy(),
-        obs,
-        z_max=stationarity_z_max,
-        rel_tol=stationarity_rel_tol,
-        t_min=t_min,
-        **gate_kw,
-    )
+    if gate is None:
+        criteria = {"z_max": stationarity_z_max, **dict(convergence or {})}
+        block = {"n_blocks": n_blocks, "stationarity_rel_tol": stationarity_rel_tol}
+        gate = gate_settings({**block, "convergence": criteria}, chute=True)
+    elif convergence or stationarity_rel_tol or stationarity_z_max != 4.0:
+        raise ValueError("bin_profiles: give the gate's settings whole (gate=) or in parts")
+    report = assess_convergence(obs["t"].to_numpy(), obs, t_min=t_min, **gate)
     auto = discard_frames == "auto"
     discard, blocks = _analysed_window(report, obs, discard_frames, n_blocks, n_total)
     if not 0 <= discard < n_total:

@@ -393,3 +393,35 @@ def test_bin_profiles_of_a_chute_writes_blocks_and_the_window_check(tmp_path):
         case={"case": "c", "label": "c"},
     )
     assert table.iloc[0]["short_window"] == False  # noqa: E712
+
+
+def test_gate_settings_are_resolved_once_with_the_engine_override():
+    """analysis.converge.gate_settings: the one dict of the gate's arguments for the loop and
+    bin_profiles; the engine's min_production_tau overrides profiles.convergence, the relative
+    tolerance is a chute criterion, and every key is an argument of the gate."""
+    import inspect
+
+    from analysis.converge import GATE_SETTINGS, gate_settings
+
+    profiles = {
+        "n_blocks": 10,
+        "stationarity_rel_tol": 0.02,
+        "convergence": {"min_production_taus": 3.0, "min_blocks": 5, "transient_taus": 2.0},
+    }
+    engine = {"chunk": 200.0, "min_time": 600.0, "max_time": 2500.0, "min_production_tau": 6.0}
+    chute = gate_settings(profiles, engine, chute=True)
+    assert chute["min_production_taus"] == 6.0  # the engine's override
+    assert chute["rel_tol"] == 0.02 and chute["min_blocks"] == 5 and chute["transient_taus"] == 2.0
+    box = gate_settings(profiles, {**engine, "min_production_tau": None}, chute=False)
+    assert box["min_production_taus"] == 3.0 and box["rel_tol"] == 0.0
+    # without profiles.convergence.min_blocks, n_blocks is the fewest blocks
+    assert gate_settings({"n_blocks": 10}, chute=True)["min_blocks"] == 10
+    params = inspect.signature(assess_convergence).parameters
+    assert set(chute) == set(GATE_SETTINGS) <= set(params)
+    with pytest.raises(ValueError, match="unknown keys"):
+        gate_settings({"convergence": {"min_production_tau": 6.0}}, chute=True)
+    # the gate records exactly the settings it was given
+    rng = np.random.default_rng(11)
+    t, obs = _run(rng, tau_gap=100.0)
+    crit = assess_convergence(t, obs, **chute).details["criteria"]
+    assert {k: crit[k] for k in chute} == chute

@@ -4,6 +4,7 @@ import sys
 
 import yaml
 
+from analysis.converge import gate_settings as resolve_gate_settings
 from analysis.figure_kinds import figure_kind
 from granseg.engine import ENGINES, engine_spec, engines_of_kind
 
@@ -55,12 +56,15 @@ def sim_runtime(wildcards, attempt):
     return (math.ceil(1.5 * wall_s / 60) + 10) * attempt
 
 
-def gate_settings():
-    """Criteria of the steady-state gate (analysis.steady.assess_convergence) from `profiles:`."""
-    return {
-        **config["profiles"].get("convergence", {}),
-        "rel_tol": config["profiles"]["stationarity_rel_tol"],
-    }
+def gate_settings(name):
+    """The steady-state gate's settings of one case (analysis.steady.assess_convergence), resolved
+    once from `profiles:` and the case's engine budget (its `min_production_tau` override) by
+    analysis.converge.gate_settings; the simulate loop and bin_profiles get the same dict."""
+    return resolve_gate_settings(
+        config["profiles"],
+        engine_run(name)["convergence"],
+        chute=engine_spec(CASES[name]["engine"]).kind == "chute",
+    )
 
 
 def profile_settings(wildcards):
@@ -72,11 +76,9 @@ def profile_settings(wildcards):
         "bin_width": config["profiles"]["bin_width"],
         "z_max": config["profiles"]["z_max"],
         "n_blocks": config["profiles"]["n_blocks"],
-        # chute runs: drop the transient by MSER-5 and refuse a drifting remainder
+        # chute runs: drop the transient by MSER-5 and refuse a drifting remainder (the gate's
+        # settings, its relative tolerance included, come whole from gate_settings)
         "discard_frames": "auto" if chute else config["profiles"]["discard_frames"],
-        **(
-            {"stationarity_rel_tol": config["profiles"]["stationarity_rel_tol"]} if chute else {}
-        ),
         "masses": {1: 1.0, 2: species(case)["masses"][1]},
         # the frames' units in R1 and sqrt(g R1) (e.g. LAMMPS: d = 2 R1, docs/theory.md §0)
         "length_scale": spec.length_scale,

@@ -16,7 +16,7 @@ rule bin_profiles:
         "logs/bin_profiles/{case}.log",
     params:
         binning=profile_settings,
-        convergence=lambda wc: config["profiles"]["convergence"],
+        gate=lambda wc: gate_settings(wc.case),
         case=lambda wc: case_summary(wc.case),
     script:
         "../scripts/bin_profiles.py"

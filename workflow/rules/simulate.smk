@@ -77,7 +77,7 @@ for _engine in ENGINES:
             engine=_engine,
             run=lambda wc: engine_run(wc.case),
             workdir=lambda wc, name=_engine: f"{OUT}/{wc.case}/{name}/run",
-            gate=gate_settings(),
+            gate=lambda wc: gate_settings(wc.case),
             **simulate_options(_engine),
         threads: lambda wc, name=_engine: simulate_threads(name, wc.case)
         resources:

@@ -18,6 +18,7 @@ def main(
     binning: dict,
     case: dict,
     blocks: str | None = None,
+    gate: dict | None = None,
 ) -> None:
     with open(sim_meta) as fh:
         simulation = json.load(fh)
@@ -36,6 +37,7 @@ def main(
         convergence_csv=convergence_csv,
         loop_convergence=simulation.get("convergence"),
         blocks_path=blocks,
+        gate=gate,
         **binning,
     )
 
@@ -45,7 +47,6 @@ if __name__ == "__main__":
     logging.basicConfig(stream=sys.stderr, level=logging.INFO)
     binning = dict(snakemake.params.binning)
     binning["masses"] = {int(k): float(v) for k, v in binning["masses"].items()}
-    binning["convergence"] = dict(snakemake.params.convergence)
     main(
         snakemake.input.frames,
         snakemake.input.meta,
@@ -55,4 +56,5 @@ if __name__ == "__main__":
         binning,
         dict(snakemake.params.case),
         snakemake.output.blocks,
+        dict(snakemake.params.gate),
     )

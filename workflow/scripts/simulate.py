@@ -34,9 +34,9 @@ def main(
     budget = budget_from_settings(settings["convergence"])
     engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine", **options)
     start = engine.metadata()
+    # the gate's settings come resolved whole (analysis.converge.gate_settings, the engine's
+    # min_production_tau included); t_min is this run's datum
     kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
-    if budget.min_production_tau is not None:
-        kwargs["min_production_taus"] = budget.min_production_tau
     observed = FrameObservables(keep_frames=True)
     record = run_until_converged(
         engine,
