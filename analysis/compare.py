@@ -18,6 +18,8 @@ from granseg.stats import block_se
 __all__ = [
     "well_measured",
     "ln_ratio_slope",
+    "weighted_line",
+    "line_slope",
     "deviation_in_se",
     "region_agreement",
     "interpolate_theory",
@@ -93,7 +95,7 @@ def ln_ratio_slope(
         (the WLS SE), ``slope_se_method`` (``"blocks"`` or ``"wls"``), ``chi2_per_dof``
         (straight-line misfit), ``intercept``, ``n_bins``, ``z_lo``, ``z_hi``, the bins used with
         their weights (``z_used``, ``weights``), so that a theory curve can be fitted with the
-        same estimator (:func:`analysis.figures.line_slope`); with ``blocks`` also
+        same estimator (:func:`line_slope`); with ``blocks`` also
         ``block_slopes`` and ``n_blocks_used``.
 
     Raises
@@ -111,21 +113,15 @@ def ln_ratio_slope(
         )
     x, y = z[sel], profiles["ln_ratio"].to_numpy()[sel]
     w = 1.0 / profiles["ln_ratio_se"].to_numpy()[sel] ** 2
-    a = np.vstack([np.ones_like(x), x]).T
-    cov = np.linalg.inv(a.T @ (w[:, None] * a))
-    proj = cov @ (a.T * w)  # (2, k): coefficients = proj @ y
-    coef = proj @ y
-    resid = y - a @ coef
-    dof = max(len(x) - 2, 1)
-    chi2 = float(np.sum(w * resid**2) / dof)
-    se_fit = float(np.sqrt(cov[1, 1]))
+    line = weighted_line(x, y, w)
+    se_fit = line["slope_se"]
     out = {
-        "slope": float(coef[1]),
+        "slope": line["slope"],
         "slope_se": se_fit,
         "slope_se_fit": se_fit,
         "slope_se_method": "wls",
-        "intercept": float(coef[0]),
-        "chi2_per_dof": chi2,
+        "intercept": line["intercept"],
+        "chi2_per_dof": line["chi2_per_dof"],
         "n_bins": int(sel.sum()),
         "z_lo": float(x.min()),
         "z_hi": float(x.max()),
@@ -133,13 +129,89 @@ def ln_ratio_slope(
         "weights": w.tolist(),
     }
     if blocks is not None:
-        m_b = _block_slopes(blocks, x, proj[1])
+        m_b = _block_slopes(blocks, x, line["slope_row"])
         ok = np.isfinite(m_b)
         out["block_slopes"] = m_b.tolist()
         out["n_blocks_used"] = int(ok.sum())
         out["slope_se"] = float(block_se(m_b))
         out["slope_se_method"] = "blocks"
     return out
+
+
+def weighted_line(z: np.ndarray, y: np.ndarray, weights: np.ndarray) -> dict:
+    r"""Weighted least-squares straight line :math:`y = c + Mz`: the project's one slope estimator.
+
+    .. math::
+
+        (c, M) = (A^\mathsf{T}WA)^{-1}A^\mathsf{T}W\,y, \qquad
+        \mathrm{SE}(M) = \bigl[(A^\mathsf{T}WA)^{-1}\bigr]_{MM}^{1/2},
+
+    with :math:`A = [1, z]` and :math:`W = \mathrm{diag}(w_k)`. With :math:`w_k = 1/\sigma_k^2`,
+    the measured standard errors of :math:`y_k`, this is the minimum-variance unbiased linear
+    estimator of the slope (Gauss–Markov) and SE(M) its standard error; equal weights give
+    ordinary least squares. Every ln(n1/n2) slope of the project is this estimator: the
+    simulation's (:func:`ln_ratio_slope`, weights 1/σ² of its bins) and each theory line's
+    (:func:`line_slope`, at the simulation's bins with the simulation's weights), so figures,
+    claims and the theory sidecar's ``variant_slopes`` compare like with like.
+
+    Parameters
+    ----------
+    z, y : numpy.ndarray
+        Abscissae and values, shape (k,), k >= 2.
+    weights : numpy.ndarray
+        Weights :math:`w_k` (inverse variances), shape (k,).
+
+    Returns
+    -------
+    dict
+        ``slope``, ``slope_se``, ``intercept``, ``chi2_per_dof`` (:math:`\sum w r^2/(k-2)`, the
+        line's misfit in units of the errors), ``slope_row`` (the row r with M = r·y, for
+        block slopes on the same bins).
+
+    Examples
+    --------
+    >>> z = np.array([0.0, 1.0, 2.0, 3.0])
+    >>> line = weighted_line(z, 1.0 - 0.5 * z, np.full(4, 4.0))  # sigma = 0.5
+    >>> round(line["slope"], 12), round(line["slope_se"], 12)  # sigma / sqrt(sum (z - zbar)^2)
+    (-0.5, 0.22360679775)
+    """
+    x = np.asarray(z, dtype=float)
+    y = np.asarray(y, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    a = np.vstack([np.ones_like(x), x]).T
+    cov = np.linalg.inv(a.T @ (w[:, None] * a))
+    proj = cov @ (a.T * w)  # (2, k): coefficients = proj @ y
+    coef = proj @ y
+    resid = y - a @ coef
+    dof = max(len(x) - 2, 1)
+    return {
+        "slope": float(coef[1]),
+        "slope_se": float(np.sqrt(cov[1, 1])),
+        "intercept": float(coef[0]),
+        "chi2_per_dof": float(np.sum(w * resid**2) / dof),
+        "slope_row": proj[1],
+    }
+
+
+def line_slope(table: pd.DataFrame, z_lo: float, z_hi: float, fit: Mapping | None = None) -> float:
+    """Slope of a theory table's ``ln_ratio`` over [z_lo, z_hi] by :func:`weighted_line`.
+
+    With ``fit`` (the simulation's :func:`ln_ratio_slope` result, or any mapping with its bins
+    ``z_used`` and ``weights``) the theory is interpolated to the simulation's bins and fitted
+    with the simulation's weights 1/σ², the same estimator as the simulated slope, so a
+    curved ln(n1/n2) is summarised alike on both sides. Without it there are no measured errors
+    to weight by: equal weights on the theory's own finite points in [z_lo, z_hi] (ordinary
+    least squares). NaN with fewer than 3 theory points in the range.
+    """
+    t = table[(table["z"] >= z_lo) & (table["z"] <= z_hi) & np.isfinite(table["ln_ratio"])]
+    if len(t) <= 2:
+        return math.nan
+    if fit is not None and fit.get("z_used"):
+        z = np.asarray(fit["z_used"], dtype=float)
+        y = np.interp(z, t["z"].to_numpy(), t["ln_ratio"].to_numpy())
+        return weighted_line(z, y, np.asarray(fit["weights"], dtype=float))["slope"]
+    z = t["z"].to_numpy(dtype=float)
+    return weighted_line(z, t["ln_ratio"].to_numpy(dtype=float), np.ones(z.size))["slope"]
 
 
 def _block_slopes(blocks: Mapping[str, np.ndarray], x: np.ndarray, row: np.ndarray) -> np.ndarray:

@@ -24,6 +24,7 @@ import pandas as pd  # noqa: E402
 from analysis.atomic import atomic_figure_and_table  # noqa: E402
 from analysis.compare import (  # noqa: E402
     deviation_in_se,
+    line_slope,
     ln_ratio_slope,
     region_agreement,
     well_measured,
@@ -42,7 +43,6 @@ from theory.ghd import VARIANT_PREFIX as GHD_PREFIX  # noqa: E402
 __all__ = [
     "figure_segregation_map",
     "case_ln_ratio_slope",
-    "line_slope",
     "variant_slopes",
     "figure_convergence",
     "figure_temperature",
@@ -402,24 +402,6 @@ def theory_slope_se(meta: dict, variant: str) -> tuple[float, str]:
     return float(se), "theory.json variant_slopes_se"
 
 
-def line_slope(table: pd.DataFrame, z_lo: float, z_hi: float, fit: dict | None = None) -> float:
-    """Slope of a theory table's ``ln_ratio`` over [z_lo, z_hi] (NaN: < 3 points).
-
-    With ``fit`` (the simulation's :func:`analysis.compare.ln_ratio_slope` result) the theory is
-    interpolated to the simulation's bins and fitted with the simulation's weights, so a curved
-    ln(n1/n2) is summarised by the same estimator on both sides; without it, an unweighted
-    least-squares line through the theory's own points.
-    """
-    t = table[(table["z"] >= z_lo) & (table["z"] <= z_hi) & np.isfinite(table["ln_ratio"])]
-    if len(t) <= 2:
-        return math.nan
-    if fit is not None and fit.get("z_used"):
-        z = np.asarray(fit["z_used"], dtype=float)
-        y = np.interp(z, t["z"].to_numpy(), t["ln_ratio"].to_numpy())
-        return float(np.polyfit(z, y, 1, w=np.sqrt(np.asarray(fit["weights"], dtype=float)))[0])
-    return float(np.polyfit(t["z"], t["ln_ratio"], 1)[0])
-
-
 def figure_number_ratio(
     profiles: list[str],
     theory: list[str],
@@ -692,6 +674,11 @@ def variant_slopes(
     for the isothermal MC (where dT/dz = 0, so "no temperature diffusion" *is* the full theory)
     and the measured quadratic T(z) for chutes. "full" of an MC case is its ``theory.csv``
     (Eq. 11; :func:`theory.equilibrium.chute_profile` reduces to it).
+
+    Each slope is the project's one estimator, :func:`analysis.compare.line_slope`: weighted
+    least squares at the simulation's bins with its weights 1/σ² when ``fit`` is given (the
+    estimator of the simulated slope and of ``theory.json``'s ``variant_slopes``), else equal
+    weights on the theory's points.
     """
     variants = meta.get("variants", {})
     # the theory is imported where it is solved: most figure jobs never need it (start-up cost)

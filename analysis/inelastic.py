@@ -5,7 +5,7 @@ For every chute case the figure kind ``inelastic_theory`` reads what the chute t
 ``ghd, measured T1/T2`` with the measured T, their propagated slope SEs, and the measured
 against predicted species-temperature ratio in ``theory.json``) and sets three slopes of
 ln(n1/n2) against the simulated one, all over the simulation's fit range with its weights
-(:func:`analysis.figures.line_slope`):
+(:func:`analysis.compare.line_slope`):
 
 * the paper's theory with the measured temperature (``full``, or ``measured T`` where the
   case's main line uses a fitted effective T — a fitted line reproduces the slope by
@@ -25,13 +25,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from analysis.compare import deviation_in_se
+from analysis.compare import deviation_in_se, line_slope
 from analysis.figures import (
     _flag_cases,
     _load,
     _save,
     case_ln_ratio_slope,
-    line_slope,
     theory_slope_se,
 )
 from analysis.predict import GHD_VARIANTS

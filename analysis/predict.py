@@ -15,14 +15,14 @@ from __future__ import annotations
 import contextlib
 import logging
 import math
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from analysis.compare import ln_ratio_slope, well_measured
+from analysis.compare import line_slope, ln_ratio_slope, well_measured
 from analysis.profiles import read_profile_blocks
 from granseg.io import atomic_write_json, atomic_write_text
 from granseg.stats import delta_method
@@ -94,6 +94,7 @@ def theory_errors(
     t_cov: np.ndarray | None = None,
     slope_range: tuple[float, float] | None = None,
     rel_step: float = ERROR_REL_STEP,
+    slope_fit: Mapping[str, Any] | None = None,
 ) -> tuple[pd.DataFrame, float]:
     r"""Standard errors of a theory profile from the errors of its inputs (delta method).
 
@@ -112,8 +113,9 @@ def theory_errors(
     shared frames induce is neglected, and a linear effective T fitted through the theory from
     the same n_i0 is treated as independent of them too). The outputs
     :math:`y = (n_1(z), n_2(z), \ln(n_1/n_2)(z), M)` on the theory grid, with M the slope of
-    ln(n1/n2) over ``slope_range`` (the unweighted least-squares line of
-    :func:`chute_prediction`, on the heights where the central solution is finite), get the
+    ln(n1/n2) over ``slope_range`` by the project's one slope estimator
+    (:func:`analysis.compare.line_slope`: at the simulation's bins with its weights when
+    ``slope_fit`` is given, as :func:`chute_prediction` records ``variant_slopes``), get the
     covariance :math:`J\Sigma J^\mathsf{T}`, J by central differences with relative step
     ``rel_step`` (:func:`granseg.stats.delta_method`). This is first order in the input errors:
     for errors of a few per cent the neglected terms are of relative order
@@ -133,6 +135,9 @@ def theory_errors(
         Height range of the slope M; None: no slope.
     rel_step : float
         Relative finite-difference step.
+    slope_fit : mapping, optional
+        The simulation's bins and weights for M (``z_used``, ``weights`` of
+        :func:`analysis.compare.ln_ratio_slope`); None: equal weights on the grid.
 
     Returns
     -------
@@ -150,13 +155,6 @@ def theory_errors(
     cov[0, 0], cov[1, 1] = np.asarray(n0_se, dtype=float) ** 2
     cov[2:, 2:] = t_cov
     x = np.concatenate([n0, theta])
-    in_range = np.zeros(m, dtype=bool)
-    if slope_range is not None:
-        central = solve(n0, theta)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            finite = np.isfinite(np.log(central[0] / central[1]))
-        in_range = finite & (z >= slope_range[0]) & (z <= slope_range[1])
-    zs = z[in_range]
 
     def outputs(v: np.ndarray) -> np.ndarray:
         try:
@@ -169,7 +167,11 @@ def theory_errors(
             return np.full(3 * m + 1, np.nan)
         with np.errstate(divide="ignore", invalid="ignore"):
             ratio = np.log(n[0] / n[1])
-        slope = np.polyfit(zs, ratio[in_range], 1)[0] if zs.size > 2 else np.nan
+        slope = (
+            line_slope(pd.DataFrame({"z": z, "ln_ratio": ratio}), *slope_range, slope_fit)
+            if slope_range is not None
+            else np.nan
+        )
         return np.concatenate([n[0], n[1], ratio, [slope]])
 
     with _quiet_truncation(), np.errstate(invalid="ignore"):
@@ -471,17 +473,22 @@ def chute_prediction(
     ghd_variants, ghd_tables = _ghd_variants(case, meta, restitution, frictional, z, z0, n0, tfit)
     variants.update(ghd_variants)
     table = pd.concat([table, *ghd_tables], ignore_index=True)
-    table, slopes_se = _chute_errors(table, variants, case, z, n0_se, (z_lo, z_hi))
+    slope_fit = _slope_bins(case)
+    slope_range = (slope_fit["z_lo"], slope_fit["z_hi"]) if slope_fit else (z_lo, z_hi)
+    table, slopes_se = _chute_errors(table, variants, case, z, n0_se, slope_range, slope_fit)
     main_label = next(iter(variants))
     main = table[table["variant"] == main_label].drop(columns="variant").reset_index(drop=True)
     main["ln_ratio_eq21"] = number_ratio_line(
         main["z"], z0, n0, masses, float(tfit.profile.value(z0)), math.cos(math.radians(beta_deg))
     )
     main = main[[c for c in main.columns if c not in SE_COLUMNS] + list(SE_COLUMNS)]
-    slopes = _variant_slopes(table, z_lo, z_hi)
+    slopes = _variant_slopes(table, *slope_range, slope_fit)
     meta["variant_slopes"] = slopes
     meta["variant_slopes_se"] = {k: slopes_se[k] for k in slopes}
-    meta["variant_slopes_z_range"] = [z_lo, z_hi]
+    meta["variant_slopes_z_range"] = list(slope_range)
+    meta["variant_slopes_bins"] = (
+        {k: slope_fit[k] for k in ("z_used", "weights")} if slope_fit else None
+    )
     meta["error_propagation"] = {
         **_ERROR_NOTE,
         "inputs": {
@@ -511,6 +518,7 @@ def _chute_errors(
     z: np.ndarray,
     n0_se: np.ndarray,
     slope_range: tuple[float, float],
+    slope_fit: Mapping[str, Any] | None = None,
 ) -> tuple[pd.DataFrame, dict[str, float]]:
     """The variants' table with the propagated standard errors, and each variant's slope SE.
 
@@ -550,7 +558,7 @@ def _chute_errors(
 
         g = table[table["variant"] == label]
         errors, slopes_se[label] = theory_errors(
-            solve, z, case["n0"], n0_se, theta0, cov, slope_range
+            solve, z, case["n0"], n0_se, theta0, cov, slope_range, slope_fit=slope_fit
         )
         out.append(pd.concat([g.reset_index(drop=True), errors], axis=1))
     return pd.concat(out, ignore_index=True), slopes_se
@@ -846,11 +854,30 @@ _VARIANTS_OF_MODE = {
 }
 
 
-def _variant_slopes(table: pd.DataFrame, z_lo: float, z_hi: float) -> dict[str, float]:
-    """Least-squares slope of each variant's ln(n1/n2) over the fitted range [z_lo, z_hi]."""
+def _slope_bins(case: dict[str, Any]) -> dict[str, Any] | None:
+    """The simulation's ln(n1/n2) fit whose bins and weights every theory slope uses.
+
+    :func:`analysis.compare.ln_ratio_slope` over the well-measured bins above ``fit_z_min``
+    (the figures' :func:`analysis.figures.case_ln_ratio_slope` of a chute case); None when the
+    profile has too few usable bins (the slopes then weight the theory's points equally).
+    """
+    try:
+        return ln_ratio_slope(case["profiles"], case["max_relative_error"], z_min=case["fit_z_min"])
+    except ValueError as err:
+        log.warning("theory slopes without the simulation's weights: %s", err)
+        return None
+
+
+def _variant_slopes(
+    table: pd.DataFrame, z_lo: float, z_hi: float, fit: Mapping[str, Any] | None = None
+) -> dict[str, float]:
+    """Slope of each variant's ln(n1/n2) over [z_lo, z_hi] by the one slope estimator,
+    :func:`analysis.compare.line_slope` (weighted least squares at the simulation's bins with
+    the simulation's weights 1/σ² when ``fit`` is given, as in the figures and claims); the
+    variants without 3 finite points in the range are left out."""
     out = {}
     for label, g in table.groupby("variant", sort=False):
-        g = g[np.isfinite(g["ln_ratio"]) & (g["z"] >= z_lo) & (g["z"] <= z_hi)]
-        if len(g) > 2:
-            out[label] = float(np.polyfit(g["z"], g["ln_ratio"], 1)[0])
+        slope = line_slope(g, z_lo, z_hi, fit)
+        if np.isfinite(slope):
+            out[label] = slope
     return out

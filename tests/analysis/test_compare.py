@@ -199,3 +199,42 @@ def test_region_agreement_uses_the_propagated_theory_error_when_present():
     theo["n1_se"] = 0.1
     both = region_agreement(prof, theo, "n1", mask)
     assert np.isclose(both["chi2_per_bin"], 0.5) and np.isclose(both["mean_dev"], 1 / np.sqrt(2))
+
+
+def test_weighted_line_reproduces_a_known_slope_and_its_se():
+    """The one slope estimator (analysis.compare.weighted_line, weights 1/sigma^2): on lines with
+    known heteroscedastic Gaussian noise the slopes scatter about the true one with the SE it
+    reports, and that SE is below the unweighted fit's scatter (Gauss-Markov)."""
+    from analysis.compare import line_slope, weighted_line
+
+    rng = np.random.default_rng(12)
+    z = np.linspace(1.0, 20.0, 25)
+    sigma = 0.02 * np.exp(z / 8.0)  # noisier high in the bed, as a thinning profile
+    w = 1.0 / sigma**2
+    draws = [
+        weighted_line(z, 0.3 - 0.25 * z + sigma * rng.standard_normal(z.size), w)
+        for _ in range(4000)
+    ]
+    slopes = np.array([d["slope"] for d in draws])
+    se = draws[0]["slope_se"]
+    assert {d["slope_se"] for d in draws} == {se}  # the SE depends on the errors only
+    assert np.mean(slopes) == pytest.approx(-0.25, abs=4 * se / np.sqrt(slopes.size))
+    assert np.std(slopes, ddof=1) / se == pytest.approx(1.0, abs=0.05)
+    assert np.median([d["chi2_per_dof"] for d in draws]) == pytest.approx(1.0, abs=0.1)
+    ols_scatter = np.std(
+        [
+            weighted_line(z, -0.25 * z + sigma * rng.standard_normal(z.size), np.ones(z.size))[
+                "slope"
+            ]
+            for _ in range(2000)
+        ],
+        ddof=1,
+    )
+    assert se < 0.8 * ols_scatter
+    # a theory line at the simulation's bins with the simulation's weights: the same estimator
+    theory = pd.DataFrame({"z": np.linspace(0.0, 22.0, 100)})
+    theory["ln_ratio"] = 0.1 - 0.2 * theory["z"] + 0.004 * theory["z"] ** 2  # curved
+    fit = {"z_used": z.tolist(), "weights": w.tolist()}
+    want = weighted_line(z, np.interp(z, theory["z"], theory["ln_ratio"]), w)["slope"]
+    assert line_slope(theory, 0.0, 22.0, fit) == want
+    assert line_slope(theory, 0.0, 22.0) != pytest.approx(want, rel=1e-3)  # equal weights differ

@@ -16,6 +16,7 @@ import pandas as pd
 import pytest
 from matplotlib.colors import to_rgb
 
+from analysis.compare import line_slope
 from analysis.plotting import plot_number_density, plot_number_ratio, plot_theory_profiles
 from analysis.predict import SE_COLUMNS, chute_prediction, isothermal_prediction
 from granseg.stats import delta_method
@@ -190,8 +191,8 @@ def _draws(meta, variants, radii, masses, t_inputs, seed):
             spec = {label: (PolynomialTemperature(tuple(c)), tdiff, pdiff)}
             t = chute_variants(z, Z0, nd, radii, masses, BETA, spec, "enskog")
             prof.append(t[["n1", "n2", "ln_ratio"]].to_numpy().T)
-            ok = np.isfinite(t["ln_ratio"]) & (t["z"] >= z_lo) & (t["z"] <= z_hi)
-            slopes.append(np.polyfit(t["z"][ok], t["ln_ratio"][ok], 1)[0])
+            # the sidecar's estimator: the simulation's bins and weights (analysis.compare)
+            slopes.append(line_slope(t, z_lo, z_hi, meta["variant_slopes_bins"]))
         out[label] = (np.array(prof), np.array(slopes))
     return out
 
@@ -364,3 +365,16 @@ def test_a_perturbed_input_without_a_solution_leaves_the_errors_undetermined():
         t_params=np.array([1.0]), t_cov=np.array([[1e-4]]), slope_range=(0.0, 5.0),
     )  # fmt: skip
     assert np.isclose(slope_se, 0.5 * 1e-2, rtol=1e-3)  # |dM/dT| sigma_T = 0.5 * 0.01
+
+
+def test_sidecar_slopes_are_the_figures_estimator(measured_case):
+    """theory.json's variant_slopes are analysis.compare.line_slope at the simulation's bins with
+    its weights: the figures' and claims' estimator, not a second unweighted one."""
+    _, variants, meta, _ = measured_case
+    bins = meta["variant_slopes_bins"]
+    assert bins and len(bins["z_used"]) == len(bins["weights"]) >= 3
+    z_lo, z_hi = meta["variant_slopes_z_range"]
+    assert (z_lo, z_hi) == (min(bins["z_used"]), max(bins["z_used"]))
+    for label, slope in meta["variant_slopes"].items():
+        g = variants[variants["variant"] == label]
+        assert slope == line_slope(g, z_lo, z_hi, bins)
