@@ -1,7 +1,7 @@
 """The engine contract and the registry of simulation engines.
 
 An *engine* advances one simulated case in time, appends its frames to a LAMMPS ``dump custom``
-file and checkpoints itself, so that a driver written once (``analysis.converge``) can run any
+file and checkpoints itself, so that a driver written once (``granseg.converge``) can run any
 engine chunk by chunk until its observables have converged. The workflow reads everything it
 needs to know about an engine from its :class:`EngineSpec` here (which case fields it reads,
 whether it is an isothermal box or a chute, its units, its start-up checks, its extra outputs and

@@ -72,7 +72,7 @@ Engine
 ------
 :class:`EDMDEngine` is the same run behind the engine contract of :mod:`granseg.engine`
 (resumable ``advance(until)``, frames from the end of the kick, i.e. from the mixed start of
-the flow at ``beta_deg``), which the workflow runs until converged (:mod:`analysis.converge`);
+the flow at ``beta_deg``), which the workflow runs until converged (:mod:`granseg.converge`);
 there ``equilibration_time`` is only the minimum discard (``analysis_start``). Settings that
 only say how long to run (``production_time``, ``checkpoint_interval``,
 ``equilibration_time``) never invalidate a checkpoint, so a larger budget continues the run.

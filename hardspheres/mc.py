@@ -45,7 +45,7 @@ Engine
 ------
 :class:`MCEngine` is the same chain behind the engine contract of :mod:`granseg.engine` (time
 in sweeps from the start, frames from the end of δ tuning, resumable ``advance(until)``), which
-the workflow runs until converged (:mod:`analysis.converge`); :func:`run_mc` runs it for a fixed
+the workflow runs until converged (:mod:`granseg.converge`); :func:`run_mc` runs it for a fixed
 number of sweeps. ``initial_order`` (``mixed``, ``sorted``, ``reverse``) sets the species order
 of the initial lattice, so that a second start from the other side brackets the steady state.
 """

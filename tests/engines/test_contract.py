@@ -8,8 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.converge import Budget, run_until_converged
+from analysis.converge import FrameObservables
 from analysis.reader import read_frames
+from granseg.converge import Budget, run_until_converged
 from granseg.engine import METADATA_KEYS, Engine, check_metadata, open_engine
 
 MC = dict(
@@ -171,6 +172,7 @@ def test_loop_with_the_real_gate_on_a_short_mc_run(tmp_path):
     rec = run_until_converged(
         eng,
         gate=steady.assess_convergence,
+        observables=FrameObservables(),
         budget=Budget(200, 0, 400, 1e6),
         gate_kwargs={"t_min": float(MC["equilibration_sweeps"])},
         output_path=tmp_path / "simulation.json",

@@ -1,4 +1,4 @@
-"""Tests of the run-until-converged loop (analysis.converge) on a deterministic toy engine and a
+"""Tests of the run-until-converged loop (granseg.converge) on a deterministic toy engine and a
 synthetic gate: a test of the loop's decisions, budgets and resume, not of the gate."""
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.converge import Budget, budget_from_settings, run_until_converged
+from granseg.converge import Budget, budget_from_settings, run_until_converged
 from tests.engines.toy_engine import ToyEngine, gate, observables
 
 # x relaxes from 5 to 1 with tau = 4 s; |x - 1| < 0.05 first near t = 4 ln(80) = 17.5 s
@@ -94,7 +94,7 @@ def _killed_then_resumed(tmp_path, name, **kill):
     settings = {**SETTINGS, **kill}
     script = textwrap.dedent(f"""
         from pathlib import Path
-        from analysis.converge import Budget, run_until_converged
+        from granseg.converge import Budget, run_until_converged
         from tests.engines.toy_engine import ToyEngine, gate, observables
         eng = ToyEngine.open({settings!r}, Path({str(d)!r}))
         run_until_converged(eng, gate=gate, observables=observables,

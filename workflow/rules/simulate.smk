@@ -1,6 +1,6 @@
 # One simulate rule per registered engine (granseg.engine.ENGINES), all from the loop below:
 # simulate.py runs the engine chunk by chunk until the convergence gate passes or the case's
-# convergence budget runs out (analysis.converge), then publishes the frames (every particle from
+# convergence budget runs out (granseg.converge), then publishes the frames (every particle from
 # the start t = 0), the engine's further outputs (EngineSpec.outputs, e.g. the DEM's in-run chunk
 # files) and the record. What differs between engines (outputs, log, threads, cluster resources,
 # priority) comes from the engine's EngineSpec, so a new engine needs no rule of its own.

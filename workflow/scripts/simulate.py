@@ -1,4 +1,4 @@
-"""Rules simulate_<engine>: run one case until converged (analysis.converge) with its engine
+"""Rules simulate_<engine>: run one case until converged (granseg.converge) with its engine
 looked up in the registry (granseg.engine), then publish the frames, the engine's further outputs
 (its ``outputs`` mapping, by rule-output name) and the record.
 
@@ -12,12 +12,9 @@ import sys
 from pathlib import Path
 
 from analysis import steady
-from analysis.converge import (
-    FrameObservables,
-    budget_from_settings,
-    run_until_converged,
-)
+from analysis.converge import FrameObservables
 from analysis.reader import write_frame_cache
+from granseg.converge import budget_from_settings, run_until_converged
 from granseg.engine import open_engine, time_scale
 from granseg.io import atomic_copy, atomic_write_json
 
