@@ -580,42 +580,21 @@ def fit_relaxation(
     se = np.sqrt(np.maximum(np.diag(cov), 0.0) * max(g, 1.0))
     g_inf, amp, tau = (float(v) for v in p)
     if not np.isfinite(se).all():
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            "fit covariance undefined (no measurable relaxation)",
+        reason = "fit covariance undefined (no measurable relaxation)"
+    elif abs(amp) < z_amplitude * se[1]:
+        reason = f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved"
+    elif tau > span:
+        reason = (
+            f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still relaxing, no plateau "
+            "to fit"
         )
-    if abs(amp) < z_amplitude * se[1]:
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            f"relaxation amplitude {amp:.3g} ± {se[1]:.2g} not resolved",
+    elif (sampled := int(np.count_nonzero(t < t[0] + 3.0 * tau))) < MIN_APPROACH_POINTS:
+        reason = (
+            f"fitted tau {tau:.3g}: only {sampled} points within 3 tau of the first (need "
+            f"{MIN_APPROACH_POINTS}): the approach lies before or between the samples"
         )
-    if tau > span:
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            f"fitted tau {tau:.3g} exceeds the series ({span:.3g}): still "
-            "relaxing, no plateau to fit",
-        )
-    sampled = int(np.count_nonzero(t < t[0] + 3.0 * tau))
-    if sampled < MIN_APPROACH_POINTS:
-        return RelaxationFit(
-            g_inf,
-            g_inf + amp,
-            None,
-            None,
-            False,
-            f"fitted tau {tau:.3g}: only {sampled} points within 3 tau of the first "
-            f"(need {MIN_APPROACH_POINTS}): the approach lies before or between the samples",
-        )
+    else:
+        reason = None
+    if reason is not None:
+        return RelaxationFit(g_inf, g_inf + amp, None, None, False, reason)
     return RelaxationFit(g_inf, g_inf + amp, tau, float(se[2]), True, "ok")
