@@ -702,8 +702,8 @@ def _inelastic_dynamics_rows(run: _Run) -> list[dict]:
     """Per dynamics case: tau_seg with GHD's mutual diffusion beside Enskog's."""
     rows = []
     for case, d in run.dynamics.items():
-        if case not in run.by_name or "tau_predicted_ghd" not in d:
-            continue
+        if case not in run.by_name or "tau_predicted_ghd" not in d or d["tau_measured"] is None:
+            continue  # no GHD prediction, or no measured tau_seg (relaxation not resolved)
         tm, tse = d["tau_measured"], d["tau_measured_se"]
         tg, te = d["tau_predicted_ghd"], d["tau_predicted"]
         z = (tg - tm) / tse if tse and np.isfinite(tse) else math.nan

@@ -318,22 +318,22 @@ def compare_dynamics(
     Returns
     -------
     dict
-        ``tau_measured``, ``tau_measured_se``, ``gap_inf_measured``, ``tau_predicted`` (fit of
-        the predicted series), ``tau_mode``, ``gap_inf_predicted``, ``ratio`` =
-        tau_predicted / tau_measured, ``D12_factor`` = the factor by which Enskog D12 would have
-        to be multiplied to match (= ratio), the series and the bed.
+        ``tau_measured``, ``tau_measured_se`` (None when the measured relaxation is not resolved,
+        ``tau_measured_resolved`` false, ``tau_measured_message`` why; then ``ratio`` is None),
+        ``gap_inf_measured``, ``tau_predicted`` (fit of the predicted series), ``tau_mode``,
+        ``gap_inf_predicted``, ``ratio`` = tau_predicted / tau_measured, ``D12_factor`` = the
+        factor by which Enskog D12 would have to be multiplied to match (= ratio), the series
+        and the bed.
     """
     t = np.asarray(t, dtype=float)
     gap = np.asarray(gap, dtype=float)
     meas = fit_relaxation(t, gap, t_min=t_min)
-    if not meas.resolved:
-        raise ValueError(f"the measured relaxation is not resolved: {meas.message}")
     bed = chute_bed(profiles, radii, nu_min=nu_min, smoothing=smoothing)
     kw = {"closure": closure, "rtol": rtol, "max_wall_s": max_wall_s}
     probe, pred, pfit, spacing, resolved = _resolved_prediction(
         bed, radii, masses, beta_deg, float(t.max()), prediction_span, prediction_times, kw
     )
-    ratio = pfit.tau / meas.tau
+    ratio = pfit.tau / meas.tau if meas.resolved else None
     ghd_out = {} if restitution is None else _ghd_prediction(
         bed, radii, masses, beta_deg, t, meas.tau, prediction_span, prediction_times,
         {**kw, "restitution": restitution},
@@ -342,6 +342,8 @@ def compare_dynamics(
         **ghd_out,
         "tau_measured": meas.tau,
         "tau_measured_se": meas.tau_se,
+        "tau_measured_resolved": meas.resolved,
+        "tau_measured_message": meas.message,
         "gap_inf_measured": meas.g_inf,
         "tau_predicted": pfit.tau,
         "tau_mode": pred["tau_mode"],
@@ -354,12 +356,7 @@ def compare_dynamics(
         "gap_final_predicted": float(pred["gap"][-1]),
         "ratio": ratio,
         "D12_factor": ratio,
-        "verdict": (
-            "Enskog D12 under-predicts the mixing rate"
-            if ratio > 1
-            else "Enskog D12 over-predicts the mixing rate"
-        )
-        + f" (factor {max(ratio, 1 / ratio):.3g})"
+        "verdict": _verdict(ratio, meas.message)
         + ("" if resolved else "; the predicted approach is not resolved by the output times"),
         "t_measured": t.tolist(),
         "gap_measured": gap.tolist(),
@@ -370,6 +367,14 @@ def compare_dynamics(
         "bed_nu_max": float(np.max(bed["nu"])),
         "x1": bed["x1"],
     }
+
+
+def _verdict(ratio: float | None, measured_message: str) -> str:
+    """What the ratio tau_predicted / tau_measured says of Enskog's D12 (or why there is none)."""
+    if ratio is None:
+        return f"no ratio: the measured relaxation is not resolved ({measured_message})"
+    side = "under" if ratio > 1 else "over"
+    return f"Enskog D12 {side}-predicts the mixing rate (factor {max(ratio, 1 / ratio):.3g})"
 
 
 def _resolved_prediction(bed, radii, masses, beta_deg, t_max, span, count, kw):
@@ -420,7 +425,7 @@ def _ghd_prediction(bed, radii, masses, beta_deg, t, tau_measured, span, count, 
         "tau_predicted_ghd": fit.tau,
         "tau_mode_ghd": pred["tau_mode"],
         "tau_predicted_ghd_resolved": bool(resolved),
-        "ratio_ghd": fit.tau / tau_measured,
+        "ratio_ghd": fit.tau / tau_measured if tau_measured is not None else None,
         "gap_inf_predicted_ghd": fit.g_inf,
     }
 

@@ -153,3 +153,25 @@ def test_ghd_prediction_scales_with_the_ghd_diffusivity():
     assert out["tau_mode_ghd"] == pytest.approx(out["tau_mode"] * d12 / dg, rel=0.01)
     assert out["ratio_ghd"] == pytest.approx(out["tau_predicted_ghd"] / out["tau_measured"])
     assert out["restitution"] == 0.8  # recorded as given
+
+
+def test_measured_tau_is_the_gates_fit_and_an_unresolved_one_gives_no_ratio(synthetic_bed):
+    """compare_dynamics fits the measured gap with granseg.stats.fit_relaxation, the gate's fit
+    (one tau_seg, the same number on the same series); a gap with no resolved approach gets no
+    tau and no ratio, and still the prediction."""
+    from granseg.stats import fit_relaxation
+
+    rng = np.random.default_rng(13)
+    t = np.linspace(0.0, 400.0, 401)
+    gap = -0.3 * (1.0 - np.exp(-t / 40.0)) + 0.01 * rng.standard_normal(t.size)
+    kw = dict(smoothing=0.0, prediction_times=61)
+    out = compare_dynamics(t, gap, synthetic_bed, [1.0, 1.0], [1.0, 0.5], 0.0, t_min=5.0, **kw)
+    fit = fit_relaxation(t, gap, t_min=5.0)
+    assert fit.resolved and out["tau_measured"] == fit.tau and out["tau_measured_se"] == fit.tau_se
+    assert out["tau_measured"] == pytest.approx(40.0, abs=4 * fit.tau_se)
+    assert out["ratio"] == pytest.approx(out["tau_predicted"] / fit.tau)
+    flat = -0.3 + 0.01 * rng.standard_normal(t.size)
+    none = compare_dynamics(t, flat, synthetic_bed, [1.0, 1.0], [1.0, 0.5], 0.0, t_min=5.0, **kw)
+    assert none["tau_measured"] is None and none["ratio"] is None
+    assert not none["tau_measured_resolved"] and none["verdict"].startswith("no ratio")
+    assert none["tau_predicted"] == pytest.approx(out["tau_predicted"]) and none["gap_predicted"]
