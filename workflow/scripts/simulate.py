@@ -1,4 +1,4 @@
-"""Rules simulate_<engine>: run one case until converged (analysis.converge) with its engine
+"""Rules simulate_<engine>: run one case until converged (granseg.converge) with its engine
 looked up in the registry (granseg.engine), then publish the frames, the engine's further outputs
 (its ``outputs`` mapping, by rule-output name) and the record.
 
@@ -12,14 +12,10 @@ import sys
 from pathlib import Path
 
 from analysis import steady
-from analysis.converge import (
-    FrameObservables,
-    budget_from_settings,
-    run_until_converged,
-    time_scale,
-)
+from analysis.converge import FrameObservables
 from analysis.reader import write_frame_cache
-from granseg.engine import open_engine
+from granseg.converge import budget_from_settings, run_until_converged
+from granseg.engine import open_engine, time_scale
 from granseg.io import atomic_copy, atomic_write_json
 
 
@@ -35,9 +31,9 @@ def main(
     budget = budget_from_settings(settings["convergence"])
     engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine", **options)
     start = engine.metadata()
+    # the gate's settings come resolved whole (analysis.converge.gate_settings, the engine's
+    # min_production_tau included); t_min is this run's datum
     kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
-    if budget.min_production_tau is not None:
-        kwargs["min_production_taus"] = budget.min_production_tau
     observed = FrameObservables(keep_frames=True)
     record = run_until_converged(
         engine,
