@@ -3,8 +3,9 @@
 Prints one line per measurement, ``<name>: <value> <unit>``, for a synthetic dump of the size of a
 default Monte Carlo case (600 spheres) and of a default DEM case (396 atoms with velocities):
 
-* ``parse_mdanalysis_<case>``: :func:`analysis.reader.read_frames` on the text dump (MDAnalysis's
-  LAMMPSDUMP reader; the peer every reader of the pipeline used before the cache), in ms/frame;
+* ``parse_mdanalysis_<case>``: :func:`analysis.reading.reader.read_frames` on the text dump
+  (MDAnalysis's LAMMPSDUMP reader; the peer every reader of the pipeline used before the cache), in
+  ms/frame;
 * ``parse_cache_<case>``: the same frames from the parse cache (:func:`write_frame_cache`), which
   ``bin_profiles``, ``dynamics`` and ``widom`` read, in ms/frame (digest check included);
 * ``write_frame_<case>``: :func:`granseg.frames.write_frame`, in ms/frame.
@@ -23,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.reader import read_frames, write_frame_cache
+from analysis.reading.reader import read_frames, write_frame_cache
 from granseg.frames import Frame, write_frame
 
 

@@ -3,10 +3,10 @@ r"""Run a simulation until its observables have converged: one loop for every en
 The loop drives any object that meets the engine contract (:class:`granseg.engine.Engine`:
 ``time()``, ``advance(until)``, ``metadata()``, ``finalize()``, ``frames_path``). It lives in
 the neutral layer and imports neither an engine nor the analysis: the caller passes the
-observables (the workflow's: ``analysis.converge.FrameObservables``) and the gate (the
-workflow's: ``analysis.steady.assess_convergence`` with the settings resolved by
-``analysis.converge.gate_settings``). It advances the engine chunk by chunk; after each chunk
-it computes the observables' time series from the frames written so far and asks the *gate*
+observables (the workflow's: ``analysis.observables.frame.FrameObservables``) and the gate (the
+workflow's: ``analysis.convergence.gate.assess_convergence`` with the settings resolved by
+``analysis.convergence.settings.gate_settings``). It advances the engine chunk by chunk; after each
+chunk it computes the observables' time series from the frames written so far and asks the *gate*
 whether the run has reached its steady state and whether
 the production window after it is long enough. It stops
 
@@ -69,9 +69,8 @@ class Budget:
     min_production_tau : float or None
         Production window the gate must see, in units of the measured relaxation time
         τ_seg, when it differs from the gate's own setting (recorded here; it reaches the gate
-        through ``analysis.converge.gate_settings``, the one place where the gate's arguments
-        are resolved).
-        None: the gate's setting.
+        through ``analysis.convergence.settings.gate_settings``, the one place where the gate's
+        arguments are resolved). None: the gate's setting.
     """
 
     chunk: float
@@ -217,7 +216,7 @@ def run_until_converged(
         Chunk length and the simulated- and wall-time budgets.
     observables : callable
         ``observables(engine) -> (t, obs)`` from the frames so far (the workflow's:
-        ``analysis.converge.FrameObservables``, each frame parsed once over the run).
+        ``analysis.observables.frame.FrameObservables``, each frame parsed once over the run).
     gate_kwargs : mapping, optional
         Extra keyword arguments of ``gate``.
     output_path : str or pathlib.Path, optional

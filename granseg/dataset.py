@@ -14,9 +14,9 @@ Parquet (pyarrow) with a JSON sidecar describing every column and quantity with 
     df[(df.quantity == "ln_ratio") & (df.source == "simulation")]
 
 Units are the theory's (docs/theory.md §0): lengths in R1 (the species-1 radius), masses in
-m1, gravity g = 1; LAMMPS runs are converted on binning (analysis.profiles). Rows whose value is
-undefined (ln(n1/n2) in a bin without particles, theory below its lowest valid height) are left
-out. Engine-neutral: imports neither the engines nor analysis nor theory.
+m1, gravity g = 1; LAMMPS runs are converted on binning (analysis.observables.profiles). Rows whose
+value is undefined (ln(n1/n2) in a bin without particles, theory below its lowest valid height) are
+left out. Engine-neutral: imports neither the engines nor analysis nor theory.
 """
 
 from __future__ import annotations

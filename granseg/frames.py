@@ -1,7 +1,7 @@
 """Particle frames in LAMMPS ``dump custom`` text format: the one on-disk format of every engine.
 
 Every engine (Monte Carlo, event-driven MD, LAMMPS DEM) writes its frames as LAMMPS
-``dump custom`` text, so one reader (:mod:`analysis.reader`) serves them all::
+``dump custom`` text, so one reader (:mod:`analysis.reading.reader`) serves them all::
 
     ITEM: TIMESTEP
     <step>

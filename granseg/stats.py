@@ -337,7 +337,7 @@ def integrated_autocorrelation_time(x: np.ndarray, c: float = 5.0) -> tuple[floa
     inefficiency: :math:`(1+\varphi)/(1-\varphi)` for an AR(1) process with coefficient
     :math:`\varphi`, and :math:`N/\tau_{int}` the number of effectively independent samples. It
     is twice Sokal's :math:`\tau_{int}` and :math:`1 + 2\tau_{corr}/\Delta t` of
-    :func:`analysis.steady.correlation_time`, which gets g by blocking instead.
+    :func:`analysis.convergence.stationarity.correlation_time`, which gets g by blocking instead.
 
     Parameters
     ----------
@@ -514,9 +514,9 @@ def fit_relaxation(
     series starts already relaxed, or it is still drifting linearly.
 
     This is the project's one fit of τ_seg: the convergence gate's (on the simulated gap,
-    :func:`analysis.steady.assess_convergence`), the dynamics' measured and predicted τ
-    (:func:`analysis.dynamics.compare_dynamics`) and the transient theory's. Its choices, each
-    needed for a measured gap: the origin is the mixed start (an offset start only
+    :func:`analysis.convergence.gate.assess_convergence`), the dynamics' measured and predicted τ
+    (:func:`analysis.comparison.dynamics.compare_dynamics`) and the transient theory's. Its choices,
+    each needed for a measured gap: the origin is the mixed start (an offset start only
     reparametrises the amplitude, τ is the same); several starting τ with bounds
     (a single local least-squares start can stop in a local minimum of a noisy series); the
     standard error corrected for the serial correlation of the frames (an uncorrected

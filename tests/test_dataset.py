@@ -9,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.profiles import PROFILE_COLUMNS
+from analysis.observables.profiles import PROFILE_COLUMNS
 from granseg.dataset import COLUMNS, QUANTITIES, DatasetError, build, load, sidecar_path, write
 
 RNG = np.random.default_rng(5)
@@ -129,7 +129,8 @@ def test_round_trip_values_dtypes_and_units(cases, tmp_path):
 
 
 def test_units_agree_with_the_binning_documentation():
-    """QUANTITIES repeats the units that analysis.profiles documents for each profile column."""
+    """QUANTITIES repeats the units that analysis.observables.profiles documents for each profile
+    column."""
     for col, text in PROFILE_COLUMNS.items():
         if col in ("z", "z_lo", "z_hi") or col.endswith("_se"):
             continue

@@ -2,9 +2,9 @@
 
 README.md and docs/*.md quote code in backticks. Two kinds of quotation are checked:
 
-- a dotted Python name that starts with one of the project's packages (``analysis.steady``,
-  ``granseg.engine.ENGINES``, ``hardspheres.mc:MCEngine``) resolves: the longest importable
-  module prefix is imported and the rest looked up with ``getattr``;
+- a dotted Python name that starts with one of the project's packages
+  (``analysis.convergence.gate``, ``granseg.engine.ENGINES``, ``hardspheres.mc:MCEngine``) resolves:
+  the longest importable module prefix is imported and the rest looked up with ``getattr``;
 - a relative path that looks like a repository file or folder (it ends in ``.py``, ``.yaml``,
   ``.smk``, ``.md``, ``.rst`` or ``.j2``, or contains a ``/`` after a top-level entry of the
   repository, so that ``n1/n2`` or LAMMPS's ``gran/hooke/history`` are no paths) exists:
@@ -238,7 +238,7 @@ def test_names_and_paths_exist(doc: Path) -> None:
 def test_the_checker_finds_what_it_should(tmp_path: Path) -> None:
     doc = tmp_path / "x.md"
     doc.write_text(
-        "Read `analysis.steady.assess_convergence` and `hardspheres.mc:MCEngine`, not\n"
+        "Read `analysis.convergence.gate.assess_convergence` and `hardspheres.mc:MCEngine`, not\n"
         "`theory.nothing_here` in `config/config.yaml` or `config/missing.yaml`; never\n"
         "`results/<case>/profiles.csv`, `workflow/rules/*.smk`, `n1/n2`, `select/cons_tres`,\n"
         "`theory.csv`, `theory.z0` or `theory.closure`.\n"
@@ -247,7 +247,7 @@ def test_the_checker_finds_what_it_should(tmp_path: Path) -> None:
     )
     refs = {(k, t) for _, k, t in references(doc)}
     assert refs == {
-        ("name", "analysis.steady.assess_convergence"),
+        ("name", "analysis.convergence.gate.assess_convergence"),
         ("name", "hardspheres.mc:MCEngine"),
         ("name", "theory.nothing_here"),
         ("path", "config/config.yaml"),

@@ -62,7 +62,10 @@ CLEAN = {
     "lammps_inputs/__init__.py": "",
     "lammps_inputs/chunks.py": "from granseg import io\nfrom hardspheres import mc\n",
     "analysis/__init__.py": "",
-    "analysis/profiles.py": "from granseg.io import atomic_write\nfrom theory import thermo\n",
+    "analysis/observables/profiles.py": (
+        "from granseg.io import atomic_write\nfrom theory import thermo\n"
+    ),
+    "analysis/report/figures.py": "from analysis.observables.profiles import read\n",
     "theory/__init__.py": "",
     "theory/thermo.py": "from granseg.eos import z\n",
     "workflow/scripts/simulate_mc.py": "from hardspheres.mc import run_mc\n",
@@ -149,3 +152,43 @@ def test_repository_has_no_cycle_and_no_forbidden_edge(capsys):
     graph = ig.package_graph(ig.collect_imports(REPO))
     assert {b for a, b in graph if a == "theory"} <= {"granseg"}
     assert not [b for a, b in graph if a == "granseg"]
+
+
+@pytest.mark.parametrize(
+    ("path", "text", "finding"),
+    [
+        # a room imports a room above it (observables < report)
+        (
+            "analysis/observables/extra.py",
+            "def f():\n    from analysis.report import figures\n",
+            "analysis.observables -> analysis.report",
+        ),
+        # a module outside every room
+        ("analysis/loose.py", "import numpy\n", "analysis/loose.py"),
+        # an import of analysis that names no room
+        (
+            "analysis/reading/extra.py",
+            "from analysis import loose\n",
+            "analysis.reading -> analysis",
+        ),
+    ],
+)
+def test_rooms_of_analysis_import_only_downwards_and_hold_every_module(
+    tmp_path, path, text, finding
+):
+    files = {**CLEAN, path: text}
+    out = _run(_write(tmp_path, files), "--check")
+    assert out.returncode == 1, out.stdout
+    assert finding in out.stdout
+    good = _run(_write(tmp_path / "good", CLEAN), "--check")
+    assert "analysis.report -> analysis.observables" in good.stdout
+    assert "forbidden room edges (upwards): none" in good.stdout
+
+
+def test_repository_rooms_are_the_documented_ones():
+    """Every folder of analysis is a room of ANALYSIS_ROOMS, lowest first as documented."""
+    rooms = sorted(p.name for p in (REPO / "analysis").iterdir() if (p / "__init__.py").is_file())
+    assert rooms == sorted(ig.ANALYSIS_ROOMS)
+    imports, loose = ig.room_imports(REPO)
+    assert loose == []
+    assert ig.forbidden_room_edges(ig.package_graph(imports)) == []

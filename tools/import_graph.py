@@ -19,6 +19,11 @@ The import direction the project keeps (docs/architecture.md):
 * ``theory`` imports neither an engine nor ``analysis``;
 * ``granseg`` (the neutral layer) imports none of the other packages.
 
+Inside ``analysis`` the same is checked one level down: its sub-packages (the rooms of
+:data:`ANALYSIS_ROOMS`, lowest first: reading frames, convergence statistics and the gate,
+observables, comparison with theory, the report) form a second graph, in which a room may import
+only the rooms below it, and ``analysis`` holds no module outside a room.
+
 Only the standard library is used (``ast``), so the script runs before any install.
 """
 
@@ -41,6 +46,9 @@ __all__ = [
     "package_graph",
     "find_cycles",
     "forbidden_edges",
+    "ANALYSIS_ROOMS",
+    "room_imports",
+    "forbidden_room_edges",
     "main",
 ]
 
@@ -58,6 +66,10 @@ FORBIDDEN = frozenset(
     + [("theory", "analysis")]
     + [("granseg", p) for p in PACKAGES if p != "granseg"]
 )
+
+
+#: The sub-packages of ``analysis``, lowest first: a room imports only rooms before it.
+ANALYSIS_ROOMS = ("reading", "convergence", "observables", "comparison", "report")
 
 
 @dataclass(frozen=True)
@@ -153,6 +165,63 @@ def collect_imports(root: Path) -> list[Import]:
     return found
 
 
+def room_imports(root: Path) -> tuple[list[Import], list[str]]:
+    """Imports between the rooms of ``analysis`` and the modules that sit in no room.
+
+    Parameters
+    ----------
+    root : pathlib.Path
+        Repository root.
+
+    Returns
+    -------
+    imports : list of Import
+        Nodes are ``"analysis.<room>"``; imports within one room are left out.
+    loose : list of str
+        Files of ``analysis`` outside every room (``__init__.py`` excepted) and folders that are not
+        rooms.
+    """
+    base = root / "analysis"
+    found, loose = [], []
+    if not (base / "__init__.py").is_file():
+        return found, loose
+    for path in sorted(base.rglob("*.py")):
+        parts = path.relative_to(base).parts
+        rel = path.relative_to(root).as_posix()
+        if len(parts) == 1:
+            if parts[0] != "__init__.py":
+                loose.append(rel)
+            continue
+        if parts[0] not in ANALYSIS_ROOMS:
+            loose.append(rel)
+            continue
+        source = f"analysis.{parts[0]}"
+        tree = ast.parse(path.read_text(encoding="utf-8"), filename=rel)
+        for module, line, lazy in _imported_modules(tree, source):
+            names = module.split(".")
+            if names[0] != "analysis":
+                continue
+            if len(names) < 2 or names[1] not in ANALYSIS_ROOMS:
+                found.append(Import(source, module, rel, line, module, lazy))
+            elif f"analysis.{names[1]}" != source:
+                found.append(Import(source, f"analysis.{names[1]}", rel, line, module, lazy))
+    return found, loose
+
+
+def forbidden_room_edges(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]]:
+    """Room edges that import upwards (a room after the importer in :data:`ANALYSIS_ROOMS`) or
+    import a module of ``analysis`` outside every room.
+
+    Examples
+    --------
+    >>> forbidden_room_edges([("analysis.report", "analysis.reading"),
+    ...                       ("analysis.reading", "analysis.report")])
+    [('analysis.reading', 'analysis.report')]
+    """
+    rank = {f"analysis.{r}": i for i, r in enumerate(ANALYSIS_ROOMS)}
+    return sorted({(a, b) for a, b in edges if b not in rank or rank.get(a, -1) < rank[b]})
+
+
 def package_graph(imports: Iterable[Import]) -> dict[tuple[str, str], list[Import]]:
     """Group imports by edge ``(source, target)``, edges sorted by name."""
     graph: dict[tuple[str, str], list[Import]] = {}
@@ -212,7 +281,21 @@ def _report(root: Path) -> tuple[str, bool]:
     bad = forbidden_edges(graph)
     lines.append("forbidden edges:" + ("" if bad else " none"))
     lines += [f"  {a} -> {b}" for a, b in bad]
-    return "\n".join(lines), bool(cycles or bad)
+    rimports, loose = room_imports(root)
+    rgraph = package_graph(rimports)
+    lines.append("rooms of analysis (lowest first: " + ", ".join(ANALYSIS_ROOMS) + "):")
+    for (a, b), imps in rgraph.items():
+        where = ", ".join(f"{i.path}:{i.line}{' (lazy)' if i.lazy else ''}" for i in imps)
+        lines.append(f"  {a} -> {b}   [{len(imps)}] {where}")
+    rcycles = find_cycles(rgraph)
+    lines.append("room cycles:" + ("" if rcycles else " none"))
+    lines += ["  " + " -> ".join(c + [c[0]]) for c in rcycles]
+    rbad = forbidden_room_edges(rgraph)
+    lines.append("forbidden room edges (upwards):" + ("" if rbad else " none"))
+    lines += [f"  {a} -> {b}" for a, b in rbad]
+    lines.append("modules of analysis outside a room:" + ("" if loose else " none"))
+    lines += [f"  {p}" for p in loose]
+    return "\n".join(lines), bool(cycles or bad or rcycles or rbad or loose)
 
 
 def main(argv: list[str] | None = None) -> int:

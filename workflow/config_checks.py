@@ -22,7 +22,7 @@ from typing import Any
 import jsonschema
 import numpy as np
 
-from analysis.figure_kinds import SOURCES, figure_kind
+from analysis.report.figure_kinds import SOURCES, figure_kind
 from granseg.engine import ENGINES, case_fields, engine_checks, engine_spec, engines_of_kind
 
 __all__ = [

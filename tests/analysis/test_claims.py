@@ -6,7 +6,7 @@ import json
 
 import pandas as pd
 
-from analysis.claims import claims_html, claims_table, convergence_summary
+from analysis.report.claims import claims_html, claims_table, convergence_summary
 
 
 def _case(name, engine, r=1.0, rho=0.5, mode="measured"):
@@ -148,7 +148,7 @@ def test_verdicts_are_computed_from_the_numbers(tmp_path):
 
 def test_a_degenerate_fit_is_not_testable():
     """A fitted value with an SE orders of magnitude above it gives no verdict on the theory."""
-    from analysis.claims import _degenerate, _degenerate_verdict
+    from analysis.report.claims import _degenerate, _degenerate_verdict
 
     assert _degenerate(-168.0, 7.6e6)
     assert _degenerate(2.15e4, 1.9e9)
@@ -213,7 +213,7 @@ def test_front_page_opens_with_the_verdict_counts_and_keeps_the_claims_text_verb
     import docutils.core
     import jinja2
 
-    from analysis.claims import front_page, verdict_category
+    from analysis.report.claims import front_page, verdict_category
 
     table = pd.DataFrame(
         {

@@ -1,4 +1,4 @@
-"""Tests of the simulation-vs-theory comparison metrics (analysis.compare)."""
+"""Tests of the simulation-vs-theory comparison metrics (analysis.comparison.agreement)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.compare import (
+from analysis.comparison.agreement import (
     deviation_in_se,
     interpolate_theory,
     ln_ratio_slope,
@@ -171,7 +171,7 @@ def test_interpolation_is_nan_outside_the_solved_range():
 
 
 def test_theory_bin_average_of_an_exponential():
-    from analysis.compare import theory_on_bins
+    from analysis.comparison.agreement import theory_on_bins
 
     zt = np.arange(0.0, 20.0, 0.001)
     theory = pd.DataFrame({"z": zt, "n1": np.exp(-0.85 * zt)})
@@ -188,7 +188,7 @@ def test_region_agreement_uses_the_propagated_theory_error_when_present():
     import numpy as np
     import pandas as pd
 
-    from analysis.compare import region_agreement
+    from analysis.comparison.agreement import region_agreement
 
     z = np.arange(0.25, 5.0, 0.5)
     prof = pd.DataFrame({"z": z, "n1": 2.0 + 0.1 * np.ones_like(z), "n1_se": 0.1})
@@ -202,10 +202,11 @@ def test_region_agreement_uses_the_propagated_theory_error_when_present():
 
 
 def test_weighted_line_reproduces_a_known_slope_and_its_se():
-    """The one slope estimator (analysis.compare.weighted_line, weights 1/sigma^2): on lines with
-    known heteroscedastic Gaussian noise the slopes scatter about the true one with the SE it
+    """The one slope estimator (analysis.comparison.agreement.weighted_line, weights 1/sigma^2): on
+    lines with known heteroscedastic Gaussian noise the slopes scatter about the true one with the
+    SE it
     reports, and that SE is below the unweighted fit's scatter (Gauss-Markov)."""
-    from analysis.compare import line_slope, weighted_line
+    from analysis.comparison.agreement import line_slope, weighted_line
 
     rng = np.random.default_rng(12)
     z = np.linspace(1.0, 20.0, 25)

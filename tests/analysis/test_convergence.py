@@ -9,20 +9,15 @@ import numpy as np
 import pytest
 from scipy.signal import lfilter
 
-from analysis.profiles import bin_profiles
-from analysis.steady import (
-    assess_convergence,
-    block_se_curve,
-    correlation_time,
-    frame_observables,
-    mser_truncation,
-    run_record_frames,
-    segregation_slope,
-)
+from analysis.convergence.gate import assess_convergence
+from analysis.convergence.stationarity import block_se_curve, correlation_time, mser_truncation
+from analysis.observables.frame import frame_observables, segregation_slope
+from analysis.observables.profiles import bin_profiles
+from analysis.reading.records import run_record_frames
 from granseg.frames import Frame, write_frame
 from granseg.stats import fit_relaxation
 
-#: The figure arguments of the convergence kind besides its case (analysis.figure_kinds).
+#: The figure arguments of the convergence kind besides its case (analysis.report.figure_kinds).
 _FIGURE = {"name": "convergence_c", "paper_figure": None, "title": None, "comparison": {}}
 
 
@@ -277,7 +272,7 @@ def test_convergence_panel_of_a_refused_run(tmp_path):
         discard_frames="auto",
         convergence_csv=tmp_path / "c.csv",
     )
-    from analysis.figures import figure_convergence
+    from analysis.report.figures import figure_convergence
 
     table = figure_convergence(
         [tmp_path / "c.csv"],
@@ -295,7 +290,7 @@ def test_convergence_panel_of_a_refused_run(tmp_path):
 
 
 def test_window_check_flags_a_window_shorter_than_ten_tau_int():
-    from analysis.steady import window_check
+    from analysis.convergence.gate import window_check
 
     rng = np.random.default_rng(21)
     # AR(1) with phi = 0.9: tau_int = 19 frames; 4000 frames = 210 tau_int, not short (the
@@ -330,8 +325,8 @@ def test_window_check_flags_a_window_shorter_than_ten_tau_int():
 
 
 def test_bin_profiles_of_a_chute_writes_blocks_and_the_window_check(tmp_path):
-    from analysis.compare import ln_ratio_slope
-    from analysis.profiles import read_profile_blocks, read_profiles
+    from analysis.comparison.agreement import ln_ratio_slope
+    from analysis.observables.profiles import read_profile_blocks, read_profiles
 
     rng = np.random.default_rng(13)
     path = tmp_path / "f.dump"
@@ -387,7 +382,7 @@ def test_bin_profiles_of_a_chute_writes_blocks_and_the_window_check(tmp_path):
     )
     assert "short_window" not in json.loads((tmp_path / "b.json").read_text())
     # the convergence panel's table carries the flag
-    from analysis.figures import figure_convergence
+    from analysis.report.figures import figure_convergence
 
     table = figure_convergence(
         [tmp_path / "convergence.csv"],
@@ -401,12 +396,13 @@ def test_bin_profiles_of_a_chute_writes_blocks_and_the_window_check(tmp_path):
 
 
 def test_gate_settings_are_resolved_once_with_the_engine_override():
-    """analysis.converge.gate_settings: the one dict of the gate's arguments for the loop and
-    bin_profiles; the engine's min_production_tau overrides profiles.convergence, the relative
+    """analysis.convergence.settings.gate_settings: the one dict of the gate's arguments for the
+    loop and bin_profiles; the engine's min_production_tau overrides profiles.convergence, the
+    relative
     tolerance is a chute criterion, and every key is an argument of the gate."""
     import inspect
 
-    from analysis.converge import GATE_SETTINGS, gate_settings
+    from analysis.convergence.settings import GATE_SETTINGS, gate_settings
 
     profiles = {
         "n_blocks": 10,

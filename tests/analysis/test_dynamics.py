@@ -1,4 +1,5 @@
-"""Segregation dynamics against simulation (analysis.dynamics): units, the measured bed, and a
+"""Segregation dynamics against simulation (analysis.comparison.dynamics): units, the measured bed,
+and a
 plug-in check (a measured series made by the theory itself gives tau ratio 1)."""
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.dynamics import (
+from analysis.comparison.dynamics import (
     chute_bed,
     compare_dynamics,
     flow_start_of,

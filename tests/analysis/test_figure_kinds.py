@@ -1,7 +1,7 @@
 """The figure-kind table, the captions and the plotting functions agree.
 
 A figure kind is a plotting function, its table entry and its caption sections
-(analysis.figure_kinds); each test fails when one of them is added without the others. The
+(analysis.report.figure_kinds); each test fails when one of them is added without the others. The
 schema lists no kinds: the start-up check refuses a kind the table does not hold. The
 figures other blocks imply (config_checks.implied_figures) are entries of the same table.
 """
@@ -19,7 +19,7 @@ import jinja2
 import pytest
 import yaml
 
-from analysis.figure_kinds import (
+from analysis.report.figure_kinds import (
     FIGURE_ARGUMENTS,
     FIGURE_KINDS,
     SOURCES,
@@ -46,7 +46,7 @@ def _sections(path: Path) -> list[str]:
 def test_the_schema_lists_no_kinds_so_the_table_is_the_one_list():
     kind = SCHEMA["$defs"]["figure"]["properties"]["kind"]
     assert "enum" not in kind and kind["type"] == "string"
-    assert "analysis.figure_kinds.FIGURE_KINDS" in " ".join(kind["description"].split())
+    assert "analysis.report.figure_kinds.FIGURE_KINDS" in " ".join(kind["description"].split())
 
 
 def test_every_kind_has_its_two_caption_sections_in_the_one_template():

@@ -1,5 +1,5 @@
-"""The plotting functions of the figure kinds beyond the paper (analysis.figures_beyond) and the
-theory-only chute figure: each takes the arguments of every figure kind and its CSV table holds
+"""The plotting functions of the figure kinds beyond the paper (analysis.report.figures_beyond) and
+the theory-only chute figure: each takes the arguments of every figure kind and its CSV table holds
 the numbers of the records it was given."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.figure_kinds import plotting_function
-from analysis.figures_beyond import DYNAMICS_COLUMNS, widom_label
+from analysis.report.figure_kinds import plotting_function
+from analysis.report.figures_beyond import DYNAMICS_COLUMNS, widom_label
 
-#: What the rule passes besides the cases (analysis.figure_kinds.FIGURE_ARGUMENTS).
+#: What the rule passes besides the cases (analysis.report.figure_kinds.FIGURE_ARGUMENTS).
 ARGS = {"name": "f", "paper_figure": None, "title": None, "comparison": {}}
 
 

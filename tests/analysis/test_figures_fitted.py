@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.figures import effective_over_measured, figure_number_ratio
+from analysis.report.figures import effective_over_measured, figure_number_ratio
 
 
 def test_effective_over_measured_constant_and_linear():

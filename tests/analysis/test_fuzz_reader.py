@@ -1,4 +1,4 @@
-"""Property-based fuzzing of the dump reader (analysis.reader.read_frames).
+"""Property-based fuzzing of the dump reader (analysis.reading.reader.read_frames).
 
 A valid three-frame dump is damaged at random (bytes replaced, inserted or deleted, lines
 duplicated, dropped or swapped, the file cut anywhere). Reading it must either give frames that
@@ -17,7 +17,7 @@ import numpy as np
 from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
-from analysis.reader import DumpFormatError, read_frames
+from analysis.reading.reader import DumpFormatError, read_frames
 from granseg.frames import Frame, write_frame
 
 LIMIT_S = 10

@@ -1,4 +1,5 @@
-"""The inelastic-theory figure (analysis.inelastic) and its claims rows (analysis.claims)."""
+"""The inelastic-theory figure (analysis.report.inelastic) and its claims rows
+(analysis.report.claims)."""
 
 from __future__ import annotations
 
@@ -9,9 +10,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.claims import claims_table
-from analysis.inelastic import figure_inelastic_theory, paper_variant
-from analysis.predict import chute_prediction
+from analysis.comparison.predict import chute_prediction
+from analysis.report.claims import claims_table
+from analysis.report.inelastic import figure_inelastic_theory, paper_variant
 from theory import ghd
 from theory.equilibrium import chute_profile
 from theory.fits import LinearTemperature

@@ -14,7 +14,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.container import ErrorbarContainer  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from analysis.plotting import (  # noqa: E402
+from analysis.report.plotting import (  # noqa: E402
     plot_number_density,
     plot_number_ratio,
     plot_temperature,

@@ -1,4 +1,5 @@
-"""Tests of analysis.predict: boundary densities from a profile table, isothermal prediction."""
+"""Tests of analysis.comparison.predict: boundary densities from a profile table, isothermal
+prediction."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.predict import boundary_densities, isothermal_prediction
+from analysis.comparison.predict import boundary_densities, isothermal_prediction
 
 
 def barometric_table(n10: float, n20: float, m2: float, T: float, rel_se: float = 0.05):
@@ -88,7 +89,7 @@ def test_dense_bottom_is_truncated_not_failed(tmp_path):
 
 
 def test_slab_volume_fraction_uniform_and_exponential():
-    from analysis.predict import slab_volume_fraction
+    from analysis.comparison.predict import slab_volume_fraction
 
     z = np.arange(0.0, 40.0, 0.01)
     # uniform centres: the smeared volume fraction equals (4 pi/3) sum n_i R_i^3 away from the ends
@@ -144,7 +145,7 @@ def _chute_table(a: float, b: float, rel_se: float = 0.02):
 
 
 def _predict(tmp_path, prof, radii, masses, mode):
-    from analysis.predict import chute_prediction
+    from analysis.comparison.predict import chute_prediction
 
     prof.to_csv(tmp_path / "p.csv", index=False)
     main = chute_prediction(
@@ -182,7 +183,7 @@ def test_effective_linear_temperature_recovers_the_temperature_that_made_the_pro
 def test_effective_linear_fit_failure_is_reported_not_fatal(tmp_path, monkeypatch):
     # a bed the fluid theory cannot describe with any linear T (e.g. nu ~ 0.6 with strong
     # segregation) keeps its measured-T line, and the record says why the fit is missing
-    import analysis.predict as predict
+    import analysis.comparison.predict as predict
 
     def failing(*args, **kwargs):
         raise ValueError("fit_linear_effective_temperature: a trial profile failed")
@@ -200,7 +201,7 @@ def test_elastic_ghd_variant_is_the_none_closure(tmp_path):
     slope equals the "none" closure's with the same T fit (a theory identity, not a fit)."""
     prof, radii, masses = _chute_table(0.8, 0.05)
     _, meta, variants = _predict(tmp_path, prof, radii, masses, "measured")
-    from analysis.predict import chute_prediction
+    from analysis.comparison.predict import chute_prediction
 
     chute_prediction(
         tmp_path / "p.csv", tmp_path / "t2.csv", tmp_path / "v2.csv", tmp_path / "t2.json",
@@ -218,7 +219,7 @@ def test_elastic_ghd_variant_is_the_none_closure(tmp_path):
 def test_temperature_ratio_comparison():
     """Bulk T1/T2: the pair-weighted mean of the bins' ratios with its propagated SE, and the
     HCS prediction at the (smoothed) densities with the same weights."""
-    from analysis.predict import temperature_ratio_comparison
+    from analysis.comparison.predict import temperature_ratio_comparison
     from theory import ghd
 
     prof = pd.DataFrame(

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import fixed_quad
 
-from analysis.profiles import (
+from analysis.observables.profiles import (
     PROFILE_COLUMNS,
     ProfileBinner,
     bin_profiles,

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.reader import DumpFormatError, count_frames, read_frames, scan_dump
+from analysis.reading.reader import DumpFormatError, count_frames, read_frames, scan_dump
 from granseg.frames import Frame, write_frame
 
 
@@ -231,7 +231,7 @@ def _same_frames(a, b, exact=True):
 def test_parse_cache_gives_the_parsed_frames_without_mdanalysis(tmp_path, monkeypatch, vel):
     import MDAnalysis
 
-    from analysis.reader import cache_is_current, write_frame_cache
+    from analysis.reading.reader import cache_is_current, write_frame_cache
 
     path = _write(tmp_path / "f.dump", _frames(n_frames=6, vel=vel))
     parsed = list(read_frames(path, length_scale=2.0, velocity_scale=np.sqrt(2.0)))
@@ -256,7 +256,7 @@ def test_parse_cache_gives_the_parsed_frames_without_mdanalysis(tmp_path, monkey
 
 
 def test_parse_cache_is_ignored_when_the_dump_changed_or_the_cache_is_damaged(tmp_path):
-    from analysis.reader import cache_is_current, write_frame_cache
+    from analysis.reading.reader import cache_is_current, write_frame_cache
 
     frames = _frames(n_frames=5)
     path = _write(tmp_path / "f.dump", frames[:4])
@@ -296,7 +296,7 @@ def test_write_frame_writes_the_bytes_of_numpy_savetxt(vel):
 def test_load_frames_parses_once_and_leaves_the_cache(tmp_path, monkeypatch):
     import MDAnalysis
 
-    from analysis.reader import cache_is_current, load_frames
+    from analysis.reading.reader import cache_is_current, load_frames
 
     path = _write(tmp_path / "f.dump", _frames(n_frames=4))
     first = load_frames(path, 2.0, np.sqrt(2.0))

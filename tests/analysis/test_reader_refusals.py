@@ -1,12 +1,12 @@
 """The dump reader refuses repeated atom ids, steps that do not increase and non-positive radii,
-naming the file and the frame (analysis.reader)."""
+naming the file and the frame (analysis.reading.reader)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from analysis.reader import DumpFormatError, read_frames
+from analysis.reading.reader import DumpFormatError, read_frames
 from granseg.frames import Frame, write_frame
 
 

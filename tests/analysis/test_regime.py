@@ -1,9 +1,10 @@
-"""Regime classifier and base energy flux of analysis.regime on series with known answers."""
+"""Regime classifier and base energy flux of analysis.observables.regime on series with known
+answers."""
 
 import numpy as np
 import pytest
 
-from analysis.regime import RegimeRule, base_energy_flux, classify_regime, regime_table
+from analysis.observables.regime import RegimeRule, base_energy_flux, classify_regime, regime_table
 
 T = np.arange(0.0, 600.0, 2.0)
 RNG = np.random.default_rng(3)

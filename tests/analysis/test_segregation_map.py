@@ -1,4 +1,5 @@
-"""Theory slopes of the segregation map (analysis.figures.variant_slopes) against known limits."""
+"""Theory slopes of the segregation map (analysis.report.figures.variant_slopes) against known
+limits."""
 
 from __future__ import annotations
 
@@ -6,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.figures import variant_slopes
+from analysis.report.figures import variant_slopes
 from theory.equilibrium import isothermal_profile
 
 

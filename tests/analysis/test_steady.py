@@ -8,14 +8,9 @@ import numpy as np
 import pandas as pd
 from scipy.signal import lfilter
 
-from analysis.profiles import bin_profiles
-from analysis.steady import (
-    detect_steady_state,
-    drift_test,
-    frame_observables,
-    is_stationary,
-    observable_series,
-)
+from analysis.convergence.stationarity import detect_steady_state, drift_test, is_stationary
+from analysis.observables.frame import frame_observables, observable_series
+from analysis.observables.profiles import bin_profiles
 from granseg.frames import Frame, write_frame
 from granseg.stats import blocking_analysis
 
@@ -210,7 +205,7 @@ def test_relative_tolerance_accepts_negligible_drift_only(tmp_path):
 
 def test_relaxation_mean_se_matches_the_scatter_of_window_means():
     """An AR(1) series with correlation time tau: the formula gives the replicas' scatter."""
-    from analysis.steady import relaxation_mean_se
+    from analysis.convergence.gate import relaxation_mean_se
 
     rng = np.random.default_rng(7)
     tau, dt, n, reps = 20.0, 1.0, 100, 4000  # windows of 5 tau
@@ -246,7 +241,7 @@ def test_reported_gap_error_is_the_largest_estimate():
         "gap": gap,
         "slope": gap / 10.0,
     }
-    from analysis.steady import assess_convergence
+    from analysis.convergence.gate import assess_convergence
 
     rep = assess_convergence(t, obs)
     gd = rep.details["gap"]

@@ -1,6 +1,6 @@
-"""Input errors of the theory propagated into its profiles and slopes (analysis.predict).
+"""Input errors of the theory propagated into its profiles and slopes (analysis.comparison.predict).
 
-The delta method (granseg.stats.delta_method, analysis.predict.theory_errors) is checked
+The delta method (granseg.stats.delta_method, analysis.comparison.predict.theory_errors) is checked
 against an analytic answer (equal sizes, where ln(n1/n2) is linear in z and in ln n_i0) and
 against draws of the inputs from their Gaussian pushed through the solver
 (theory.ablations.chute_variants).
@@ -16,9 +16,9 @@ import pandas as pd
 import pytest
 from matplotlib.colors import to_rgb
 
-from analysis.compare import line_slope
-from analysis.plotting import plot_number_density, plot_number_ratio, plot_theory_profiles
-from analysis.predict import SE_COLUMNS, chute_prediction, isothermal_prediction
+from analysis.comparison.agreement import line_slope
+from analysis.comparison.predict import SE_COLUMNS, chute_prediction, isothermal_prediction
+from analysis.report.plotting import plot_number_density, plot_number_ratio, plot_theory_profiles
 from granseg.stats import delta_method
 from theory.ablations import chute_variants
 from theory.equilibrium import chute_profile
@@ -191,7 +191,8 @@ def _draws(meta, variants, radii, masses, t_inputs, seed):
             spec = {label: (PolynomialTemperature(tuple(c)), tdiff, pdiff)}
             t = chute_variants(z, Z0, nd, radii, masses, BETA, spec, "enskog")
             prof.append(t[["n1", "n2", "ln_ratio"]].to_numpy().T)
-            # the sidecar's estimator: the simulation's bins and weights (analysis.compare)
+            # the sidecar's estimator: the simulation's bins and weights
+            # (analysis.comparison.agreement)
             slopes.append(line_slope(t, z_lo, z_hi, meta["variant_slopes_bins"]))
         out[label] = (np.array(prof), np.array(slopes))
     return out
@@ -345,7 +346,7 @@ def test_a_perturbed_input_without_a_solution_leaves_the_errors_undetermined():
     solve impossible (as for a degenerate effective-T fit); the SE is NaN, not an exception."""
     import numpy as np
 
-    from analysis.predict import theory_errors
+    from analysis.comparison.predict import theory_errors
 
     z = np.linspace(0.0, 5.0, 11)
 
@@ -368,7 +369,8 @@ def test_a_perturbed_input_without_a_solution_leaves_the_errors_undetermined():
 
 
 def test_sidecar_slopes_are_the_figures_estimator(measured_case):
-    """theory.json's variant_slopes are analysis.compare.line_slope at the simulation's bins with
+    """theory.json's variant_slopes are analysis.comparison.agreement.line_slope at the
+    simulation's bins with
     its weights: the figures' and claims' estimator, not a second unweighted one."""
     _, variants, meta, _ = measured_case
     bins = meta["variant_slopes_bins"]

@@ -1,4 +1,5 @@
-"""Widom insertion (analysis.widom): exact geometric cases and the local potential-distribution
+"""Widom insertion (analysis.comparison.widom): exact geometric cases and the local
+potential-distribution
 theorem on a Monte Carlo bed (docs/theory.md §5, KMO Eq. 60)."""
 
 from __future__ import annotations
@@ -8,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from analysis.widom import (
+from analysis.comparison.widom import (
     exclusion_averaged_densities,
     insertion_successes,
     path_reversal_lhs,
@@ -82,7 +83,7 @@ def test_second_virial_of_a_uniform_fluid_and_of_a_cut_profile():
 
 @pytest.fixture(scope="module")
 def mc_bed(tmp_path_factory):
-    from analysis.reader import read_frames
+    from analysis.reading.reader import read_frames
     from hardspheres.mc import run_mc  # a test may use an engine; the package does not
 
     d = tmp_path_factory.mktemp("widom")

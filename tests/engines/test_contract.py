@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from analysis.converge import FrameObservables
-from analysis.reader import read_frames
+from analysis.observables.frame import FrameObservables
+from analysis.reading.reader import read_frames
 from granseg.converge import Budget, run_until_converged
 from granseg.engine import METADATA_KEYS, Engine, check_metadata, open_engine
 
@@ -165,9 +165,9 @@ def test_loop_on_the_mc_engine_stops_at_its_budget(tmp_path):
 
 
 def test_loop_with_the_real_gate_on_a_short_mc_run(tmp_path):
-    steady = pytest.importorskip("analysis.steady")
+    steady = pytest.importorskip("analysis.convergence.gate")
     if not hasattr(steady, "assess_convergence"):
-        pytest.skip("analysis.steady.assess_convergence is not on this branch yet")
+        pytest.skip("analysis.convergence.gate.assess_convergence is not on this branch yet")
     eng = open_engine("mc", MC, tmp_path)
     rec = run_until_converged(
         eng,

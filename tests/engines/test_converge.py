@@ -196,7 +196,7 @@ class _DumpEngine:
                 self.steps.append(step)
 
     def truncate(self, keep: int) -> None:
-        from analysis.reader import scan_dump
+        from analysis.reading.reader import scan_dump
 
         index = scan_dump(self.frames_path)
         lines = self.frames_path.read_text().splitlines(keepends=True)
@@ -214,21 +214,21 @@ class _DumpEngine:
 
 
 def test_frame_observables_parses_only_new_frames_and_matches_a_full_read(tmp_path, monkeypatch):
-    import analysis.reader as reader
-    from analysis.converge import FrameObservables, frame_observables_of
+    import analysis.observables.frame as frame
+    from analysis.observables.frame import FrameObservables, frame_observables_of
 
     rng = np.random.default_rng(5)
     eng = _DumpEngine(tmp_path / "frames.dump")
     eng.write(range(0, 5), rng)
     parsed = []
-    real = reader.read_frames
+    real = frame.read_frames
 
     def counting(*args, **kwargs):
         for fr in real(*args, **kwargs):
             parsed.append(fr.step)
             yield fr
 
-    monkeypatch.setattr(reader, "read_frames", counting)
+    monkeypatch.setattr(frame, "read_frames", counting)
     obs = FrameObservables()
     obs(eng)
     eng.write(range(5, 8), rng)

@@ -232,7 +232,7 @@ def test_figures_are_written_atomically(tmp_path, monkeypatch):
     import matplotlib.pyplot as plt
     import pandas as pd
 
-    from analysis import atomic
+    from analysis.report import atomic
 
     fig, ax = plt.subplots()
     ax.plot([0, 1], [0, 1])

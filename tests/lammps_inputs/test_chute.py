@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from analysis.profiles import ProfileBinner
-from analysis.reader import read_frames
+from analysis.observables.profiles import ProfileBinner
+from analysis.reading.reader import read_frames
 from lammps_inputs.cases import chute_params
 from lammps_inputs.chunks import chunk_profiles, read_chunk_file
 from lammps_inputs.render import render_input, render_string
@@ -122,9 +122,9 @@ def test_tiny_chute_end_to_end(tmp_path):
     assert table["n1"].sum() * area * dz == pytest.approx(n1, rel=1e-6)  # 10-digit output
     assert table["n2"].sum() * area * dz == pytest.approx(n2, rel=1e-6)
     assert np.nanmin(table[["T1", "T2"]].to_numpy()) >= 0.0
-    # cross-check with the dump-based profiles of analysis.profiles: each chunk block is one
-    # sample taken at a dump step, with the same bin edges (0.25 d = 0.5 R1), so the two
-    # codes must agree to the 10 printed digits
+    # cross-check with the dump-based profiles of analysis.observables.profiles: each chunk block is
+    # one sample taken at a dump step, with the same bin edges (0.25 d = 0.5 R1), so the two codes
+    # must agree to the 10 printed digits
     block_steps = set(read_chunk_file(tmp_path / "chunks.1.txt").steps.tolist())
     assert block_steps == {f.step for f in frames}  # one sample per block: step 0 too
     binner = ProfileBinner(

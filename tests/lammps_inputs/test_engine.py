@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from analysis.reader import read_frames
+from analysis.reading.reader import read_frames
 from lammps_inputs.engine import DEMEngine, read_dump_steps
 from lammps_inputs.run import LammpsError
 

@@ -16,8 +16,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.profiles import bin_profiles
-from analysis.reader import read_frames
+from analysis.observables.profiles import bin_profiles
+from analysis.reading.reader import read_frames
 from lammps_inputs.chunks import read_chunk_file
 from lammps_inputs.engine import DEMEngine
 from lammps_inputs.run import LammpsError

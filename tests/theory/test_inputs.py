@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from analysis.predict import boundary_densities
+from analysis.comparison.predict import boundary_densities
 from theory import equilibrium, thermo, transport
 from theory.ablations import solve_chute_theory
 

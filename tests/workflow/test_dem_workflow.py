@@ -24,7 +24,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from analysis.reader import read_frames
+from analysis.reading.reader import read_frames
 from lammps_inputs.chunks import read_chunk_file
 
 ROOT = Path(__file__).resolve().parents[2]

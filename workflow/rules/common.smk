@@ -4,8 +4,8 @@ import sys
 
 import yaml
 
-from analysis.converge import gate_settings as resolve_gate_settings
-from analysis.figure_kinds import figure_kind, input_files
+from analysis.convergence.settings import gate_settings as resolve_gate_settings
+from analysis.report.figure_kinds import figure_kind, input_files
 from granseg.engine import ENGINES, engine_spec, engines_of_kind
 
 # Shared helpers: case look-up, per-case parameters, config checks beyond the schema.
@@ -57,9 +57,9 @@ def sim_runtime(wildcards, attempt):
 
 
 def gate_settings(name):
-    """The steady-state gate's settings of one case (analysis.steady.assess_convergence), resolved
+    """The steady-state gate's settings of one case (analysis.convergence.gate.assess_convergence), resolved
     once from `profiles:` and the case's engine budget (its `min_production_tau` override) by
-    analysis.converge.gate_settings; the simulate loop and bin_profiles get the same dict."""
+    analysis.convergence.settings.gate_settings; the simulate loop and bin_profiles get the same dict."""
     return resolve_gate_settings(
         config["profiles"],
         engine_run(name)["convergence"],
@@ -68,7 +68,7 @@ def gate_settings(name):
 
 
 def profile_settings(wildcards):
-    """Binning arguments of analysis.profiles.bin_profiles for one case's engine."""
+    """Binning arguments of analysis.observables.profiles.bin_profiles for one case's engine."""
     case = case_of(wildcards)
     spec = engine_spec(case["engine"])
     chute = spec.kind == "chute"

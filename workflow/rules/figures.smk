@@ -1,7 +1,7 @@
 # Figures of the report: simulation points with error bars under kinetic-theory lines, plus a table
 # of the numbers behind each figure. One rule for every figure (ALL_FIGURES: `figures:` and the
 # figures that `chute_theory:`, `widom:`, `dynamics:` and the chute cases imply); the kind's entry
-# in analysis.figure_kinds.FIGURE_KINDS names its inputs, plotting function and report category,
+# in analysis.report.figure_kinds.FIGURE_KINDS names its inputs, plotting function and report category,
 # and its section of workflow/report/figure.rst is the caption of the figure and of its table.
 
 
@@ -26,7 +26,7 @@ rule figure:
         "logs/figure/{figure}.log",
     params:
         # the plotting function and the caption section of the figure's kind
-        # (analysis.figure_kinds.FIGURE_KINDS; workflow/report/figure.rst)
+        # (analysis.report.figure_kinds.FIGURE_KINDS; workflow/report/figure.rst)
         kind=lambda wc: ALL_FIGURES[wc.figure]["kind"],
         figure=figure_params,
     script:

@@ -1,4 +1,4 @@
-# Regime maps of the frictionless chute (analysis.regime, `regime_maps:`): one EDMD run of fixed
+# Regime maps of the frictionless chute (analysis.observables.regime, `regime_maps:`): one EDMD run of fixed
 # length per point (angle x base x boundary x mixture), classified and measured; the figure of kind
 # regime_map draws every point of the maps it names. The frames are temporary: a point's record
 # (regime.json) keeps what the map needs.

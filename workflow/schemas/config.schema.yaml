@@ -87,7 +87,7 @@ properties:
       convergence: &convergence
         type: object
         description: >
-          Run-until-converged budget of every case of this engine (analysis.converge): the run advances
+          Run-until-converged budget of every case of this engine (analysis.convergence.settings): the run advances
           chunk by chunk from its checkpoint until the steady-state gate passes (a window long enough)
           and at least min_time is simulated, or until max_time or max_wall_s runs out (then recorded
           converged false). Times in the engine's unit: MC sweeps, EDMD sqrt(R1/g), DEM sqrt(d/g).
@@ -409,7 +409,7 @@ properties:
       convergence:
         type: object
         description: >
-          Run-until-converged budget of every DEM case (analysis.converge), in sqrt(d/g): the run advances
+          Run-until-converged budget of every DEM case (analysis.convergence.settings), in sqrt(d/g): the run advances
           chunk by chunk from its restart file until the steady-state gate passes and at least min_time
           is simulated, or until max_time or max_wall_s runs out (then recorded converged false). A case
           overrides single keys with settings: {convergence: {...}}.
@@ -480,7 +480,7 @@ properties:
       convergence:
         type: object
         description: >
-          Criteria of the convergence gate (analysis.steady.assess_convergence) that picks the analysed
+          Criteria of the convergence gate (analysis.convergence.gate.assess_convergence) that picks the analysed
           window of chute runs and decides `converged` for every case.
         additionalProperties: false
         default: {}
@@ -575,7 +575,7 @@ properties:
   regime_maps:
     type: object
     description: >
-      Regime maps of the frictionless chute (analysis.regime): each entry runs one EDMD point per
+      Regime maps of the frictionless chute (analysis.observables.regime): each entry runs one EDMD point per
       mixture x base x boundary x angle for a fixed time (hardspheres.edmd.run_regime_point), classifies
       it as rest, steady, runaway or undecided by its written rule and measures the steady ones (nu of
       the lowest layer, slip ratio, dT/dz in the dense region, fluctuation-energy flux through the base,
@@ -776,7 +776,7 @@ $defs:
         default: {}
       rule:
         type: object
-        description: Thresholds of the classification (analysis.regime.RegimeRule).
+        description: Thresholds of the classification (analysis.observables.regime.RegimeRule).
         additionalProperties: false
         default: {window_fraction: 0.5, drift_tol: 0.1, rest_velocity: 0.05}
         properties:
@@ -1028,7 +1028,7 @@ $defs:
           of one chute case). The workflow adds the chute_theory, widom, dynamics and convergence
           figures that `chute_theory:`, `widom:`, `dynamics:` and the chute cases imply
           (docs/figures.md); an entry here draws another. The kinds are the table
-          analysis.figure_kinds.FIGURE_KINDS (checked against it at start-up, so the schema lists
+          analysis.report.figure_kinds.FIGURE_KINDS (checked against it at start-up, so the schema lists
           no kinds and a new kind needs no schema change).
       cases:
         type: array

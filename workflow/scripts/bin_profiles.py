@@ -1,12 +1,13 @@
-"""Rule bin_profiles: height profiles of one case's frames (analysis.profiles.bin_profiles)."""
+"""Rule bin_profiles: height profiles of one case's frames
+(analysis.observables.profiles.bin_profiles)."""
 
 import json
 import logging
 import sys
 
-from analysis.profiles import bin_profiles
-from analysis.reader import scan_dump
-from analysis.steady import run_record_frames
+from analysis.observables.profiles import bin_profiles
+from analysis.reading.reader import scan_dump
+from analysis.reading.records import run_record_frames
 
 
 def main(

@@ -1,10 +1,11 @@
-"""Rule claims_table: the paper's claims with this run's numbers and verdicts (analysis.claims)."""
+"""Rule claims_table: the paper's claims with this run's numbers and verdicts
+(analysis.report.claims)."""
 
 import logging
 import sys
 from pathlib import Path
 
-from analysis.claims import claims_html, claims_table, convergence_summary, front_page
+from analysis.report.claims import claims_html, claims_table, convergence_summary, front_page
 from granseg.io import atomic_write_text
 
 

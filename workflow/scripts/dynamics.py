@@ -1,9 +1,10 @@
-"""Rule dynamics: measured against predicted gap relaxation of a chute case (analysis.dynamics)."""
+"""Rule dynamics: measured against predicted gap relaxation of a chute case
+(analysis.comparison.dynamics)."""
 
 import logging
 import sys
 
-from analysis.dynamics import dynamics_case
+from analysis.comparison.dynamics import dynamics_case
 
 
 def main(frames: str, meta: str, profiles: str, out: str, settings: dict) -> None:

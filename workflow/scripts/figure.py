@@ -1,10 +1,10 @@
 """Rule figure: one report figure and its table, drawn by the plotting function of its kind
-(analysis.figure_kinds.FIGURE_KINDS) from the inputs the kind names."""
+(analysis.report.figure_kinds.FIGURE_KINDS) from the inputs the kind names."""
 
 import logging
 import sys
 
-from analysis.figure_kinds import plotting_function
+from analysis.report.figure_kinds import plotting_function
 
 
 def main(

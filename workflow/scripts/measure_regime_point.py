@@ -1,10 +1,10 @@
 """Rule measure_regime_point: classify one regime-map run and measure it if steady
-(analysis.regime.measure_regime_point)."""
+(analysis.observables.regime.measure_regime_point)."""
 
 import logging
 import sys
 
-from analysis.regime import measure_regime_point
+from analysis.observables.regime import measure_regime_point
 
 
 def main(meta: str, frames: str, out: str, point: dict, rule: dict, **kw) -> None:

@@ -11,9 +11,9 @@ import logging
 import sys
 from pathlib import Path
 
-from analysis import steady
-from analysis.converge import FrameObservables
-from analysis.reader import write_frame_cache
+from analysis.convergence.gate import assess_convergence
+from analysis.observables.frame import FrameObservables
+from analysis.reading.reader import write_frame_cache
 from granseg.converge import budget_from_settings, run_until_converged
 from granseg.engine import open_engine, time_scale
 from granseg.io import atomic_copy, atomic_write_json
@@ -31,13 +31,13 @@ def main(
     budget = budget_from_settings(settings["convergence"])
     engine = open_engine(engine_name, settings, workdir, field=f"cases.{case}.engine", **options)
     start = engine.metadata()
-    # the gate's settings come resolved whole (analysis.converge.gate_settings, the engine's
-    # min_production_tau included); t_min is this run's datum
+    # the gate's settings come resolved whole (analysis.convergence.settings.gate_settings, the
+    # engine's min_production_tau included); t_min is this run's datum
     kwargs = {**gate_settings, "t_min": float(start["analysis_start"]) * time_scale(start)}
     observed = FrameObservables(keep_frames=True)
     record = run_until_converged(
         engine,
-        gate=steady.assess_convergence,
+        gate=assess_convergence,
         budget=budget,
         observables=observed,
         gate_kwargs=kwargs,

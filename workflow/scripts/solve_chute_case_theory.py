@@ -1,9 +1,10 @@
-"""Rule solve_chute_case_theory: chute theory of one simulated case (analysis.predict)."""
+"""Rule solve_chute_case_theory: chute theory of one simulated case
+(analysis.comparison.predict)."""
 
 import logging
 import sys
 
-from analysis.predict import chute_prediction
+from analysis.comparison.predict import chute_prediction
 
 
 def main(profiles: str, csv: str, variants: str, meta: str, settings: dict) -> None:

@@ -1,9 +1,10 @@
-"""Rule solve_theory: isothermal kinetic-theory profiles of one case (analysis.predict)."""
+"""Rule solve_theory: isothermal kinetic-theory profiles of one case
+(analysis.comparison.predict)."""
 
 import logging
 import sys
 
-from analysis.predict import isothermal_prediction
+from analysis.comparison.predict import isothermal_prediction
 
 
 def main(profiles: str, csv: str, meta: str, settings: dict) -> None:

@@ -1,9 +1,10 @@
-"""Rule widom: Widom insertion profile and the Eq. 61 test of one MC case (analysis.widom)."""
+"""Rule widom: Widom insertion profile and the Eq. 61 test of one MC case
+(analysis.comparison.widom)."""
 
 import logging
 import sys
 
-from analysis.widom import widom_case
+from analysis.comparison.widom import widom_case
 
 
 def main(frames: str, csv: str, meta: str, settings: dict) -> None:

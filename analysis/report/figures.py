@@ -1,9 +1,10 @@
 """Report figures: the paper's isothermal MC figures with their comparison tables.
 
 One function per figure kind, each called by the workflow's generic rule ``figure`` through the
-kind table :data:`analysis.figure_kinds.FIGURE_KINDS`. Each draws the figure with
-:mod:`analysis.plotting` and writes a CSV table of the numbers behind the comparison
-(:mod:`analysis.compare`), so a reader of the report sees how well theory and simulation agree.
+kind table :data:`analysis.report.figure_kinds.FIGURE_KINDS`. Each draws the figure with
+:mod:`analysis.report.plotting` and writes a CSV table of the numbers behind the comparison
+(:mod:`analysis.comparison.agreement`), so a reader of the report sees how well theory and
+simulation agree.
 """
 
 from __future__ import annotations
@@ -21,22 +22,22 @@ import matplotlib.ticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from analysis.atomic import atomic_figure_and_table  # noqa: E402
-from analysis.compare import (  # noqa: E402
+from analysis.comparison.agreement import (  # noqa: E402
     deviation_in_se,
     line_slope,
     ln_ratio_slope,
     region_agreement,
     well_measured,
 )
-from analysis.plotting import (  # noqa: E402
+from analysis.observables.profiles import read_profile_blocks  # noqa: E402
+from analysis.report.atomic import atomic_figure_and_table  # noqa: E402
+from analysis.report.plotting import (  # noqa: E402
     plot_number_density,
     plot_number_ratio,
     plot_temperature,
     plot_theory_profiles,
     plot_volume_fraction,
 )
-from analysis.profiles import read_profile_blocks  # noqa: E402
 from granseg.engine import engine_kind  # noqa: E402
 from theory.ghd import VARIANT_PREFIX as GHD_PREFIX  # noqa: E402
 
@@ -141,7 +142,8 @@ FITTED_LABEL = "effective T (fitted to the simulated slope)"
 
 def _theory_for_plot(theo: pd.DataFrame, meta: dict, z_top: float):
     """The main theory line, or every chute-theory variant of the paper's theory, cropped to
-    the figure (the inelastic GHD variants have their own figure, :mod:`analysis.inelastic`)."""
+    the figure (the inelastic GHD variants have their own figure,
+    :mod:`analysis.report.inelastic`)."""
     if "variants" in meta:
         return {
             (FITTED_LABEL if k == "effective T" else k): _crop(v, z_top)
@@ -374,9 +376,9 @@ def _is_box(case: dict) -> bool:
 def case_ln_ratio_slope(case: dict, prof: pd.DataFrame, max_relative_error: float) -> dict:
     """The simulated ln(n1/n2) slope of one case, as every figure reports it.
 
-    :func:`analysis.compare.ln_ratio_slope` over the well-measured bins from the case's lowest
-    compared height: for the MC the first bin above the floor contact bin (the contact bin's ratio
-    of bin averages is weighted toward the contact peak, not the bin centre), for chutes the
+    :func:`analysis.comparison.agreement.ln_ratio_slope` over the well-measured bins from the case's
+    lowest compared height: for the MC the first bin above the floor contact bin (the contact bin's
+    ratio of bin averages is weighted toward the contact peak, not the bin centre), for chutes the
     case's ``agreement_height``. Its standard error comes from the profile's blocks
     (``prof.attrs["blocks"]``, ``profiles_blocks.npz`` beside the table) when they were written,
     else it is the plain weighted-least-squares one.
@@ -675,8 +677,8 @@ def variant_slopes(
     and the measured quadratic T(z) for chutes. "full" of an MC case is its ``theory.csv``
     (Eq. 11; :func:`theory.equilibrium.chute_profile` reduces to it).
 
-    Each slope is the project's one estimator, :func:`analysis.compare.line_slope`: weighted
-    least squares at the simulation's bins with its weights 1/σ² when ``fit`` is given (the
+    Each slope is the project's one estimator, :func:`analysis.comparison.agreement.line_slope`:
+    weighted least squares at the simulation's bins with its weights 1/σ² when ``fit`` is given (the
     estimator of the simulated slope and of ``theory.json``'s ``variant_slopes``), else equal
     weights on the theory's points.
     """
@@ -985,13 +987,13 @@ def figure_convergence(
 
     Left: the species mean-height gap z̄1 − z̄2 per frame from the start of the run, the
     analysed window shaded, the fitted relaxation gap(t) = g∞ + (g0 − g∞) exp(−t/τ_seg)
-    (:func:`analysis.steady.fit_relaxation`) and the window mean ± its block SE. Middle: the
-    per-frame ln(n1/n2) slope (:func:`analysis.steady.segregation_slope`) with the window.
-    Right: the standard error of the gap's window mean against block length
-    (:func:`analysis.steady.block_se_curve`), with the block length used for the profile errors.
-    A case the gate refused is titled NOT CONVERGED with the gate's reasons and hatched; a case
-    whose window spans fewer than 10 integrated autocorrelation times of the gap
-    (``profiles.json`` ``short_window``, :func:`analysis.steady.window_check`) says "short
+    (:func:`analysis.convergence.gate.fit_relaxation`) and the window mean ± its block SE. Middle:
+    the per-frame ln(n1/n2) slope (:func:`analysis.observables.frame.segregation_slope`) with the
+    window. Right: the standard error of the gap's window mean against block length
+    (:func:`analysis.convergence.stationarity.block_se_curve`), with the block length used for the
+    profile errors. A case the gate refused is titled NOT CONVERGED with the gate's reasons and
+    hatched; a case whose window spans fewer than 10 integrated autocorrelation times of the gap
+    (``profiles.json`` ``short_window``, :func:`analysis.convergence.gate.window_check`) says "short
     window" in its title.
 
     Returns
@@ -1089,8 +1091,8 @@ def figure_convergence(
     ax.set_ylabel("block SE")
     status = "converged" if meta["converged"] else NOT_CONVERGED
     if meta.get("short_window"):
-        # window < 10 tau_int of the gap (analysis.steady.window_check): too few independent
-        # frames for the window to check itself
+        # window < 10 tau_int of the gap (analysis.convergence.gate.window_check): too few
+        # independent frames for the window to check itself
         status += f"; short window ({_window_taus(meta)})"
     head = f"Convergence of {case['case']} ({case['label']}): {status}"
     if not meta["converged"]:

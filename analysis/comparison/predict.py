@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.compare import line_slope, ln_ratio_slope, well_measured
-from analysis.profiles import read_profile_blocks
+from analysis.comparison.agreement import line_slope, ln_ratio_slope, well_measured
+from analysis.observables.profiles import read_profile_blocks
 from granseg.io import atomic_write_json, atomic_write_text
 from granseg.stats import delta_method
 from theory import ghd
@@ -114,8 +114,8 @@ def theory_errors(
     the same n_i0 is treated as independent of them too). The outputs
     :math:`y = (n_1(z), n_2(z), \ln(n_1/n_2)(z), M)` on the theory grid, with M the slope of
     ln(n1/n2) over ``slope_range`` by the project's one slope estimator
-    (:func:`analysis.compare.line_slope`: at the simulation's bins with its weights when
-    ``slope_fit`` is given, as :func:`chute_prediction` records ``variant_slopes``), get the
+    (:func:`analysis.comparison.agreement.line_slope`: at the simulation's bins with its weights
+    when ``slope_fit`` is given, as :func:`chute_prediction` records ``variant_slopes``), get the
     covariance :math:`J\Sigma J^\mathsf{T}`, J by central differences with relative step
     ``rel_step`` (:func:`granseg.stats.delta_method`). This is first order in the input errors:
     for errors of a few per cent the neglected terms are of relative order
@@ -137,7 +137,7 @@ def theory_errors(
         Relative finite-difference step.
     slope_fit : mapping, optional
         The simulation's bins and weights for M (``z_used``, ``weights`` of
-        :func:`analysis.compare.ln_ratio_slope`); None: equal weights on the grid.
+        :func:`analysis.comparison.agreement.ln_ratio_slope`); None: equal weights on the grid.
 
     Returns
     -------
@@ -284,7 +284,7 @@ def isothermal_prediction(
     Parameters
     ----------
     profiles_csv : path
-        Binned simulation profile (``analysis.profiles`` table).
+        Binned simulation profile (``analysis.observables.profiles`` table).
     out_csv, out_meta : path
         Theory table (columns ``z``, ``n1``, ``n2``, ``nu``, ``nu_slab``, ``ln_ratio``,
         ``ln_ratio_eq21``, and the standard errors ``n1_se``, ``n2_se``, ``ln_ratio_se``
@@ -857,9 +857,10 @@ _VARIANTS_OF_MODE = {
 def _slope_bins(case: dict[str, Any]) -> dict[str, Any] | None:
     """The simulation's ln(n1/n2) fit whose bins and weights every theory slope uses.
 
-    :func:`analysis.compare.ln_ratio_slope` over the well-measured bins above ``fit_z_min``
-    (the figures' :func:`analysis.figures.case_ln_ratio_slope` of a chute case); None when the
-    profile has too few usable bins (the slopes then weight the theory's points equally).
+    :func:`analysis.comparison.agreement.ln_ratio_slope` over the well-measured bins above
+    ``fit_z_min`` (the figures' :func:`analysis.report.figures.case_ln_ratio_slope` of a chute
+    case); None when the profile has too few usable bins (the slopes then weight the theory's points
+    equally).
     """
     try:
         return ln_ratio_slope(case["profiles"], case["max_relative_error"], z_min=case["fit_z_min"])
@@ -872,8 +873,9 @@ def _variant_slopes(
     table: pd.DataFrame, z_lo: float, z_hi: float, fit: Mapping[str, Any] | None = None
 ) -> dict[str, float]:
     """Slope of each variant's ln(n1/n2) over [z_lo, z_hi] by the one slope estimator,
-    :func:`analysis.compare.line_slope` (weighted least squares at the simulation's bins with
-    the simulation's weights 1/σ² when ``fit`` is given, as in the figures and claims); the
+    :func:`analysis.comparison.agreement.line_slope` (weighted least squares at the simulation's
+    bins with the simulation's weights 1/σ² when ``fit`` is given, as in the figures and claims);
+    the
     variants without 3 finite points in the range are left out."""
     out = {}
     for label, g in table.groupby("variant", sort=False):

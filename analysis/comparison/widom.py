@@ -470,7 +470,7 @@ def widom_case(
 
     import pandas as pd
 
-    from analysis.reader import read_frames
+    from analysis.reading.reader import read_frames
     from theory import thermo
 
     if z_max > lid_height:

@@ -3,7 +3,8 @@ r"""The paper's claims, one row each, with this run's numbers and a verdict comp
 Khakhar, McCarthy & Ottino (Chaos 9, 594, 1999) state findings in their figures and text; this
 module reads every case's ``profiles.json`` (the convergence gate's record: the species gap
 z̄1 − z̄2 and the ln(n1/n2) slope with block standard errors), ``theory.json`` and the figure
-tables (:mod:`analysis.figures`), and turns each claim into numbers with errors and a verdict:
+tables (:mod:`analysis.report.figures`), and turns each claim into numbers with errors and a
+verdict:
 
 - ``reproduced`` — the claim's test passes (e.g. a sign at more than 3 SE, a slope within 3 SE
   of Eq. 22, a factor whose 2-SE interval lies beyond the paper's bound);
@@ -16,11 +17,11 @@ tables (:mod:`analysis.figures`), and turns each claim into numbers with errors 
 
 A verdict that compares a simulated slope with a theory slope measures their difference in
 units of the combined error :math:`\sqrt{\sigma_{sim}^2 + \sigma_{theory}^2}`
-(:func:`analysis.compare.deviation_in_se`; the theory's SE from the figure table's
+(:func:`analysis.comparison.agreement.deviation_in_se`; the theory's SE from the figure table's
 ``theory_se``, 0 when absent). The column ``short_window`` names the cases of a row whose
 analysed window spans fewer than 10 integrated autocorrelation times of the gap
-(``profiles.json`` ``short_window``, :func:`analysis.steady.window_check`): their errors rest on
-few independent frames. The column ``regime`` names the flow regime of the row's cases (each
+(``profiles.json`` ``short_window``, :func:`analysis.convergence.gate.window_check`): their errors
+rest on few independent frames. The column ``regime`` names the flow regime of the row's cases (each
 case's ``regime`` label of the configuration, e.g. the dense free-surface chute or the paper's
 stated 25° under a lid), so a verdict is read for the regime it was measured in.
 
@@ -38,7 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from analysis.compare import deviation_in_se
+from analysis.comparison.agreement import deviation_in_se
 
 __all__ = [
     "CLAIM_COLUMNS",
@@ -783,7 +784,7 @@ def claims_table(
         Theory-only chute figures: ``name``, ``paper_figure``, ``radius_ratio``,
         ``density_ratio``, ``csv``.
     dynamics_meta : mapping case -> path, optional
-        Each dynamics case's ``dynamics.json`` (:func:`analysis.dynamics.dynamics_case`).
+        Each dynamics case's ``dynamics.json`` (:func:`analysis.comparison.dynamics.dynamics_case`).
 
     Returns
     -------

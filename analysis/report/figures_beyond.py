@@ -1,16 +1,18 @@
-"""Report figures beyond the paper: Widom insertion and the segregation dynamics.
+"""Report figures beyond the paper: Widom insertion, segregation dynamics, the regime map.
 
-Figure kinds ``widom`` and ``dynamics`` of :data:`analysis.figure_kinds.FIGURE_KINDS`, drawn by
-the workflow's one rule ``figure`` with the arguments every plotting function takes. They read
-the records :mod:`analysis.widom` (``widom.csv``, ``widom.json``) and :mod:`analysis.dynamics`
-(``dynamics.json``) wrote per case, draw them and write the figure and its table atomically
-through :mod:`granseg.io`.
+Figure kinds ``widom`` and ``dynamics`` of :data:`analysis.report.figure_kinds.FIGURE_KINDS`, drawn
+by the workflow's one rule ``figure`` with the arguments every plotting function takes. They read
+the records :mod:`analysis.comparison.widom` (``widom.csv``, ``widom.json``) and
+:mod:`analysis.comparison.dynamics` (``dynamics.json``) wrote per case, draw them and write the
+figure and its table atomically through :mod:`granseg.io`.
 """
 
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -18,9 +20,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis.observables.regime import regime_table  # noqa: E402
 from granseg.io import atomic_savefig, atomic_write_text  # noqa: E402
 
-__all__ = ["figure_widom", "figure_dynamics", "widom_label", "DYNAMICS_COLUMNS"]
+__all__ = [
+    "figure_widom",
+    "figure_dynamics",
+    "figure_regime_map",
+    "widom_label",
+    "DYNAMICS_COLUMNS",
+]
 
 #: Columns of ``dynamics.json`` the dynamics table carries (those a record has), then ``label``.
 DYNAMICS_COLUMNS: tuple[str, ...] = (
@@ -142,10 +151,11 @@ def figure_dynamics(
 ) -> pd.DataFrame:
     """Measured and predicted gap series of chute cases and the tau_seg table.
 
-    ``profiles`` are the cases' ``dynamics.json`` (:func:`analysis.dynamics.dynamics_case`:
-    ``t_measured``, ``gap_measured``, ``t_predicted``, ``gap_predicted`` and the fitted times);
-    ``theory`` is unused (the prediction is in the same record). The table has one row per case:
-    the columns :data:`DYNAMICS_COLUMNS` the record has, and the case's label.
+    ``profiles`` are the cases' ``dynamics.json``
+    (:func:`analysis.comparison.dynamics.dynamics_case`: ``t_measured``, ``gap_measured``,
+    ``t_predicted``, ``gap_predicted`` and the fitted times); ``theory`` is unused (the prediction
+    is in the same record). The table has one row per case: the columns :data:`DYNAMICS_COLUMNS` the
+    record has, and the case's label.
     """
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     rows = []
@@ -172,3 +182,89 @@ def figure_dynamics(
     table = pd.DataFrame(rows)
     _save(fig, png, table, csv)
     return table
+
+
+#: Marker and colour of each regime of the regime map.
+_MARKERS = {
+    "rest": ("s", "tab:blue"),
+    "steady": ("o", "tab:green"),
+    "runaway": ("^", "tab:red"),
+    "undecided": ("x", "tab:gray"),
+}
+
+
+def figure_regime_map(
+    profiles: Sequence[str],
+    theory: Sequence[str],
+    png: str,
+    csv: str,
+    *,
+    name: str,
+    paper_figure: int | None,
+    title: str | None,
+    cases: Sequence[Mapping[str, Any]],
+    comparison: Mapping[str, Any],
+):
+    """Draw the regime map: β against base (rows of each boundary), marker = regime.
+
+    ``profiles`` are the measurement records of the map's points
+    (:func:`analysis.observables.regime.measure_regime_point`); ``theory`` is unused (the map
+    compares no theory). The table behind it (:func:`analysis.observables.regime.regime_table`) is
+    written to ``csv``. Steady points are annotated with ν of the lowest layer and the sign of the
+    base's energy flux (+ source, − sink); a star marks the points that show the paper's signatures
+    (:func:`analysis.observables.regime.paper_signatures`).
+    """
+    import json
+
+    import matplotlib.pyplot as plt
+
+    from granseg.io import atomic_savefig, atomic_write_text
+
+    recs = [json.loads(Path(p).read_text()) for p in profiles]
+    df = regime_table(recs)
+    mixtures = df[["radius_ratio", "density_ratio"]].drop_duplicates().to_records(index=False)
+    fig, axes = plt.subplots(1, len(mixtures), figsize=(6.0 * len(mixtures), 4.2), squeeze=False)
+    for ax, (rr, dr) in zip(axes[0], mixtures, strict=True):
+        sub = df[(df["radius_ratio"] == rr) & (df["density_ratio"] == dr)]
+        rows = sub[["boundary", "base_layout", "base_spacing", "base_jitter"]].drop_duplicates()
+        labels = []
+        for y, (_, r) in enumerate(rows.iterrows()):
+            labels.append(
+                f"{r['boundary']}, {r['base_layout']} {r['base_spacing']:g}"
+                + (f" j{r['base_jitter']:g}" if r["base_jitter"] else "")
+            )
+            pts = sub[
+                (sub["boundary"] == r["boundary"])
+                & (sub["base_layout"] == r["base_layout"])
+                & (sub["base_spacing"] == r["base_spacing"])
+                & (sub["base_jitter"] == r["base_jitter"])
+            ]
+            for _, q in pts.iterrows():
+                mk, col = _MARKERS[q["regime"]]
+                ax.scatter(q["beta_deg"], y, marker=mk, color=col, s=70)
+                if q["paper_signatures"]:
+                    ax.scatter(q["beta_deg"], y, marker="*", color="k", s=30, zorder=3)
+                if q["regime"] == "steady":
+                    role = {"source": "+", "sink": "−"}.get(q["base_role"], "0")
+                    ax.annotate(
+                        f"ν{q['nu_lowest']:.2f}{role}",
+                        (q["beta_deg"], y),
+                        textcoords="offset points",
+                        xytext=(0, 7),
+                        ha="center",
+                        fontsize=7,
+                    )
+        ax.set_yticks(range(len(labels)), labels, fontsize=8)
+        ax.set_ylim(-0.6, len(labels) - 0.4)
+        ax.set_xlabel("β [deg]")
+        ax.set_title(f"R̄ = {rr:g}, ρ̄ = {dr:g}", fontsize=10)
+    for reg, (mk, col) in _MARKERS.items():
+        axes[0][0].scatter([], [], marker=mk, color=col, label=reg)
+    axes[0][0].scatter([], [], marker="*", color="k", label="paper's signatures")
+    axes[0][0].legend(fontsize=7, loc="lower right")
+    fig.suptitle(title or "Regime map of the frictionless chute (EDMD, e = 0.9)", fontsize=11)
+    fig.tight_layout()
+    atomic_savefig(fig, png, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    atomic_write_text(csv, df.to_csv(index=False))
+    return df

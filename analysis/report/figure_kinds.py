@@ -16,9 +16,9 @@ its table). Every plotting function is called alike::
 
 Adding a figure kind (e.g. of a new observable of the profiles) and drawing it is four files:
 
-1. a plotting function with that signature (``analysis.figures``, ``analysis.figures_beyond``
-   or another report-side module), writing the PNG and its CSV table through :mod:`granseg.io`
-   and returning the table;
+1. a plotting function with that signature (``analysis.report.figures``,
+   ``analysis.report.figures_beyond`` or another report-side module), writing the PNG and its CSV
+   table through :mod:`granseg.io` and returning the table;
 2. its entry in :data:`FIGURE_KINDS` (function, one-line caption, its inputs, how many cases it
    draws, which kinds of engine, :data:`granseg.engine.ENGINE_KINDS`);
 3. its caption: a ``{% elif kind == "<kind>" %}`` section of ``workflow/report/figure.rst``
@@ -129,42 +129,42 @@ class FigureKind:
 #: kind -> :class:`FigureKind`: the one list of kinds (the schema lists none).
 FIGURE_KINDS: dict[str, FigureKind] = {
     "number_density": FigureKind(
-        "analysis.figures:figure_number_density",
+        "analysis.report.figures:figure_number_density",
         "number densities n1(z), n2(z) of one case with the theory",
         single_case=True,
     ),
     "number_ratio": FigureKind(
-        "analysis.figures:figure_number_ratio",
+        "analysis.report.figures:figure_number_ratio",
         "ln(n1/n2) against height of several cases with the theory and the slope table",
     ),
     "volume_fraction": FigureKind(
-        "analysis.figures:figure_volume_fraction",
+        "analysis.report.figures:figure_volume_fraction",
         "volume fraction against height of several cases with the theory's smeared nu",
     ),
     "temperature": FigureKind(
-        "analysis.figures:figure_temperature",
+        "analysis.report.figures:figure_temperature",
         "granular temperature of one chute case with the quadratic fit the theory uses",
         single_case=True,
         engine_kinds=("chute",),
     ),
     "segregation_map": FigureKind(
-        "analysis.figures:figure_segregation_map",
+        "analysis.report.figures:figure_segregation_map",
         "steady ln(n1/n2) slope against the swept parameter: simulation and three theories",
         min_cases=2,
     ),
     "regime_map": FigureKind(
-        "analysis.regime:figure_regime_map",
+        "analysis.report.figures_beyond:figure_regime_map",
         "regime map of the frictionless chute: rest / steady / runaway against angle, base and lid",
         inputs=("regime/{case}/regime.json", None),
         source="regime_maps",
     ),
     "inelastic_theory": FigureKind(
-        "analysis.inelastic:figure_inelastic_theory",
+        "analysis.report.inelastic:figure_inelastic_theory",
         "chute slopes against the paper's elastic theory and the inelastic GHD theory; T1/T2",
         engine_kinds=("chute",),
     ),
     "chute_theory": FigureKind(
-        "analysis.figures:figure_chute_theory",
+        "analysis.report.figures:figure_chute_theory",
         "theory-only chute profiles: full, no temperature diffusion, no pressure diffusion",
         inputs=(None, "chute_theory/{case}.csv"),
         single_case=True,
@@ -172,7 +172,7 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         subcategory="Chute theory (no simulation)",
     ),
     "widom": FigureKind(
-        "analysis.figures_beyond:figure_widom",
+        "analysis.report.figures_beyond:figure_widom",
         "Widom insertion: measured mu_i^E(z) against BMCSL and the Eq. 61 flux-reversal test",
         inputs=("{case}/widom.csv", "{case}/widom.json"),
         engine_kinds=("box",),
@@ -181,7 +181,7 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         subcategory=None,
     ),
     "dynamics": FigureKind(
-        "analysis.figures_beyond:figure_dynamics",
+        "analysis.report.figures_beyond:figure_dynamics",
         "segregation dynamics: measured and predicted gap z1 - z2 from the mixed start, tau_seg",
         inputs=("{case}/dynamics.json", None),
         engine_kinds=("chute",),
@@ -189,7 +189,7 @@ FIGURE_KINDS: dict[str, FigureKind] = {
         category="Beyond the paper",
     ),
     "convergence": FigureKind(
-        "analysis.figures:figure_convergence",
+        "analysis.report.figures:figure_convergence",
         "convergence panel of one chute case: gap(t), ln(n1/n2) slope(t), block-SE plateau",
         inputs=("{case}/convergence.csv", "{case}/profiles.json"),
         single_case=True,

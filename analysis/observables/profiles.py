@@ -24,14 +24,14 @@ or chute base), :math:`[z_0 + k\Delta z, z_0 + (k+1)\Delta z)`, and each frame c
   thin where the shear is strong.
 
 Standard errors come from block averaging over frames (:mod:`granseg.stats`): the used frames
-(the window of the convergence gate, :func:`analysis.steady.assess_convergence`) are split into
-``n_blocks`` contiguous blocks, each at least ``block_taus`` correlation times of the slowest
-watched series long, each quantity is evaluated from each block's sums,
-and SE = std(block values, ddof=1)/sqrt(n_blocks). ln(n1/n2) takes its error from the block
-covariance of n1 and n2 (delta method, negative variances clamped to 0). The per-block number
-densities are written beside the table (``profiles_blocks.npz``, :func:`read_profile_blocks`),
-so that an estimator of the whole profile (the ln(n1/n2) slope,
-:func:`analysis.compare.ln_ratio_slope`) can take its error from the same blocks.
+(the window of the convergence gate, :func:`analysis.convergence.gate.assess_convergence`) are split
+into ``n_blocks`` contiguous blocks, each at least ``block_taus`` correlation times of the slowest
+watched series long, each quantity is evaluated from each block's sums, and SE = std(block values,
+ddof=1)/sqrt(n_blocks). ln(n1/n2) takes its error from the block covariance of n1 and n2 (delta
+method, negative variances clamped to 0). The per-block number densities are written beside the
+table (``profiles_blocks.npz``, :func:`read_profile_blocks`), so that an estimator of the whole
+profile (the ln(n1/n2) slope,
+:func:`analysis.comparison.agreement.ln_ratio_slope`) can take its error from the same blocks.
 
 :class:`ProfileBinner` follows the shape of MDAnalysis's ``AnalysisBase`` (style.md §15):
 ``run(start, stop, step)`` calls ``_prepare``, ``_single_frame`` per frame and ``_conclude``,
@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.steady import frame_observables
+from analysis.observables.frame import frame_observables
 from granseg.engine import engine_kind
 from granseg.frames import Frame
 from granseg.io import atomic_savez, atomic_write_text, json_default, provenance
@@ -254,7 +254,7 @@ class ProfileBinner:
     Parameters
     ----------
     frames : sequence or iterable of Frame
-        Frames in R1 units (e.g. from :func:`analysis.reader.read_frames`).
+        Frames in R1 units (e.g. from :func:`analysis.reading.reader.read_frames`).
     bin_width : float
         Bin width Δz [R1].
     z_max : float
@@ -281,7 +281,8 @@ class ProfileBinner:
         ``frames_in_block``, ``nu``, ``nu_se``, ``ln_ratio``, ``ln_ratio_se``; with velocities
         ``ux``, ``ux_se``, ``T``, ``T_se`` and per species ``T_i``, ``T_i_se``, ``ux_i``,
         ``ux_i_se`` (dicts); ``n_frames``, ``steps`` (used), ``has_velocities``, ``observables``
-        (per-frame :func:`analysis.steady.frame_observables`) and ``table`` (the CSV rows).
+        (per-frame :func:`analysis.observables.frame.frame_observables`) and ``table`` (the CSV
+        rows).
     """
 
     def __init__(
@@ -520,12 +521,12 @@ def bin_profiles(
 ) -> pd.DataFrame:
     """Bin a dump file into ``profiles.csv`` plus a JSON sidecar (the ``bin_profiles`` rule).
 
-    Every run first goes through the convergence gate (:func:`analysis.steady.assess_convergence`
-    on the per-frame kinetic energy, u_x, centre-of-mass height above ``z_origin``, species gap
-    z̄1 − z̄2 and ln(n1/n2) slope); its report is recorded in the sidecar under
-    ``convergence`` and its per-frame series in ``convergence_csv``. A run that the gate
-    refuses is still binned and recorded ``converged: false`` (figures flag it); it is not an
-    error.
+    Every run first goes through the convergence gate
+    (:func:`analysis.convergence.gate.assess_convergence` on the per-frame kinetic energy, u_x,
+    centre-of-mass height above ``z_origin``, species gap z̄1 − z̄2 and ln(n1/n2) slope); its report
+    is recorded in the sidecar under ``convergence`` and its per-frame series in
+    ``convergence_csv``. A run that the gate refuses is still binned and recorded ``converged:
+    false`` (figures flag it); it is not an error.
 
     Parameters
     ----------
@@ -561,7 +562,7 @@ def bin_profiles(
     times : array_like, optional
         Simulated time of each frame from the start of the run (default: the frame steps).
     convergence : mapping, optional
-        Further keyword arguments of :func:`analysis.steady.assess_convergence`
+        Further keyword arguments of :func:`analysis.convergence.gate.assess_convergence`
         (``min_production_taus``, ``max_truncation``, ``transient_taus``, ``block_taus``,
         ``min_blocks``).
     convergence_csv : str or os.PathLike, optional
@@ -576,25 +577,27 @@ def bin_profiles(
         Where to write the per-block number densities (``z``, ``z_lo``, ``z_hi``,
         ``frames_in_block``, ``n<s>`` of shape (n_blocks, n_bins); :func:`read_profile_blocks`).
     gate : mapping, optional
-        The gate's settings resolved once for the case (:func:`analysis.converge.gate_settings`,
-        the same dict the run-until-converged loop used), passed whole to the gate; then
-        ``stationarity_z_max``, ``stationarity_rel_tol`` and ``convergence`` must be left at
-        their defaults. Without it they are resolved here by the same function (``n_blocks``
-        as ``min_blocks`` unless ``convergence`` sets it).
+        The gate's settings resolved once for the case
+        (:func:`analysis.convergence.settings.gate_settings`, the same dict the run-until-converged
+        loop used), passed whole to the gate; then ``stationarity_z_max``, ``stationarity_rel_tol``
+        and ``convergence`` must be left at their defaults. Without it they are resolved here by the
+        same function (``n_blocks`` as ``min_blocks`` unless ``convergence`` sets it).
 
     For a chute case (``meta`` with a chute ``engine`` or ``kind``) the sidecar also records
-    whether the window is long enough to check itself (:func:`analysis.steady.window_check` on
-    the gap series of the window): ``gap_tau_int``, ``window_frames``, ``window_over_tau_int``,
-    ``short_window`` (window < 10 τ_int) and ``window_thirds``.
+    whether the window is long enough to check itself
+    (:func:`analysis.convergence.gate.window_check` on the gap series of the window):
+    ``gap_tau_int``, ``window_frames``, ``window_over_tau_int``, ``short_window`` (window < 10
+    τ_int) and ``window_thirds``.
 
     Returns
     -------
     pandas.DataFrame
         The profile table (one row per bin; columns in :data:`PROFILE_COLUMNS`).
     """
-    from analysis.converge import gate_settings
-    from analysis.reader import load_frames, scan_dump
-    from analysis.steady import assess_convergence, observable_series
+    from analysis.convergence.gate import assess_convergence
+    from analysis.convergence.settings import gate_settings
+    from analysis.observables.frame import observable_series
+    from analysis.reading.reader import load_frames, scan_dump
 
     index = scan_dump(frames_path)
     n_total = index.n_frames
@@ -639,7 +642,7 @@ def bin_profiles(
         **_binning_record(binner, length_scale, velocity_scale),
         "steady_state": {
             "discard": discard,
-            "criterion": "convergence gate (analysis.steady.assess_convergence)"
+            "criterion": "convergence gate (analysis.convergence.gate.assess_convergence)"
             if auto
             else "fixed discard_frames",
             "converged": report.converged,
@@ -666,8 +669,8 @@ def _is_chute_case(meta: Mapping[str, Any] | None) -> bool:
 
 
 def _window_record(obs: pd.DataFrame, discard: int, tau_seg: float | None) -> dict[str, Any]:
-    """:func:`analysis.steady.window_check` of the gap over the analysed window."""
-    from analysis.steady import window_check
+    """:func:`analysis.convergence.gate.window_check` of the gap over the analysed window."""
+    from analysis.convergence.gate import window_check
 
     t = obs["t"].to_numpy()[discard:]
     dt = float(np.median(np.diff(t))) if t.size > 1 else 1.0

@@ -1,11 +1,11 @@
 r"""The inelastic (GHD) theory beside the paper's elastic one, on the simulated chute cases.
 
 For every chute case the figure kind ``inelastic_theory`` reads what the chute theory wrote
-(:func:`analysis.predict.chute_prediction`: the variants ``ghd, HCS T1/T2`` and
-``ghd, measured T1/T2`` with the measured T, their propagated slope SEs, and the measured
-against predicted species-temperature ratio in ``theory.json``) and sets three slopes of
-ln(n1/n2) against the simulated one, all over the simulation's fit range with its weights
-(:func:`analysis.compare.line_slope`):
+(:func:`analysis.comparison.predict.chute_prediction`: the variants ``ghd, HCS T1/T2`` and ``ghd,
+measured T1/T2`` with the measured T, their propagated slope SEs, and the measured against predicted
+species-temperature ratio in ``theory.json``) and sets three slopes of ln(n1/n2) against the
+simulated one, all over the simulation's fit range with its weights
+(:func:`analysis.comparison.agreement.line_slope`):
 
 * the paper's theory with the measured temperature (``full``, or ``measured T`` where the
   case's main line uses a fitted effective T — a fitted line reproduces the slope by
@@ -14,7 +14,8 @@ ln(n1/n2) against the simulated one, all over the simulation's fit range with it
 * GHD with the measured bulk :math:`T_1/T_2` imposed.
 
 Each deviation is in units of the combined error
-:math:`\sqrt{\sigma_{sim}^2 + \sigma_{theory}^2}` (:func:`analysis.compare.deviation_in_se`).
+:math:`\sqrt{\sigma_{sim}^2 + \sigma_{theory}^2}`
+(:func:`analysis.comparison.agreement.deviation_in_se`).
 """
 
 from __future__ import annotations
@@ -25,15 +26,15 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from analysis.compare import deviation_in_se, line_slope
-from analysis.figures import (
+from analysis.comparison.agreement import deviation_in_se, line_slope
+from analysis.comparison.predict import GHD_VARIANTS
+from analysis.report.figures import (
     _flag_cases,
     _load,
     _save,
     case_ln_ratio_slope,
     theory_slope_se,
 )
-from analysis.predict import GHD_VARIANTS
 
 __all__ = ["figure_inelastic_theory", "paper_variant", "inelastic_rows"]
 

@@ -9,7 +9,7 @@ full / no T-diffusion / no p-diffusion, docs/theory.md §3.6), drawn with differ
 Artists carry a ``gid``: ``"simulation"`` for the error-bar data lines and ``"theory"`` or
 ``"fit"`` for lines, so callers and tests can find them. A theory table with a standard-error
 column beside a drawn one (``n1_se``, ``n2_se``, ``ln_ratio_se``: the input errors propagated by
-:func:`analysis.predict.theory_errors`) also gets a ±1 SE band in the line's colour
+:func:`analysis.comparison.predict.theory_errors`) also gets a ±1 SE band in the line's colour
 (``fill_between``, alpha 0.25, gid ``"theory_band"``, no legend entry); tables without them are
 drawn as lines alone.
 """

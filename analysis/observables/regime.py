@@ -13,8 +13,8 @@ which physics a flow shows (:func:`measure_regime_point`):
   bottom up to the first bin below it), a weighted straight-line fit;
 - the fluctuation-energy flux through the base (below);
 - the species gap :math:`\bar z_1-\bar z_2` and the per-frame ln(n1/n2) slope
-  (:func:`analysis.steady.segregation_slope`), means with block standard errors whose blocks are
-  longer than the integrated autocorrelation time of the series.
+  (:func:`analysis.observables.frame.segregation_slope`), means with block standard errors whose
+  blocks are longer than the integrated autocorrelation time of the series.
 
 **Fluctuation-energy flux through the base.** In a collision with a fixed base bead a particle's
 kinetic energy changes by :math:`\delta E` (≤ 0) and its x-momentum by :math:`\delta p_x`. Its
@@ -49,7 +49,7 @@ from typing import Any
 
 import numpy as np
 
-from analysis.steady import frame_observables
+from analysis.observables.frame import frame_observables
 from granseg.io import atomic_write_json
 from granseg.stats import block_means, block_se, integrated_autocorrelation_time
 
@@ -63,7 +63,6 @@ __all__ = [
     "base_energy_flux",
     "measure_regime_point",
     "regime_table",
-    "figure_regime_map",
 ]
 
 #: The classes of :func:`classify_regime`.
@@ -353,8 +352,8 @@ def measure_regime_point(
     """
     import json
 
-    from analysis.profiles import ProfileBinner
-    from analysis.reader import read_frames
+    from analysis.observables.profiles import ProfileBinner
+    from analysis.reading.reader import read_frames
 
     rr = RegimeRule(**(rule or {}))
     meta = json.loads(Path(meta_path).read_text())
@@ -545,87 +544,3 @@ def regime_table(records: Sequence[Mapping[str, Any]]):
     return df.sort_values(
         ["radius_ratio", "density_ratio", "boundary", "base_layout", "base_spacing", "beta_deg"]
     ).reset_index(drop=True)
-
-
-_MARKERS = {
-    "rest": ("s", "tab:blue"),
-    "steady": ("o", "tab:green"),
-    "runaway": ("^", "tab:red"),
-    "undecided": ("x", "tab:gray"),
-}
-
-
-def figure_regime_map(
-    profiles: Sequence[str],
-    theory: Sequence[str],
-    png: str,
-    csv: str,
-    *,
-    name: str,
-    paper_figure: int | None,
-    title: str | None,
-    cases: Sequence[Mapping[str, Any]],
-    comparison: Mapping[str, Any],
-):
-    """Draw the regime map: β against base (rows of each boundary), marker = regime.
-
-    ``profiles`` are the measurement records of the map's points
-    (:func:`measure_regime_point`); ``theory`` is unused (the map compares no theory). The
-    table behind it (:func:`regime_table`) is written to ``csv``. Steady points are annotated
-    with ν of the lowest layer and the sign of the base's energy flux (+ source, − sink); a star
-    marks the points that show the paper's signatures (:func:`paper_signatures`).
-    """
-    import json
-
-    import matplotlib.pyplot as plt
-
-    from granseg.io import atomic_savefig, atomic_write_text
-
-    recs = [json.loads(Path(p).read_text()) for p in profiles]
-    df = regime_table(recs)
-    mixtures = df[["radius_ratio", "density_ratio"]].drop_duplicates().to_records(index=False)
-    fig, axes = plt.subplots(1, len(mixtures), figsize=(6.0 * len(mixtures), 4.2), squeeze=False)
-    for ax, (rr, dr) in zip(axes[0], mixtures, strict=True):
-        sub = df[(df["radius_ratio"] == rr) & (df["density_ratio"] == dr)]
-        rows = sub[["boundary", "base_layout", "base_spacing", "base_jitter"]].drop_duplicates()
-        labels = []
-        for y, (_, r) in enumerate(rows.iterrows()):
-            labels.append(
-                f"{r['boundary']}, {r['base_layout']} {r['base_spacing']:g}"
-                + (f" j{r['base_jitter']:g}" if r["base_jitter"] else "")
-            )
-            pts = sub[
-                (sub["boundary"] == r["boundary"])
-                & (sub["base_layout"] == r["base_layout"])
-                & (sub["base_spacing"] == r["base_spacing"])
-                & (sub["base_jitter"] == r["base_jitter"])
-            ]
-            for _, q in pts.iterrows():
-                mk, col = _MARKERS[q["regime"]]
-                ax.scatter(q["beta_deg"], y, marker=mk, color=col, s=70)
-                if q["paper_signatures"]:
-                    ax.scatter(q["beta_deg"], y, marker="*", color="k", s=30, zorder=3)
-                if q["regime"] == "steady":
-                    role = {"source": "+", "sink": "−"}.get(q["base_role"], "0")
-                    ax.annotate(
-                        f"ν{q['nu_lowest']:.2f}{role}",
-                        (q["beta_deg"], y),
-                        textcoords="offset points",
-                        xytext=(0, 7),
-                        ha="center",
-                        fontsize=7,
-                    )
-        ax.set_yticks(range(len(labels)), labels, fontsize=8)
-        ax.set_ylim(-0.6, len(labels) - 0.4)
-        ax.set_xlabel("β [deg]")
-        ax.set_title(f"R̄ = {rr:g}, ρ̄ = {dr:g}", fontsize=10)
-    for reg, (mk, col) in _MARKERS.items():
-        axes[0][0].scatter([], [], marker=mk, color=col, label=reg)
-    axes[0][0].scatter([], [], marker="*", color="k", label="paper's signatures")
-    axes[0][0].legend(fontsize=7, loc="lower right")
-    fig.suptitle(title or "Regime map of the frictionless chute (EDMD, e = 0.9)", fontsize=11)
-    fig.tight_layout()
-    atomic_savefig(fig, png, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    atomic_write_text(csv, df.to_csv(index=False))
-    return df

@@ -14,8 +14,9 @@ under-predicts (ratio > 1: the theory is too slow) or over-predicts (< 1) the mi
 The slowest eigenmode of the linearised prescribed-bed operator gives a second
 :math:`\tau_{pred}`.
 
-Inputs are plain arrays and a profile table (``profiles.csv`` of :mod:`analysis.profiles`), so
-the measured series can come from any observable writer (e.g. ``analysis.steady``).
+Inputs are plain arrays and a profile table (``profiles.csv`` of
+:mod:`analysis.observables.profiles`), so the measured series can come from any observable writer
+(e.g. ``analysis.convergence.gate``).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from analysis.steady import species_gap
+from analysis.observables.frame import species_gap
 from granseg.engine import frame_times, time_scale
 from granseg.io import atomic_write_text
 from granseg.stats import fit_relaxation
@@ -42,7 +43,7 @@ _FOUR_PI_3 = 4.0 * math.pi / 3.0
 
 def gap_series(frames: Iterable, times: ArrayLike | None = None) -> tuple[NDArray, NDArray]:
     r"""Mean-height gap :math:`\bar z_1 - \bar z_2` of every frame (types 1 and 2), by
-    :func:`analysis.steady.species_gap` (the gate's per-frame ``gap``).
+    :func:`analysis.observables.frame.species_gap` (the gate's per-frame ``gap``).
 
     Parameters
     ----------
@@ -474,7 +475,7 @@ def dynamics_case(
     ``frame_stride``-th frame from there is used (the gap of consecutive frames is correlated)."""
     import json
 
-    from analysis.reader import read_frames, scan_dump
+    from analysis.reading.reader import read_frames, scan_dump
 
     sim = json.loads(open(simulation_json).read())
     t = frame_times(sim, scan_dump(frames_path).steps)

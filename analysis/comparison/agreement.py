@@ -63,8 +63,8 @@ def ln_ratio_slope(
 
     The standard error of M comes from the sampling noise of the run, not from the misfit of
     the line: with ``blocks`` (the per-block number densities of the profile,
-    :func:`analysis.profiles.read_profile_blocks`) the same estimator, on the same bins with the
-    same weights as the full-window fit, is applied to each block b's
+    :func:`analysis.observables.profiles.read_profile_blocks`) the same estimator, on the same bins
+    with the same weights as the full-window fit, is applied to each block b's
     :math:`\ln(n_{1,b}/n_{2,b})`, and
 
     .. math:: \mathrm{SE}(M) = \mathrm{std}(\{M_b\}, \mathrm{ddof}=1)/\sqrt{n_b}
@@ -297,7 +297,7 @@ def region_agreement(
 
     where :math:`\epsilon` is the relative error the theory inherits from its boundary densities
     n_i(z0). When the theory table carries the propagated standard error of the column
-    (``<column>_se``, :func:`analysis.predict.theory_errors`: boundary densities and the
+    (``<column>_se``, :func:`analysis.comparison.predict.theory_errors`: boundary densities and the
     temperature fit), its bin average replaces :math:`\epsilon\,y^{\rm th}` (the combined error
     of both sides). Reported: :math:`\chi^2` per bin (1 when the deviations are purely
     statistical), the fraction of bins within 2σ (0.95 expected), the largest :math:`|d_k|` and
