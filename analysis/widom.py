@@ -39,6 +39,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from granseg import cells as C
 from granseg.io import atomic_savefig, atomic_write_text
 from granseg.stats import block_means, block_se
 
@@ -46,57 +47,31 @@ __all__ = ["WidomProfile", "insertion_successes", "widom_profile", "path_reversa
 
 
 @njit(cache=True)
-def _cell_list(pos, box_width, height, cell):  # pragma: no cover - compiled
+def _free_points(pos, radius, box_width, height, r_test, trials, cell):  # pragma: no cover
+    """Boolean per test point (rows of trials, (m, 3)): a sphere of r_test fits there.
+
+    The particles are binned in the shared cell list of :mod:`granseg.cells` (cells at
+    least ``cell`` wide, x and y periodic)."""
     nxy = max(1, int(box_width // cell))
     nz = max(1, int(height // cell))
-    head = -np.ones(nxy * nxy * nz, dtype=np.int64)
-    nxt = -np.ones(pos.shape[0], dtype=np.int64)
-    for j in range(pos.shape[0]):
-        cx = int(pos[j, 0] / box_width * nxy) % nxy
-        cy = int(pos[j, 1] / box_width * nxy) % nxy
-        cz = min(max(int(pos[j, 2] / height * nz), 0), nz - 1)
-        c = (cz * nxy + cy) * nxy + cx
-        nxt[j] = head[c]
-        head[c] = j
-    return head, nxt, nxy, nz
-
-
-@njit(cache=True)
-def _free_points(pos, radius, box_width, height, r_test, trials, cell):  # pragma: no cover
-    """Boolean per test point (rows of trials, (m, 3)): a sphere of r_test fits there."""
-    head, nxt, nxy, nz = _cell_list(pos, box_width, height, cell)
+    grid = C.Grid(
+        (nxy, nxy, nz),
+        (0.0, 0.0, 0.0),
+        (box_width / nxy, box_width / nxy, height / nz),
+        (True, True, False),
+    )
+    n = pos.shape[0]
+    cells = C.CellList(
+        np.empty(nxy * nxy * nz, dtype=np.int64),
+        np.empty(n, dtype=np.int64),
+        np.empty(n, dtype=np.int64),
+        np.empty(n, dtype=np.int64),
+    )
+    C.build(grid, cells, pos)
     out = np.zeros(trials.shape[0], dtype=np.bool_)
     for t in range(trials.shape[0]):
         x, y, z = trials[t, 0], trials[t, 1], trials[t, 2]
-        cx = int(x / box_width * nxy) % nxy
-        cy = int(y / box_width * nxy) % nxy
-        cz = min(max(int(z / height * nz), 0), nz - 1)
-        ok = True
-        for dzc in range(-1, 2):
-            kz = cz + dzc
-            if kz < 0 or kz >= nz or not ok:
-                continue
-            for dyc in range(-1, 2):
-                if not ok:
-                    break
-                ky = (cy + dyc) % nxy
-                for dxc in range(-1, 2):
-                    if not ok:
-                        break
-                    kx = (cx + dxc) % nxy
-                    j = head[(kz * nxy + ky) * nxy + kx]
-                    while j >= 0:
-                        ddx = x - pos[j, 0]
-                        ddx -= box_width * round(ddx / box_width)
-                        ddy = y - pos[j, 1]
-                        ddy -= box_width * round(ddy / box_width)
-                        ddz = z - pos[j, 2]
-                        s = r_test + radius[j]
-                        if ddx * ddx + ddy * ddy + ddz * ddz < s * s:
-                            ok = False
-                            break
-                        j = nxt[j]
-        out[t] = ok
+        out[t] = not C.sphere_overlaps(x, y, z, r_test, -1, -1, pos, radius, grid, cells, box_width)
     return out
 
 

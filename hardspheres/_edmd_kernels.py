@@ -65,8 +65,12 @@ decorator, with bit-identical, deterministic results.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
+
+from granseg import cells as C
 
 __all__ = [
     "K_NONE",
@@ -92,6 +96,10 @@ __all__ = [
     "F_BASE_VX",
     "F_BASE_N",
     "N_FSTATS",
+    "Particles",
+    "Events",
+    "Boundary",
+    "Tally",
     "run_events",
     "rebuild",
     "sync_all",
@@ -146,6 +154,58 @@ I_FLOOR = 6
 I_LID = 7
 
 _OVERLAP_TOL = 1e-9
+
+
+# ----------------------------------------------------------------------------- state bundles
+class Particles(NamedTuple):
+    """Per-particle state: base states, properties, collision bookkeeping, cell coordinates."""
+
+    pos: np.ndarray  # (N, 3) base positions P_i
+    vel: np.ndarray  # (N, 3) base velocities V_i
+    tl: np.ndarray  # (N,) local times t_i of the base states
+    tcoll: np.ndarray  # (N,) time of the last collision (TC model)
+    radius: np.ndarray  # (N,)
+    mass: np.ndarray  # (N,)
+    species: np.ndarray  # (N,) int64 in {0, 1}
+    cnt: np.ndarray  # (N,) int64 collision counters (lazy invalidation)
+    lastp: np.ndarray  # (N,) int64 last pair partner (-1: none)
+    cell: np.ndarray  # (N, 3) int64 cell coordinates
+
+
+class Events(NamedTuple):
+    """Per-particle predictions and the event heap."""
+
+    cand_t: np.ndarray  # (N,) time of the candidate collision
+    cand_k: np.ndarray  # (N,) int64 its kind (K_*)
+    cand_p: np.ndarray  # (N,) int64 its partner (particle or bead)
+    cand_c: np.ndarray  # (N,) int64 the partner's counter at prediction
+    cross_t: np.ndarray  # (N, 3) cell-face crossing times per axis
+    cross_s: np.ndarray  # (N, 3) int64 their directions (+1/-1)
+    ev_t: np.ndarray  # (N,) event time: min of candidate and crossings
+    ev_kind: np.ndarray  # (N,) int64 -1: the candidate, d >= 0: a crossing along axis d
+    heap: np.ndarray  # (N,) int64 min-heap of particles by ev_t
+    hpos: np.ndarray  # (N,) int64 position of each particle in the heap
+
+
+class Boundary(NamedTuple):
+    """Geometry (``geo``/``igeo`` layouts G_*/I_*), base beads (CSR lists per (x, y) column of
+    cells) and restitution coefficients."""
+
+    geo: np.ndarray  # (16,) float geometry
+    igeo: np.ndarray  # (8,) int geometry
+    beads: np.ndarray  # (M, 3) bead positions
+    bead_start: np.ndarray  # (ncx * ncy + 1,) int64 CSR offsets (length 1: no beads)
+    bead_list: np.ndarray  # (M,) int64 beads sorted by column
+    e_pair: np.ndarray  # (2, 2) pair restitution by species
+    e_base: np.ndarray  # (2,) against the base (beads, floor)
+    e_lid: np.ndarray  # (2,) against the lid
+
+
+class Tally(NamedTuple):
+    """Accumulated statistics: ``stats`` (int64, S_*) and ``fstats`` (float, F_*)."""
+
+    stats: np.ndarray
+    fstats: np.ndarray
 
 
 # ----------------------------------------------------------------------------- heap
@@ -225,14 +285,14 @@ def _exit_up(D, v, a):
 
 
 @njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _cell_lo_hi(c, d, geo, igeo):
-    nc = igeo[I_NC + d]
-    lo = geo[G_LO + d] + c * geo[G_W + d]
-    hi = lo + geo[G_W + d]
-    if igeo[I_PER + d] == 0:
+def _cell_lo_hi(grid, d, c):
+    """Faces of cell c along axis d (+-inf at the outer faces of a bounded axis)."""
+    lo = grid.lo[d] + c * grid.w[d]
+    hi = lo + grid.w[d]
+    if not grid.periodic[d]:
         if c == 0:
             lo = -INF
-        if c == nc - 1:
+        if c == grid.n[d] - 1:
             hi = INF
     return lo, hi
 
@@ -260,32 +320,6 @@ def _wrap(dx, L, per):
         if dx < -0.5 * L:
             return dx + L
     return dx
-
-
-@njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _nb_offsets(nc, per):
-    if per:
-        if nc >= 3:
-            return -1, 1
-        if nc == 2:
-            return 0, 1
-        return 0, 0
-    return -1, 1
-
-
-@njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _nb_cell(c, o, nc, per):
-    """Neighbour cell index along one axis, or -1 outside a non-periodic range."""
-    j = c + o
-    if per:
-        if j < 0:
-            j += nc
-        elif j >= nc:
-            j -= nc
-        return j
-    if j < 0 or j >= nc:
-        return -1
-    return j
 
 
 # ----------------------------------------------------------------------------- predictions
@@ -473,10 +507,16 @@ def _advance(i, t, P, V, TL, geo):
 
 # ----------------------------------------------------------------------------- scans
 @njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _scan_cell(
-    i, c, t, xi, yi, zi, vxi, vyi, vzi, best_t, best_p, P, V, TL, RAD, LASTP, HEAD, NXT, geo, igeo
-):
-    k = HEAD[c]
+def _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, best_t, best_p, ps, cells, bd):
+    P = ps.pos
+    V = ps.vel
+    TL = ps.tl
+    RAD = ps.radius
+    LASTP = ps.lastp
+    NXT = cells.nxt
+    geo = bd.geo
+    igeo = bd.igeo
+    k = cells.head[c]
     Lx = geo[G_L]
     Ly = geo[G_L + 1]
     Lz = geo[G_L + 2]
@@ -508,27 +548,26 @@ def _scan_cell(
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def _scan_beads(
-    i, t, xi, yi, zi, vxi, vyi, vzi, tau, best_t, best_b, RAD, CELL, BP, BSTART, BLIST, geo, igeo
-):
-    """Scan the beads of the 9 columns around particle i for contacts within [t, t+tau]."""
-    ncx = igeo[I_NC]
-    ncy = igeo[I_NC + 1]
-    ox0, ox1 = _nb_offsets(ncx, True)
-    oy0, oy1 = _nb_offsets(ncy, True)
+def _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tau, best_t, ps, bd, grid):
+    """Scan the beads of the 9 columns around particle i for contacts within [t, t+tau];
+    returns the earliest contact time below ``best_t`` and its bead (-1 if none)."""
+    geo = bd.geo
+    BP = bd.beads
+    BSTART = bd.bead_start
+    BLIST = bd.bead_list
+    xs, mx = C.axis_neighbours(grid, 0, ps.cell[i, 0])
+    ys, my = C.axis_neighbours(grid, 1, ps.cell[i, 1])
+    ncy = grid.n[1]
     Lx = geo[G_L]
     Ly = geo[G_L + 1]
     ax = geo[G_A]
     ay = geo[G_A + 1]
     az = geo[G_A + 2]
-    sig = RAD[i] + geo[G_RB]
-    cx = CELL[i, 0]
-    cy = CELL[i, 1]
-    for ox in range(ox0, ox1 + 1):
-        jx = _nb_cell(cx, ox, ncx, True)
-        for oy in range(oy0, oy1 + 1):
-            jy = _nb_cell(cy, oy, ncy, True)
-            col = jx * ncy + jy
+    sig = ps.radius[i] + geo[G_RB]
+    best_b = -1
+    for a in range(mx):
+        for e in range(my):
+            col = xs[a] * ncy + ys[e]
             for m in range(BSTART[col], BSTART[col + 1]):
                 b = BLIST[m]
                 dx = _wrap(xi - BP[b, 0], Lx, True)
@@ -543,7 +582,8 @@ def _scan_beads(
 
 
 @njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND):
+def _set_event(i, ev):
+    CROSS_T = ev.cross_t
     m = 0
     tm = CROSS_T[i, 0]
     if CROSS_T[i, 1] < tm:
@@ -552,49 +592,37 @@ def _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND):
     if CROSS_T[i, 2] < tm:
         m = 2
         tm = CROSS_T[i, 2]
-    if CAND_T[i] <= tm:
-        EV_T[i] = CAND_T[i]
-        EV_KIND[i] = -1
+    if ev.cand_t[i] <= tm:
+        ev.ev_t[i] = ev.cand_t[i]
+        ev.ev_kind[i] = -1
     else:
-        EV_T[i] = tm
-        EV_KIND[i] = m
+        ev.ev_t[i] = tm
+        ev.ev_kind[i] = m
+
+
+@njit(cache=True, inline="always", _nrt=False, error_model="numpy")
+def _schedule(i, ev):
+    """Set particle i's event from its candidate and crossings and re-sort the heap."""
+    _set_event(i, ev)
+    _heap_update(ev.heap, ev.hpos, ev.ev_t, i)
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def _full_scan(
-    i,
-    t,
-    P,
-    V,
-    TL,
-    RAD,
-    CNT,
-    LASTP,
-    CELL,
-    HEAD,
-    NXT,
-    CAND_T,
-    CAND_K,
-    CAND_P,
-    CAND_C,
-    CROSS_T,
-    CROSS_S,
-    BP,
-    BSTART,
-    BLIST,
-    geo,
-    igeo,
-):
+def _full_scan(i, t, ps, ev, bd, grid, cells):
     """Predict every event of particle i from time t: faces, planes, pairs, beads."""
-    xi, yi, zi, vxi, vyi, vzi = _state(i, t, P, V, TL, geo)
+    geo = bd.geo
+    igeo = bd.igeo
+    RAD = ps.radius
+    CELL = ps.cell
+    xi, yi, zi, vxi, vyi, vzi = _state(i, t, ps.pos, ps.vel, ps.tl, geo)
     tmin_cross = INF
     for d in range(3):
         x = xi if d == 0 else (yi if d == 1 else zi)
         v = vxi if d == 0 else (vyi if d == 1 else vzi)
-        lo, hi = _cell_lo_hi(CELL[i, d], d, geo, igeo)
+        lo, hi = _cell_lo_hi(grid, d, CELL[i, d])
         tc, s = _cross_dim(x, v, geo[G_A + d], lo, hi)
-        CROSS_T[i, d] = t + tc
-        CROSS_S[i, d] = s
+        ev.cross_t[i, d] = t + tc
+        ev.cross_s[i, d] = s
         tmin_cross = min(tmin_cross, t + tc)
     best_t = INF
     best_k = K_NONE
@@ -610,149 +638,42 @@ def _full_scan(
         if tt < best_t:
             best_t = tt
             best_k = K_LID
-    ncx = igeo[I_NC]
-    ncy = igeo[I_NC + 1]
-    ncz = igeo[I_NC + 2]
-    perx = igeo[I_PER] != 0
-    pery = igeo[I_PER + 1] != 0
-    perz = igeo[I_PER + 2] != 0
-    ox0, ox1 = _nb_offsets(ncx, perx)
-    oy0, oy1 = _nb_offsets(ncy, pery)
-    oz0, oz1 = _nb_offsets(ncz, perz)
-    cx = CELL[i, 0]
-    cy = CELL[i, 1]
     cz = CELL[i, 2]
+    xs, mx = C.axis_neighbours(grid, 0, CELL[i, 0])
+    ys, my = C.axis_neighbours(grid, 1, CELL[i, 1])
+    zs, mz = C.axis_neighbours(grid, 2, cz)
     pt = INF
     pp = -1
-    for ox in range(ox0, ox1 + 1):
-        jx = _nb_cell(cx, ox, ncx, perx)
-        if jx < 0:
-            continue
-        for oy in range(oy0, oy1 + 1):
-            jy = _nb_cell(cy, oy, ncy, pery)
-            if jy < 0:
-                continue
-            for oz in range(oz0, oz1 + 1):
-                jz = _nb_cell(cz, oz, ncz, perz)
-                if jz < 0:
-                    continue
-                c = (jx * ncy + jy) * ncz + jz
-                pt, pp = _scan_cell(
-                    i,
-                    c,
-                    t,
-                    xi,
-                    yi,
-                    zi,
-                    vxi,
-                    vyi,
-                    vzi,
-                    pt,
-                    pp,
-                    P,
-                    V,
-                    TL,
-                    RAD,
-                    LASTP,
-                    HEAD,
-                    NXT,
-                    geo,
-                    igeo,
-                )
+    for a in range(mx):
+        for b in range(my):
+            for e in range(mz):
+                c = C.cell_index(grid, xs[a], ys[b], zs[e])
+                pt, pp = _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, pt, pp, ps, cells, bd)
     if t + pt < best_t:
         best_t = t + pt
         best_k = K_PAIR
         best_p = pp
-    if BSTART.shape[0] > 1 and cz <= 1 and not perz:
-        bt, bb = _scan_beads(
-            i,
-            t,
-            xi,
-            yi,
-            zi,
-            vxi,
-            vyi,
-            vzi,
-            tmin_cross - t,
-            best_t,
-            -1,
-            RAD,
-            CELL,
-            BP,
-            BSTART,
-            BLIST,
-            geo,
-            igeo,
-        )
+    if bd.bead_start.shape[0] > 1 and cz <= 1 and not grid.periodic[2]:
+        bt, bb = _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tmin_cross - t, best_t, ps, bd, grid)
         if bb >= 0:
             best_t = bt
             best_k = K_BEAD
             best_p = bb
-    CAND_T[i] = best_t
-    CAND_K[i] = best_k
-    CAND_P[i] = best_p
-    CAND_C[i] = CNT[best_p] if best_k == K_PAIR else 0
-
-
-@njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _cell_flat(cx, cy, cz, igeo):
-    return (cx * igeo[I_NC + 1] + cy) * igeo[I_NC + 2] + cz
-
-
-@njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _list_remove(i, c, HEAD, NXT, PRV):
-    p = PRV[i]
-    n = NXT[i]
-    if p >= 0:
-        NXT[p] = n
-    else:
-        HEAD[c] = n
-    if n >= 0:
-        PRV[n] = p
-
-
-@njit(cache=True, inline="always", _nrt=False, error_model="numpy")
-def _list_insert(i, c, HEAD, NXT, PRV):
-    h = HEAD[c]
-    NXT[i] = h
-    PRV[i] = -1
-    if h >= 0:
-        PRV[h] = i
-    HEAD[c] = i
+    ev.cand_t[i] = best_t
+    ev.cand_k[i] = best_k
+    ev.cand_p[i] = best_p
+    ev.cand_c[i] = ps.cnt[best_p] if best_k == K_PAIR else 0
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def _do_cross(
-    i,
-    d,
-    t,
-    P,
-    V,
-    TL,
-    RAD,
-    CNT,
-    LASTP,
-    CELL,
-    HEAD,
-    NXT,
-    PRV,
-    CAND_T,
-    CAND_K,
-    CAND_P,
-    CAND_C,
-    CROSS_T,
-    CROSS_S,
-    BP,
-    BSTART,
-    BLIST,
-    geo,
-    igeo,
-):
+def _do_cross(i, d, t, ps, ev, bd, grid, cells):
     """Move particle i into the next cell along axis d and scan the newly adjacent cells."""
-    s = CROSS_S[i, d]
-    nc = igeo[I_NC + d]
-    per = igeo[I_PER + d] != 0
-    old = _cell_flat(CELL[i, 0], CELL[i, 1], CELL[i, 2], igeo)
+    P = ps.pos
+    CELL = ps.cell
+    geo = bd.geo
+    s = ev.cross_s[i, d]
+    nc = grid.n[d]
+    per = grid.periodic[d]
     c = CELL[i, d] + s
     if per:
         if c >= nc:
@@ -762,106 +683,58 @@ def _do_cross(
             c += nc
             P[i, d] += geo[G_L + d]
     CELL[i, d] = c
-    new = _cell_flat(CELL[i, 0], CELL[i, 1], CELL[i, 2], igeo)
-    _list_remove(i, old, HEAD, NXT, PRV)
-    _list_insert(i, new, HEAD, NXT, PRV)
-    xi, yi, zi, vxi, vyi, vzi = _state(i, t, P, V, TL, geo)
+    C.remove(cells, i)
+    C.insert(cells, i, C.cell_index(grid, CELL[i, 0], CELL[i, 1], CELL[i, 2]))
+    xi, yi, zi, vxi, vyi, vzi = _state(i, t, P, ps.vel, ps.tl, geo)
     x = xi if d == 0 else (yi if d == 1 else zi)
     v = vxi if d == 0 else (vyi if d == 1 else vzi)
-    lo, hi = _cell_lo_hi(c, d, geo, igeo)
+    lo, hi = _cell_lo_hi(grid, d, c)
     tc, sn = _cross_dim(x, v, geo[G_A + d], lo, hi)
-    CROSS_T[i, d] = t + tc
-    CROSS_S[i, d] = sn
-    tmin_cross = min(CROSS_T[i, 0], min(CROSS_T[i, 1], CROSS_T[i, 2]))
+    ev.cross_t[i, d] = t + tc
+    ev.cross_s[i, d] = sn
+    tmin_cross = min(ev.cross_t[i, 0], min(ev.cross_t[i, 1], ev.cross_t[i, 2]))
     # pairs in the newly adjacent slab (none when the axis has <= 3 periodic cells)
-    ncx = igeo[I_NC]
-    ncy = igeo[I_NC + 1]
-    ncz = igeo[I_NC + 2]
-    best_t = CAND_T[i]
-    scan = True
-    if per and nc <= 3:
-        scan = False
-    slab = _nb_cell(c, s, nc, per)
-    if slab < 0:
-        scan = False
+    best_t = ev.cand_t[i]
+    slab = c + s
+    if per:
+        scan = nc > 3
+        if slab < 0:
+            slab += nc
+        elif slab >= nc:
+            slab -= nc
+    else:
+        scan = 0 <= slab < nc
     pt = INF
     pp = -1
     if scan:
-        pers = (igeo[I_PER] != 0, igeo[I_PER + 1] != 0, igeo[I_PER + 2] != 0)
-        ncs = (ncx, ncy, ncz)
-        cc = (CELL[i, 0], CELL[i, 1], CELL[i, 2])
         d1 = (d + 1) % 3
         d2 = (d + 2) % 3
-        o10, o11 = _nb_offsets(ncs[d1], pers[d1])
-        o20, o21 = _nb_offsets(ncs[d2], pers[d2])
-        for o1 in range(o10, o11 + 1):
-            j1 = _nb_cell(cc[d1], o1, ncs[d1], pers[d1])
-            if j1 < 0:
-                continue
-            for o2 in range(o20, o21 + 1):
-                j2 = _nb_cell(cc[d2], o2, ncs[d2], pers[d2])
-                if j2 < 0:
-                    continue
+        c1s, m1 = C.axis_neighbours(grid, d1, CELL[i, d1])
+        c2s, m2 = C.axis_neighbours(grid, d2, CELL[i, d2])
+        for a in range(m1):
+            j1 = c1s[a]
+            for b in range(m2):
+                j2 = c2s[b]
                 if d == 0:
-                    cf = _cell_flat(slab, j1, j2, igeo)
+                    cf = C.cell_index(grid, slab, j1, j2)
                 elif d == 1:
-                    cf = _cell_flat(j2, slab, j1, igeo)
+                    cf = C.cell_index(grid, j2, slab, j1)
                 else:
-                    cf = _cell_flat(j1, j2, slab, igeo)
-                pt, pp = _scan_cell(
-                    i,
-                    cf,
-                    t,
-                    xi,
-                    yi,
-                    zi,
-                    vxi,
-                    vyi,
-                    vzi,
-                    pt,
-                    pp,
-                    P,
-                    V,
-                    TL,
-                    RAD,
-                    LASTP,
-                    HEAD,
-                    NXT,
-                    geo,
-                    igeo,
-                )
+                    cf = C.cell_index(grid, j1, j2, slab)
+                pt, pp = _scan_cell(i, cf, t, xi, yi, zi, vxi, vyi, vzi, pt, pp, ps, cells, bd)
     if t + pt < best_t:
         best_t = t + pt
-        CAND_T[i] = best_t
-        CAND_K[i] = K_PAIR
-        CAND_P[i] = pp
-        CAND_C[i] = CNT[pp]
-    if BSTART.shape[0] > 1 and CELL[i, 2] <= 1 and igeo[I_PER + 2] == 0:
-        bt, bb = _scan_beads(
-            i,
-            t,
-            xi,
-            yi,
-            zi,
-            vxi,
-            vyi,
-            vzi,
-            tmin_cross - t,
-            best_t,
-            -1,
-            RAD,
-            CELL,
-            BP,
-            BSTART,
-            BLIST,
-            geo,
-            igeo,
-        )
+        ev.cand_t[i] = best_t
+        ev.cand_k[i] = K_PAIR
+        ev.cand_p[i] = pp
+        ev.cand_c[i] = ps.cnt[pp]
+    if bd.bead_start.shape[0] > 1 and CELL[i, 2] <= 1 and not grid.periodic[2]:
+        bt, bb = _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tmin_cross - t, best_t, ps, bd, grid)
         if bb >= 0:
-            CAND_T[i] = bt
-            CAND_K[i] = K_BEAD
-            CAND_P[i] = bb
-            CAND_C[i] = 0
+            ev.cand_t[i] = bt
+            ev.cand_k[i] = K_BEAD
+            ev.cand_p[i] = bb
+            ev.cand_c[i] = 0
 
 
 @njit(cache=True, inline="always", _nrt=False, error_model="numpy")
@@ -875,45 +748,13 @@ def _tc_restitution(e, t, i, j, TCOLL, tc):
 
 # ----------------------------------------------------------------------------- main loop
 @njit(cache=True, _nrt=False, error_model="numpy")
-def run_events(
-    t_stop,
-    max_coll,
-    P,
-    V,
-    TL,
-    TCOLL,
-    RAD,
-    MASS,
-    SP,
-    CNT,
-    LASTP,
-    CELL,
-    HEAD,
-    NXT,
-    PRV,
-    CAND_T,
-    CAND_K,
-    CAND_P,
-    CAND_C,
-    CROSS_T,
-    CROSS_S,
-    EV_T,
-    EV_KIND,
-    HEAP,
-    HPOS,
-    BP,
-    BSTART,
-    BLIST,
-    EPP,
-    EB,
-    EL,
-    geo,
-    igeo,
-    STATS,
-    FSTATS,
-):
+def run_events(t_stop, max_coll, ps, ev, bd, tally, grid, cells):
     """Process events in time order until the next one is later than ``t_stop`` or
     ``max_coll`` collisions have been executed.
+
+    The state comes in bundles, all updated in place: ``ps`` (:class:`Particles`), ``ev``
+    (:class:`Events`), ``bd`` (:class:`Boundary`), ``tally`` (:class:`Tally`) and the cell
+    geometry ``grid`` and lists ``cells`` of :mod:`granseg.cells`.
 
     Returns
     -------
@@ -922,87 +763,52 @@ def run_events(
     n_coll : int
         Collisions executed in this call.
     """
+    P = ps.pos
+    V = ps.vel
+    TCOLL = ps.tcoll
+    RAD = ps.radius
+    MASS = ps.mass
+    SP = ps.species
+    CNT = ps.cnt
+    LASTP = ps.lastp
+    BP = bd.beads
+    EPP = bd.e_pair
+    EB = bd.e_base
+    EL = bd.e_lid
+    geo = bd.geo
+    STATS = tally.stats
+    FSTATS = tally.fstats
     n_coll = 0
     t_last = -INF
     Lx = geo[G_L]
     Ly = geo[G_L + 1]
     Lz = geo[G_L + 2]
-    px = igeo[I_PER] != 0
-    py = igeo[I_PER + 1] != 0
-    pz = igeo[I_PER + 2] != 0
+    px = grid.periodic[0]
+    py = grid.periodic[1]
+    pz = grid.periodic[2]
     tc = geo[G_TC]
     while n_coll < max_coll:
-        i = HEAP[0]
-        t = EV_T[i]
+        i = ev.heap[0]
+        t = ev.ev_t[i]
         if t > t_stop:
             break
         t_last = t
-        kind = EV_KIND[i]
+        kind = ev.ev_kind[i]
         if kind >= 0:
             STATS[S_CROSS] += 1
-            _do_cross(
-                i,
-                kind,
-                t,
-                P,
-                V,
-                TL,
-                RAD,
-                CNT,
-                LASTP,
-                CELL,
-                HEAD,
-                NXT,
-                PRV,
-                CAND_T,
-                CAND_K,
-                CAND_P,
-                CAND_C,
-                CROSS_T,
-                CROSS_S,
-                BP,
-                BSTART,
-                BLIST,
-                geo,
-                igeo,
-            )
-            _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
-            _heap_update(HEAP, HPOS, EV_T, i)
+            _do_cross(i, kind, t, ps, ev, bd, grid, cells)
+            _schedule(i, ev)
             continue
-        ck = CAND_K[i]
+        ck = ev.cand_k[i]
         if ck == K_PAIR:
-            j = CAND_P[i]
-            if CNT[j] != CAND_C[i]:
+            j = ev.cand_p[i]
+            if CNT[j] != ev.cand_c[i]:
                 STATS[S_STALE] += 1
-                _full_scan(
-                    i,
-                    t,
-                    P,
-                    V,
-                    TL,
-                    RAD,
-                    CNT,
-                    LASTP,
-                    CELL,
-                    HEAD,
-                    NXT,
-                    CAND_T,
-                    CAND_K,
-                    CAND_P,
-                    CAND_C,
-                    CROSS_T,
-                    CROSS_S,
-                    BP,
-                    BSTART,
-                    BLIST,
-                    geo,
-                    igeo,
-                )
-                _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
-                _heap_update(HEAP, HPOS, EV_T, i)
+                _full_scan(i, t, ps, ev, bd, grid, cells)
+                _schedule(i, ev)
                 continue
-            _advance(i, t, P, V, TL, geo)
-            _advance(j, t, P, V, TL, geo)
+            _advance(i, t, P, V, ps.tl, geo)
+            _advance(j, t, P, V, ps.tl, geo)
             dx = _wrap(P[i, 0] - P[j, 0], Lx, px)
             dy = _wrap(P[i, 1] - P[j, 1], Ly, py)
             dz = _wrap(P[i, 2] - P[j, 2], Lz, pz)
@@ -1043,62 +849,14 @@ def run_events(
             LASTP[i] = j
             LASTP[j] = i
             n_coll += 1
-            _full_scan(
-                i,
-                t,
-                P,
-                V,
-                TL,
-                RAD,
-                CNT,
-                LASTP,
-                CELL,
-                HEAD,
-                NXT,
-                CAND_T,
-                CAND_K,
-                CAND_P,
-                CAND_C,
-                CROSS_T,
-                CROSS_S,
-                BP,
-                BSTART,
-                BLIST,
-                geo,
-                igeo,
-            )
-            _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
-            _heap_update(HEAP, HPOS, EV_T, i)
-            _full_scan(
-                j,
-                t,
-                P,
-                V,
-                TL,
-                RAD,
-                CNT,
-                LASTP,
-                CELL,
-                HEAD,
-                NXT,
-                CAND_T,
-                CAND_K,
-                CAND_P,
-                CAND_C,
-                CROSS_T,
-                CROSS_S,
-                BP,
-                BSTART,
-                BLIST,
-                geo,
-                igeo,
-            )
-            _set_event(j, CAND_T, CROSS_T, EV_T, EV_KIND)
-            _heap_update(HEAP, HPOS, EV_T, j)
+            _full_scan(i, t, ps, ev, bd, grid, cells)
+            _schedule(i, ev)
+            _full_scan(j, t, ps, ev, bd, grid, cells)
+            _schedule(j, ev)
             continue
-        _advance(i, t, P, V, TL, geo)
+        _advance(i, t, P, V, ps.tl, geo)
         if ck == K_BEAD:
-            b = CAND_P[i]
+            b = ev.cand_p[i]
             dx = _wrap(P[i, 0] - BP[b, 0], Lx, True)
             dy = _wrap(P[i, 1] - BP[b, 1], Ly, True)
             dz = P[i, 2] - BP[b, 2]
@@ -1151,32 +909,8 @@ def run_events(
         CNT[i] += 1
         LASTP[i] = -1
         n_coll += 1
-        _full_scan(
-            i,
-            t,
-            P,
-            V,
-            TL,
-            RAD,
-            CNT,
-            LASTP,
-            CELL,
-            HEAD,
-            NXT,
-            CAND_T,
-            CAND_K,
-            CAND_P,
-            CAND_C,
-            CROSS_T,
-            CROSS_S,
-            BP,
-            BSTART,
-            BLIST,
-            geo,
-            igeo,
-        )
-        _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
-        _heap_update(HEAP, HPOS, EV_T, i)
+        _full_scan(i, t, ps, ev, bd, grid, cells)
+        _schedule(i, ev)
     return t_last, n_coll
 
 
@@ -1198,78 +932,21 @@ def sync_all(t, P, V, TL, geo, igeo):
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")
-def rebuild(
-    t,
-    P,
-    V,
-    TL,
-    RAD,
-    CNT,
-    LASTP,
-    CELL,
-    HEAD,
-    NXT,
-    PRV,
-    CAND_T,
-    CAND_K,
-    CAND_P,
-    CAND_C,
-    CROSS_T,
-    CROSS_S,
-    EV_T,
-    EV_KIND,
-    HEAP,
-    HPOS,
-    BP,
-    BSTART,
-    BLIST,
-    geo,
-    igeo,
-):
+def rebuild(t, ps, ev, bd, grid, cells):
     """Assign cells from positions (all base states at time t) and predict every event."""
-    n = P.shape[0]
-    HEAD[:] = -1
+    n = ps.pos.shape[0]
+    C.build(grid, cells, ps.pos)
     for i in range(n):
         for d in range(3):
-            c = int(np.floor((P[i, d] - geo[G_LO + d]) / geo[G_W + d]))
-            nc = igeo[I_NC + d]
-            if c < 0:
-                c = 0
-            if c >= nc:
-                c = nc - 1
-            CELL[i, d] = c
-        _list_insert(i, _cell_flat(CELL[i, 0], CELL[i, 1], CELL[i, 2], igeo), HEAD, NXT, PRV)
+            ps.cell[i, d] = C.cell_coord(grid, d, ps.pos[i, d])
     for i in range(n):
-        _full_scan(
-            i,
-            t,
-            P,
-            V,
-            TL,
-            RAD,
-            CNT,
-            LASTP,
-            CELL,
-            HEAD,
-            NXT,
-            CAND_T,
-            CAND_K,
-            CAND_P,
-            CAND_C,
-            CROSS_T,
-            CROSS_S,
-            BP,
-            BSTART,
-            BLIST,
-            geo,
-            igeo,
-        )
-        _set_event(i, CAND_T, CROSS_T, EV_T, EV_KIND)
+        _full_scan(i, t, ps, ev, bd, grid, cells)
+        _set_event(i, ev)
     for i in range(n):
-        HEAP[i] = i
-        HPOS[i] = i
+        ev.heap[i] = i
+        ev.hpos[i] = i
     for p in range(n // 2 - 1, -1, -1):
-        _sift_down(HEAP, HPOS, EV_T, p, n)
+        _sift_down(ev.heap, ev.hpos, ev.ev_t, p, n)
 
 
 @njit(cache=True, _nrt=False, error_model="numpy")

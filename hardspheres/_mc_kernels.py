@@ -5,11 +5,11 @@ kernel:
 
 - ``pos`` (N, 3) float64, x and y in [0, L) (periodic), z between the floor z = 0 and the
   lid z = H; ``radius`` (N,) float64; ``species`` (N,) int64 in {0, 1} (species 1 and 2).
-- Cell list as doubly linked lists: ``head`` (ncx*ncy*ncz,) int64, ``nxt``/``prv`` (N,) int64
-  (-1 terminates), ``cell_of`` (N,) int64. Cell widths ``w = (wx, wy, wz)`` are at least the
-  largest contact distance 2 R_max, so every contact partner of a particle lies in the 27
-  cells around its own (x, y periodic; z clipped at the floor and lid). Cell index
-  ``c = (cz * ncy + cy) * ncx + cx``.
+- The state comes in bundles (typed namedtuples, passed to the compiled code at no cost):
+  :class:`MCSystem` (the particles), :class:`MCBox` (box and chain parameters) and the
+  :class:`granseg.cells.Grid` / :class:`granseg.cells.CellList` of the shared cell list. Cell
+  widths are at least the largest contact distance 2 R_max, so every contact partner of a
+  particle lies in the 27 cells around its own (x, y periodic; z clipped at floor and lid).
 - Overlap means ``d^2 < (R_i + R_k)^2`` with the minimum-image distance in x and y (exact
   contact is allowed, as for hard spheres).
 - Randomness comes only from the ``numpy.random.Generator`` passed in (numba advances its
@@ -19,11 +19,36 @@ kernel:
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from granseg import cells as C
+
 __all__: list[str] = []  # private module: the public API is hardspheres.mc
+
+
+class MCSystem(NamedTuple):
+    """The particles of the chain (arrays; ``pos`` is moved in place)."""
+
+    pos: np.ndarray  # (N, 3) float64
+    radius: np.ndarray  # (N,) float64
+    species: np.ndarray  # (N,) int64 in {0, 1}
+    masses: np.ndarray  # (2,) float64, per species
+    delta: np.ndarray  # (2,) float64, displacement step per species
+    idx1: np.ndarray  # int64, the particles of species 1
+    idx2: np.ndarray  # int64, the particles of species 2
+
+
+class MCBox(NamedTuple):
+    """Box width L (x, y periodic), lid height H, temperature and swap fraction (floats)."""
+
+    box_l: float
+    lid_h: float
+    temperature: float
+    swap_fraction: float
+
 
 # stats (int64) layout, accumulated by mc_sweeps
 ST_DISP_TRIAL = 0  # + species (0, 1)
@@ -31,137 +56,6 @@ ST_DISP_ACC = 2  # + species (0, 1)
 ST_SWAP_TRIAL = 4
 ST_SWAP_ACC = 5
 N_STATS = 6
-
-
-@njit(cache=True)
-def cell_coords(x, y, z, ncx, ncy, ncz, wx, wy, wz):
-    """Cell coordinates (cx, cy, cz) of a point; x, y in [0, L), z in [0, H]."""
-    cx = int(x / wx)
-    cy = int(y / wy)
-    cz = int(z / wz)
-    if cx >= ncx:
-        cx = ncx - 1
-    if cy >= ncy:
-        cy = ncy - 1
-    if cz >= ncz:
-        cz = ncz - 1
-    if cz < 0:
-        cz = 0
-    return cx, cy, cz
-
-
-@njit(cache=True)
-def build_cells(pos, head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz):
-    """Fill the linked-list cell structure from scratch."""
-    head[:] = -1
-    n = pos.shape[0]
-    for i in range(n):
-        cx, cy, cz = cell_coords(pos[i, 0], pos[i, 1], pos[i, 2], ncx, ncy, ncz, wx, wy, wz)
-        c = (cz * ncy + cy) * ncx + cx
-        cell_of[i] = c
-        prv[i] = -1
-        nxt[i] = head[c]
-        if head[c] >= 0:
-            prv[head[c]] = i
-        head[c] = i
-
-
-@njit(cache=True)
-def _cell_remove(i, head, nxt, prv, cell_of):
-    c = cell_of[i]
-    p = prv[i]
-    q = nxt[i]
-    if p >= 0:
-        nxt[p] = q
-    else:
-        head[c] = q
-    if q >= 0:
-        prv[q] = p
-
-
-@njit(cache=True)
-def _cell_insert(i, c, head, nxt, prv, cell_of):
-    cell_of[i] = c
-    prv[i] = -1
-    h = head[c]
-    nxt[i] = h
-    if h >= 0:
-        prv[h] = i
-    head[c] = i
-
-
-@njit(cache=True)
-def _overlaps_at(
-    x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
-):
-    """True if a sphere of radius ri at (x, y, z) overlaps any particle but skip1, skip2."""
-    half = 0.5 * box_l
-    cx, cy, cz = cell_coords(x, y, z, ncx, ncy, ncz, wx, wy, wz)
-    z0 = cz - 1 if cz > 0 else 0
-    z1 = cz + 1 if cz < ncz - 1 else ncz - 1
-    # with fewer than 3 cells along a periodic axis, visit each cell once
-    if ncx >= 3:
-        nx = 3
-    else:
-        nx = ncx
-    if ncy >= 3:
-        ny = 3
-    else:
-        ny = ncy
-    for kz in range(z0, z1 + 1):
-        for jy in range(ny):
-            if ny == 3:
-                ky = cy - 1 + jy
-                if ky < 0:
-                    ky += ncy
-                elif ky >= ncy:
-                    ky -= ncy
-            else:
-                ky = jy
-            base = (kz * ncy + ky) * ncx
-            for jx in range(nx):
-                if nx == 3:
-                    kx = cx - 1 + jx
-                    if kx < 0:
-                        kx += ncx
-                    elif kx >= ncx:
-                        kx -= ncx
-                else:
-                    kx = jx
-                j = head[base + kx]
-                while j >= 0:
-                    if j != skip1 and j != skip2:
-                        dz = z - pos[j, 2]
-                        sig = ri + radius[j]
-                        sig2 = sig * sig
-                        dz2 = dz * dz
-                        if dz2 < sig2:
-                            dx = x - pos[j, 0]
-                            if dx > half:
-                                dx -= box_l
-                            elif dx < -half:
-                                dx += box_l
-                            dxz = dx * dx + dz2
-                            if dxz < sig2:
-                                dy = y - pos[j, 1]
-                                if dy > half:
-                                    dy -= box_l
-                                elif dy < -half:
-                                    dy += box_l
-                                if dxz + dy * dy < sig2:
-                                    return True
-                    j = nxt[j]
-    return False
-
-
-@njit(cache=True)
-def overlaps_at(
-    x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
-):
-    """Public-to-the-package wrapper of the cell-list overlap query (used by tests)."""
-    return _overlaps_at(
-        x, y, z, ri, skip1, skip2, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
-    )
 
 
 @njit(cache=True)
@@ -194,34 +88,7 @@ def count_overlaps_bruteforce(pos, radius, box_l):
 
 
 @njit(cache=True)
-def mc_sweeps(
-    pos,
-    radius,
-    species,
-    masses,
-    delta,
-    idx1,
-    idx2,
-    box_l,
-    lid_h,
-    temperature,
-    swap_fraction,
-    n_sweeps,
-    head,
-    nxt,
-    prv,
-    cell_of,
-    ncx,
-    ncy,
-    ncz,
-    wx,
-    wy,
-    wz,
-    rng,
-    stats,
-    top,
-    ztrace,
-):
+def mc_sweeps(system, box, grid, cells, n_sweeps, rng, stats, top, ztrace):
     r"""Run ``n_sweeps`` sweeps of N trial moves each, in place.
 
     Each trial is, with probability ``swap_fraction`` (when both species are present), an
@@ -242,12 +109,25 @@ def mc_sweeps(
     length 1) holds the highest sphere top z_i + R_i reached by an accepted move;
     ``ztrace`` (at least n_sweeps x 2) receives the mean height of each species after each
     sweep (NaN for an absent species).
+
+    The state comes in bundles: ``system`` (:class:`MCSystem`, moved in place), ``box``
+    (:class:`MCBox`), the cell geometry ``grid`` and the lists ``cells`` (kept up to date) of
+    :mod:`granseg.cells`.
     """
+    pos = system.pos
+    radius = system.radius
+    species = system.species
+    masses = system.masses
+    delta = system.delta
+    idx1 = system.idx1
+    idx2 = system.idx2
+    box_l = box.box_l
+    lid_h = box.lid_h
     n = pos.shape[0]
     n1 = idx1.shape[0]
     n2 = idx2.shape[0]
-    p_swap = swap_fraction if (n1 > 0 and n2 > 0) else 0.0
-    inv_t = 1.0 / temperature
+    p_swap = box.swap_fraction if (n1 > 0 and n2 > 0) else 0.0
+    inv_t = 1.0 / box.temperature
     dm = masses[0] - masses[1]
     for sweep in range(n_sweeps):
         for _trial in range(n):
@@ -276,44 +156,12 @@ def mc_sweeps(
                         continue
                 if ri != rk:
                     # the i-k distance is unchanged by the exchange; check both against others
-                    if _overlaps_at(
-                        pos[k, 0],
-                        pos[k, 1],
-                        zk,
-                        ri,
-                        i,
-                        k,
-                        pos,
-                        radius,
-                        head,
-                        nxt,
-                        ncx,
-                        ncy,
-                        ncz,
-                        wx,
-                        wy,
-                        wz,
-                        box_l,
+                    if C.sphere_overlaps(
+                        pos[k, 0], pos[k, 1], zk, ri, i, k, pos, radius, grid, cells, box_l
                     ):
                         continue
-                    if _overlaps_at(
-                        pos[i, 0],
-                        pos[i, 1],
-                        zi,
-                        rk,
-                        i,
-                        k,
-                        pos,
-                        radius,
-                        head,
-                        nxt,
-                        ncx,
-                        ncy,
-                        ncz,
-                        wx,
-                        wy,
-                        wz,
-                        box_l,
+                    if C.sphere_overlaps(
+                        pos[i, 0], pos[i, 1], zi, rk, i, k, pos, radius, grid, cells, box_l
                     ):
                         continue
                 # accept: exchange positions and cells
@@ -321,13 +169,13 @@ def mc_sweeps(
                     t = pos[i, d]
                     pos[i, d] = pos[k, d]
                     pos[k, d] = t
-                ci = cell_of[i]
-                ck = cell_of[k]
+                ci = cells.cell_of[i]
+                ck = cells.cell_of[k]
                 if ci != ck:
-                    _cell_remove(i, head, nxt, prv, cell_of)
-                    _cell_remove(k, head, nxt, prv, cell_of)
-                    _cell_insert(i, ck, head, nxt, prv, cell_of)
-                    _cell_insert(k, ci, head, nxt, prv, cell_of)
+                    C.remove(cells, i)
+                    C.remove(cells, k)
+                    C.insert(cells, i, ck)
+                    C.insert(cells, k, ci)
                 stats[ST_SWAP_ACC] += 1
                 if zk + ri > top[0]:
                     top[0] = zk + ri
@@ -367,19 +215,21 @@ def mc_sweeps(
                     yn += box_l
                 if yn >= box_l:
                     yn = 0.0
-                if _overlaps_at(
-                    xn, yn, zn, ri, i, i, pos, radius, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
-                ):
+                if C.sphere_overlaps(xn, yn, zn, ri, i, i, pos, radius, grid, cells, box_l):
                     continue
                 pos[i, 0] = xn
                 pos[i, 1] = yn
                 pos[i, 2] = zn
                 stats[ST_DISP_ACC + s] += 1
-                cx, cy, cz = cell_coords(xn, yn, zn, ncx, ncy, ncz, wx, wy, wz)
-                c = (cz * ncy + cy) * ncx + cx
-                if c != cell_of[i]:
-                    _cell_remove(i, head, nxt, prv, cell_of)
-                    _cell_insert(i, c, head, nxt, prv, cell_of)
+                c = C.cell_index(
+                    grid,
+                    C.cell_coord(grid, 0, xn),
+                    C.cell_coord(grid, 1, yn),
+                    C.cell_coord(grid, 2, zn),
+                )
+                if c != cells.cell_of[i]:
+                    C.remove(cells, i)
+                    C.insert(cells, i, c)
                 if zn + ri > top[0]:
                     top[0] = zn + ri
         # per-sweep mean height of each species (centre-of-mass trace)

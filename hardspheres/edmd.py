@@ -87,6 +87,7 @@ from typing import Any
 
 import numpy as np
 
+from granseg import cells as C
 from granseg.eos import carnahan_starling_contact_value
 from granseg.frames import Frame, write_frame
 from hardspheres import _edmd_kernels as K
@@ -420,9 +421,8 @@ class EDMDSystem:
             else np.asarray(last_partner, dtype=np.int64).copy()
         )
         self.cell = np.zeros((n, 3), dtype=np.int64)
-        self.head = np.full(int(np.prod(nc)), -1, dtype=np.int64)
-        self.nxt = np.full(n, -1, dtype=np.int64)
-        self.prv = np.full(n, -1, dtype=np.int64)
+        self.grid = C.make_grid(nc, box[:, 0], w, self.periodic)
+        self.cells = C.empty_cells(self.grid, n)
         self.cand_t = np.zeros(n)
         self.cand_k = np.zeros(n, dtype=np.int64)
         self.cand_p = np.zeros(n, dtype=np.int64)
@@ -436,6 +436,35 @@ class EDMDSystem:
         self.stats = np.zeros(K.N_STATS, dtype=np.int64)
         self.fstats = np.zeros(K.N_FSTATS)
         self.t_stats = self.time  # start of the current statistics window
+        # the kernels' state bundles: views of the arrays above, which are changed in place only
+        self._ps = K.Particles(
+            self.pos,
+            self.vel,
+            self.tl,
+            self.tcoll,
+            self.radius,
+            self.mass,
+            self.species,
+            self.cnt,
+            self.lastp,
+            self.cell,
+        )
+        self._ev = K.Events(
+            self.cand_t,
+            self.cand_k,
+            self.cand_p,
+            self.cand_c,
+            self.cross_t,
+            self.cross_s,
+            self.ev_t,
+            self.ev_kind,
+            self.heap,
+            self.hpos,
+        )
+        self._bd = K.Boundary(
+            self.geo, self.igeo, self.beads, self._bstart, self._blist, self.epp, self.eb, self.el
+        )
+        self._tally = K.Tally(self.stats, self.fstats)
         self.synchronize()
 
     # ------------------------------------------------------------------ core
@@ -453,34 +482,7 @@ class EDMDSystem:
     def synchronize(self) -> None:
         """Bring every particle to ``self.time`` and predict all events afresh."""
         K.sync_all(self.time, self.pos, self.vel, self.tl, self.geo, self.igeo)
-        K.rebuild(
-            self.time,
-            self.pos,
-            self.vel,
-            self.tl,
-            self.radius,
-            self.cnt,
-            self.lastp,
-            self.cell,
-            self.head,
-            self.nxt,
-            self.prv,
-            self.cand_t,
-            self.cand_k,
-            self.cand_p,
-            self.cand_c,
-            self.cross_t,
-            self.cross_s,
-            self.ev_t,
-            self.ev_kind,
-            self.heap,
-            self.hpos,
-            self.beads,
-            self._bstart,
-            self._blist,
-            self.geo,
-            self.igeo,
-        )
+        K.rebuild(self.time, self._ps, self._ev, self._bd, self.grid, self.cells)
 
     def run(self, n_events: int | None = None, t_stop: float | None = None) -> int:
         """Execute collisions in time order.
@@ -506,41 +508,7 @@ class EDMDSystem:
         if ts < self.time:
             raise ValueError("t_stop lies in the past")
         t_last, n_coll = K.run_events(
-            ts,
-            max_coll,
-            self.pos,
-            self.vel,
-            self.tl,
-            self.tcoll,
-            self.radius,
-            self.mass,
-            self.species,
-            self.cnt,
-            self.lastp,
-            self.cell,
-            self.head,
-            self.nxt,
-            self.prv,
-            self.cand_t,
-            self.cand_k,
-            self.cand_p,
-            self.cand_c,
-            self.cross_t,
-            self.cross_s,
-            self.ev_t,
-            self.ev_kind,
-            self.heap,
-            self.hpos,
-            self.beads,
-            self._bstart,
-            self._blist,
-            self.epp,
-            self.eb,
-            self.el,
-            self.geo,
-            self.igeo,
-            self.stats,
-            self.fstats,
+            ts, max_coll, self._ps, self._ev, self._bd, self._tally, self.grid, self.cells
         )
         if n_coll >= max_coll:  # stopped by the count: the clock is at the last event
             self.time = max(self.time, float(t_last))

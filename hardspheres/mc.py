@@ -62,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from granseg import cells as C
 from granseg.engine import INITIAL_ORDERS
 from granseg.frames import Frame, write_frame
 from hardspheres import _mc_kernels as K
@@ -362,8 +363,8 @@ def _assert_valid_state(pos, radius, box_width, lid_height, when: str) -> None:
         )
 
 
-def _cell_grid(box_width: float, lid_height: float, r_max: float, n: int):
-    """Cell counts and widths: width >= 2 R_max, and at most ~64 N + 4096 cells in all."""
+def _cell_grid(box_width: float, lid_height: float, r_max: float, n: int) -> C.Grid:
+    """Cell grid of the box: width >= 2 R_max, and at most ~64 N + 4096 cells in all."""
     side = 2.0 * r_max
     max_cells = 64 * n + 4096
     while True:
@@ -372,7 +373,12 @@ def _cell_grid(box_width: float, lid_height: float, r_max: float, n: int):
         if ncx * ncx * ncz <= max_cells:
             break
         side *= 1.25
-    return ncx, ncx, ncz, box_width / ncx, box_width / ncx, lid_height / ncz
+    return C.make_grid(
+        (ncx, ncx, ncz),
+        (0.0, 0.0, 0.0),
+        (box_width / ncx, box_width / ncx, lid_height / ncz),
+        (True, True, False),
+    )
 
 
 def _rates(stats: np.ndarray) -> dict[str, float | None]:
@@ -528,38 +534,29 @@ class MCEngine(ChunkedRun):
         self.blk_e, self.blk_p = int(ck["blk_e"]), int(ck["blk_p"])
 
     def _build_cells(self) -> None:
+        """Bundle the state for the kernel and fill the cell list (after any restore)."""
         self.idx1 = np.flatnonzero(self.species == 0).astype(np.int64)
         self.idx2 = np.flatnonzero(self.species == 1).astype(np.int64)
         self.grid = _cell_grid(self.L, self.H, float(self.radius.max()), self.n)
-        ncx, ncy, ncz = self.grid[:3]
-        self.head = np.empty(ncx * ncy * ncz, dtype=np.int64)
-        self.nxt = np.empty(self.n, dtype=np.int64)
-        self.prv = np.empty(self.n, dtype=np.int64)
-        self.cell_of = np.empty(self.n, dtype=np.int64)
-        K.build_cells(self.pos, self.head, self.nxt, self.prv, self.cell_of, *self.grid)
+        self.cells = C.empty_cells(self.grid, self.n)
+        C.build(self.grid, self.cells, self.pos)
+        self.system = K.MCSystem(
+            self.pos, self.radius, self.species, self.masses, self.delta, self.idx1, self.idx2
+        )
+        self.mc_box = K.MCBox(
+            float(self.L), float(self.H), float(self.T), float(self.params["swap_fraction"])
+        )
         self.box = np.array([[0.0, self.L], [0.0, self.L], [0.0, self.H]])
         self.ztrace_buf = np.empty((1, 2))
 
     def _sweeps(self, m: int, top: np.ndarray) -> None:
         """``m`` sweeps of the kernel (Eqs. 56a, 56b), the z trace into ``ztrace_buf``."""
         K.mc_sweeps(
-            self.pos,
-            self.radius,
-            self.species,
-            self.masses,
-            self.delta,
-            self.idx1,
-            self.idx2,
-            self.L,
-            self.H,
-            self.T,
-            self.params["swap_fraction"],
+            self.system,
+            self.mc_box,
+            self.grid,
+            self.cells,
             m,
-            self.head,
-            self.nxt,
-            self.prv,
-            self.cell_of,
-            *self.grid,
             self.rng,
             self.stats,
             top,
@@ -761,7 +758,7 @@ class MCEngine(ChunkedRun):
             "moves_per_s_production": self.sweeps_run_p * self.n / kp if kp > 0 else None,
             "moves_per_cpu_s_production": self.sweeps_run_p * self.n / kc if kc > 0 else None,
             "overlap_checks_passed": list(self.checks),
-            "cell_grid": list(self.grid[:3]),
+            "cell_grid": list(self.grid.n),
         }
 
 

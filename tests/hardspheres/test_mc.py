@@ -18,6 +18,7 @@ import time
 import numpy as np
 import pytest
 
+from granseg import cells as C
 from hardspheres import _mc_kernels as K
 from hardspheres.mc import _cell_grid, count_overlaps, initial_lattice, run_mc
 
@@ -100,11 +101,10 @@ def test_overlap_query_matches_numpy_reference(box_l):
     rng = np.random.default_rng(3)
     lid = 7.0
     pos, rad = random_packing(40 if box_l > 5 else 8, [1.0, 0.45], box_l, lid, rng)
-    ncx, ncy, ncz, wx, wy, wz = _cell_grid(box_l, lid, 1.0, len(pos))
+    grid = _cell_grid(box_l, lid, 1.0, len(pos))
     n = len(pos)
-    head = np.empty(ncx * ncy * ncz, dtype=np.int64)
-    nxt, prv, cell_of = (np.empty(n, dtype=np.int64) for _ in range(3))
-    K.build_cells(pos, head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz)
+    cells = C.empty_cells(grid, n)
+    C.build(grid, cells, pos)
     disagreements = 0
     hits = 0
     for _ in range(3000):
@@ -115,9 +115,7 @@ def test_overlap_query_matches_numpy_reference(box_l):
         d[:, :2] -= box_l * np.round(d[:, :2] / box_l)
         ref = (d**2).sum(1) < (rad + rq) ** 2
         ref[skip] = False
-        got = K.overlaps_at(
-            q[0], q[1], q[2], rq, skip, skip, pos, rad, head, nxt, ncx, ncy, ncz, wx, wy, wz, box_l
-        )
+        got = C.sphere_overlaps(q[0], q[1], q[2], rq, skip, skip, pos, rad, grid, cells, box_l)
         disagreements += got != bool(ref.any())
         hits += got
     # exact agreement: both are the same inequality on the same doubles
@@ -150,14 +148,13 @@ def test_swap_is_rejected_when_the_large_sphere_would_overlap_or_cross_the_floor
     species = np.array([0, 0, 1, 1], dtype=np.int64)
     radius = np.array([1.0, 1.0, 0.3, 0.3])
     assert count_overlaps(pos, radius, box_l) == 0
-    ncx, ncy, ncz, wx, wy, wz = _cell_grid(box_l, lid, 1.0, 4)
-    head = np.empty(ncx * ncy * ncz, dtype=np.int64)
-    nxt, prv, cell_of = (np.empty(4, dtype=np.int64) for _ in range(3))
-    K.build_cells(pos, head, nxt, prv, cell_of, ncx, ncy, ncz, wx, wy, wz)
+    grid = _cell_grid(box_l, lid, 1.0, 4)
+    cells = C.empty_cells(grid, 4)
+    C.build(grid, cells, pos)
     stats = np.zeros(K.N_STATS, dtype=np.int64)
     before = pos.copy()
     # delta = 0: displacements change nothing; T = 1e6: Boltzmann factors are ~1
-    K.mc_sweeps(
+    system = K.MCSystem(
         pos,
         radius,
         species,
@@ -165,21 +162,13 @@ def test_swap_is_rejected_when_the_large_sphere_would_overlap_or_cross_the_floor
         np.zeros(2),
         np.array([0, 1], dtype=np.int64),
         np.array([2, 3], dtype=np.int64),
-        box_l,
-        lid,
-        1e6,
-        0.99,
+    )
+    K.mc_sweeps(
+        system,
+        K.MCBox(box_l, lid, 1e6, 0.99),
+        grid,
+        cells,
         2000,
-        head,
-        nxt,
-        prv,
-        cell_of,
-        ncx,
-        ncy,
-        ncz,
-        wx,
-        wy,
-        wz,
         np.random.default_rng(0),
         stats,
         np.zeros(1),
