@@ -75,6 +75,15 @@ def _free_points(pos, radius, box_width, height, r_test, trials, cell):  # pragm
     return out
 
 
+@njit(cache=True)
+def _cells_stamp():  # pragma: no cover - compiled
+    """The granseg.cells version the kernel above was compiled against."""
+    return C.STAMP
+
+
+C.refresh_dependents(globals())
+
+
 def insertion_successes(
     pos: NDArray[np.float64],
     radius: NDArray[np.float64],

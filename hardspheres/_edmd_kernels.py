@@ -1,12 +1,16 @@
 """Numba kernels of the event-driven molecular dynamics engine (:mod:`hardspheres.edmd`).
 
-Private: plain float64/int64 arrays in, no Python objects. The public wrapper validates the
-inputs, allocates every array and owns the RNG.
+Private. The state comes in a few bundles, typed namedtuples of float64/int64 arrays that
+numba passes to compiled code at no cost: :class:`Particles` (base states and per-particle
+bookkeeping), :class:`Events` (predictions and the heap), :class:`Boundary` (geometry, base
+beads, restitution), :class:`Tally` (statistics), and the cell grid and linked lists of
+:mod:`granseg.cells` (the cell list shared with the Monte Carlo and the Widom insertions).
+The public wrapper validates the inputs, allocates every array once and bundles them.
 
 Algorithm (Lubachevsky-style delayed states, one event per particle)
 --------------------------------------------------------------------
-Each particle i stores a *base state* (position ``P[i]``, velocity ``V[i]``, local time
-``TL[i]``) and moves on the exact free flight
+Each particle i stores a *base state* (position ``pos[i]``, velocity ``vel[i]``, local time
+``tl[i]``) and moves on the exact free flight
 
 .. math::
 
@@ -21,8 +25,8 @@ period when it crosses a periodic face. Each particle keeps
   the partner's collision counter at prediction time, and
 * its three cell-face crossing times (per axis).
 
-Its event time ``EV_T[i]`` is the smaller of the two, kept in an indexed binary min-heap of
-the N particles (``HEAP``/``HPOS``). A popped pair event whose partner's counter changed
+Its event time ``ev_t[i]`` is the smaller of the two, kept in an indexed binary min-heap of
+the N particles (``heap``/``hpos``). A popped pair event whose partner's counter changed
 since the prediction is stale (lazy invalidation): the particle is simply re-predicted.
 After a collision both partners are re-predicted against the 27 neighbouring cells; after a
 cell crossing only the 9 newly adjacent cells are scanned and merged with the kept
@@ -555,8 +559,10 @@ def _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tau, best_t, ps, bd, grid):
     BP = bd.beads
     BSTART = bd.bead_start
     BLIST = bd.bead_list
-    xs, mx = C.axis_neighbours(grid, 0, ps.cell[i, 0])
-    ys, my = C.axis_neighbours(grid, 1, ps.cell[i, 1])
+    cx = ps.cell[i, 0]
+    cy = ps.cell[i, 1]
+    ox0, ox1 = C.axis_span(grid, 0, cx)
+    oy0, oy1 = C.axis_span(grid, 1, cy)
     ncy = grid.n[1]
     Lx = geo[G_L]
     Ly = geo[G_L + 1]
@@ -565,9 +571,10 @@ def _scan_beads(i, t, xi, yi, zi, vxi, vyi, vzi, tau, best_t, ps, bd, grid):
     az = geo[G_A + 2]
     sig = ps.radius[i] + geo[G_RB]
     best_b = -1
-    for a in range(mx):
-        for e in range(my):
-            col = xs[a] * ncy + ys[e]
+    for ox in range(ox0, ox1 + 1):
+        jx = C.axis_wrap(grid, 0, cx + ox)
+        for oy in range(oy0, oy1 + 1):
+            col = jx * ncy + C.axis_wrap(grid, 1, cy + oy)
             for m in range(BSTART[col], BSTART[col + 1]):
                 b = BLIST[m]
                 dx = _wrap(xi - BP[b, 0], Lx, True)
@@ -638,16 +645,20 @@ def _full_scan(i, t, ps, ev, bd, grid, cells):
         if tt < best_t:
             best_t = tt
             best_k = K_LID
+    cx = CELL[i, 0]
+    cy = CELL[i, 1]
     cz = CELL[i, 2]
-    xs, mx = C.axis_neighbours(grid, 0, CELL[i, 0])
-    ys, my = C.axis_neighbours(grid, 1, CELL[i, 1])
-    zs, mz = C.axis_neighbours(grid, 2, cz)
+    ox0, ox1 = C.axis_span(grid, 0, cx)
+    oy0, oy1 = C.axis_span(grid, 1, cy)
+    oz0, oz1 = C.axis_span(grid, 2, cz)
     pt = INF
     pp = -1
-    for a in range(mx):
-        for b in range(my):
-            for e in range(mz):
-                c = C.cell_index(grid, xs[a], ys[b], zs[e])
+    for ox in range(ox0, ox1 + 1):
+        jx = C.axis_wrap(grid, 0, cx + ox)
+        for oy in range(oy0, oy1 + 1):
+            jy = C.axis_wrap(grid, 1, cy + oy)
+            for oz in range(oz0, oz1 + 1):
+                c = C.cell_index(grid, jx, jy, C.axis_wrap(grid, 2, cz + oz))
                 pt, pp = _scan_cell(i, c, t, xi, yi, zi, vxi, vyi, vzi, pt, pp, ps, cells, bd)
     if t + pt < best_t:
         best_t = t + pt
@@ -709,12 +720,14 @@ def _do_cross(i, d, t, ps, ev, bd, grid, cells):
     if scan:
         d1 = (d + 1) % 3
         d2 = (d + 2) % 3
-        c1s, m1 = C.axis_neighbours(grid, d1, CELL[i, d1])
-        c2s, m2 = C.axis_neighbours(grid, d2, CELL[i, d2])
-        for a in range(m1):
-            j1 = c1s[a]
-            for b in range(m2):
-                j2 = c2s[b]
+        c1 = CELL[i, d1]
+        c2 = CELL[i, d2]
+        o10, o11 = C.axis_span(grid, d1, c1)
+        o20, o21 = C.axis_span(grid, d2, c2)
+        for o1 in range(o10, o11 + 1):
+            j1 = C.axis_wrap(grid, d1, c1 + o1)
+            for o2 in range(o20, o21 + 1):
+                j2 = C.axis_wrap(grid, d2, c2 + o2)
                 if d == 0:
                     cf = C.cell_index(grid, slab, j1, j2)
                 elif d == 1:
@@ -981,3 +994,12 @@ def overlap_report(P, RAD, BP, rb, geo, igeo):
         for i in range(n):
             floor_gap = min(floor_gap, P[i, 2] - (geo[G_ZF] + RAD[i]))
     return worst, count, floor_gap
+
+
+@njit(cache=True)
+def _cells_stamp():  # pragma: no cover - compiled
+    """The granseg.cells version these kernels were compiled against."""
+    return C.STAMP
+
+
+C.refresh_dependents(globals())

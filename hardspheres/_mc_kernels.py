@@ -242,3 +242,12 @@ def mc_sweeps(system, box, grid, cells, n_sweeps, rng, stats, top, ztrace):
                 s1 += pos[j, 2]
         ztrace[sweep, 0] = s0 / n1 if n1 > 0 else np.nan
         ztrace[sweep, 1] = s1 / n2 if n2 > 0 else np.nan
+
+
+@njit(cache=True)
+def _cells_stamp():  # pragma: no cover - compiled
+    """The granseg.cells version these kernels were compiled against."""
+    return C.STAMP
+
+
+C.refresh_dependents(globals())

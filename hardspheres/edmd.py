@@ -436,7 +436,7 @@ class EDMDSystem:
         self.stats = np.zeros(K.N_STATS, dtype=np.int64)
         self.fstats = np.zeros(K.N_FSTATS)
         self.t_stats = self.time  # start of the current statistics window
-        # the kernels' state bundles: views of the arrays above, which are changed in place only
+        # the kernels' state bundles hold the arrays above: change those in place only
         self._ps = K.Particles(
             self.pos,
             self.vel,

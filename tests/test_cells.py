@@ -58,13 +58,13 @@ def test_bounded_axis_clips_points_outside_the_box():
     assert cell_pairs(pos, grid, 2.0) == {(0, 1), (2, 3)}
 
 
-def test_axis_neighbours_visit_each_adjacent_cell_once():
+def test_axis_span_visits_each_adjacent_cell_once():
     for n in range(1, 6):
         for per in (True, False):
             grid = C.make_grid((n, 1, 1), (0, 0, 0), (1, 1, 1), (per, True, True))
             for c in range(n):
-                cs, m = C.axis_neighbours(grid, 0, c)
-                cs = list(cs[:m])
+                o0, o1 = C.axis_span(grid, 0, c)
+                cs = [C.axis_wrap(grid, 0, c + o) for o in range(o0, o1 + 1)]
                 want = (
                     {(c + o) % n for o in (-1, 0, 1)}
                     if per
@@ -130,3 +130,27 @@ def test_sphere_overlaps_matches_brute_force():
         assert got == bool(ref.any())
         hits += got
     assert 100 < hits < 1900
+
+
+def test_refresh_dependents_recompiles_kernels_built_against_another_version():
+    from numba import njit
+
+    @njit
+    def kernel(x):
+        return x + 1
+
+    kernel(1)
+    before = next(iter(kernel.overloads.values()))
+    assert not C.refresh_dependents({"_cells_stamp": lambda: C.STAMP, "kernel": kernel})
+    assert next(iter(kernel.overloads.values())) is before
+    assert C.refresh_dependents({"_cells_stamp": lambda: C.STAMP + 1, "kernel": kernel})
+    assert next(iter(kernel.overloads.values())) is not before
+    assert kernel(1) == 2
+
+
+def test_engine_and_widom_kernels_are_compiled_against_this_cell_list():
+    from analysis import widom
+    from hardspheres import _edmd_kernels, _mc_kernels
+
+    for mod in (_mc_kernels, _edmd_kernels, widom):
+        assert mod._cells_stamp() == C.STAMP
