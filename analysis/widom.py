@@ -69,10 +69,16 @@ def _free_points(pos, radius, box_width, height, r_test, trials, cell):  # pragm
     )
     C.build(grid, cells, pos)
     out = np.zeros(trials.shape[0], dtype=np.bool_)
+    _fill_free(out, trials, r_test, pos, radius, grid, cells, box_width)
+    return out
+
+
+@njit(cache=True, _nrt=False)
+def _fill_free(out, trials, r_test, pos, radius, grid, cells, box_width):  # pragma: no cover
+    """out[t]: no particle overlaps a sphere of r_test at trials[t] (no NRT: no refcounts)."""
     for t in range(trials.shape[0]):
         x, y, z = trials[t, 0], trials[t, 1], trials[t, 2]
         out[t] = not C.sphere_overlaps(x, y, z, r_test, -1, -1, pos, radius, grid, cells, box_width)
-    return out
 
 
 @njit(cache=True)

@@ -87,7 +87,7 @@ def count_overlaps_bruteforce(pos, radius, box_l):
     return count
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)  # no allocation; without the NRT no refcounts on the bundles
 def mc_sweeps(system, box, grid, cells, n_sweeps, rng, stats, top, ztrace):
     r"""Run ``n_sweeps`` sweeps of N trial moves each, in place.
 
