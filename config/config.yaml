@@ -100,7 +100,7 @@ cases:
   # Inelastic frictionless chute (e = 0.9 for particles and base), two regimes (README "Regimes of
   # the frictionless chute"; config/regime.yaml, config/regime_scan.yaml). The paper's regime: a
   # steady bed, dense at the base (nu of the lowest layer >= 0.5) with the heavy/large species
-  # lower, chosen by these measured signatures alone (analysis.regime.paper_signatures), never by
+  # lower, chosen by these measured signatures alone (analysis.observables.regime.paper_signatures), never by
   # the theory. It exists with a free surface on the square base of spacing 1.25 (which R = 0.5
   # spheres cannot pass) at 10 deg for every family but R = 0.5; at 10.5 deg the beds are hot and
   # dilute at the base, from 11 deg on they run away. R = 0.5 comes to rest at 10 deg (t = 667)
@@ -181,7 +181,7 @@ figures:
   map_R: {kind: segregation_map, paper_figure: 13, cases: [mc_R, R0.5_T1, R0.7_T1, R0.9_T1],
           title: "Segregation map: ln(n1/n2) slope against the size ratio (MC, T = 1, equal density)"}
 
-# Regime map of the frictionless chute (analysis.regime; beyond the paper): one fixed-length EDMD
+# Regime map of the frictionless chute (analysis.observables.regime; beyond the paper): one fixed-length EDMD
 # run per mixture x base x boundary x angle, classified by the written rule (rest / steady /
 # runaway) and, when steady, measured (nu of the lowest layer, slip ratio, dT/dz in the dense
 # region, the base's fluctuation-energy flux, gap and slope). Every point is kicked at 16 deg for

@@ -1,8 +1,8 @@
 """The linked cell list shared by the compiled engines and analyses (numba).
 
 One implementation serves the Monte Carlo (:mod:`hardspheres._mc_kernels`), the event-driven
-MD (:mod:`hardspheres._edmd_kernels`) and the Widom insertions (:mod:`analysis.widom`); it
-lives in the neutral layer because ``analysis`` and ``hardspheres`` may not import each other.
+MD (:mod:`hardspheres._edmd_kernels`) and the Widom insertions (:mod:`analysis.comparison.widom`);
+it lives in the neutral layer because ``analysis`` and ``hardspheres`` may not import each other.
 
 The box ``[lo, lo + n w)`` along each axis is cut into ``n`` cells of width ``w``; an axis is
 periodic or bounded (a bounded axis clips: coordinates below the box fall into cell 0, above

@@ -1050,7 +1050,8 @@ class EDMDEngine(ChunkedRun):
             "T": [],
             "collisions": [],
             # cumulative exchange with the base (beads and floor) since t = 0, for the
-            # fluctuation-energy flux through the base (analysis.regime.base_energy_flux)
+            # fluctuation-energy flux through the base
+            # (analysis.observables.regime.base_energy_flux)
             "base_de": [],
             "base_dpx": [],
             "base_vx": [],
@@ -1461,8 +1462,8 @@ def run_regime_point(
     is an outcome, not an error: :class:`ChuteStopped` is caught and recorded under
     ``stopped`` (``reason``, ``time``, ``message``), with the frames and the time series up to
     the stop. The classification (rest, steady, runaway) is the analysis's
-    (:func:`analysis.regime.classify_regime`). Frames are written from the end of the kick on;
-    a killed run resumes from its checkpoint.
+    (:func:`analysis.observables.regime.classify_regime`). Frames are written from the end of the
+    kick on; a killed run resumes from its checkpoint.
 
     Parameters
     ----------

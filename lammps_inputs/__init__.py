@@ -21,7 +21,7 @@ Modules
     run-until-converged loop (``open``, ``time``, ``advance``, ``metadata``, ``finalize``).
 :mod:`lammps_inputs.chunks`
     :func:`chunk_profiles`: the in-run ``fix ave/chunk`` files as per-species profiles in the
-    theory's units, with the same columns as :mod:`analysis.profiles`.
+    theory's units, with the same columns as :mod:`analysis.observables.profiles`.
 
 Templates (package data)
 ------------------------

@@ -4,8 +4,8 @@ r"""Read the in-run ``fix ave/chunk`` profiles of ``chute.in.j2`` into the theor
 ``fix ave/chunk``, one file per species) and writes, per bin and per block of samples, the
 number density and the velocity moments :math:`\langle v_c\rangle, \langle v_c^2\rangle`
 (optionally the per-atom stress zz and xz). :func:`chunk_profiles` turns the two files into
-the same table as :func:`analysis.profiles.bin_profiles` makes from the dump (same column
-names and units, lengths in R1), so the workflow can cross-check the two:
+the same table as :func:`analysis.observables.profiles.bin_profiles` makes from the dump (same
+column names and units, lengths in R1), so the workflow can cross-check the two:
 
 .. math::
 
@@ -17,8 +17,8 @@ with :math:`S_{0,i}, S_{1,i,c}, S_{2,i,c}` the count-weighted sums of 1, :math:`
 :math:`v_c^2` over the used blocks (the ``Ncount`` column weights each block), the factor 2
 of T̄ = 2T/(m1 g d) and √2 of the velocities from docs/theory.md §0. T is taken about the
 mixture's mass-averaged mean velocity u(z) of the steady state, as in
-:mod:`analysis.profiles`. Standard errors come from ``n_blocks`` contiguous groups of chunk
-blocks (:mod:`granseg.stats`).
+:mod:`analysis.observables.profiles`. Standard errors come from ``n_blocks`` contiguous groups of
+chunk blocks (:mod:`granseg.stats`).
 """
 
 from __future__ import annotations
@@ -199,7 +199,7 @@ def chunk_profiles(
         ``count2`` (mean atoms per sample); ``ln_ratio``; ``ux``, ``ux1``, ``ux2``
         [sqrt(g R1)]; ``T``, ``T1``, ``T2`` [m1 g R1]; each with ``_se``; with binned stress
         also ``stress_zz`` and ``stress_xz`` [m1 g / R1²]. Column meanings as in
-        :data:`analysis.profiles.PROFILE_COLUMNS`.
+        :data:`analysis.observables.profiles.PROFILE_COLUMNS`.
     """
     b1, b2 = read_chunk_file(path_1), read_chunk_file(path_2)
     if not np.array_equal(b1.steps, b2.steps) or not np.allclose(b1.coord, b2.coord):

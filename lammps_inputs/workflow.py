@@ -5,8 +5,8 @@ The rule ``simulate_dem`` runs :class:`lammps_inputs.engine.DEMEngine` through t
 
 :func:`check_chunk_profiles`
     The in-run ``fix ave/chunk`` profiles (:func:`lammps_inputs.chunks.chunk_profiles`) against
-    the dump-based profiles of :func:`analysis.profiles.bin_profiles`, over the same analysed
-    window (the convergence gate's); raises when they disagree beyond their errors.
+    the dump-based profiles of :func:`analysis.observables.profiles.bin_profiles`, over the same
+    analysed window (the convergence gate's); raises when they disagree beyond their errors.
 
 Units: the dump and chunk files are in LAMMPS ``lj`` units (large diameter d, m1, g); the
 profiles are in R1 = d/2 (docs/theory.md §0).
@@ -123,7 +123,7 @@ def check_chunk_profiles(
     chunk_paths : pair of path
         The ``fix ave/chunk`` files of species 1 and 2.
     profiles_csv : path
-        ``profiles.csv`` of :func:`analysis.profiles.bin_profiles`.
+        ``profiles.csv`` of :func:`analysis.observables.profiles.bin_profiles`.
     profiles_meta : dict
         Its JSON sidecar (``first_step_used``, ``last_step_used``, ``frames_used``,
         ``z_origin``, ``bin_width``).
