@@ -149,7 +149,7 @@ def test_refresh_dependents_recompiles_kernels_built_against_another_version():
 
 
 def test_engine_and_widom_kernels_are_compiled_against_this_cell_list():
-    from analysis import widom
+    from analysis.comparison import widom
     from hardspheres import _edmd_kernels, _mc_kernels
 
     for mod in (_mc_kernels, _edmd_kernels, widom):
