@@ -98,19 +98,7 @@ def _mark_not_converged(ax, bad: list[str]) -> None:
     axes, a watermark and the cases named in the title."""
     if not bad:
         return
-    ax.add_patch(
-        matplotlib.patches.Rectangle(
-            (0, 0),
-            1,
-            1,
-            transform=ax.transAxes,
-            fill=False,
-            hatch="///",
-            ec="0.8",
-            lw=0,
-            zorder=0.5,
-        )
-    )
+    _hatch_axes(ax, "0.8")
     ax.text(
         0.5,
         0.5,
@@ -1098,7 +1086,7 @@ def figure_convergence(
     if not meta["converged"]:
         head += "\n" + "; ".join(rep.get("reasons", [])[:3])
         for a in axes:
-            _mark_not_converged_quiet(a)
+            _hatch_axes(a, "0.85")
     fig.suptitle(head, fontsize=8, color="darkred" if not meta["converged"] else "black")
     rows = []
     for series_name, st in (rep.get("series") or {}).items():
@@ -1158,7 +1146,16 @@ def _window_taus(meta: dict) -> str:
     return f"window = {r:.3g} τ_int of the gap" if r is not None else "τ_int of the gap n/a"
 
 
-def _mark_not_converged_quiet(ax) -> None:
+def _hatch_axes(ax: matplotlib.axes.Axes, edge_colour: str) -> None:
+    """Hatch the whole of an axes in grey behind its artists (a not-converged run's mark).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        Axes to hatch.
+    edge_colour : str
+        Grey level of the hatching, as a Matplotlib colour string.
+    """
     ax.add_patch(
         matplotlib.patches.Rectangle(
             (0, 0),
@@ -1167,7 +1164,7 @@ def _mark_not_converged_quiet(ax) -> None:
             transform=ax.transAxes,
             fill=False,
             hatch="///",
-            ec="0.85",
+            ec=edge_colour,
             lw=0,
             zorder=0.5,
         )
