@@ -188,6 +188,38 @@ class _Run:
     def converged(self, case: str) -> bool | None:
         return self.meta.get(case, {}).get("converged")
 
+    def case_row(
+        self,
+        claim: str,
+        paper: str,
+        case: str,
+        finding: str,
+        value: float,
+        se: float,
+        verdict: str,
+    ) -> dict:
+        """The claims-table row of one case, its verdict marked when the case has not converged.
+
+        Parameters
+        ----------
+        claim, paper : str
+            The claim and where the paper makes it.
+        case : str
+            The case the row tests.
+        finding : str
+            What was measured, as text.
+        value, se : float
+            The number the verdict rests on and its standard error (NaN where none).
+        verdict : str
+            The verdict before the case's convergence is taken into account.
+
+        Returns
+        -------
+        dict
+            The row, as :func:`_row` builds it with the case's gate verdict.
+        """
+        return _row(claim, paper, [case], finding, value, se, verdict, [self.converged(case)])
+
     def select(self, engines, equal_size=None, equal_density=None) -> list[Mapping]:
         """The cases of ``engines`` with R = 1 (``equal_size``) and ρ = 1 (``equal_density``)."""
         out = []
@@ -254,16 +286,15 @@ def _eq22_claims(run: _Run) -> list[dict]:
         rel = (r["sim_slope"] - r["eq22_slope"]) / abs(r["eq22_slope"]) if r["eq22_slope"] else 0
         verdict = "reproduced" if abs(dev) < AGREE_Z else f"differs by {rel:+.1%} ({dev:+.1f} SE)"
         rows.append(
-            _row(
+            run.case_row(
                 "isothermal equal sizes: ln(n1/n2) is a straight line of slope "
                 "M = -(1 - rho)/T (Eq. 22)",
                 f"Fig. {t['paper_figure']}; Eq. 22",
-                [r["case"]],
+                r["case"],
                 f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, Eq. 22 {r['eq22_slope']:.4g}",
                 r["sim_slope"],
                 r["sim_slope_se"],
                 verdict,
-                [run.converged(r["case"])],
             )
         )
     return rows or [
@@ -290,15 +321,14 @@ def _eq11_claims(run: _Run) -> list[dict]:
             chi = float(g["chi2_per_bin"].max())
             verdict = "reproduced" if chi <= 2.0 else f"differs: chi2/bin = {chi:.3g} (> 2)"
             rows.append(
-                _row(
+                run.case_row(
                     "isothermal MC: Eq. 11 agrees very well with the number densities",
                     f"Figs. {t['paper_figure']}",
-                    [case],
+                    case,
                     f"largest bulk chi2/bin of n1, n2 = {chi:.3g}",
                     chi,
                     math.nan,
                     verdict,
-                    [run.converged(case)],
                 )
             )
     return rows or [
@@ -330,17 +360,16 @@ def _frictionless_chute_claims(run: _Run) -> list[dict]:
             else f"differs: theory/simulation slope = {ratio:.3g} ({dev:+.1f} SE)"
         )
         rows.append(
-            _row(
+            run.case_row(
                 "frictionless chute: the theory with the measured T agrees with "
                 "ln(n1/n2) away from the base (no adjustable parameter)",
                 f"Fig. {t['paper_figure']}",
-                [r["case"]],
+                r["case"],
                 f"M = {_fmt(r['sim_slope'], r['sim_slope_se'])}, theory "
                 f"{_fmt(r['theory_slope'], th_se, 4)} (deviation in combined SE)",
                 r["sim_slope"],
                 r["sim_slope_se"],
                 verdict,
-                [run.converged(r["case"])],
             )
         )
     return rows or [
@@ -485,16 +514,15 @@ def _frictional_factor_claims(run: _Run) -> list[dict]:
         if not np.isfinite(f):
             continue
         rows.append(
-            _row(
+            run.case_row(
                 "frictional chute: the theory with the measured T gives slopes more than 10x "
                 "too large",
                 f"Sec. V A, Fig. {t['paper_figure']}",
-                [r["case"]],
+                r["case"],
                 f"measured-T theory slope / DEM slope = {_fmt(f, fse)}",
                 f,
                 fse,
                 _beyond_bound_verdict(f, fse, 10, "factor "),
-                [run.converged(r["case"])],
             )
         )
     return rows or [
@@ -539,16 +567,15 @@ def _effective_temperature_claims(run: _Run) -> list[dict]:
         else:
             verdict = "not testable here (the paper gives no value)"
         rows.append(
-            _row(
+            run.case_row(
                 "frictional chute: the temperature that fits the slope is far above the "
                 "measured one (fitted, agreement with the slope by construction)",
                 f"Figs. 9-10, 19-20 (Fig. {t['paper_figure']})",
-                [r["case"]],
+                r["case"],
                 f"T̄_eff / T̄_measured = {_fmt(ratio, rse)} (T fitted to the DEM slope)",
                 ratio,
                 rse,
                 verdict,
-                [run.converged(r["case"])],
             )
         )
     return rows or [
@@ -582,15 +609,14 @@ def _linear_temperature_claims(run: _Run) -> list[dict]:
             else f"inconclusive: dT_eff/dz = {_fmt(b, bse)}"
         )
         rows.append(
-            _row(
+            run.case_row(
                 "frictional size mixture: the linear effective temperature increases with height",
                 "Figs. 19-20",
-                [c["case"]],
+                c["case"],
                 f"T_eff = {eff['a']:.3g} + ({_fmt(b, bse)}) z",
                 b,
                 bse,
                 verdict,
-                [run.converged(c["case"])],
             )
         )
     return rows or [
@@ -611,15 +637,14 @@ def _linearity_claims(run: _Run) -> list[dict]:
             continue
         chi = float(r["fit_chi2_per_dof"])
         rows.append(
-            _row(
+            run.case_row(
                 "density segregation: ln(n1/n2) varies nearly linearly with height",
                 f"Sec. VI; Fig. {t['paper_figure']}",
-                [r["case"]],
+                r["case"],
                 f"straight-line fit chi2/dof = {chi:.3g} ({int(r['n_bins'])} bins)",
                 chi,
                 math.nan,
                 "reproduced" if chi <= 2 else f"differs: chi2/dof = {chi:.3g}",
-                [run.converged(r["case"])],
             )
         )
     return rows or [
@@ -718,10 +743,10 @@ def _inelastic_dynamics_rows(run: _Run) -> list[dict]:
         z = (tg - tm) / tse if tse and np.isfinite(tse) else math.nan
         closer = "closer to" if abs(math.log(tg / tm)) < abs(math.log(te / tm)) else "farther from"
         rows.append(
-            _row(
+            run.case_row(
                 "inelastic theory: GHD's mutual diffusion gives the segregation time",
                 BEYOND,
-                [case],
+                case,
                 f"tau_seg measured {_fmt(tm, tse)}; predicted with GHD D12 {tg:.3g} "
                 f"({tg / tm:.3g}x), with Enskog D12 {te:.3g} ({te / tm:.3g}x)",
                 tg / tm,
@@ -729,7 +754,6 @@ def _inelastic_dynamics_rows(run: _Run) -> list[dict]:
                 "reproduced"
                 if abs(z) <= AGREE_Z
                 else f"differs: factor {tg / tm:.3g} ({closer} the measured time than Enskog's)",
-                [run.converged(case)],
             )
         )
     return rows
