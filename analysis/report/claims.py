@@ -233,11 +233,26 @@ class _Run:
             out.append(c)
         return out
 
-    def slopes(self) -> list[tuple[Mapping, pd.Series]]:
-        """The ``slope of ln(n1/n2)`` rows of every number-ratio figure, for known cases."""
+    def slopes(self, engine: str | None = None) -> list[tuple[Mapping, pd.Series, Mapping]]:
+        """The ``slope of ln(n1/n2)`` rows of every number-ratio figure, for known cases.
+
+        Parameters
+        ----------
+        engine : str, optional
+            Keep only the rows of this engine's cases (all engines when None).
+
+        Returns
+        -------
+        list of (figure, row, case)
+            The figure's entry, its table row and the row's case.
+        """
         nr = [t for t in self.figure_tables if t["kind"] == "number_ratio"]
         by_name = self.by_name
-        return [(t, r) for t, r in _figure_rows(nr, "slope of ln(n1/n2)") if r["case"] in by_name]
+        return [
+            (t, r, by_name[r["case"]])
+            for t, r in _figure_rows(nr, "slope of ln(n1/n2)")
+            if r["case"] in by_name and engine in (None, by_name[r["case"]]["engine"])
+        ]
 
 
 def _segregation_sign_claims(run: _Run) -> list[dict]:
@@ -274,12 +289,7 @@ def _segregation_sign_claims(run: _Run) -> list[dict]:
 
 def _eq22_claims(run: _Run) -> list[dict]:
     """Isothermal MC, equal sizes: the ln(n1/n2) slope against M = −(1 − ρ)/T (Eq. 22)."""
-    by_name = run.by_name
-    eq22 = [
-        (t, r)
-        for t, r in run.slopes()
-        if by_name[r["case"]]["engine"] == "mc" and by_name[r["case"]]["radius_ratio"] == 1
-    ]
+    eq22 = [(t, r) for t, r, c in run.slopes("mc") if c["radius_ratio"] == 1]
     rows = []
     for t, r in eq22:
         dev = float(r["dev_from_eq22_in_se"])
@@ -342,12 +352,11 @@ def _eq11_claims(run: _Run) -> list[dict]:
 
 def _frictionless_chute_claims(run: _Run) -> list[dict]:
     """Frictionless chute: the theory with the measured T, no adjustable parameter."""
-    by_name, rows = run.by_name, []
+    rows = []
     free = [
         (t, r)
-        for t, r in run.slopes()
-        if by_name[r["case"]]["engine"] == "edmd"
-        and not bool(r.get("theory_temperature_fitted", False))
+        for t, r, _c in run.slopes("edmd")
+        if not bool(r.get("theory_temperature_fitted", False))
     ]
     for t, r in free:
         th_se = r.get("theory_se", 0.0)
@@ -383,9 +392,8 @@ def _frictionless_chute_claims(run: _Run) -> list[dict]:
 
 def _diffusion_claims_from_cases(run: _Run) -> list[dict]:
     """Equal sizes, per simulated case: the theory slope without T or p diffusion (Figs. 7-8)."""
-    by_name, rows = run.by_name, []
-    for t, r in run.slopes():
-        c = by_name[r["case"]]
+    rows = []
+    for t, r, c in run.slopes():
         full = r.get("slope, theory full", math.nan)
         no_t = r.get("slope, theory no temperature diffusion", math.nan)
         no_p = r.get("slope, theory no pressure diffusion", math.nan)
@@ -507,8 +515,8 @@ def _beyond_bound_verdict(x: float, se: float, bound: float, what: str) -> str:
 
 def _frictional_factor_claims(run: _Run) -> list[dict]:
     """Frictional chute: the theory with the measured T gives slopes > 10× too large."""
-    by_name, rows = run.by_name, []
-    for t, r in [(t, r) for t, r in run.slopes() if by_name[r["case"]]["engine"] == "dem"]:
+    rows = []
+    for t, r, _c in run.slopes("dem"):
         f = r.get("measured-T slope / simulated slope", math.nan)
         fse = r.get("measured-T slope / simulated slope se", math.nan)
         if not np.isfinite(f):
@@ -553,15 +561,15 @@ def _degenerate_verdict(name: str, value: float, se: float) -> str:
 
 def _effective_temperature_claims(run: _Run) -> list[dict]:
     """Frictional chute: T_eff (fitted to the slope) against the measured T."""
-    by_name, rows = run.by_name, []
-    for t, r in [(t, r) for t, r in run.slopes() if by_name[r["case"]]["engine"] == "dem"]:
+    rows = []
+    for t, r, c in run.slopes("dem"):
         ratio = r.get("T_eff / T_measured", math.nan)
         rse = r.get("T_eff / T_measured se", math.nan)
         if not np.isfinite(ratio):
             continue
         if _degenerate(ratio, rse):
             verdict = _degenerate_verdict("T_eff/T", ratio, rse)
-        elif by_name[r["case"]]["radius_ratio"] == 1:
+        elif c["radius_ratio"] == 1:
             # M ∝ 1/T (Eq. 22): slopes >10x too large mean T_eff/T > 10
             verdict = _beyond_bound_verdict(ratio, rse, 10, "T_eff/T = ")
         else:
@@ -630,9 +638,8 @@ def _linear_temperature_claims(run: _Run) -> list[dict]:
 
 def _linearity_claims(run: _Run) -> list[dict]:
     """Density segregation: ln(n1/n2) is nearly linear in height (straight-line χ²/dof)."""
-    by_name, rows = run.by_name, []
-    for t, r in run.slopes():
-        c = by_name[r["case"]]
+    rows = []
+    for t, r, c in run.slopes():
         if c["radius_ratio"] != 1 or not np.isfinite(r.get("fit_chi2_per_dof", math.nan)):
             continue
         chi = float(r["fit_chi2_per_dof"])
