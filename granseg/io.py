@@ -19,10 +19,12 @@ import contextlib
 import functools
 import importlib.metadata
 import json
+import logging
 import os
 import platform
 import shutil
 import subprocess
+import sys
 import tempfile
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
@@ -41,6 +43,7 @@ __all__ = [
     "atomic_move",
     "json_default",
     "provenance",
+    "route_log",
 ]
 
 
@@ -282,6 +285,23 @@ def atomic_move(src: str | os.PathLike, dst: str | os.PathLike) -> None:
 
 
 # ------------------------------------------------------------------------- provenance
+def route_log(path: str | os.PathLike | None) -> None:
+    """Route a workflow script's diagnostics to its rule's log.
+
+    Replaces ``sys.stderr`` by the log file (line-buffered, so a killed job keeps what it
+    wrote; tracebacks and warnings land there too) and sends INFO-level logging to it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike or None
+        The rule's log file, truncated on opening; None keeps ``sys.stderr`` (for a script
+        whose engine writes the log itself) and only configures logging.
+    """
+    if path is not None:
+        sys.stderr = open(path, "w", buffering=1)  # open for the rest of the script
+    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+
+
 def _package_version(name: str) -> str:
     try:
         return importlib.metadata.version(name)

@@ -2,12 +2,11 @@
 (analysis.observables.profiles.bin_profiles)."""
 
 import json
-import logging
-import sys
 
 from analysis.observables.profiles import bin_profiles
 from analysis.reading.reader import scan_dump
 from analysis.reading.records import run_record_frames
+from granseg.io import route_log
 
 
 def main(
@@ -44,8 +43,7 @@ def main(
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     binning = dict(snakemake.params.binning)
     binning["masses"] = {int(k): float(v) for k, v in binning["masses"].items()}
     main(

@@ -2,8 +2,8 @@
 
 import json
 import logging
-import sys
 
+from granseg.io import route_log
 from lammps_inputs.workflow import check_chunk_profiles
 
 
@@ -28,8 +28,7 @@ def main(
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         [snakemake.input.chunks_1, snakemake.input.chunks_2],
         snakemake.input.simulation,

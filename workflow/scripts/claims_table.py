@@ -1,12 +1,10 @@
 """Rule claims_table: the paper's claims with this run's numbers and verdicts
 (analysis.report.claims)."""
 
-import logging
-import sys
 from pathlib import Path
 
 from analysis.report.claims import claims_html, claims_table, convergence_summary, front_page
-from granseg.io import atomic_write_text
+from granseg.io import atomic_write_text, route_log
 
 
 def main(
@@ -42,8 +40,7 @@ def main(
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         list(snakemake.input.profiles),
         list(snakemake.input.theory),

@@ -1,9 +1,9 @@
 """Rule dataset: every case's profiles, theory curves and metadata as one table."""
 
 import logging
-import sys
 
 from granseg.dataset import build, write
+from granseg.io import route_log
 
 
 def main(cases: dict, parquet: str, sidecar: str) -> None:
@@ -15,8 +15,7 @@ def main(cases: dict, parquet: str, sidecar: str) -> None:
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         {name: dict(files) for name, files in snakemake.params.cases.items()},
         snakemake.output.parquet,

@@ -1,10 +1,8 @@
 """Rule dynamics: measured against predicted gap relaxation of a chute case
 (analysis.comparison.dynamics)."""
 
-import logging
-import sys
-
 from analysis.comparison.dynamics import dynamics_case
+from granseg.io import route_log
 
 
 def main(frames: str, meta: str, profiles: str, out: str, settings: dict) -> None:
@@ -12,8 +10,7 @@ def main(frames: str, meta: str, profiles: str, out: str, settings: dict) -> Non
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.input.frames,
         snakemake.input.meta,

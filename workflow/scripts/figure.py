@@ -1,10 +1,8 @@
 """Rule figure: one report figure and its table, drawn by the plotting function of its kind
 (analysis.report.figure_kinds.FIGURE_KINDS) from the inputs the kind names."""
 
-import logging
-import sys
-
 from analysis.report.figure_kinds import plotting_function
+from granseg.io import route_log
 
 
 def main(
@@ -14,8 +12,7 @@ def main(
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.params.kind,
         list(snakemake.input.profiles),

@@ -2,9 +2,9 @@
 (analysis.observables.regime.measure_regime_point)."""
 
 import logging
-import sys
 
 from analysis.observables.regime import measure_regime_point
+from granseg.io import route_log
 
 
 def main(meta: str, frames: str, out: str, point: dict, rule: dict, **kw) -> None:
@@ -13,8 +13,7 @@ def main(meta: str, frames: str, out: str, point: dict, rule: dict, **kw) -> Non
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.input.meta,
         snakemake.input.frames,

@@ -8,7 +8,6 @@ and a larger budget later continues the same run.
 """
 
 import logging
-import sys
 from pathlib import Path
 
 from analysis.convergence.gate import assess_convergence
@@ -16,7 +15,7 @@ from analysis.observables.frame import FrameObservables
 from analysis.reading.reader import write_frame_cache
 from granseg.converge import budget_from_settings, run_until_converged
 from granseg.engine import open_engine, time_scale
-from granseg.io import atomic_copy, atomic_write_json
+from granseg.io import atomic_copy, atomic_write_json, route_log
 
 
 def main(
@@ -71,9 +70,8 @@ def _keep_parse(frames_path: Path, observed: FrameObservables) -> None:
 
 if __name__ == "__main__":
     options = dict(getattr(snakemake.params, "options", None) or {})
-    if "log_path" not in options:  # else the engine writes the rule's log itself
-        sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    # with a log_path option the engine writes the rule's log itself
+    route_log(None if "log_path" in options else snakemake.log[0])
     main(
         snakemake.params.engine,
         snakemake.wildcards.case,

@@ -2,8 +2,8 @@
 (hardspheres.edmd.run_regime_point); a bed that comes to rest is recorded, not an error."""
 
 import logging
-import sys
 
+from granseg.io import route_log
 from hardspheres.edmd import run_regime_point
 
 
@@ -13,8 +13,7 @@ def main(frames: str, meta: str, settings: dict, duration: float) -> None:
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.output.frames,
         snakemake.output.meta,

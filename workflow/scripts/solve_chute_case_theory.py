@@ -1,10 +1,8 @@
 """Rule solve_chute_case_theory: chute theory of one simulated case
 (analysis.comparison.predict)."""
 
-import logging
-import sys
-
 from analysis.comparison.predict import chute_prediction
+from granseg.io import route_log
 
 
 def main(profiles: str, csv: str, variants: str, meta: str, settings: dict) -> None:
@@ -12,8 +10,7 @@ def main(profiles: str, csv: str, variants: str, meta: str, settings: dict) -> N
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.input.profiles,
         snakemake.output.csv,

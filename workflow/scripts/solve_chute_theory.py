@@ -1,8 +1,6 @@
 """Rule solve_chute_theory: theory-only chute profiles (theory.ablations.solve_chute_theory)."""
 
-import logging
-import sys
-
+from granseg.io import route_log
 from theory.ablations import solve_chute_theory
 
 
@@ -11,6 +9,5 @@ def main(csv: str, meta: str, settings: dict) -> None:
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(snakemake.output.csv, snakemake.output.meta, dict(snakemake.params.settings))

@@ -1,10 +1,8 @@
 """Rule solve_theory: isothermal kinetic-theory profiles of one case
 (analysis.comparison.predict)."""
 
-import logging
-import sys
-
 from analysis.comparison.predict import isothermal_prediction
+from granseg.io import route_log
 
 
 def main(profiles: str, csv: str, meta: str, settings: dict) -> None:
@@ -12,8 +10,7 @@ def main(profiles: str, csv: str, meta: str, settings: dict) -> None:
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.input.profiles,
         snakemake.output.csv,

@@ -1,10 +1,8 @@
 """Rule widom: Widom insertion profile and the Eq. 61 test of one MC case
 (analysis.comparison.widom)."""
 
-import logging
-import sys
-
 from analysis.comparison.widom import widom_case
+from granseg.io import route_log
 
 
 def main(frames: str, csv: str, meta: str, settings: dict) -> None:
@@ -12,8 +10,7 @@ def main(frames: str, csv: str, meta: str, settings: dict) -> None:
 
 
 if __name__ == "__main__":
-    sys.stderr = open(snakemake.log[0], "w", buffering=1)
-    logging.basicConfig(stream=sys.stderr, level=logging.INFO)
+    route_log(snakemake.log[0])
     main(
         snakemake.input.frames,
         snakemake.output.csv,
