@@ -20,7 +20,7 @@ from typing import Any
 from granseg.io import atomic_move, atomic_write_json, provenance
 from hardspheres.checkpoint import load_matching_checkpoint, save_checkpoint
 
-__all__ = ["ChunkedRun", "versions"]
+__all__ = ["ChunkedRun", "run_paths", "versions"]
 
 
 def versions() -> dict[str, str | None]:
@@ -29,6 +29,45 @@ def versions() -> dict[str, str | None]:
     Versions of granseg, NumPy, numba and Python, and ``git describe`` of the source tree.
     """
     return provenance(packages=("numba",))
+
+
+def run_paths(
+    frames_path: str | os.PathLike[str],
+    meta_path: str | os.PathLike[str],
+    checkpoint_path: str | os.PathLike[str] | None,
+) -> tuple[Path, Path, Path, Path]:
+    """The files of one run of :func:`hardspheres.mc.run_mc` or :func:`hardspheres.edmd.run_edmd`.
+
+    Creates the folder of ``meta_path``.
+
+    Parameters
+    ----------
+    frames_path, meta_path : str or os.PathLike
+        Published frames and metadata; they must differ.
+    checkpoint_path : str or os.PathLike or None
+        The checkpoint; None for ``<frames_path>.ckpt``.
+
+    Returns
+    -------
+    tuple of pathlib.Path
+        ``(frames_path, meta_path, partial_path, checkpoint_path)``, where ``partial_path``
+        (``<frames_path>.partial``) is the frames file the engine appends to until it publishes.
+
+    Raises
+    ------
+    ValueError
+        If ``frames_path`` and ``meta_path`` name the same file.
+    """
+    frames, meta = Path(frames_path), Path(meta_path)
+    if frames.resolve() == meta.resolve():
+        raise ValueError("frames_path and meta_path must differ")
+    meta.parent.mkdir(parents=True, exist_ok=True)
+    ckpt = (
+        Path(checkpoint_path)
+        if checkpoint_path is not None
+        else frames.with_name(frames.name + ".ckpt")
+    )
+    return frames, meta, frames.with_name(frames.name + ".partial"), ckpt
 
 
 class ChunkedRun:

@@ -91,7 +91,7 @@ from granseg import cells as C
 from granseg.eos import carnahan_starling_contact_value
 from granseg.frames import Frame, write_frame
 from hardspheres import _edmd_kernels as K
-from hardspheres._run import ChunkedRun, versions
+from hardspheres._run import ChunkedRun, run_paths, versions
 from hardspheres.mc import check_initial_order, order_species
 from hardspheres.packing import chute_lattice_top
 
@@ -1424,18 +1424,10 @@ def run_edmd(
             restitution_lid=restitution_lid,
         )
     )
-    frames_path, meta_path = Path(frames_path), Path(meta_path)
-    if frames_path.resolve() == meta_path.resolve():
-        raise ValueError("frames_path and meta_path must differ")
-    meta_path.parent.mkdir(parents=True, exist_ok=True)
-    ckpt = (
-        Path(checkpoint_path)
-        if checkpoint_path is not None
-        else frames_path.with_name(frames_path.name + ".ckpt")
-    )
+    frames_path, meta_path, partial, ckpt = run_paths(frames_path, meta_path, checkpoint_path)
     eng = EDMDEngine(
         params,
-        frames_path.with_name(frames_path.name + ".partial"),
+        partial,
         ckpt,
         frames_start=params["equilibration_time"],
         progress=progress,

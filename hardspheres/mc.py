@@ -66,7 +66,7 @@ from granseg import cells as C
 from granseg.engine import INITIAL_ORDERS
 from granseg.frames import Frame, write_frame
 from hardspheres import _mc_kernels as K
-from hardspheres._run import ChunkedRun, versions
+from hardspheres._run import ChunkedRun, run_paths, versions
 from hardspheres.packing import MC_PACKING_LIMIT, check_mc_packing, mc_lattice_top
 
 __all__ = [
@@ -863,18 +863,8 @@ def run_mc(
     )
     if not isinstance(progress, bool):
         raise TypeError(f"progress must be a bool, got {progress!r}")
-    frames_path, meta_path = Path(frames_path), Path(meta_path)
-    if frames_path.resolve() == meta_path.resolve():
-        raise ValueError("frames_path and meta_path must differ")
-    meta_path.parent.mkdir(parents=True, exist_ok=True)
-    ckpt = (
-        Path(checkpoint_path)
-        if checkpoint_path is not None
-        else frames_path.with_name(frames_path.name + ".ckpt")
-    )
-    eng = MCEngine(
-        params, frames_path.with_name(frames_path.name + ".partial"), ckpt, progress=progress
-    )
+    frames_path, meta_path, partial, ckpt = run_paths(frames_path, meta_path, checkpoint_path)
+    eng = MCEngine(params, partial, ckpt, progress=progress)
     total = params["equilibration_sweeps"] + params["production_sweeps"]
     if _stop_after_sweeps is not None:  # private test hook: behave as if killed here
         # the partial frames file, appended in place as by advance() (cut back on resume)
