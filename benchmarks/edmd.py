@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import re
 import subprocess
 import tempfile
 import time
 from pathlib import Path
+
+from _bench import add_quick_flag
 
 from hardspheres.edmd import EDMDSystem, chute_system
 
@@ -110,11 +111,8 @@ def main(argv: list[str] | None = None) -> None:
         help="directory with dynamod and dynarun of a DynamO build: time the peer "
         "on the same elastic boxes, side by side",
     )
-    ap.add_argument(
-        "--quick",
-        action="store_true",
-        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
-        help="2e4 collisions per measurement after short warm-ups (also GRANSEG_BENCH_QUICK=1)",
+    add_quick_flag(
+        ap, "2e4 collisions per measurement after short warm-ups (also GRANSEG_BENCH_QUICK=1)"
     )
     args = ap.parse_args(argv)
     warm = {"steady": 100.0, "beta25": 5.0, "box": 100_000}

@@ -37,13 +37,14 @@ from __future__ import annotations
 import argparse
 import importlib.metadata
 import math
-import os
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
+
+from _bench import add_quick_flag
 
 from lammps_inputs.cases import chute_params
 from lammps_inputs.render import render_input
@@ -180,11 +181,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--production", type=float, default=5.0, help="time units measured")
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--keep", type=Path, default=None, help="keep the run files here")
-    ap.add_argument(
-        "--quick",
-        action="store_true",
-        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
-        help="200 grains, stages of 1 time unit, 1 unit measured once (also "
+    add_quick_flag(
+        ap,
+        "200 grains, stages of 1 time unit, 1 unit measured once (also "
         "GRANSEG_BENCH_QUICK=1): exercises the code, the numbers are noise",
     )
     args = ap.parse_args(argv)

@@ -18,10 +18,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import tempfile
 import warnings
 from pathlib import Path
+
+from _bench import add_quick_flag
 
 from hardspheres.mc import run_mc
 
@@ -114,10 +115,5 @@ def main(quick: bool = False) -> None:
 
 if __name__ == "__main__":
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument(
-        "--quick",
-        action="store_true",
-        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
-        help="shorter runs, noisier (also GRANSEG_BENCH_QUICK=1)",
-    )
+    add_quick_flag(p, "shorter runs, noisier (also GRANSEG_BENCH_QUICK=1)")
     main(p.parse_args().quick)

@@ -17,12 +17,12 @@ Run: ``.venv/bin/python benchmarks/reader.py [n_frames]`` (default 300 frames; `
 from __future__ import annotations
 
 import argparse
-import os
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
+from _bench import add_quick_flag
 
 from analysis.reading.reader import read_frames, write_frame_cache
 from granseg.frames import Frame, write_frame
@@ -71,11 +71,6 @@ def main(n_frames: int = 300) -> None:
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("n_frames", type=int, nargs="?", default=None, help="frames (default 300)")
-    ap.add_argument(
-        "--quick",
-        action="store_true",
-        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
-        help="20 frames (also GRANSEG_BENCH_QUICK=1)",
-    )
+    add_quick_flag(ap, "20 frames (also GRANSEG_BENCH_QUICK=1)")
     args = ap.parse_args()
     main(args.n_frames or (20 if args.quick else 300))

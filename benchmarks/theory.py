@@ -39,6 +39,7 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from _bench import add_quick_flag  # before the folder leaves the import path, below
 
 # this file is named like the package it measures: drop its own folder from the import path
 _HERE = os.path.dirname(os.path.abspath(__file__))
@@ -176,10 +177,5 @@ def main(quick: bool = False) -> None:
 
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument(
-        "--quick",
-        action="store_true",
-        default=os.environ.get("GRANSEG_BENCH_QUICK", "") not in ("", "0"),
-        help="one timed solve per case, transient to t = 30 (also GRANSEG_BENCH_QUICK=1)",
-    )
+    add_quick_flag(ap, "one timed solve per case, transient to t = 30 (also GRANSEG_BENCH_QUICK=1)")
     main(ap.parse_args().quick)
