@@ -20,7 +20,7 @@ from typing import Any
 from granseg.io import atomic_move, atomic_write_json, provenance
 from hardspheres.checkpoint import load_matching_checkpoint, save_checkpoint
 
-__all__ = ["ChunkedRun", "run_paths", "versions"]
+__all__ = ["ChunkedRun", "legacy_record", "run_paths", "versions"]
 
 
 def versions() -> dict[str, str | None]:
@@ -68,6 +68,29 @@ def run_paths(
         else frames.with_name(frames.name + ".ckpt")
     )
     return frames, meta, frames.with_name(frames.name + ".partial"), ckpt
+
+
+def legacy_record(engine: str, meta: dict[str, Any]) -> dict[str, Any]:
+    """The flat record of :func:`hardspheres.mc.run_mc` and :func:`hardspheres.edmd.run_edmd`.
+
+    Parameters
+    ----------
+    engine : str
+        The ``"engine"`` entry (``"hardspheres.mc"``, ``"hardspheres.edmd"``).
+    meta : dict
+        The engine-neutral record of :meth:`ChunkedRun.metadata`.
+
+    Returns
+    -------
+    dict
+        ``engine``, ``parameters`` and ``seed``, then the engine's ``details``.
+    """
+    return {
+        "engine": engine,
+        "parameters": meta["parameters"],
+        "seed": meta["seed"],
+        **meta["details"],
+    }
 
 
 class ChunkedRun:

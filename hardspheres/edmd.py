@@ -91,7 +91,7 @@ from granseg import cells as C
 from granseg.eos import carnahan_starling_contact_value
 from granseg.frames import Frame, write_frame
 from hardspheres import _edmd_kernels as K
-from hardspheres._run import ChunkedRun, run_paths, versions
+from hardspheres._run import ChunkedRun, legacy_record, run_paths, versions
 from hardspheres.mc import check_initial_order, order_species
 from hardspheres.packing import chute_lattice_top
 
@@ -1433,13 +1433,7 @@ def run_edmd(
         progress=progress,
     )
     eng.advance(params["equilibration_time"] + params["production_time"])
-    meta = eng.finalize()
-    legacy = {
-        "engine": "hardspheres.edmd",
-        "parameters": params,
-        "seed": params["seed"],
-        **meta["details"],
-    }
+    legacy = legacy_record("hardspheres.edmd", eng.finalize())
     eng.publish(frames_path, meta_path, legacy)
     return legacy
 

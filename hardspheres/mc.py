@@ -66,7 +66,7 @@ from granseg import cells as C
 from granseg.engine import INITIAL_ORDERS
 from granseg.frames import Frame, write_frame
 from hardspheres import _mc_kernels as K
-from hardspheres._run import ChunkedRun, run_paths, versions
+from hardspheres._run import ChunkedRun, legacy_record, run_paths, versions
 from hardspheres.packing import MC_PACKING_LIMIT, check_mc_packing, mc_lattice_top
 
 __all__ = [
@@ -873,7 +873,7 @@ def run_mc(
         if eng.sweep < total:
             return {"stopped_at_sweep": eng.sweep}
     eng.advance(total)
-    meta = _legacy_metadata(eng.finalize())
+    meta = legacy_record("hardspheres.mc", eng.finalize())
     if meta["lid_reached"]:
         warnings.warn(
             f"a sphere top reached {meta['highest_top']:.3f}, within {LID_MARGIN} of "
@@ -884,16 +884,6 @@ def run_mc(
         )
     eng.publish(frames_path, meta_path, meta)
     return meta
-
-
-def _legacy_metadata(meta: dict[str, Any]) -> dict[str, Any]:
-    """The flat record of :func:`run_mc`: the engine's details beside its parameters."""
-    return {
-        "engine": "hardspheres.mc",
-        "parameters": meta["parameters"],
-        "seed": meta["seed"],
-        **meta["details"],
-    }
 
 
 def _load_meta(path) -> dict:
