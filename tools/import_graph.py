@@ -266,36 +266,36 @@ def forbidden_edges(edges: Iterable[tuple[str, str]]) -> list[tuple[str, str]]:
     return sorted(set(edges) & FORBIDDEN)
 
 
-def _report(root: Path) -> tuple[str, bool]:
-    imports = collect_imports(root)
-    graph = package_graph(imports)
-    lines = [f"package import graph of {os.path.relpath(root)}:"]
-    if not graph:
-        lines.append("  (no imports between packages)")
+def _graph_lines(graph, bad: list[tuple[str, str]], cycles_label: str, bad_label: str) -> list[str]:
+    """The edges of a graph with their evidence, its cycles and its forbidden edges, as lines."""
+    lines = []
     for (a, b), imps in graph.items():
         where = ", ".join(f"{i.path}:{i.line}{' (lazy)' if i.lazy else ''}" for i in imps)
         lines.append(f"  {a} -> {b}   [{len(imps)}] {where}")
     cycles = find_cycles(graph)
-    lines.append("cycles:" + ("" if cycles else " none"))
+    lines.append(f"{cycles_label}:" + ("" if cycles else " none"))
     lines += ["  " + " -> ".join(c + [c[0]]) for c in cycles]
-    bad = forbidden_edges(graph)
-    lines.append("forbidden edges:" + ("" if bad else " none"))
+    lines.append(f"{bad_label}:" + ("" if bad else " none"))
     lines += [f"  {a} -> {b}" for a, b in bad]
+    return lines
+
+
+def _report(root: Path) -> tuple[str, bool]:
+    graph = package_graph(collect_imports(root))
+    lines = [f"package import graph of {os.path.relpath(root)}:"]
+    if not graph:
+        lines.append("  (no imports between packages)")
+    bad = forbidden_edges(graph)
+    lines += _graph_lines(graph, bad, "cycles", "forbidden edges")
     rimports, loose = room_imports(root)
     rgraph = package_graph(rimports)
-    lines.append("rooms of analysis (lowest first: " + ", ".join(ANALYSIS_ROOMS) + "):")
-    for (a, b), imps in rgraph.items():
-        where = ", ".join(f"{i.path}:{i.line}{' (lazy)' if i.lazy else ''}" for i in imps)
-        lines.append(f"  {a} -> {b}   [{len(imps)}] {where}")
-    rcycles = find_cycles(rgraph)
-    lines.append("room cycles:" + ("" if rcycles else " none"))
-    lines += ["  " + " -> ".join(c + [c[0]]) for c in rcycles]
     rbad = forbidden_room_edges(rgraph)
-    lines.append("forbidden room edges (upwards):" + ("" if rbad else " none"))
-    lines += [f"  {a} -> {b}" for a, b in rbad]
+    lines.append("rooms of analysis (lowest first: " + ", ".join(ANALYSIS_ROOMS) + "):")
+    lines += _graph_lines(rgraph, rbad, "room cycles", "forbidden room edges (upwards)")
     lines.append("modules of analysis outside a room:" + ("" if loose else " none"))
     lines += [f"  {p}" for p in loose]
-    return "\n".join(lines), bool(cycles or bad or rcycles or rbad or loose)
+    cycles = find_cycles(graph) or find_cycles(rgraph)
+    return "\n".join(lines), bool(cycles or bad or rbad or loose)
 
 
 def main(argv: list[str] | None = None) -> int:

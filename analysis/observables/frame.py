@@ -233,8 +233,6 @@ def observable_series(
         Columns ``step``, ``t``, ``ke``, ``ux``, ``z_com``, ``gap``, ``slope``.
     """
     if isinstance(frames, str | os.PathLike):
-        from analysis.reading.reader import read_frames
-
         frames = read_frames(frames, length_scale=length_scale, velocity_scale=velocity_scale)
     species = tuple(species)
     df = pd.DataFrame(
@@ -282,10 +280,6 @@ class FrameObservables:
         self.scales: tuple[float, float] = (1.0, 1.0)
 
     def __call__(self, engine) -> tuple[np.ndarray, Any]:
-        import pandas as pd
-
-        from analysis.observables.frame import observable_series
-
         meta = engine.metadata()
         ls, vs = float(meta["length_scale"]), float(meta["velocity_scale"])
         t = frame_times(meta)

@@ -214,12 +214,6 @@ def figure_regime_map(
     base's energy flux (+ source, − sink); a star marks the points that show the paper's signatures
     (:func:`analysis.observables.regime.paper_signatures`).
     """
-    import json
-
-    import matplotlib.pyplot as plt
-
-    from granseg.io import atomic_savefig, atomic_write_text
-
     recs = [json.loads(Path(p).read_text()) for p in profiles]
     df = regime_table(recs)
     mixtures = df[["radius_ratio", "density_ratio"]].drop_duplicates().to_records(index=False)
